@@ -1,0 +1,1 @@
+"""Command-line subcommands, one module each (add_arguments(parser), run(args) -> int)."""
