@@ -156,12 +156,59 @@ class SensorStatus(Event):
     detail: str = ""
 
 
+@dataclass(frozen=True)
+class LoopStarted(Event):
+    """A self-ending stage loop began (e.g. the repetitive stage's 5-minute spelling loop)."""
+
+    kind: ClassVar[str] = "loop.started"
+    loop_id: str
+    stage_id: str
+    duration_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class LoopEnded(Event):
+    kind: ClassVar[str] = "loop.ended"
+    loop_id: str
+    stage_id: str
+    reason: str = "elapsed"  # "elapsed" | "operator" | "estop" | "stage_changed"
+    iterations: int = 0
+
+
+@dataclass(frozen=True)
+class TimerStarted(Event):
+    """An operator timer started (e.g. the memory stage's recall timer)."""
+
+    kind: ClassVar[str] = "timer.started"
+    timer_id: str
+    stage_id: str
+    due_after_s: float = 0.0
+
+
+@dataclass(frozen=True)
+class TimerDue(Event):
+    kind: ClassVar[str] = "timer.due"
+    timer_id: str
+    stage_id: str
+
+
+@dataclass(frozen=True)
+class OutcomeRecorded(Event):
+    """The operator judged the participant's answer (e.g. memory recall correct / wrong)."""
+
+    kind: ClassVar[str] = "outcome"
+    outcome: str
+    stage_id: str
+    behaviour_id: str = ""
+
+
 EVENT_TYPES: dict[str, type[Event]] = {
     cls.kind: cls
     for cls in [SessionStarted, SessionStopped, StageStarted, StageEnded, BehaviourTriggered,
                 BehaviourStarted, BehaviourFinished, BehaviourStopped, EmergencyStop,
                 EmergencyStopCleared, SayText, OperatorNote, CueMark, RobotAck, RobotError,
-                StaticPoseDetected, StaticPoseEnded, InitialisationChanged, SensorStatus]
+                StaticPoseDetected, StaticPoseEnded, InitialisationChanged, SensorStatus,
+                LoopStarted, LoopEnded, TimerStarted, TimerDue, OutcomeRecorded]
 }
 
 
