@@ -12,6 +12,7 @@ ALLOWED = {
     "usb": ("kinect_io/usb/",),
     "usb1": ("kinect_io/usb/",),
     "libusb_package": ("kinect_io/usb/",),
+    "ai_edge_litert": ("woz_console/skeleton/",),
 }
 PURE = "woz_console/perception/"
 PURE_ALLOWED = {"numpy", "scipy", "cv2", "kinect_io", "woz_console", "__future__", "dataclasses",
