@@ -1,0 +1,121 @@
+"""Static-pose timing [II-E] on constructed box sequences: hold length, jitter, jumps, dropouts."""
+
+import numpy as np
+
+from woz_console.perception.classification_config import StaticPoseConfig
+from woz_console.perception.static_pose import StaticTrackerState, finish, same_pose, update
+from woz_console.perception.types import Box
+
+SIZE = (640, 480)
+FPS = 30.0
+
+
+def _boxes(dx=0, dy=0, drop=()):
+    base = {"head": Box(300, 60, 340, 110), "upper_trunk": Box(270, 110, 370, 230),
+            "lower_trunk": Box(275, 230, 365, 290), "left_lower_arm": Box(380, 200, 400, 280),
+            "right_lower_arm": Box(240, 200, 260, 280), "left_upper_arm": None}
+    out = {}
+    for k, b in base.items():
+        out[k] = None if (b is None or k in drop) else Box(b.x0 + dx, b.y0 + dy, b.x1 + dx, b.y1 + dy)
+    return out
+
+
+def _run(seq, config=StaticPoseConfig()):
+    """seq: list of (t_s, boxes). Returns (detections, ends) as lists of StaticUpdate."""
+    state = StaticTrackerState()
+    detected, ended = [], []
+    for t, boxes in seq:
+        state, upd = update(state, boxes, t, image_size=SIZE, config=config)
+        if upd.detected:
+            detected.append(upd)
+        if upd.ended:
+            ended.append(upd)
+    state, upd = finish(state)
+    if upd.ended:
+        ended.append(upd)
+    return detected, ended
+
+
+def _hold(t0, duration, **kw):
+    n = int(round(duration * FPS))
+    return [(t0 + i / FPS, _boxes(**kw)) for i in range(n + 1)]
+
+
+def test_held_3_9_s_is_not_static():
+    detected, ended = _run(_hold(10.0, 3.9) + _hold(14.0, 1.0, dx=80))
+    assert detected == [] and ended == []
+
+
+def test_held_4_1_s_is_one_static_pose_with_right_times():
+    seq = _hold(10.0, 4.1) + _hold(14.2, 0.5, dx=80)
+    detected, ended = _run(seq)
+    assert len(detected) == 1 and len(ended) == 1
+    d = detected[0]
+    assert d.t_start == 10.0
+    assert abs(d.t_detected - 14.0) <= 1.0 / FPS + 1e-9 and d.t_detected >= 14.0
+    assert ended[0].t_end == 14.2  # the first frame out of tolerance
+    assert ended[0].t_start == 10.0
+
+
+def test_timing_uses_timestamps_not_frame_counts():
+    # 5 fps for 4.2 s: 21 frames, far fewer than 4 s at 30 fps, still a static pose.
+    seq = [(i * 0.2, _boxes()) for i in range(22)]
+    detected, _ = _run(seq)
+    assert len(detected) == 1 and detected[0].t_detected == 0.2 * 20
+
+
+def test_jitter_inside_tolerance_is_held():
+    rng = np.random.default_rng(3)
+    # 2.5 % of 640 px = 16 px, of 480 px = 12 px: jitter the boxes by up to +-6 px.
+    seq = [(i / FPS, _boxes(dx=int(rng.integers(-6, 7)), dy=int(rng.integers(-5, 6))))
+           for i in range(int(6 * FPS))]
+    detected, ended = _run(seq)
+    assert len(detected) == 1 and len(ended) == 1
+    assert ended[0].t_end == seq[-1][0]  # ended with the recording
+
+
+def test_a_jump_ends_the_pose():
+    seq = _hold(0.0, 5.0) + _hold(5.0 + 1 / FPS, 1.0, dx=20)  # 20 px > 16 px
+    detected, ended = _run(seq)
+    assert len(detected) == 1
+    assert abs(ended[0].t_end - (5.0 + 1 / FPS)) < 1e-9
+
+
+def test_single_frame_dropout_is_forgiven_but_a_real_disappearance_is_not():
+    seq = _hold(0.0, 2.0)
+    seq.append((2.0 + 1 / FPS, _boxes(drop=("left_lower_arm",))))
+    seq += _hold(2.0 + 2 / FPS, 3.0)
+    detected, ended = _run(seq)
+    assert len(detected) == 1 and detected[0].t_start == 0.0
+
+    seq = _hold(0.0, 4.5) + _hold(4.5 + 1 / FPS, 2.0, drop=("left_lower_arm",))
+    detected, ended = _run(seq)
+    assert len(detected) == 1
+    assert abs(ended[0].t_end - (4.5 + 1 / FPS)) < 1e-9
+    # the arm-less pose held for 2 s afterwards is not static
+    assert len(ended) == 1
+
+
+def test_missing_in_both_is_consistent_and_appearing_is_a_change():
+    ref = {"head": (0.5, 0.2, 0.1, 0.1), "left_upper_arm": None}
+    assert same_pose(ref, {"head": (0.51, 0.2, 0.1, 0.1), "left_upper_arm": None}, 0.025)
+    assert not same_pose(ref, {"head": (0.5, 0.2, 0.1, 0.1), "left_upper_arm": (0.6, 0.4, 0.05, 0.1)}, 0.025)
+
+
+def test_no_phantom_during_slow_transition():
+    # A 2 s transition moving 1 px per frame (never > 2.5 % between consecutive frames) between
+    # two 1.5 s holds: nothing is held for 4 s, so no static pose.
+    seq = _hold(0.0, 1.5)
+    t = 1.5
+    for i in range(60):
+        t += 1 / FPS
+        seq.append((t, _boxes(dx=i)))
+    seq += _hold(t + 1 / FPS, 1.5, dx=60)
+    detected, ended = _run(seq)
+    assert detected == [] and ended == []
+
+
+def test_no_person_never_holds():
+    seq = [(i / FPS, None) for i in range(200)]
+    detected, ended = _run(seq)
+    assert detected == [] and ended == []

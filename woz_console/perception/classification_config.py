@@ -1,0 +1,91 @@
+"""Frozen thresholds of static-pose detection [II-E] and NISA classification [II-A], each with its source."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Mapping, TypeVar
+
+from kinect_io.errors import InputError
+
+C = TypeVar("C")
+
+
+@dataclass(frozen=True)
+class StaticPoseConfig:
+    """Paper II-E: when the segmented parts are "the same pose", and for how long it must be held."""
+
+    # Paper II-E: "within an allowable error of 2.5 %" of normalised box centroid and size.
+    tolerance: float = 0.025
+    # Paper II-A: static poses "are held for at least four seconds" (source-clock seconds).
+    hold_s: float = 4.0
+    # Ours: a part may be missing / out of tolerance for this many consecutive frames and the hold
+    # continues (single-frame segmentation dropouts); one more frame and the hold broke at the
+    # first of them. At 30 fps one frame is 33 ms, far below any real movement between poses.
+    max_glitch_frames: int = 1
+    # Ours: a frame with none of these parts found is "no person": no pose can be held.
+    required_parts: tuple[str, ...] = ("upper_trunk",)
+
+
+@dataclass(frozen=True)
+class ClassificationConfig:
+    """NISA feature thresholds (paper II-A; docs/nisa_definitions.md, which is binding)."""
+
+    # Paper II-A: trunk Toward 0-3 deg, Neutral 3-15 deg, Away > 15 deg from the robot.
+    toward_max_deg: float = 3.0
+    neutral_max_deg: float = 15.0
+    # nisa_definitions.md "Lean": upright when both components are within about 5 deg, a lean is
+    # named past about 8 deg; in between the nearer class (split at the middle) with a low margin.
+    upright_max_deg: float = 5.0
+    lean_named_deg: float = 8.0
+    # nisa_definitions.md "Arms": T when the lower arm/hand is in front of the chest's front
+    # surface "by more than a couple of centimetres"; A when the wrist/hand is behind the back.
+    arm_front_margin_m: float = 0.02
+    arm_back_margin_m: float = 0.0
+    # Ours: the distal share of a lower arm's points taken as wrist + hand (forearm ~ 0.25 m and
+    # hand ~ 0.19 m long, Drillis & Contini 1966 segment lengths 0.146 H / 0.108 H).
+    hand_fraction: float = 0.35
+    # Ours: fewer points than this on a lower arm = not measurable (a few noisy pixels).
+    min_arm_points: int = 12
+    # nisa_definitions.md: "an arm that is not visible and was last seen going behind the body
+    # is A". Ours: "going behind" = last seen with its depth at or behind the upper trunk's
+    # visible surface (+ this), within this many seconds before the pose was detected.
+    behind_depth_m: float = 0.0
+    last_seen_max_s: float = 10.0
+
+
+def config_from_mapping(cls: type[C], data: Mapping[str, Any] | None, *, origin: str) -> C:
+    """Build a frozen config dataclass from a TOML table; unknown keys or bad types -> InputError."""
+    if data is None:
+        return cls()
+    if not isinstance(data, Mapping):
+        raise InputError(f"{origin}: expected a table of settings, got {type(data).__name__}")
+    known = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - set(known))
+    if unknown:
+        raise InputError(f"{origin}: unknown setting(s) {', '.join(unknown)}; "
+                         f"expected some of {', '.join(sorted(known))}")
+    defaults = cls()
+    values: dict[str, Any] = {}
+    for key, value in data.items():
+        default = getattr(defaults, key)
+        try:
+            if isinstance(default, bool):
+                if not isinstance(value, bool):
+                    raise TypeError
+                values[key] = value
+            elif isinstance(default, int):
+                if isinstance(value, bool) or int(value) != value:
+                    raise TypeError
+                values[key] = int(value)
+            elif isinstance(default, float):
+                if isinstance(value, bool):
+                    raise TypeError
+                values[key] = float(value)
+            elif isinstance(default, tuple):
+                values[key] = tuple(value)
+            else:
+                values[key] = value
+        except (TypeError, ValueError):
+            raise InputError(f"{origin}.{key}: expected {type(default).__name__}, got {value!r}") from None
+    return cls(**values)

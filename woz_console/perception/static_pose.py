@@ -1,0 +1,140 @@
+"""Paper II-E: static-pose identification from the body parts' bounding boxes, timed on the source clock.
+
+Every part's bounding box (centroid and size, each normalised by the image width/height) is
+compared with the *reference*: the measurement of the frame the current hold began on. The pose
+is the same while every part stays within the tolerance (2.5 %); held for 4 s of source time it
+is a static pose. Comparing with the hold's first frame, not the previous frame as the paper
+words it, is deliberate: at 30 fps a slow transition moves far less than 2.5 % per frame and
+would otherwise count as a hold (a phantom pose).
+
+Rules for parts that come and go (ours; the paper is silent):
+- a part missing in both the reference and the frame is consistent;
+- a part appearing or disappearing is a change, like leaving the tolerance;
+- a change must persist for more than ``max_glitch_frames`` consecutive frames to break the
+  hold (single-frame segmentation dropouts are forgiven); the hold then ended at the first
+  frame of that run (``t_end``), and a new hold starts at the current frame.
+
+The paper segmented every 10th frame to save time; here segmentation is fast enough for every
+frame (scripts/bench.py), which gives t_start / t_end to one frame period instead of ten, and
+timing is by timestamps so a dropped frame or another frame rate changes nothing.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Mapping
+
+from woz_console.perception.classification_config import StaticPoseConfig
+from woz_console.perception.types import Box
+
+# (centroid x / width, centroid y / height, box width / width, box height / height)
+PartMeasure = tuple[float, float, float, float]
+
+
+@dataclass(frozen=True)
+class StaticTrackerState:
+    """Where the current hold stands. Frozen: `update` returns a new state."""
+
+    reference: Mapping[str, PartMeasure | None] | None = None  # measurement at the hold's start
+    t_start: float | None = None
+    t_detected: float | None = None  # set once the hold has lasted hold_s
+    glitch_frames: int = 0  # consecutive frames that differ from the reference
+    glitch_t: float | None = None  # time of the first of them
+    last_t: float | None = None
+
+
+@dataclass(frozen=True)
+class StaticUpdate:
+    """What one frame changed: held time, a newly detected static pose, an ended one."""
+
+    held_s: float
+    detected: bool = False  # this frame the hold reached hold_s (t_start, t_detected set)
+    ended: bool = False  # a detected static pose ended (t_start, t_detected, t_end set)
+    t_start: float | None = None
+    t_detected: float | None = None
+    t_end: float | None = None
+
+
+def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int, int], *,
+                  config: StaticPoseConfig = StaticPoseConfig()) -> dict[str, PartMeasure | None] | None:
+    """Normalised centroid + size of every part's box; None when no person (required part missing)."""
+    if boxes is None:
+        return None
+    if any(boxes.get(name) is None for name in config.required_parts):
+        return None
+    width, height = image_size
+    out: dict[str, PartMeasure | None] = {}
+    for name, box in boxes.items():
+        if box is None:
+            out[name] = None
+            continue
+        cx, cy = box.centroid_px
+        out[name] = (cx / width, cy / height, box.width / width, box.height / height)
+    return out
+
+
+def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str, PartMeasure | None],
+              tolerance: float) -> bool:
+    """True when every part is within tolerance of the reference (missing in both = consistent)."""
+    for name in set(reference) | set(current):
+        a, b = reference.get(name), current.get(name)
+        if a is None and b is None:
+            continue
+        if a is None or b is None:
+            return False
+        if any(abs(x - y) > tolerance for x, y in zip(a, b)):
+            return False
+    return True
+
+
+def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_s: float, *,
+           image_size: tuple[int, int],
+           config: StaticPoseConfig = StaticPoseConfig()) -> tuple[StaticTrackerState, StaticUpdate]:
+    """Advance the tracker by one frame.
+
+    Args:
+        boxes: the frame's part boxes (BodyParts.boxes), or None when no person was segmented.
+        t_s: the frame's source timestamp (seconds).
+        image_size: (width, height) in pixels, for the normalisation.
+    """
+    current = measure_boxes(boxes, image_size, config=config)
+    if state.last_t is not None and t_s < state.last_t:
+        state = StaticTrackerState()  # the clock went backwards (a new source): start over
+    if state.reference is None:
+        if current is None:
+            return replace(state, last_t=t_s), StaticUpdate(held_s=0.0)
+        return _start(current, t_s), StaticUpdate(held_s=0.0)
+
+    assert state.t_start is not None
+    if current is not None and same_pose(state.reference, current, config.tolerance):
+        held = t_s - state.t_start
+        if state.t_detected is None and held >= config.hold_s:
+            new = replace(state, t_detected=t_s, glitch_frames=0, glitch_t=None, last_t=t_s)
+            return new, StaticUpdate(held_s=held, detected=True, t_start=state.t_start, t_detected=t_s)
+        return (replace(state, glitch_frames=0, glitch_t=None, last_t=t_s),
+                StaticUpdate(held_s=held, t_start=state.t_start, t_detected=state.t_detected))
+
+    # This frame differs from the reference.
+    glitch_t = state.glitch_t if state.glitch_frames else t_s
+    glitches = state.glitch_frames + 1
+    if glitches <= config.max_glitch_frames:
+        return (replace(state, glitch_frames=glitches, glitch_t=glitch_t, last_t=t_s),
+                StaticUpdate(held_s=t_s - state.t_start, t_start=state.t_start, t_detected=state.t_detected))
+    # The change persisted: the hold ended at the first differing frame.
+    ended = state.t_detected is not None
+    result = StaticUpdate(held_s=0.0, ended=ended, t_start=state.t_start if ended else None,
+                          t_detected=state.t_detected, t_end=glitch_t if ended else None)
+    new = _start(current, t_s) if current is not None else StaticTrackerState(last_t=t_s)
+    return new, result
+
+
+def finish(state: StaticTrackerState) -> tuple[StaticTrackerState, StaticUpdate]:
+    """The recording ended: a detected static pose ends at the last frame's time."""
+    if state.t_detected is None or state.last_t is None:
+        return StaticTrackerState(), StaticUpdate(held_s=0.0)
+    return StaticTrackerState(), StaticUpdate(held_s=0.0, ended=True, t_start=state.t_start,
+                                              t_detected=state.t_detected, t_end=state.last_t)
+
+
+def _start(current: Mapping[str, PartMeasure | None], t_s: float) -> StaticTrackerState:
+    return StaticTrackerState(reference=dict(current), t_start=t_s, last_t=t_s)
