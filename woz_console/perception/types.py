@@ -57,6 +57,11 @@ class Foreground:
     reason: str = ""
     person_depth_m: float = 0.0  # median depth of the person's pixels
     n_people: int = 0  # large depth components that look like people
+    # Optional (added for segmentation): the floor plane fitted in this frame as (nx, ny, nz, d)
+    # with n the unit up vector in camera coordinates and height above the floor = n . p + d
+    # (so d is the camera's height), or None; and one box per person-like component.
+    floor_plane: tuple[float, float, float, float] | None = None
+    person_boxes: tuple[Box, ...] = ()
 
 
 @dataclass(frozen=True)
