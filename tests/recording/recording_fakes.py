@@ -1,0 +1,91 @@
+"""Hand-built frames and FrameResults for the recorder's tests (no pipeline needed): a moving box
+"person" with parts, points and a static pose every `hold_frames` frames."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
+from kinect_io.frames import CameraIntrinsics, RGBDFrame
+from woz_console.perception.types import (Accessibility, BodyParts, Box, EllipsoidModel, Feature,
+                                          Foreground, FrameResult, NisaFeatures, StaticPose)
+from woz_console.events import SessionStarted
+
+INTR = CameraIntrinsics()
+LEVELS = [("IV", 11), ("II", 5), ("IV", 12), ("I", 2), ("III", 8)]
+
+
+def meta(participant: str = "P01") -> SessionStarted:
+    return SessionStarted(session_id=f"test-{participant}", participant_id=participant,
+                          condition="A", operator="op", software_version="0.1.0",
+                          source="fake", config={"k": 1}, stage_script_hashes={"introduction": "abc"})
+
+
+def make_frame(i: int, fps: float = 30.0, rng: np.random.Generator | None = None) -> RGBDFrame:
+    rng = rng or np.random.default_rng(i)
+    h, w = INTR.height, INTR.width
+    yy, xx = np.mgrid[0:h, 0:w]
+    shift = int(20 * np.sin(i / 15.0))
+    rgb = np.empty((h, w, 3), np.uint8)
+    rgb[..., 0] = (xx // 4 + i) % 256
+    rgb[..., 1] = (yy // 4) % 256
+    rgb[..., 2] = 120
+    rgb[150:450, 250 + shift:400 + shift] = (200, 150, 120)
+    noise = rng.integers(0, 6, (h, w, 3), dtype=np.uint8)
+    rgb = rgb + noise
+    depth = (3.0 + 0.0005 * xx).astype(np.float32)
+    depth[150:450, 250 + shift:400 + shift] = 1.8
+    depth += (rng.normal(0, 0.003, (h, w)) * depth ** 2).astype(np.float32)
+    depth[rng.random((h, w)) < 0.02] = 0
+    return RGBDFrame(rgb, depth.astype(np.float32), i / fps, i, INTR)
+
+
+def make_pose(pose_id: int, t_start: float, t_detected: float, t_end: float | None,
+              frame_index: int) -> StaticPose:
+    level, finer = LEVELS[pose_id % len(LEVELS)]
+    f = Feature("T", measure_deg=1.0, margin=2.0)
+    feats = NisaFeatures(f, f, Feature("upright", measure_deg=2.0, margin=3.0), f, Feature("N"), f)
+    parts = {n: Ellipsoid(np.array([0.1 * k, -0.2, 1.8]), np.array([0.1, 0.08, 0.05]), np.eye(3),
+                          estimated=(n == "right_lower_arm"))
+             for k, n in enumerate(MODEL_PARTS)}
+    return StaticPose(pose_id, t_start, t_detected, t_end, EllipsoidModel(parts), feats,
+                      Accessibility(level, finer), frame_index)
+
+
+class FakePipeline:
+    """Static pose i is held from frame i*period+10 for `hold_frames`; detected 4 s in."""
+
+    def __init__(self, fps: float = 30.0, period: int = 240, hold_frames: int = 180) -> None:
+        self.fps, self.period, self.hold = fps, period, hold_frames
+        self.current: StaticPose | None = None
+
+    def process(self, frame: RGBDFrame) -> FrameResult:
+        i, t = frame.index, frame.t_s
+        k, phase = divmod(i, self.period)
+        detect_at = int(4 * self.fps)
+        new = ended = None
+        if phase == detect_at and self.hold > detect_at:
+            self.current = make_pose(k, t - 4.0, t, None, i)
+            new = self.current
+        elif phase == self.hold and self.current is not None:
+            c = self.current
+            ended = StaticPose(c.pose_id, c.t_start, c.t_detected, t, c.model, c.features,
+                               c.accessibility, c.frame_index)
+            self.current = None
+        mask = frame.depth_m < 2.0
+        labels = np.zeros(mask.shape, np.uint8)
+        boxes: dict[str, Box | None] = {n: None for n in PART_LABELS}
+        b = Box.from_mask(mask)
+        if b is not None:
+            hgt = b.height // 3
+            for j, name in enumerate(("head", "upper_trunk", "lower_trunk")):
+                boxes[name] = Box(b.x0, b.y0 + j * hgt, b.x1, b.y0 + (j + 1) * hgt)
+                labels[b.y0 + j * hgt:b.y0 + (j + 1) * hgt, b.x0:b.x1] = PART_LABELS[name]
+        ys, xs = np.nonzero(mask[::4, ::4])
+        pts = INTR.backproject(xs * 4, ys * 4, frame.depth_m[::4, ::4][ys, xs]).astype(np.float32)
+        return FrameResult(index=i, t_s=t, foreground=Foreground(mask, b is not None),
+                           parts=BodyParts(labels, boxes), initialisation=None, init_state="done",
+                           held_s=phase / self.fps, static_pose=self.current, new_static_pose=new,
+                           ended_static_pose=ended, points_cam_m=pts,
+                           points_part=labels[::4, ::4][ys, xs],
+                           timings_ms={"segment": 5.0}, status="")
