@@ -1,0 +1,105 @@
+"""Ellipsoid fit [II-F] round trips: render known front surfaces, add seeded noise, fit, compare."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ellipsoid_render import kinect_noise, render, rot_y, trunk  # noqa: E402
+
+from kinect_io.body import Ellipsoid
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.ellipsoids import (FitFailure, build_model, depth_noise_var, fit_ellipsoid,
+                                               fit_parts, part_points)
+
+INTR = CameraIntrinsics()
+
+
+def _fit(e, rng, label=2, part="upper_trunk", noise=True):
+    depth, lab = render([(label, e)])
+    if noise:
+        depth = kinect_noise(depth, rng)
+    pts, mask = part_points(depth, lab, label, INTR, max_points=2500)
+    return fit_ellipsoid(pts, noise_var_m2=depth_noise_var(depth, mask), part=part)
+
+
+def _axis_angle_deg(a, b):
+    return float(np.degrees(np.arccos(min(1.0, abs(float(a @ b)) / np.linalg.norm(a) / np.linalg.norm(b)))))
+
+
+@pytest.mark.parametrize("z", [1.5, 2.5, 3.5])
+@pytest.mark.parametrize("yaw", [0.0, 12.0, 30.0])
+def test_trunk_round_trip(z, yaw):
+    rng = np.random.default_rng(int(z * 10 + yaw))
+    e = trunk((0.05, 0.1, z), yaw)
+    f = _fit(e, rng)
+    assert isinstance(f, Ellipsoid)
+    assert np.linalg.norm(f.center_m - e.center_m) < 0.02  # depth-axis bias corrected
+    assert np.allclose(f.radii_m, e.radii_m, rtol=0.1)
+    for k in range(3):
+        # horizontal axes (the yaw): 3 deg to 2.5 m, 5 deg at 3.5 m (sensor noise ~2 cm there)
+        assert _axis_angle_deg(f.R[:, k], e.R[:, k]) < (3.0 if k == 0 or z <= 2.5 else 5.0)
+
+
+def test_naive_moments_would_be_biased():
+    # Guard: the front-surface correction matters — the points' own mean is far in front.
+    e = trunk((0.0, 0.0, 2.0))
+    depth, lab = render([(2, e)])
+    pts, _ = part_points(depth, lab, 2, INTR, max_points=2500)
+    assert e.center_m[2] - pts[:, 2].mean() > 0.06
+    f = fit_ellipsoid(pts, part="upper_trunk")
+    assert abs(f.center_m[2] - e.center_m[2]) < 0.015
+
+
+def test_forearm_round_trip():
+    rng = np.random.default_rng(7)
+    R = rot_y(20) @ np.stack([np.array([1.0, 0, 0]), np.array([0, 1.0, 0]), np.array([0, 0, 1.0])], 1)
+    e = Ellipsoid(np.array([0.1, 0.2, 2.0]), np.array([0.14, 0.04, 0.035]), R)
+    f = _fit(e, rng, label=6, part="left_lower_arm")
+    assert isinstance(f, Ellipsoid)
+    assert np.linalg.norm(f.center_m - e.center_m) < 0.02
+    assert abs(f.radii_m[0] - 0.14) < 0.015
+    assert _axis_angle_deg(f.R[:, 0], e.R[:, 0]) < 4.0
+
+
+def test_outliers_are_gated_out():
+    rng = np.random.default_rng(11)
+    e = trunk((0.0, 0.0, 2.0), 10.0)
+    depth, lab = render([(2, e)])
+    depth = kinect_noise(depth, rng)
+    pts, mask = part_points(depth, lab, 2, INTR, max_points=2500)
+    # 5 % mislabelled pixels of something 0.4 m in front (e.g. a hand)
+    bad = pts[rng.choice(len(pts), 35, replace=False)] - np.array([0.0, 0.0, 0.4])
+    f = fit_ellipsoid(np.vstack([pts, bad]), noise_var_m2=depth_noise_var(depth, mask), part="upper_trunk")
+    assert np.linalg.norm(f.center_m - e.center_m) < 0.025
+    assert np.allclose(f.radii_m, e.radii_m, rtol=0.12)
+
+
+def test_too_few_points_is_a_failure_value():
+    f = fit_ellipsoid(np.random.default_rng(0).normal(size=(5, 3)) + [0, 0, 2])
+    assert isinstance(f, FitFailure) and not f and "too few" in f.reason
+
+
+def test_model_estimates_occluded_parts_from_adjoining_ones():
+    rng = np.random.default_rng(5)
+    ut = trunk((0.0, 0.0, 2.0))
+    lt = trunk((0.0, 0.3, 2.0), radii=(0.12, 0.16, 0.11))
+    head = Ellipsoid(np.array([0.0, -0.38, 2.0]), np.array([0.115, 0.09, 0.09]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1])
+    # the person's left arm hangs on the image's right (+x); the right arm is hidden
+    lua = Ellipsoid(np.array([0.21, -0.07, 2.0]), np.array([0.15, 0.045, 0.045]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1])
+    depth, lab = render([(1, head), (2, ut), (3, lt), (4, lua)])
+    depth = kinect_noise(depth, rng)
+    fits = fit_parts(depth, lab, INTR)
+    assert isinstance(fits["upper_trunk"], Ellipsoid) and isinstance(fits["right_lower_arm"], FitFailure)
+    model = build_model(fits, up_cam=np.array([0.0, -1.0, 0.0]))
+    assert set(model.parts) == {"head", "upper_trunk", "lower_trunk", "left_upper_arm", "right_upper_arm",
+                                "left_lower_arm", "right_lower_arm"}
+    assert not model.parts["upper_trunk"].estimated and model.parts["right_upper_arm"].estimated
+    # the estimated right arm hangs on the person's right, i.e. the image's left (x < 0)
+    assert model.parts["right_upper_arm"].center_m[0] < -0.1
+    assert model.parts["right_lower_arm"].center_m[1] > model.parts["right_upper_arm"].center_m[1]
+    # the estimated left lower arm hangs below the fitted left upper arm
+    assert model.parts["left_lower_arm"].estimated
+    assert model.parts["left_lower_arm"].center_m[1] > lua.center_m[1] + 0.1

@@ -1,0 +1,393 @@
+"""Paper II-F: iterative moment fit of each part's 3D points and the seven-ellipsoid reverse-tree model.
+
+The fit follows Cheung et al. (2000) [17] — mean and covariance of the points, an ellipsoid from
+them, re-fit on the points inside the current ellipsoid until the set is stable — adapted to a
+depth camera, which sees only the front half of each part's surface, sampled uniformly over the
+part's image (one point per pixel). For that sampling the moments have a closed form (ours,
+derived by mapping the ellipsoid to the unit sphere, where the visible cap sampled uniformly over
+its projected disc has lateral variance 1/4, depth variance 1/18 and mean depth 2/3 in front of
+the centre):
+
+    lateral block   Q_pp = 4 C_pp, cross terms Q_pv = 4 C_pv (exact, depth noise free)
+    depth extent    d^2 = 18 (C_vv - C_pv' C_pp^-1 C_pv - sigma_noise^2)
+    depth term      Q_vv = d^2 + 4 C_pv' C_pp^-1 C_pv
+    centre          c = mean + (2/3) d v
+
+where C is the points' covariance in a frame whose third axis v is the line of sight through
+their mean and Q = R diag(r^2) R'. (A solid ellipsoid's moments, as used by [17] on voxels,
+would give r = sqrt(5) sigma; a front surface seen per pixel gives r = 2 sigma laterally.)
+The depth extent d is the one quantity the camera measures poorly (a few centimetres of sensor
+noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+
+from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.types import EllipsoidModel
+
+
+@dataclass(frozen=True)
+class FitFailure:
+    """An ellipsoid could not be fitted (falsy); reason says why."""
+
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+# Anthropometric depth/breadth ratios of each part's cross-section, used when the measured
+# depth extent is implausible or unmeasurable. Trunks: ANSUR II (Gordon et al. 2014) mean
+# chest depth / chest breadth ~ 0.25 / 0.33 m ~ 0.75 and waist depth / waist breadth
+# ~ 0.24 / 0.31 m ~ 0.78; head: head breadth / head length 0.155 / 0.195 ~ 0.8 (inverted as
+# depth = length here: depth/breadth ~ 1.25); limbs: near-circular cross-sections ~ 1.0.
+DEPTH_RATIO: Mapping[str, float] = {
+    "head": 1.25, "upper_trunk": 0.75, "lower_trunk": 0.78,
+    "left_upper_arm": 1.0, "right_upper_arm": 1.0, "left_lower_arm": 1.0, "right_lower_arm": 1.0,
+}
+# Plausible range of measured depth extent / smaller lateral semi-axis before it is replaced.
+DEPTH_RATIO_RANGE: tuple[float, float] = (0.4, 2.5)
+
+# Default semi-axes (long, middle, short) in metres when a part was never seen: half of ANSUR II
+# / Drillis & Contini (1966) segment sizes for an adult of ~1.7 m (head height 0.23, breadth
+# 0.155; upper trunk (shoulder-waist) 0.45 x chest breadth 0.33 x depth 0.25; lower trunk
+# 0.2 x 0.31 x 0.24; upper arm 0.186 H = 0.32 x 0.09; lower arm + hand 0.254 H = 0.43 x 0.07).
+DEFAULT_RADII_M: Mapping[str, tuple[float, float, float]] = {
+    "head": (0.115, 0.098, 0.078), "upper_trunk": (0.225, 0.165, 0.125),
+    "lower_trunk": (0.155, 0.12, 0.10),
+    "left_upper_arm": (0.16, 0.045, 0.045), "right_upper_arm": (0.16, 0.045, 0.045),
+    "left_lower_arm": (0.215, 0.035, 0.035), "right_lower_arm": (0.215, 0.035, 0.035),
+}
+
+# Paper II-F: the reverse tree. Head and lower arms are the base; the upper trunk hangs under
+# the head, the lower trunk under the upper trunk, each upper arm between its lower arm's
+# elbow end and the shoulder. Fitting and estimation run in this order.
+TREE_ORDER: tuple[str, ...] = ("head", "left_lower_arm", "right_lower_arm", "upper_trunk",
+                               "lower_trunk", "left_upper_arm", "right_upper_arm")
+TREE_PARENTS: Mapping[str, tuple[str, ...]] = {
+    "head": (), "left_lower_arm": (), "right_lower_arm": (),
+    "upper_trunk": ("head",), "lower_trunk": ("upper_trunk",),
+    "left_upper_arm": ("left_lower_arm", "upper_trunk"),
+    "right_upper_arm": ("right_lower_arm", "upper_trunk"),
+}
+
+
+@dataclass(frozen=True)
+class EllipsoidConfig:
+    """Fitting options (ours; [17] gives none for depth data)."""
+
+    min_points: int = 25  # fewer = FitFailure("too few points")
+    max_points_per_part: int = 2500  # pixel-uniform subsample (speed; the moments need ~100s)
+    max_iterations: int = 10
+    # keep points whose normalised radius |Q^-1/2 (p - c)| <= gate: visible-surface points lie
+    # at ~1, noise spreads them; outliers (mixed pixels, mislabelled neighbours) lie beyond.
+    gate: float = 1.3
+    # subtract the depth noise variance estimated from the part's own pixels (see depth_noise_var)
+    correct_noise: bool = True
+    depth_ratio: Mapping[str, float] = field(default_factory=lambda: dict(DEPTH_RATIO))
+    depth_ratio_range: tuple[float, float] = DEPTH_RATIO_RANGE
+
+
+def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
+                  config: EllipsoidConfig = EllipsoidConfig()) -> Ellipsoid | FitFailure:
+    """Fit one part's visible-surface points with the iterative moment method.
+
+    Args:
+        points_cam_m: (N, 3) points in the camera frame, metres, one per pixel of the part.
+        noise_var_m2: variance of the depth noise along the line of sight (m^2).
+        part: the part's name (selects the anthropometric depth ratio).
+    Returns:
+        The ellipsoid (axes ordered by decreasing radius, R right-handed) or a FitFailure.
+    """
+    pts = np.asarray(points_cam_m, dtype=np.float64).reshape(-1, 3)
+    pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0)]
+    if len(pts) < config.min_points:
+        return FitFailure(f"too few points ({len(pts)} < {config.min_points})")
+    keep = np.ones(len(pts), dtype=bool)
+    result: tuple[np.ndarray, np.ndarray] | FitFailure = FitFailure("no iteration")
+    for _ in range(config.max_iterations):
+        if keep.sum() < config.min_points:
+            break
+        result = _moment_fit(pts[keep], noise_var_m2, part, config)
+        if isinstance(result, FitFailure):
+            return result
+        center, Q = result
+        diff = pts - center
+        s2 = np.einsum("ij,jk,ik->i", diff, np.linalg.inv(Q), diff)
+        new_keep = s2 <= config.gate ** 2
+        if np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+    if isinstance(result, FitFailure):
+        return result
+    center, Q = result
+    return _ellipsoid_from_quadric(center, Q)
+
+
+def _cap_moments(h: float) -> tuple[float, float, float]:
+    """(lateral variance, depth mean, depth variance) of the unit sphere's visible cap.
+
+    The cap ends at the contour plane h = r / D in front of the centre (h = 0 for an orthographic
+    view); its points, uniform over the projected disc, have lateral variance (1 - h^2) / 4 and
+    depth w = sqrt(1 - rho^2) with w^2 uniform on [h^2, 1].
+    """
+    kappa = (1.0 - h * h) / 4.0
+    mu_w = (2.0 / 3.0) * (1.0 - h ** 3) / (1.0 - h * h)
+    var_w = (1.0 + h * h) / 2.0 - mu_w * mu_w
+    return kappa, mu_w, var_w
+
+
+def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str,
+                config: EllipsoidConfig) -> tuple[np.ndarray, np.ndarray] | FitFailure:
+    # A pixel covers an area ~ z^2 of the surface's projection: weighting by z^2 makes the
+    # perspective samples uniform over the projected disc, as the cap moments assume.
+    weights = pts[:, 2] ** 2
+    weights = weights / weights.sum()
+    mean = weights @ pts
+    v = mean / np.linalg.norm(mean)
+    W = _view_basis(v)
+    local = (pts - mean) @ W  # columns: lateral a, lateral b, along the line of sight
+    C = (local * weights[:, None]).T @ local
+    Cpp, Cpv, Cvv = C[:2, :2], C[:2, 2], C[2, 2]
+    lat_eig = np.linalg.eigvalsh(Cpp)
+    if lat_eig[0] <= 1e-10:
+        return FitFailure("degenerate points (a line or a single pixel column)")
+    explained = float(Cpv @ np.linalg.inv(Cpp) @ Cpv)
+    noise = noise_var_m2 if config.correct_noise else 0.0
+    resid = Cvv - explained - noise  # depth variance not explained by the lateral position
+    lo, hi = config.depth_ratio_range
+    h = 0.0
+    for _ in range(4):  # perspective: the cap ends at h = d / distance in front of the centre
+        kappa, mu_w, var_w = _cap_moments(h)
+        r_lat_min = float(np.sqrt(lat_eig[0] / kappa))
+        depth2 = resid / var_w
+        if not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
+            depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2  # anthropometric fallback
+        d = float(np.sqrt(depth2))
+        dist = float(np.linalg.norm(mean)) + mu_w * d
+        h_new = min(d / dist, 0.5)
+        if abs(h_new - h) < 1e-4:
+            break
+        h = h_new
+    Q_local = np.empty((3, 3))
+    Q_local[:2, :2] = Cpp / kappa
+    Q_local[:2, 2] = Q_local[2, :2] = Cpv / kappa
+    Q_local[2, 2] = depth2 + explained / kappa
+    Q = W @ Q_local @ W.T
+    center = mean + mu_w * d * v
+    return center, Q
+
+
+def _view_basis(v: np.ndarray) -> np.ndarray:
+    """Orthonormal columns (e1, e2, v): e1 roughly camera x, e2 roughly camera y."""
+    e1 = np.cross(np.array([0.0, 1.0, 0.0]), v)
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(v, e1)
+    return np.stack([e1, e2, v], axis=1)
+
+
+def _ellipsoid_from_quadric(center: np.ndarray, Q: np.ndarray, *, estimated: bool = False) -> Ellipsoid:
+    evals, evecs = np.linalg.eigh(0.5 * (Q + Q.T))
+    order = np.argsort(evals)[::-1]
+    radii = np.sqrt(np.clip(evals[order], 1e-12, None))
+    R = evecs[:, order]
+    if np.linalg.det(R) < 0:
+        R[:, 2] *= -1.0
+    return Ellipsoid(center, radii, R, estimated)
+
+
+def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
+    """Depth-noise variance (m^2) of a part, from second differences along rows inside it.
+
+    For a smooth surface the second difference d(u-1) - 2 d(u) + d(u+1) is almost pure noise,
+    with variance 6 sigma^2; steps (silhouettes, mixed pixels) are excluded by a robust clip.
+    """
+    d = np.where(mask, depth_m, 0.0).astype(np.float64)
+    left, mid, right = d[:, :-2], d[:, 1:-1], d[:, 2:]
+    valid = (left > 0) & (mid > 0) & (right > 0)
+    if valid.sum() < 20:
+        return 0.0
+    d2 = (left - 2.0 * mid + right)[valid]
+    d2 = d2[np.abs(d2) < 0.15]  # silhouettes and mixed pixels
+    sigma_mad = 1.4826 * float(np.median(np.abs(d2))) if d2.size else 0.0
+    if sigma_mad > 0:
+        d2 = d2[np.abs(d2) < 4.0 * sigma_mad]
+    if d2.size < 20:
+        return 0.0
+    return float(np.mean(d2 ** 2) / 6.0)
+
+
+def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics, *,
+                max_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Backproject a part's labelled pixels with depth: ((N, 3) points_cam_m, (H, W) bool mask).
+
+    Subsampled by a fixed stride over the part's pixels, which keeps the sampling uniform over
+    the image (what the moment formulas assume) and the result deterministic.
+    """
+    mask = (labels == label) & (depth_m > 0)
+    vs, us = np.nonzero(mask)
+    if len(us) > max_points:
+        step = int(np.ceil(len(us) / max_points))
+        vs, us = vs[::step], us[::step]
+    return intrinsics.backproject(us, vs, depth_m[vs, us]), mask
+
+
+def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, *,
+              config: EllipsoidConfig = EllipsoidConfig()) -> dict[str, Ellipsoid | FitFailure]:
+    """Fit every model part present in a label image (no estimation of the missing ones)."""
+    out: dict[str, Ellipsoid | FitFailure] = {}
+    for name in MODEL_PARTS:
+        pts, mask = part_points(depth_m, labels, int(PART_LABELS[name]), intrinsics,
+                                max_points=config.max_points_per_part)
+        noise = depth_noise_var(depth_m, mask) if config.correct_noise else 0.0
+        out[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
+    return out
+
+
+# --- reverse tree: estimating occluded parts (paper, Results) ---------------------------------
+
+def long_axis(e: Ellipsoid) -> np.ndarray:
+    return e.R[:, 0]
+
+
+def axis_end(e: Ellipsoid, toward: np.ndarray) -> np.ndarray:
+    """The end of the ellipsoid's long axis nearer the point `toward`."""
+    a = long_axis(e) * e.radii_m[0]
+    p1, p2 = e.center_m + a, e.center_m - a
+    return p1 if np.linalg.norm(p1 - toward) <= np.linalg.norm(p2 - toward) else p2
+
+
+def _frame_from_long(long_dir: np.ndarray, hint: np.ndarray) -> np.ndarray:
+    """Right-handed R with column 0 = long_dir and column 1 as close to `hint` as possible."""
+    x = long_dir / np.linalg.norm(long_dir)
+    y = hint - (hint @ x) * x
+    if np.linalg.norm(y) < 1e-6:
+        y = np.cross(x, np.array([1.0, 0.0, 0.0]))
+        if np.linalg.norm(y) < 1e-6:
+            y = np.cross(x, np.array([0.0, 0.0, 1.0]))
+    y /= np.linalg.norm(y)
+    return np.stack([x, y, np.cross(x, y)], axis=1)
+
+
+def _radii(name: str, previous: EllipsoidModel | None) -> np.ndarray:
+    if previous is not None and name in previous.parts and not previous.parts[name].estimated:
+        return previous.parts[name].radii_m.copy()
+    return np.array(DEFAULT_RADII_M[name])
+
+
+def person_axes(up_cam: np.ndarray, trunk_center: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(toward_robot, person_left) horizontal unit vectors for a person facing the camera."""
+    toward = -trunk_center - (-trunk_center @ up_cam) * up_cam
+    toward /= np.linalg.norm(toward)
+    return toward, np.cross(up_cam, toward)
+
+
+def shoulder_point(upper_trunk: Ellipsoid, side: str, up_cam: np.ndarray) -> np.ndarray:
+    """The shoulder joint of `side` ("left"/"right", the person's) from the upper trunk ellipsoid."""
+    up_axis = long_axis(upper_trunk)
+    if up_axis @ up_cam < 0:
+        up_axis = -up_axis
+    _, left = person_axes(up_cam, upper_trunk.center_m)
+    lateral = left - (left @ up_axis) * up_axis
+    lateral /= np.linalg.norm(lateral)
+    # The ellipsoid's half-breadth along the lateral direction.
+    Q = upper_trunk.R @ np.diag(upper_trunk.radii_m ** 2) @ upper_trunk.R.T
+    half_breadth = float(np.sqrt(lateral @ Q @ lateral))
+    sign = 1.0 if side == "left" else -1.0
+    return upper_trunk.center_m + 0.8 * upper_trunk.radii_m[0] * up_axis + sign * 0.85 * half_breadth * lateral
+
+
+def build_model(fits: Mapping[str, Ellipsoid | FitFailure], *, up_cam: np.ndarray,
+                previous: EllipsoidModel | None = None) -> EllipsoidModel:
+    """The seven-part reverse-tree model: fitted parts as they are, missing ones estimated.
+
+    Estimation (paper, Results: "ellipsoid parameters from previous frames and the present
+    location of adjoining body parts"): sizes from the previous model (or anthropometric
+    defaults), placed against the adjoining part of the reverse tree. Estimated parts carry
+    ``estimated=True`` and are never used to measure a NISA feature.
+    """
+    up = np.asarray(up_cam, dtype=np.float64)
+    up /= np.linalg.norm(up)
+    parts: dict[str, Ellipsoid] = {n: e for n, e in fits.items() if isinstance(e, Ellipsoid)}
+    shift = np.zeros(3)
+    if previous is not None and "upper_trunk" in parts and "upper_trunk" in previous.parts:
+        shift = parts["upper_trunk"].center_m - previous.parts["upper_trunk"].center_m
+
+    def moved(prev: Ellipsoid) -> Ellipsoid:
+        return Ellipsoid(prev.center_m + shift, prev.radii_m, prev.R, True)
+
+    # Trunks and head first (the arms need the shoulders).
+    if "upper_trunk" not in parts:
+        r = _radii("upper_trunk", previous)
+        if "head" in parts:
+            head = parts["head"]
+            center = head.center_m - up * (head.radii_m[0] + 0.04 + r[0])
+        elif previous is not None and "upper_trunk" in previous.parts:
+            center = previous.parts["upper_trunk"].center_m
+        else:
+            center = None
+        if center is not None:
+            toward, left = person_axes(up, center)
+            parts["upper_trunk"] = Ellipsoid(center, r, np.stack([up, left, np.cross(up, left)], 1), True)
+    if "head" not in parts and "upper_trunk" in parts:
+        if previous is not None and "head" in previous.parts:
+            parts["head"] = moved(previous.parts["head"])
+        else:
+            ut = parts["upper_trunk"]
+            r = _radii("head", previous)
+            toward, left = person_axes(up, ut.center_m)
+            parts["head"] = Ellipsoid(ut.center_m + up * (ut.radii_m[0] + 0.04 + r[0]), r,
+                                      np.stack([up, left, np.cross(up, left)], 1), True)
+    if "lower_trunk" not in parts and "upper_trunk" in parts:
+        ut = parts["upper_trunk"]
+        r = _radii("lower_trunk", previous)
+        axis = long_axis(ut) if long_axis(ut) @ up > 0 else -long_axis(ut)
+        toward, left = person_axes(up, ut.center_m)
+        parts["lower_trunk"] = Ellipsoid(ut.center_m - axis * (ut.radii_m[0] + r[0]), r,
+                                         _frame_from_long(axis, left), True)
+    if "upper_trunk" not in parts:
+        return EllipsoidModel(parts=_ordered(parts))  # nothing to hang arms on
+
+    ut = parts["upper_trunk"]
+    for side in ("left", "right"):
+        lower, upper = f"{side}_lower_arm", f"{side}_upper_arm"
+        shoulder = shoulder_point(ut, side, up)
+        if upper not in parts:
+            r = _radii(upper, previous)
+            if lower in parts:
+                elbow = axis_end(parts[lower], shoulder)
+            else:
+                elbow = shoulder - up * 2.0 * r[0]
+            seg = elbow - shoulder
+            length = float(np.linalg.norm(seg))
+            if length < 1e-3:
+                seg, length = -up, 2.0 * r[0]
+            r = np.array([0.5 * length, r[1], r[2]])
+            parts[upper] = Ellipsoid(shoulder + 0.5 * seg, r, _frame_from_long(seg, np.cross(up, seg)), True)
+        if lower not in parts:
+            ua = parts[upper]
+            elbow = axis_end(ua, 2.0 * ua.center_m - shoulder)  # the end away from the shoulder
+            if previous is not None and lower in previous.parts:
+                prev = previous.parts[lower]
+                direction = long_axis(prev)
+                prev_elbow = axis_end(prev, elbow - shift)
+                if (prev.center_m - prev_elbow) @ direction < 0:
+                    direction = -direction
+                parts[lower] = Ellipsoid(elbow + direction * prev.radii_m[0], prev.radii_m, prev.R, True)
+            else:
+                r = _radii(lower, previous)
+                direction = elbow - shoulder
+                direction /= max(np.linalg.norm(direction), 1e-9)
+                parts[lower] = Ellipsoid(elbow + direction * r[0], r,
+                                         _frame_from_long(direction, np.cross(up, direction)), True)
+    return EllipsoidModel(parts=_ordered(parts))
+
+
+def _ordered(parts: Mapping[str, Ellipsoid]) -> dict[str, Ellipsoid]:
+    return {n: parts[n] for n in MODEL_PARTS if n in parts}
