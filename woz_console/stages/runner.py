@@ -38,7 +38,7 @@ class _OwnedRLock:
     """An RLock that knows whether the calling thread holds it (so nested code defers publishing)."""
 
     def __init__(self) -> None:
-        self._lock = _OwnedRLock()
+        self._lock = threading.RLock()
         self._local = threading.local()
 
     def __enter__(self) -> "_OwnedRLock":
