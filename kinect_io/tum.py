@@ -148,6 +148,15 @@ def find_intrinsics_file(directory: Path) -> Path | None:
     return None
 
 
+def load_intrinsics(path: Path) -> CameraIntrinsics:
+    """CameraIntrinsics.from_file, with the file named in every error."""
+    try:
+        return CameraIntrinsics.from_file(path)
+    except InputError as exc:
+        msg = str(exc)
+        raise InputError(msg if str(path) in msg else f"{path}: {msg}") from None
+
+
 def _png_complete(data: bytes) -> bool:
     # A PNG ends with the IEND chunk; a file cut short anywhere loses it. Checked explicitly
     # because a decoder may return a partly filled image for a truncated file.
@@ -229,7 +238,7 @@ class TumSource(FrameSource):
         self.description = f"tum:{self.directory}"
         if intrinsics is None:
             found = find_intrinsics_file(self.directory)
-            intrinsics = CameraIntrinsics.from_file(found) if found else KINECT_V1_INTRINSICS
+            intrinsics = load_intrinsics(found) if found else KINECT_V1_INTRINSICS
         self._intrinsics = intrinsics
         color, dup_c = read_index(self.directory / "rgb.txt")
         depth, dup_d = read_index(self.directory / "depth.txt")
