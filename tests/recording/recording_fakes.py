@@ -53,19 +53,20 @@ def make_pose(pose_id: int, t_start: float, t_detected: float, t_end: float | No
 
 
 class FakePipeline:
-    """Static pose i is held from frame i*period+10 for `hold_frames`; detected 4 s in."""
+    """Static pose k is held from frame k*period for `hold_frames`, detected `detect_frames` in."""
 
-    def __init__(self, fps: float = 30.0, period: int = 240, hold_frames: int = 180) -> None:
-        self.fps, self.period, self.hold = fps, period, hold_frames
+    def __init__(self, fps: float = 30.0, period: int = 240, hold_frames: int = 180,
+                 detect_frames: int = 120) -> None:
+        self.fps, self.period, self.hold, self.detect = fps, period, hold_frames, detect_frames
         self.current: StaticPose | None = None
 
     def process(self, frame: RGBDFrame) -> FrameResult:
         i, t = frame.index, frame.t_s
         k, phase = divmod(i, self.period)
-        detect_at = int(4 * self.fps)
+        detect_at = self.detect
         new = ended = None
         if phase == detect_at and self.hold > detect_at:
-            self.current = make_pose(k, t - 4.0, t, None, i)
+            self.current = make_pose(k, t - detect_at / self.fps, t, None, i)
             new = self.current
         elif phase == self.hold and self.current is not None:
             c = self.current
