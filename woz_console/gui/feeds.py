@@ -1,0 +1,100 @@
+"""The live colour/depth feeds: part boxes drawn in the paper's colours, colour-mapped depth, JPEG push."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import cv2
+import numpy as np
+
+from kinect_io.body import PART_COLORS_RGB
+from woz_console.perception.types import Box
+
+# Short on-image tags so the operator can tell left from right at a glance (the person's sides).
+PART_TAGS: Mapping[str, str] = {
+    "head": "head", "upper_trunk": "upper trunk", "lower_trunk": "lower trunk",
+    "left_upper_arm": "L upper arm", "right_upper_arm": "R upper arm",
+    "left_lower_arm": "L lower arm", "right_lower_arm": "R lower arm", "lower_body": "lower body",
+}
+
+
+@dataclass(frozen=True)
+class FeedConfig:
+    """How the feeds are rendered. Depth range = the Kinect v1's working range (0.5-4 m)."""
+
+    jpeg_quality: int = 75  # docs/libraries.md: q75 = 0.8 ms / 42 KiB at 640x480
+    depth_near_m: float = 0.5
+    depth_far_m: float = 4.0
+    box_thickness_px: int = 2
+    draw_lower_body: bool = False  # the paper's Fig. 4 draws only the seven model parts
+
+
+def draw_part_boxes(rgb: np.ndarray, boxes: Mapping[str, Box | None] | None,
+                    config: FeedConfig = FeedConfig()) -> np.ndarray:
+    """Copy of ``rgb`` (H, W, 3 uint8) with one labelled rectangle per found part."""
+    out = np.array(rgb, copy=True)
+    if not boxes:
+        return out
+    for name, box in boxes.items():
+        if box is None or (name == "lower_body" and not config.draw_lower_body):
+            continue
+        color = PART_COLORS_RGB.get(name, (255, 255, 255))
+        cv2.rectangle(out, (box.x0, box.y0), (box.x1 - 1, box.y1 - 1), color, config.box_thickness_px)
+        tag = PART_TAGS.get(name, name)
+        (tw, th), _ = cv2.getTextSize(tag, cv2.FONT_HERSHEY_SIMPLEX, 0.4, 1)
+        y_text = box.y0 - 3 if box.y0 - th - 4 >= 0 else box.y0 + th + 3
+        cv2.rectangle(out, (box.x0, y_text - th - 2), (box.x0 + tw + 2, y_text + 2), color, -1)
+        cv2.putText(out, tag, (box.x0 + 1, y_text), cv2.FONT_HERSHEY_SIMPLEX, 0.4, (255, 255, 255), 1,
+                    cv2.LINE_AA)
+    return out
+
+
+def colorize_depth(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
+                   foreground: np.ndarray | None = None) -> np.ndarray:
+    """(H, W) float32 metres -> (H, W, 3) uint8 RGB (TURBO, near = red); no reading = black.
+
+    ``foreground`` (H, W bool), when given, is outlined in white so the operator sees what the
+    pipeline took to be the person.
+    """
+    z = np.asarray(depth_m, dtype=np.float32)
+    span = config.depth_far_m - config.depth_near_m
+    scaled = np.clip((config.depth_far_m - z) / span, 0.0, 1.0)  # near -> 1 -> red end of TURBO
+    u8 = (scaled * 255.0).astype(np.uint8)
+    bgr = cv2.applyColorMap(u8, cv2.COLORMAP_TURBO)
+    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
+    rgb[z <= 0] = 0
+    if foreground is not None and foreground.any():
+        contours, _ = cv2.findContours(foreground.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(rgb, contours, -1, (255, 255, 255), 1)
+    return rgb
+
+
+# --- frame stamp: the benchmark reads the frame index back out of the displayed JPEG ---
+STAMP_BITS = 20
+STAMP_CELL_PX = 8  # one bit = an 8x8 block, robust to JPEG at q75
+
+
+def stamp_index(rgb: np.ndarray, index: int) -> np.ndarray:
+    """Paint ``index`` as a row of black/white 8x8 blocks (LSB first) into the top-left corner."""
+    out = np.array(rgb, copy=True)
+    c = STAMP_CELL_PX
+    out[0:c + 4, 0:(STAMP_BITS + 2) * c] = (0, 0, 0)
+    for bit in range(STAMP_BITS):
+        if (index >> bit) & 1:
+            out[2:2 + c, (bit + 1) * c:(bit + 2) * c] = (255, 255, 255)
+    # A white start cell makes a missing stamp distinguishable from index 0.
+    out[2:2 + c, 0:c] = (255, 255, 255)
+    return out
+
+
+def read_stamp(rgb: np.ndarray) -> int | None:
+    """Inverse of stamp_index (for tests; the benchmark does the same in the page)."""
+    c = STAMP_CELL_PX
+    if rgb[2 + c // 2, c // 2].mean() < 128:
+        return None
+    value = 0
+    for bit in range(STAMP_BITS):
+        if rgb[2 + c // 2, (bit + 1) * c + c // 2].mean() >= 128:
+            value |= 1 << bit
+    return value
