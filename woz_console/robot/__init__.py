@@ -7,6 +7,8 @@ from woz_console.robot.brian_model import BodyDimensions as BodyDimensions
 from woz_console.robot.brian_model import BrianPose as BrianPose
 from woz_console.robot.brian_model import FaceShape as FaceShape
 from woz_console.robot.brian_model import Segment as Segment
+from woz_console.robot.external import ExternalConfig as ExternalConfig
+from woz_console.robot.external import ExternalRobot as ExternalRobot
 from woz_console.robot.simulated import SimulatedBrian as SimulatedBrian
 from woz_console.robot.simulated import SimulationConfig as SimulationConfig
 from woz_console.robot.speech import EspeakSpeaker as EspeakSpeaker
@@ -14,6 +16,6 @@ from woz_console.robot.speech import Speaker as Speaker
 from woz_console.robot.speech import SpeechConfig as SpeechConfig
 from woz_console.robot.speech import make_speaker as make_speaker
 
-__all__ = ["BodyDimensions", "BrianPose", "EspeakSpeaker", "FaceShape", "RobotBackend", "RobotReport",
+__all__ = ["BodyDimensions", "BrianPose", "EspeakSpeaker", "ExternalConfig", "ExternalRobot", "FaceShape", "RobotBackend", "RobotReport",
            "RobotState", "Segment", "SimulatedBrian", "SimulationConfig", "Speaker", "SpeechConfig",
            "make_speaker"]

@@ -118,6 +118,8 @@ def _as_tuple(types: type | tuple) -> tuple:
 
 
 def _names(types: type | tuple) -> str:
+    if _as_tuple(types) == _NUM:
+        return "a number"
     names = {str: "a string", int: "an integer", float: "a number", list: "a list", bool: "true/false"}
     return " or ".join(dict.fromkeys(names.get(t, t.__name__) for t in _as_tuple(types)))
 
@@ -181,12 +183,12 @@ def _build(c: _Checker, data: dict) -> Stage:
     for t in timers:
         for key, ref in (("start_on", t.start_on), ("cue_behaviour", t.cue_behaviour)):
             if ref is not None and kinds.get(ref) != "behaviour":
-                c.fail("timers", key, f"timers[{timers.index(t)}].{key}",
+                c.fail("timers", key, f'timers[{timers.index(t)}] ("{t.id}").{key}',
                        f"no behaviour {ref!r} in this stage", timers.index(t))
     for i, lp in enumerate(loops):
         for ref in lp.behaviours:
             if kinds.get(ref) != "behaviour":
-                c.fail("loops", "behaviours", f"loops[{i}].behaviours", f"no behaviour {ref!r} in this stage", i)
+                c.fail("loops", "behaviours", f'loops[{i}] ("{lp.id}").behaviours', f"no behaviour {ref!r} in this stage", i)
     outcomes = c.table(data, "outcomes", False)
     for name, ref in outcomes.items():
         if not isinstance(ref, str) or kinds.get(ref) != "behaviour":
@@ -210,12 +212,11 @@ def _unique(c: _Checker, value: str, seen: dict[str, str], table: str, index: in
 
 
 def _behaviour(c: _Checker, entry: dict, i: int, slots: dict, seen: dict[str, str]) -> Behaviour:
-    label = f"behaviours[{i}]"
+    label = _label("behaviours", i, entry)
     v = c.fields(entry, _BEHAVIOUR_SPEC, "behaviours", i, label)
     _check_id(c, v["id"], "behaviours", i, f"{label}.id")
     if v["id"] in _RESERVED_IDS:
         c.fail("behaviours", "id", f"{label}.id", f"{v['id']!r} is reserved for the console's free-text say", i)
-    label = f'{label} ("{v["id"]}")'
     _unique(c, v["id"], seen, "behaviours", i, f"{label}.id")
     gesture, expression = v.get("gesture", "none"), v.get("expression", "neutral")
     if gesture not in GESTURES:
@@ -243,13 +244,19 @@ def _behaviour(c: _Checker, entry: dict, i: int, slots: dict, seen: dict[str, st
                      repeat=v.get("repeat", 1), slots=names)
 
 
+def _label(table: str, i: int, entry: dict) -> str:
+    """Field prefix like behaviours[3] ("ask_recall"), so the operator can find the entry."""
+    item_id = entry.get("id")
+    return f'{table}[{i}] ("{item_id}")' if isinstance(item_id, str) else f"{table}[{i}]"
+
+
 def _check_hotkey(c: _Checker, hotkey: str | None, table: str, i: int, field: str) -> None:
     if hotkey is not None and (len(hotkey) != 1 or not hotkey.isprintable() or hotkey.isspace()):
         c.fail(table, "hotkey", field, f"{hotkey!r} must be one printable, non-space key", i)
 
 
 def _timer(c: _Checker, entry: dict, i: int, seen: dict[str, str]) -> Timer:
-    label = f"timers[{i}]"
+    label = _label("timers", i, entry)
     v = c.fields(entry, _TIMER_SPEC, "timers", i, label)
     _check_id(c, v["id"], "timers", i, f"{label}.id")
     _unique(c, v["id"], seen, "timers", i, f"{label}.id")
@@ -260,7 +267,7 @@ def _timer(c: _Checker, entry: dict, i: int, seen: dict[str, str]) -> Timer:
 
 
 def _loop(c: _Checker, entry: dict, i: int, seen: dict[str, str]) -> Loop:
-    label = f"loops[{i}]"
+    label = _label("loops", i, entry)
     v = c.fields(entry, _LOOP_SPEC, "loops", i, label)
     _check_id(c, v["id"], "loops", i, f"{label}.id")
     _unique(c, v["id"], seen, "loops", i, f"{label}.id")
@@ -337,7 +344,7 @@ def _check_across(stages: Iterable[Stage]) -> None:
         for table, entries in (("behaviours", s.behaviours), ("loops", s.loops)):
             for i, item in enumerate(entries):
                 if item.id in items:
-                    raise StageScriptError(s.source_path, where.find(table, "id", index=i), f"{table}[{i}].id",
+                    raise StageScriptError(s.source_path, where.find(table, "id", index=i), f'{table}[{i}] ("{item.id}").id',
                                            f"id {item.id!r} is also used in {items[item.id].source_path}")
                 items[item.id] = s
                 if item.hotkey is not None:
