@@ -60,8 +60,10 @@ class FrameSource(ABC):
         """
         t_offset = 0.0
         i_offset = 0
+        # One wall-clock anchor for all passes: the looped timestamps keep increasing, so
+        # the pass boundary is paced like any other frame gap.
+        t_wall0 = t_src0 = None
         while not self._closed:
-            t_wall0 = t_src0 = None
             first_raw_t = last_t = None
             count = 0
             for frame in self._frames():
@@ -156,7 +158,10 @@ def open_source(spec: str, *, realtime: bool = True, loop: bool = False,
         raise SourceError("empty source spec; use synthetic[:SCENARIO], tum:DIR, fakenect:DIR, kinect or rrd:FILE")
     scheme, sep, arg = spec.partition(":")
     if scheme not in _SCHEMES or (len(scheme) == 1 and sep):  # "C:\..." is a path, not a scheme
-        path = Path(spec)
+        path = Path(spec).expanduser()
+        if sep and not path.exists() and scheme.isidentifier():
+            raise SourceError(f"unknown source '{scheme}:' in {spec!r}; use synthetic[:SCENARIO], tum:DIR, "
+                              "fakenect:DIR, kinect, rrd:FILE or a recording directory")
         scheme, arg = detect_directory_format(path), str(path)
     factory = _factory(scheme)
     return factory(arg, realtime=realtime, loop=loop, intrinsics=intrinsics)
