@@ -1,0 +1,138 @@
+"""NISA features [II-A, nisa_definitions.md] on constructed geometry: every class, margins, UNKNOWN."""
+
+import numpy as np
+import pytest
+
+from kinect_io.body import Ellipsoid
+from woz_console.perception.nisa_features import (ArmMemory, arm_class, lean_from_centres, nisa_features,
+                                                  orientation_from_yaw, trunk_orientation, trunk_yaw_deg,
+                                                  update_arm_memory, went_behind)
+from woz_console.perception.types import UNKNOWN, EllipsoidModel
+
+UP = np.array([0.0, -1.0, 0.0])  # camera level: up is -y
+
+
+def _rot_about(axis, deg):
+    axis = axis / np.linalg.norm(axis)
+    a = np.radians(deg)
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    return np.eye(3) + np.sin(a) * K + (1 - np.cos(a)) * K @ K
+
+
+@pytest.mark.parametrize("yaw, cls", [(0.0, "T"), (2.5, "T"), (-2.9, "T"), (3.5, "N"), (-14.0, "N"),
+                                      (16.0, "A"), (-60.0, "A"), (89.0, "A")])
+@pytest.mark.parametrize("camera_pitch", [0.0, 12.0])
+def test_trunk_yaw_about_gravity(yaw, cls, camera_pitch):
+    # a camera pitched down by camera_pitch: gravity is no longer -y in camera coordinates
+    R_cam_world = _rot_about(np.array([1.0, 0, 0]), camera_pitch)
+    up = R_cam_world @ np.array([0.0, -1.0, 0.0])
+    center = R_cam_world @ np.array([0.0, 0.0, 2.0])
+    toward = -center / np.linalg.norm(center)
+    normal = _rot_about(up, yaw) @ (toward - (toward @ up) * up)
+    measured = trunk_yaw_deg(-normal if yaw % 2 else normal, center, up)  # sign of the normal is irrelevant
+    assert measured == pytest.approx(yaw, abs=1e-6)
+    f = orientation_from_yaw(measured)
+    assert f.value == cls
+    assert f.margin == pytest.approx(min(abs(abs(yaw) - 3), abs(abs(yaw) - 15)), abs=1e-6)
+
+
+def test_positive_yaw_is_toward_the_persons_left():
+    # The person's left is the image's right (+x). Turning the chest toward their left moves the
+    # normal's horizontal direction from -z toward +x... seen from above (y down) that is a
+    # rotation about up (-y) by +yaw.
+    center = np.array([0.0, 0.0, 2.0])
+    normal = np.array([np.sin(np.radians(20)), 0.0, -np.cos(np.radians(20))])
+    assert trunk_yaw_deg(normal, center, UP) == pytest.approx(20.0)
+
+
+def _trunk(center, yaw=0.0, radii=(0.22, 0.17, 0.12), estimated=False):
+    R0 = np.stack([UP, np.array([1.0, 0, 0]), np.array([0, 0, -1.0])], 1)
+    R = _rot_about(UP, yaw) @ R0
+    return Ellipsoid(np.array(center, float), np.array(radii), R, estimated)
+
+
+def test_trunk_orientation_unknown_when_round_or_estimated():
+    assert trunk_orientation(_trunk([0, 0, 2], 20), UP, name="upper trunk").value == "A"
+    f = trunk_orientation(_trunk([0, 0, 2], radii=(0.22, 0.15, 0.149)), UP, name="lower trunk")
+    assert f.value == UNKNOWN and "round" in f.reason
+    f = trunk_orientation(_trunk([0, 0, 2], estimated=True), UP, name="upper trunk")
+    assert f.value == UNKNOWN and "estimated" in f.reason
+    assert trunk_orientation(None, UP, name="upper trunk").value == UNKNOWN
+
+
+HIP = np.array([0.0, 0.3, 2.0])
+
+
+def _shoulder(pitch_deg=0.0, roll_deg=0.0, length=0.5):
+    # forward = toward the camera = -z; the person's left = +x (they face the camera)
+    return HIP + length * np.array([np.tan(np.radians(roll_deg)), -1.0, -np.tan(np.radians(pitch_deg))])
+
+
+@pytest.mark.parametrize("pitch, roll, cls", [
+    (0, 0, "upright"), (3, -3, "upright"), (12, 0, "forward"), (-10, 2, "back"),
+    (0, 11, "left"), (1, -9, "right"), (15, 9, "forward"), (6, 0, "upright"), (7.2, 0, "forward")])
+def test_lean_cases(pitch, roll, cls):
+    f = lean_from_centres(_shoulder(pitch, roll), HIP, UP)
+    assert f.value == cls
+    big = max(abs(pitch), abs(roll))
+    assert f.margin is not None and f.margin <= abs(big - 6.5) + 1e-6
+    if 5 < big < 8:
+        assert "nearer class" in f.reason and f.margin < 1.6
+
+
+def test_lean_unknown_when_upside_down():
+    assert lean_from_centres(HIP + np.array([0, 0.5, 0]), HIP, UP).value == UNKNOWN
+
+
+def _forearm(forward_m, n=40):
+    rng = np.random.default_rng(0)
+    pts = np.zeros((n, 3))
+    pts[:, 0] = rng.uniform(-0.1, 0.1, n)
+    pts[:, 1] = rng.uniform(-0.2, 0.0, n)
+    pts[:, 2] = forward_m + rng.normal(0, 0.003, n)
+    return pts
+
+
+def test_arm_classes_in_trunk_frame():
+    front, back = 0.12, 0.12
+    t = arm_class(_forearm(0.20), front, back)  # crossed in front of the chest
+    assert t.value == "T" and t.margin == pytest.approx(0.20 - 0.12 - 0.02, abs=0.01)
+    n = arm_class(_forearm(0.02), front, back)  # at the side
+    assert n.value == "N" and n.margin > 0.05
+    a = arm_class(_forearm(-0.18), front, back)  # behind the back
+    assert a.value == "A" and a.margin == pytest.approx(0.06, abs=0.01)
+    edge = arm_class(_forearm(0.135), front, back)  # 1.5 cm in front: not "a couple of cm"
+    assert edge.value == "N" and edge.margin < 0.01
+    u = arm_class(_forearm(0.2, n=3), front, back)
+    assert u.value == UNKNOWN and "few points" in u.reason
+
+
+def test_arm_memory_going_behind():
+    mem = ArmMemory()
+    for i, rel in enumerate([0.0, 0.01, 0.03, 0.06]):
+        mem = update_arm_memory(mem, "left", rel, 10.0 + 0.1 * i)
+    mem = update_arm_memory(mem, "left", None, 11.0)
+    assert went_behind(mem.left, 12.0)
+    assert not went_behind(mem.left, 40.0)  # too long ago
+    still = ArmMemory()
+    for i in range(5):
+        still = update_arm_memory(still, "right", 0.04, 10.0 + 0.1 * i)
+    assert not went_behind(still.right, 11.0)  # at the side, not moving back
+
+
+def test_features_from_model_with_hidden_arm():
+    ut = _trunk([0.0, -0.05, 2.0], 0.0)
+    lt = _trunk([0.0, 0.3, 2.0], 0.0, radii=(0.13, 0.16, 0.11))
+    model = EllipsoidModel(parts={"upper_trunk": ut, "lower_trunk": lt})
+    rng = np.random.default_rng(1)
+    # the left forearm across the chest, 20 cm in front of the trunk centre (camera -z)
+    left = np.column_stack([rng.uniform(-0.1, 0.1, 60), rng.uniform(-0.05, 0.05, 60), np.full(60, 1.8)])
+    mem = ArmMemory()
+    for i, rel in enumerate([0.0, 0.04, 0.08]):
+        mem = update_arm_memory(mem, "right", rel, 1.0 + 0.1 * i)
+    f = nisa_features(model, up_cam=UP, lower_arm_points_cam={"left": left}, arm_memory=mem, t_s=6.0)
+    assert f.upper_trunk.value == "T" and f.lower_trunk.value == "T" and f.lean.value == "upright"
+    assert f.arm_left.value == "T" and f.arm_right.value == "A" and "behind" in f.arm_right.reason
+    assert f.arms.value == "T"
+    f2 = nisa_features(model, up_cam=UP, lower_arm_points_cam={}, t_s=6.0)
+    assert f2.arm_left.value == UNKNOWN and f2.arms.value == UNKNOWN

@@ -1,0 +1,294 @@
+"""Paper II-A / docs/nisa_definitions.md: trunk orientations, lean and arm positions measured from geometry.
+
+The measuring functions take geometric primitives (a trunk's facing normal and centre, shoulder
+and hip centres, points in the upper trunk's frame), not ellipsoids, so that the skeleton
+baseline (12 joints) can reuse them; `nisa_features` wires them to the ellipsoid model.
+Vertical = ``up_cam`` (gravity, from Initialisation), never the camera's y axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from kinect_io.body import Ellipsoid
+from woz_console.perception.classification_config import ClassificationConfig
+from woz_console.perception.ellipsoids import shoulder_point
+from woz_console.perception.table_ii import Lean, Orientation, combine_arms
+from woz_console.perception.types import UNKNOWN, EllipsoidModel, Feature, NisaFeatures
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def _horizontal(v: np.ndarray, up: np.ndarray) -> np.ndarray:
+    return v - (v @ up) * up
+
+
+def toward_robot_dir(point_cam: np.ndarray, up_cam: np.ndarray) -> np.ndarray:
+    """Horizontal unit vector from a point on the person to the camera (the robot)."""
+    up = _unit(np.asarray(up_cam, float))
+    return _unit(_horizontal(-np.asarray(point_cam, float), up))
+
+
+# --- trunk orientation -------------------------------------------------------------------------
+
+def trunk_yaw_deg(facing_normal_cam: np.ndarray, trunk_center_cam: np.ndarray, up_cam: np.ndarray) -> float:
+    """Signed yaw (deg) about the vertical between the trunk's facing normal and the line of sight.
+
+    The normal is taken as a line (an ellipsoid has no front): oriented toward the camera, so
+    the result is in [-90, 90]. Positive = the trunk turned toward the person's left.
+    """
+    up = _unit(np.asarray(up_cam, float))
+    toward = toward_robot_dir(trunk_center_cam, up)
+    n = _horizontal(np.asarray(facing_normal_cam, float), up)
+    if np.linalg.norm(n) < 1e-9:
+        return 90.0  # the "normal" is vertical: the trunk is lying down, not facing anyone
+    n = _unit(n)
+    if n @ toward < 0:
+        n = -n
+    # Rotation from the line of sight to the normal about up; the person's left = up x toward.
+    return float(np.degrees(np.arctan2(np.cross(toward, n) @ up, n @ toward)))
+
+
+def orientation_from_yaw(yaw_deg: float, config: ClassificationConfig = ClassificationConfig()) -> Feature:
+    """Paper II-A: T 0-3 deg, N 3-15 deg, A > 15 deg; margin = distance to the nearer threshold."""
+    a = abs(yaw_deg)
+    value = (Orientation.T if a <= config.toward_max_deg else
+             Orientation.N if a <= config.neutral_max_deg else Orientation.A)
+    margin = min(abs(a - config.toward_max_deg), abs(a - config.neutral_max_deg))
+    return Feature(str(value), measure_deg=float(yaw_deg), margin=float(margin))
+
+
+def vertical_axis(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """The ellipsoid axis nearest the vertical (pointing up), its radius and its column index."""
+    k = int(np.argmax(np.abs(e.R.T @ up_cam)))
+    axis = e.R[:, k] if e.R[:, k] @ up_cam >= 0 else -e.R[:, k]
+    return axis, float(e.radii_m[k]), k
+
+
+def facing_normal(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float]:
+    """(thin horizontal axis = frontal-plane normal, toward the camera; thin/broad radius ratio)."""
+    up = _unit(np.asarray(up_cam, float))
+    _, _, k_up = vertical_axis(e, up)
+    others = [k for k in range(3) if k != k_up]
+    thin, broad = sorted(others, key=lambda k: e.radii_m[k])
+    n = e.R[:, thin]
+    if n @ -e.center_m < 0:
+        n = -n
+    return n, float(e.radii_m[thin] / e.radii_m[broad])
+
+
+def trunk_orientation(e: Ellipsoid | None, up_cam: np.ndarray, *, name: str,
+                      config: ClassificationConfig = ClassificationConfig(),
+                      max_round_ratio: float = 0.93) -> Feature:
+    """Orientation feature of one trunk ellipsoid; UNKNOWN when not fitted or round in section."""
+    if e is None:
+        return Feature(UNKNOWN, reason=f"{name} not segmented")
+    if e.estimated:
+        return Feature(UNKNOWN, reason=f"{name} occluded (ellipsoid estimated, not measured)")
+    n, ratio = facing_normal(e, up_cam)
+    if ratio > max_round_ratio:
+        # Ours: a near-circular cross-section has no measurable frontal plane.
+        return Feature(UNKNOWN, reason=f"{name} cross-section nearly round (depth/breadth {ratio:.2f}): "
+                                       "facing direction not measurable")
+    return orientation_from_yaw(trunk_yaw_deg(n, e.center_m, up_cam), config)
+
+
+# --- lean --------------------------------------------------------------------------------------
+
+def lean_from_centres(shoulder_center: np.ndarray, hip_center: np.ndarray, up_cam: np.ndarray,
+                      toward_robot: np.ndarray | None = None,
+                      config: ClassificationConfig = ClassificationConfig()) -> Feature:
+    """Lean of the hip-centre -> shoulder-centre axis (nisa_definitions.md "Lean").
+
+    pitch: component along the line of sight (+ = shoulders closer to the robot = forward);
+    roll: sideways (+ = toward the person's left). upright when both are within upright_max_deg,
+    named by the larger past lean_named_deg; in between, the nearer class (split at the middle)
+    with a low margin. measure_deg is the larger component, signed.
+    """
+    up = _unit(np.asarray(up_cam, float))
+    axis = np.asarray(shoulder_center, float) - np.asarray(hip_center, float)
+    if np.linalg.norm(axis) < 1e-6:
+        return Feature(UNKNOWN, reason="shoulder and hip centres coincide")
+    toward = (toward_robot_dir(hip_center, up) if toward_robot is None
+              else _unit(_horizontal(np.asarray(toward_robot, float), up)))
+    left = np.cross(up, toward)
+    vertical = float(axis @ up)
+    if vertical <= 0:
+        return Feature(UNKNOWN, reason="shoulders not above the hips")
+    pitch = float(np.degrees(np.arctan2(axis @ toward, vertical)))
+    roll = float(np.degrees(np.arctan2(axis @ left, vertical)))
+    big = max(abs(pitch), abs(roll))
+    split = 0.5 * (config.upright_max_deg + config.lean_named_deg)
+    signed = pitch if abs(pitch) >= abs(roll) else roll
+    if big < split:
+        margin = split - big
+        note = "" if big <= config.upright_max_deg else "between upright and lean thresholds: nearer class"
+        return Feature(str(Lean.UPRIGHT), measure_deg=signed, margin=margin, reason=note)
+    if abs(pitch) >= abs(roll):
+        value = Lean.FORWARD if pitch > 0 else Lean.BACK
+    else:
+        value = Lean.LEFT if roll > 0 else Lean.RIGHT
+    margin = min(big - split, abs(abs(pitch) - abs(roll)))
+    note = "" if big >= config.lean_named_deg else "between upright and lean thresholds: nearer class"
+    return Feature(str(value), measure_deg=signed, margin=margin, reason=note)
+
+
+# --- arms --------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class TrunkFrame:
+    """The upper trunk's own frame: origin at its centre, columns (left, up, forward) in the camera frame."""
+
+    origin_cam: np.ndarray
+    R_cam_trunk: np.ndarray
+    chest_front_m: float  # front surface, metres in front of the origin along "forward"
+    back_m: float  # back surface, metres behind the origin
+
+    def to_trunk(self, points_cam_m: np.ndarray) -> np.ndarray:
+        return (np.asarray(points_cam_m, float).reshape(-1, 3) - self.origin_cam) @ self.R_cam_trunk
+
+
+def trunk_frame(upper_trunk: Ellipsoid, up_cam: np.ndarray) -> TrunkFrame:
+    """The upper trunk frame: forward = facing normal (toward the camera side), up = its vertical axis."""
+    up_axis, _, _ = vertical_axis(upper_trunk, np.asarray(up_cam, float))
+    n, _ = facing_normal(upper_trunk, np.asarray(up_cam, float))
+    forward = _unit(n - (n @ up_axis) * up_axis)
+    left = np.cross(up_axis, forward)
+    Q = upper_trunk.R @ np.diag(upper_trunk.radii_m ** 2) @ upper_trunk.R.T
+    half_depth = float(np.sqrt(forward @ Q @ forward))
+    return TrunkFrame(upper_trunk.center_m, np.stack([left, up_axis, forward], axis=1), half_depth, half_depth)
+
+
+def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: float, *,
+              hand_points_in_trunk_frame: np.ndarray | None = None,
+              config: ClassificationConfig = ClassificationConfig()) -> Feature:
+    """One arm's class from its lower-arm (+ hand) points in the upper trunk frame (column 2 = forward).
+
+    T: the lower arm/hand reaches more than arm_front_margin_m in front of the chest's front
+    surface (90th percentile of the points' forward coordinate); A: the wrist/hand (median of the
+    hand points) is behind the back surface; N otherwise. measure_m = the T measure (signed
+    distance in front of the front surface) unless A; margin = metres to the nearer threshold.
+    """
+    pts = np.asarray(points_in_trunk_frame, float).reshape(-1, 3)
+    if len(pts) < config.min_arm_points:
+        return Feature(UNKNOWN, reason=f"lower arm has too few points ({len(pts)})")
+    hand = pts if hand_points_in_trunk_frame is None else np.asarray(hand_points_in_trunk_frame, float).reshape(-1, 3)
+    front = float(np.percentile(pts[:, 2], 90)) - chest_front_m  # + = in front of the chest
+    hand_behind = -float(np.median(hand[:, 2])) - back_m  # + = behind the back surface
+    t_excess = front - config.arm_front_margin_m
+    a_excess = hand_behind - config.arm_back_margin_m
+    if t_excess > 0:
+        return Feature(str(Orientation.T), measure_m=front, margin=t_excess)
+    if a_excess > 0:
+        return Feature(str(Orientation.A), measure_m=-hand_behind, margin=a_excess)
+    return Feature(str(Orientation.N), measure_m=front, margin=min(-t_excess, -a_excess))
+
+
+def hand_points(points_cam_m: np.ndarray, shoulder_cam: np.ndarray, fraction: float) -> np.ndarray:
+    """The distal `fraction` of a lower arm's points (farthest from the shoulder): wrist + hand."""
+    pts = np.asarray(points_cam_m, float).reshape(-1, 3)
+    if len(pts) == 0:
+        return pts
+    dist = np.linalg.norm(pts - shoulder_cam, axis=1)
+    cut = np.quantile(dist, 1.0 - fraction)
+    return pts[dist >= cut]
+
+
+# --- memory of where an arm went (for arms that vanish behind the body) -------------------------
+
+@dataclass(frozen=True)
+class ArmSighting:
+    t_s: float
+    rel_depth_m: float  # lower arm median depth minus upper trunk median depth (+ = behind)
+
+
+@dataclass(frozen=True)
+class ArmMemory:
+    """Recent sightings of each lower arm (the last second of visibility), per side."""
+
+    left: tuple[ArmSighting, ...] = ()
+    right: tuple[ArmSighting, ...] = ()
+
+
+def update_arm_memory(memory: ArmMemory, side: str, rel_depth_m: float | None, t_s: float,
+                      window_s: float = 1.0) -> ArmMemory:
+    """Add a sighting (rel_depth_m None = not visible this frame: the memory is kept as it was)."""
+    if rel_depth_m is None:
+        return memory
+    old = getattr(memory, side)
+    kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (ArmSighting(t_s, float(rel_depth_m)),)
+    return ArmMemory(**{**{"left": memory.left, "right": memory.right}, side: kept})
+
+
+def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
+                config: ClassificationConfig = ClassificationConfig(), min_rise_m: float = 0.03) -> bool:
+    """True when the arm was last seen moving back past the trunk's visible surface, recently."""
+    if not sightings or t_now - sightings[-1].t_s > config.last_seen_max_s:
+        return False
+    last = sightings[-1].rel_depth_m
+    rise = last - min(s.rel_depth_m for s in sightings)
+    return last >= config.behind_depth_m and rise >= min_rise_m
+
+
+# --- all features from the model ---------------------------------------------------------------
+
+def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
+                  lower_arm_points_cam: Mapping[str, np.ndarray],
+                  arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
+                  config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
+    """The six NISA features of one static pose (docs/nisa_definitions.md).
+
+    Args:
+        model: the ellipsoid model (estimated parts are never measured).
+        lower_arm_points_cam: side ("left"/"right") -> (N, 3) points of that lower arm, camera frame.
+        arm_memory: recent sightings, for arms that are not visible (last seen going behind -> A).
+    """
+    up = _unit(np.asarray(up_cam, float))
+    ut, lt = model.parts.get("upper_trunk"), model.parts.get("lower_trunk")
+    upper = trunk_orientation(ut, up, name="upper trunk", config=config)
+    lower = trunk_orientation(lt, up, name="lower trunk", config=config)
+
+    if ut is None or lt is None or ut.estimated or lt.estimated:
+        lean = Feature(UNKNOWN, reason="a trunk is not measured (occluded or not segmented)")
+    else:
+        a_ut, r_ut, _ = vertical_axis(ut, up)
+        a_lt, r_lt, _ = vertical_axis(lt, up)
+        lean = lean_from_centres(ut.center_m + r_ut * a_ut, lt.center_m - r_lt * a_lt, up, config=config)
+
+    arms: dict[str, Feature] = {}
+    for side in ("left", "right"):
+        if ut is None or ut.estimated:
+            arms[side] = Feature(UNKNOWN, reason="upper trunk not measured: no frame for the arms")
+            continue
+        frame = trunk_frame(ut, up)
+        pts = np.asarray(lower_arm_points_cam.get(side, np.zeros((0, 3))), float).reshape(-1, 3)
+        if len(pts) >= config.min_arm_points:
+            hand = hand_points(pts, shoulder_point(ut, side, up), config.hand_fraction)
+            arms[side] = arm_class(frame.to_trunk(pts), frame.chest_front_m, frame.back_m,
+                                   hand_points_in_trunk_frame=frame.to_trunk(hand), config=config)
+        elif went_behind(getattr(arm_memory, side), t_s, config):
+            last = getattr(arm_memory, side)[-1]
+            arms[side] = Feature(str(Orientation.A), reason=f"not visible; last seen going behind the body "
+                                                             f"at t={last.t_s:.2f} s")
+        else:
+            arms[side] = Feature(UNKNOWN, reason=f"{side} lower arm not visible")
+    left, right = arms["left"], arms["right"]
+    if left.known and right.known:
+        combined = Feature(str(combine_arms(left.value, right.value)),
+                           margin=_combined_margin(left, right))
+    elif Orientation.T in (left.value, right.value):
+        combined = Feature(str(Orientation.T), reason="one arm unknown; the other is T")
+    else:
+        combined = Feature(UNKNOWN, reason="; ".join(f.reason for f in (left, right) if not f.known))
+    return NisaFeatures(upper_trunk=upper, lower_trunk=lower, lean=lean, arm_left=left, arm_right=right,
+                        arms=combined)
+
+
+def _combined_margin(left: Feature, right: Feature) -> float | None:
+    margins = [f.margin for f in (left, right) if f.margin is not None]
+    return min(margins) if margins else None
