@@ -12,7 +12,7 @@ from typing import Callable, Iterator
 
 from kinect_io.errors import DeviceNotAvailable
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
-from kinect_io.kinect.frames import FramePairer, RawPair, decode_rgbd
+from kinect_io.kinect.frames import DecodedPair, FramePairer, RawPair, decode_pair, to_rgbd
 from kinect_io.kinect.packets import BAYER_640, DEPTH_11BIT, DEPTH_ENDPOINT, VIDEO_ENDPOINT, FrameAssembler
 from kinect_io.kinect.tilt import LedState, TiltState
 from kinect_io.registration import KINECT_V1_CALIBRATION, DepthCalibration
@@ -123,6 +123,8 @@ class KinectSource(FrameSource):
         self._stop = threading.Event()
         self._t0 = time.monotonic()
         self._frames_out = 0
+        self.last_decoded: DecodedPair | None = None
+        self._pairs = 0
         self._reconnects = 0
         self._session = connect()  # fails here, with one line, when there is no usable device
         self._status = SensorStatus(SensorState.WAITING, "connected, waiting for frames",
@@ -157,9 +159,11 @@ class KinectSource(FrameSource):
                 pair = self._queue.get(timeout=0.2)
             except queue.Empty:
                 continue
-            frame = decode_rgbd(pair, index=self._frames_out, calibration=self._calibration,
-                                intrinsics=self._intrinsics)
+            decoded = decode_pair(pair, calibration=self._calibration, intrinsics=self._intrinsics)
+            frame = to_rgbd(decoded, index=self._frames_out, calibration=self._calibration,
+                            intrinsics=self._intrinsics)
             self._frames_out += 1
+            self.last_decoded = decoded  # the same frame in the device's terms (for raw recorders)
             yield frame
 
     def close(self) -> None:
@@ -199,8 +203,6 @@ class KinectSource(FrameSource):
                     cb(new)
                 except Exception:  # noqa: BLE001 - a listener's bug must not stop the stream
                     log.exception("Kinect status listener failed")
-
-    _pairs = 0
 
     # -- pump thread -------------------------------------------------------------------------
     def _drop_session(self) -> None:

@@ -55,6 +55,40 @@ class FramePairer:
         return None
 
 
+@dataclass(frozen=True, eq=False)
+class DecodedPair:
+    """A pair in the device's own terms: demosaiced colour and raw (unregistered) disparity.
+
+    What a raw recorder (fakenect dump) stores; ``to_rgbd`` turns it into a registered frame.
+    """
+
+    rgb: np.ndarray  # (H, W, 3) uint8 RGB
+    raw_u16: np.ndarray  # (H, W) uint16 raw 11-bit disparity in depth-camera pixels, 2047 = none
+    t_s: float
+    depth_timestamp: int  # device u32 ticks
+    color_timestamp: int
+    packets_lost: int
+
+
+def decode_pair(pair: RawPair, *, calibration: DepthCalibration = KINECT_V1_CALIBRATION,
+                intrinsics: CameraIntrinsics | None = None) -> DecodedPair:
+    """Unpack the 11-bit depth and demosaic the Bayer colour."""
+    color_k = intrinsics or calibration.color
+    raw = unpack_11bit(pair.depth.data, calibration.depth.width, calibration.depth.height)
+    rgb = bayer_to_rgb(pair.color.data, color_k.width, color_k.height)
+    return DecodedPair(rgb, raw, pair.t_s, pair.depth.timestamp, pair.color.timestamp,
+                       pair.depth.packets_lost + pair.color.packets_lost)
+
+
+def to_rgbd(decoded: DecodedPair, *, index: int, calibration: DepthCalibration = KINECT_V1_CALIBRATION,
+            intrinsics: CameraIntrinsics | None = None) -> RGBDFrame:
+    """Raw disparity -> metres (kinect_io.registration's model) registered to the colour image."""
+    color_k = intrinsics or calibration.color
+    depth_cam_m = raw_to_meters(decoded.raw_u16, calibration.disparity)
+    depth_m = register_depth_to_color(depth_cam_m, calibration, color_k).astype(np.float32, copy=False)
+    return RGBDFrame(rgb=decoded.rgb, depth_m=depth_m, t_s=decoded.t_s, index=index, intrinsics=color_k)
+
+
 def decode_rgbd(pair: RawPair, *, index: int, calibration: DepthCalibration = KINECT_V1_CALIBRATION,
                 intrinsics: CameraIntrinsics | None = None) -> RGBDFrame:
     """Unpack depth, demosaic colour, convert raw disparity to metres and register to colour.
@@ -63,9 +97,5 @@ def decode_rgbd(pair: RawPair, *, index: int, calibration: DepthCalibration = KI
         intrinsics: the colour image's intrinsics (default ``calibration.color``); depth is
             registered to exactly these.
     """
-    color_k = intrinsics or calibration.color
-    raw = unpack_11bit(pair.depth.data, calibration.depth.width, calibration.depth.height)
-    depth_cam_m = raw_to_meters(raw, calibration.disparity)
-    depth_m = register_depth_to_color(depth_cam_m, calibration, color_k).astype(np.float32, copy=False)
-    rgb = bayer_to_rgb(pair.color.data, color_k.width, color_k.height)
-    return RGBDFrame(rgb=rgb, depth_m=depth_m, t_s=pair.t_s, index=index, intrinsics=color_k)
+    decoded = decode_pair(pair, calibration=calibration, intrinsics=intrinsics)
+    return to_rgbd(decoded, index=index, calibration=calibration, intrinsics=intrinsics)

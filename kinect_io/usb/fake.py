@@ -94,6 +94,7 @@ class FakeKinectHardware:
         self._polls = 0
         self._audio_replies: list[bytes] = []
         self._boot_expect = 0
+        self._reenumerate_after_reply = False
 
     # -- topology ---------------------------------------------------------------------------
     def devices(self) -> list[FakeUsbDevice]:
@@ -210,8 +211,7 @@ class FakeKinectHardware:
                 self._boot_expect = arg1
             elif cmd == fw.CMD_JUMP:
                 self._audio_replies.append(struct.pack("<3I", fw.REPLY_MAGIC, tag, 0))
-                self.firmware_loaded = True
-                self.generation += 1  # re-enumerates with a second interface
+                self._reenumerate_after_reply = True
             return len(data)
         arg2 = struct.unpack_from("<i", data, 16)[0] if len(data) >= 20 else None
         if cmd == motor_proto.AUDIO_CMD_TILT:
@@ -228,7 +228,13 @@ class FakeKinectHardware:
     def audio_read(self, length: int) -> bytes:
         if not self._audio_replies:
             raise _usb_error(errno.ETIMEDOUT, "Operation timed out")
-        return self._audio_replies.pop(0)[:length]
+        reply = self._audio_replies.pop(0)[:length]
+        if self._reenumerate_after_reply and not self._audio_replies:
+            # The firmware runs: the device drops off and comes back with a second interface.
+            self._reenumerate_after_reply = False
+            self.firmware_loaded = True
+            self.generation += 1
+        return reply
 
 
 class FakeBackend(usb.backend.IBackend):

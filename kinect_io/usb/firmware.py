@@ -102,9 +102,12 @@ def upload(audio_dev, image: FirmwareImage, *, timeout_ms: int = 1000) -> None:
             addr += len(page)
             tag += 1
         audio_dev.write(0x01, _BOOT_CMD.pack(BOOT_MAGIC, tag, 0, CMD_JUMP, image.entry_addr, 0), timeout_ms)
-        reply()
     except usb.core.USBError as exc:
         raise usb_errors.device_error("Kinect audio device (firmware upload)", exc) from None
+    try:
+        reply()  # the device may already be re-enumerating (libfreenect ignores this reply too)
+    except (usb.core.USBError, DeviceNotAvailable):
+        pass
 
 
 def wait_for_reenumeration(find_audio, serial: str | None, *, timeout_s: float = 10.0, poll_s: float = 1.0):
