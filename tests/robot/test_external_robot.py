@@ -173,3 +173,11 @@ def test_port_in_use_is_a_readable_input_error(rig):
     host, port = robot.address
     with pytest.raises(InputError, match=rf"cannot listen on 127.0.0.1:{port}"):
         ExternalRobot(ExternalConfig(port=port))
+
+
+def test_host_and_port_keywords_override_the_config():
+    robot = ExternalRobot(port=0)
+    try:
+        assert robot.address[0] == "127.0.0.1" and robot.address[1] > 0
+    finally:
+        robot.close()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import socket
@@ -29,7 +30,7 @@ class ExternalConfig:
     on the network needs an explicit host. port 0 picks a free port (see ExternalRobot.address)."""
 
     host: str = "127.0.0.1"
-    port: int = 8766
+    port: int = 8765
     poll_s: float = 0.1  # how often the socket threads look at the close flag
 
 
@@ -39,8 +40,10 @@ class ExternalRobot(RobotBackend):
 
     name = "external robot (TCP JSON lines)"
 
-    def __init__(self, config: ExternalConfig = ExternalConfig()) -> None:
+    def __init__(self, config: ExternalConfig = ExternalConfig(), *, host: str | None = None,
+                 port: int | None = None) -> None:
         super().__init__()
+        config = dataclasses.replace(config, **{k: v for k, v in (("host", host), ("port", port)) if v is not None})
         self.config = config
         self._lock = threading.Lock()
         self._send_lock = threading.Lock()
