@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.ndimage import maximum_filter, minimum_filter
 
 from kinect_io.errors import InputError, SourceError
 from kinect_io.fakenect import FakenectSource, FakenectWriter
@@ -108,7 +109,6 @@ def test_registered_round_trip_with_kinect_calibration(tmp_path):
     assert src.intrinsics == intr  # saved in the dump's calibration.json
     got = list(src)
     assert [g.index for g in got] == [0, 1, 2]
-    from scipy.ndimage import minimum_filter, maximum_filter
     flat = minimum_filter(depth, 5) == maximum_filter(depth, 5)  # away from the box's edges
     for a, b in zip(frames, got):
         np.testing.assert_array_equal(b.rgb, a.rgb)
