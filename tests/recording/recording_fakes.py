@@ -73,7 +73,7 @@ class FakePipeline:
             ended = StaticPose(c.pose_id, c.t_start, c.t_detected, t, c.model, c.features,
                                c.accessibility, c.frame_index)
             self.current = None
-        mask = frame.depth_m < 2.0
+        mask = (frame.depth_m > 0) & (frame.depth_m < 2.0)
         labels = np.zeros(mask.shape, np.uint8)
         boxes: dict[str, Box | None] = {n: None for n in PART_LABELS}
         b = Box.from_mask(mask)
