@@ -1,0 +1,98 @@
+"""The composed pipeline on labelled frames: static poses found, timed, fitted and classified."""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from person_render import frame, person  # noqa: E402
+
+from kinect_io.errors import InputError
+from woz_console.perception.pipeline import Pipeline, PipelineConfig, PipelineSettings, parts_from_labels
+
+ORACLE = PipelineConfig(pipeline=PipelineSettings(segmentation="oracle"))
+
+
+def _sequence(poses, fps=10.0, seed=0):
+    """poses: [(parts, seconds)]; the same rendered frame is reused with fresh noise per frame."""
+    rng = np.random.default_rng(seed)
+    t, i = 0.0, 0
+    for parts, seconds in poses:
+        base = frame(parts, t_s=0.0, index=0)
+        for _ in range(int(round(seconds * fps))):
+            noise = rng.normal(0, 0.0015, base.depth_m.shape) * base.depth_m ** 2
+            depth = np.where(base.depth_m > 0, base.depth_m + noise, 0).astype(np.float32)
+            yield type(base)(base.rgb, depth, t, i, base.intrinsics, base.ground_truth)
+            t += 1.0 / fps
+            i += 1
+
+
+def test_parts_from_labels_boxes():
+    labels = np.zeros((480, 640), np.uint8)
+    labels[10:20, 30:50] = 1
+    parts = parts_from_labels(labels)
+    assert parts.boxes["head"].to_list() == [30, 10, 50, 20]
+    assert parts.boxes["upper_trunk"] is None
+
+
+def test_two_static_poses_oracle_segmentation():
+    pipe = Pipeline(ORACLE)
+    poses, results = [], []
+    for f in _sequence([(person(2.0, 0.0, "crossed_front"), 5.0), (person(2.0, 25.0, "at_sides"), 5.0)]):
+        r = pipe.process(f)
+        results.append(r)
+        if r.new_static_pose:
+            poses.append(r.new_static_pose)
+        if r.ended_static_pose:
+            poses[-1] = r.ended_static_pose
+    last = pipe.finish()
+    assert last is not None
+    poses[-1] = last
+    assert len(poses) == 2
+    first, second = poses
+    assert first.t_start == 0.0 and first.t_detected == pytest.approx(4.0) and first.t_end == pytest.approx(5.0)
+    f = first.features
+    assert (f.upper_trunk.value, f.lower_trunk.value, f.lean.value) == ("T", "T", "upright")
+    assert (f.arm_left.value, f.arm_right.value, f.arms.value) == ("T", "T", "T")
+    assert (first.accessibility.level, first.accessibility.finer) == ("IV", 12)
+    s = second.features
+    assert (s.upper_trunk.value, s.lower_trunk.value) == ("A", "A")
+    assert abs(s.upper_trunk.measure_deg) == pytest.approx(25.0, abs=4.0)
+    assert s.arms.value == "N" and (second.accessibility.level, second.accessibility.finer) == ("I", 2)
+    assert second.t_end == pytest.approx(9.9)
+    line = first.to_json_dict()
+    assert set(line["ellipsoids"]) == {"head", "upper_trunk", "lower_trunk", "left_upper_arm",
+                                       "right_upper_arm", "left_lower_arm", "right_lower_arm"}
+    r = results[45]
+    assert r.static_pose is not None and 0 < len(r.points_cam_m) <= 5000 and len(r.points_part) == len(r.points_cam_m)
+    assert "segment_ms" in r.timings_ms and r.status.startswith("static pose")
+
+
+def test_reinitialise_request_forgets_the_pose():
+    pipe = Pipeline(ORACLE)
+    frames = list(_sequence([(person(2.0), 5.0)]))
+    for f in frames[:45]:
+        r = pipe.process(f)
+    assert r.static_pose is not None
+    pipe.request_reinitialise()
+    r = pipe.process(frames[45])
+    assert r.static_pose is None and r.held_s == 0.0
+
+
+def test_oracle_without_ground_truth_says_so():
+    f = next(_sequence([(person(2.0), 0.1)]))
+    bare = type(f)(f.rgb, f.depth_m, f.t_s, f.index, f.intrinsics, None)
+    r = Pipeline(ORACLE).process(bare)
+    assert r.parts is None and "ground truth" in r.status
+
+
+def test_config_from_toml(tmp_path):
+    p = tmp_path / "c.toml"
+    p.write_text("[static_pose]\nhold_s = 3\n[classification]\ntoward_max_deg = 2.5\n[pipeline]\nsegmentation = \"oracle\"\n")
+    c = PipelineConfig.from_toml(p)
+    assert c.static_pose.hold_s == 3.0 and c.classification.toward_max_deg == 2.5 and c.pipeline.segmentation == "oracle"
+    p.write_text("[static_pose]\nhold_seconds = 3\n")
+    with pytest.raises(InputError, match="hold_seconds"):
+        PipelineConfig.from_toml(p)

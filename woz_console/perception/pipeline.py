@@ -1,0 +1,392 @@
+"""The composed pipeline (paper Section II): frame -> parts -> static pose -> ellipsoids -> accessibility.
+
+`Pipeline(config).process(frame)` is the one stateful wrapper around the pure steps; it works on
+any source. Segmentation (steps 1-6) comes from foreground / initialisation / segmentation; with
+``segmentation = "oracle"`` the ground-truth labels of synthetic frames replace them (to measure
+steps 7-9 alone, scripts/evaluate.py).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import cv2
+import numpy as np
+
+from kinect_io.body import MODEL_PARTS, PART_LABELS, PartLabel
+from kinect_io.errors import InputError
+from kinect_io.frames import RGBDFrame
+from woz_console.perception import static_pose as sp
+from woz_console.perception.accessibility import accessibility
+from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig,
+                                                          config_from_mapping)
+from woz_console.perception.ellipsoids import (EllipsoidConfig, FitFailure, build_model, depth_noise_var,
+                                               fit_ellipsoid, part_points)
+from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
+from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
+                                          Initialisation, StaticPose)
+
+PART_NAMES: tuple[str, ...] = tuple(PART_LABELS)  # MODEL_PARTS + "lower_body"
+
+
+@dataclass(frozen=True)
+class PipelineSettings:
+    """[pipeline] section: how the steps are composed (ours)."""
+
+    # "paper": segmentation steps 1-6 (II-C, II-D); "oracle": ground-truth labels (synthetic only).
+    segmentation: str = "paper"
+    # points sent to the 3D view per frame (subsampled person pixels)
+    display_points: int = 5000
+
+
+try:  # steps 1-6 (paper II-C, II-D)
+    from woz_console.perception.foreground import extract_foreground as _extract_foreground
+    from woz_console.perception.initialisation import InitialisationTracker as _InitialisationTracker
+    from woz_console.perception.segmentation import segment_body_parts as _segment_body_parts
+    from woz_console.perception.segmentation_config import SegmentationConfig as _SegmentationConfig
+    _HAVE_SEGMENTATION = True
+except ModuleNotFoundError:  # pragma: no cover - only while the segmentation is being built
+    _HAVE_SEGMENTATION = False
+
+
+def _segmentation_config_type():
+    return _SegmentationConfig if _HAVE_SEGMENTATION else None
+
+
+@dataclass(frozen=True)
+class PipelineConfig:
+    """Everything the pipeline is configured by; every section loadable from one TOML file."""
+
+    segmentation: Any = None  # SegmentationConfig of steps 1-6 (None = its defaults)
+    static_pose: StaticPoseConfig = field(default_factory=StaticPoseConfig)
+    classification: ClassificationConfig = field(default_factory=ClassificationConfig)
+    ellipsoids: EllipsoidConfig = field(default_factory=EllipsoidConfig)
+    pipeline: PipelineSettings = field(default_factory=PipelineSettings)
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], *, origin: str = "pipeline config") -> "PipelineConfig":
+        """Sections [segmentation.*], [static_pose], [classification], [ellipsoids], [pipeline]."""
+        known = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise InputError(f"{origin}: unknown section(s) {', '.join(unknown)}; expected some of "
+                             f"{', '.join(sorted(known))}")
+        seg = None
+        if "segmentation" in data:
+            seg_type = _segmentation_config_type()
+            if seg_type is None:
+                raise InputError(f"{origin}: [segmentation] given but segmentation is not in this build")
+            seg = seg_type.from_dict(data["segmentation"], origin=f"{origin} [segmentation]")
+        settings = config_from_mapping(PipelineSettings, data.get("pipeline"), origin=f"{origin} [pipeline]")
+        if settings.segmentation not in ("paper", "oracle"):
+            raise InputError(f"{origin} [pipeline] segmentation must be \"paper\" or \"oracle\", "
+                             f"got {settings.segmentation!r}")
+        ell = data.get("ellipsoids")
+        if ell is not None:
+            ell = {k: (dict(v) if k == "depth_ratio" else v) for k, v in ell.items()}
+        return cls(segmentation=seg,
+                   static_pose=config_from_mapping(StaticPoseConfig, data.get("static_pose"),
+                                                   origin=f"{origin} [static_pose]"),
+                   classification=config_from_mapping(ClassificationConfig, data.get("classification"),
+                                                      origin=f"{origin} [classification]"),
+                   ellipsoids=_ellipsoid_config(ell, origin=f"{origin} [ellipsoids]"),
+                   pipeline=settings)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "PipelineConfig":
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read pipeline config ({exc.strerror or exc})") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"{path}: not valid TOML ({exc})") from None
+        return cls.from_dict(data, origin=str(path))
+
+
+def _ellipsoid_config(data: Mapping[str, Any] | None, *, origin: str) -> EllipsoidConfig:
+    if data is None:
+        return EllipsoidConfig()
+    data = dict(data)
+    ratio = data.pop("depth_ratio", None)
+    cfg = config_from_mapping(EllipsoidConfig, data, origin=origin)
+    if ratio is not None:
+        cfg = dataclasses.replace(cfg, depth_ratio={**cfg.depth_ratio, **{k: float(v) for k, v in ratio.items()}})
+    return cfg
+
+
+def parts_from_labels(labels: np.ndarray, *, notes: tuple[str, ...] = ()) -> BodyParts:
+    """BodyParts from a PartLabel image (ground truth, or any labeller): one box per part."""
+    boxes: dict[str, Box | None] = {}
+    for name, label in PART_LABELS.items():
+        mask = (labels == int(label)).astype(np.uint8)
+        x, y, w, h = cv2.boundingRect(mask)
+        boxes[name] = Box(x, y, x + w, y + h) if w > 0 else None
+    return BodyParts(labels=labels, boxes=boxes, notes=notes)
+
+
+def _ms(t0: int) -> float:
+    # cv2's tick counter: a monotonic clock without the stdlib `time` (perception stays pure).
+    return (cv2.getTickCount() - t0) * 1000.0 / cv2.getTickFrequency()
+
+
+def up_from_standing_points(points_cam_m: np.ndarray) -> np.ndarray:
+    """Vertical from a person standing upright (the start pose): their points' longest principal axis.
+
+    Used only when no floor / accelerometer / initialisation step is available ("init_pose").
+    """
+    pts = np.asarray(points_cam_m, float)
+    c = np.cov((pts - pts.mean(0)).T)
+    w, v = np.linalg.eigh(c)
+    up = v[:, -1]
+    return up if up[1] < 0 else -up  # image y points down
+
+
+class Pipeline:
+    """Stateful composition of the pure steps; one instance per source.
+
+    `process` is called from one thread (the source thread); `request_reinitialise` may be called
+    from any other thread (it only increments a counter that `process` compares, so no lock).
+    """
+
+    def __init__(self, config: PipelineConfig = PipelineConfig()) -> None:
+        self.config = config
+        self._oracle = config.pipeline.segmentation == "oracle"
+        self._seg_config = config.segmentation
+        self._steps = _load_segmentation_steps()
+        if self._seg_config is None and self._steps is not None:
+            self._seg_config = self._steps["config_type"]()
+        self._reinit_requests = 0
+        self._reinit_handled = 0
+        self._reset()
+
+    # -- control ------------------------------------------------------------------------------
+    def request_reinitialise(self) -> None:
+        """Forget the person (initialisation, pose, model); safe to call from another thread."""
+        self._reinit_requests += 1
+
+    def _reset(self) -> None:
+        self._init_tracker = None
+        self._init_state: Any = None
+        self._initialisation: Initialisation | None = None
+        self._static_state = sp.StaticTrackerState()
+        self._arm_memory = ArmMemory()
+        self._prior_model: EllipsoidModel | None = None
+        self._current: StaticPose | None = None
+        self._next_pose_id = getattr(self, "_next_pose_id", 0)
+        if self._steps is not None and not self._oracle:
+            self._init_tracker = self._steps["tracker_type"](self._seg_config.initialisation) \
+                if _takes_config(self._steps["tracker_type"]) else self._steps["tracker_type"]()
+            self._init_state = _initial_state(self._init_tracker)
+
+    @property
+    def current_static_pose(self) -> StaticPose | None:
+        return self._current
+
+    # -- the per-frame work -------------------------------------------------------------------
+    def process(self, frame: RGBDFrame) -> FrameResult:
+        if self._reinit_requests != self._reinit_handled:
+            self._reinit_handled = self._reinit_requests
+            self._reset()
+        timings: dict[str, float] = {}
+        t_all = cv2.getTickCount()
+        fg, init, init_state, parts, status = self._segment(frame, timings)
+
+        t0 = cv2.getTickCount()
+        boxes = parts.boxes if parts is not None else None
+        h, w = frame.depth_m.shape
+        self._static_state, upd = sp.update(self._static_state, boxes, frame.t_s, image_size=(w, h),
+                                            config=self.config.static_pose)
+        if parts is not None:
+            self._remember_arms(frame, parts)
+        timings["static_ms"] = _ms(t0)
+
+        new_pose = ended = None
+        if upd.ended and self._current is not None:
+            ended = dataclasses.replace(self._current, t_end=upd.t_end)
+            self._current = None
+        if upd.detected and parts is not None and init is not None:
+            t0 = cv2.getTickCount()
+            new_pose = self._static_pose(frame, parts, init, upd)
+            timings["fit_classify_ms"] = _ms(t0)
+            self._current = new_pose
+        if status == "":
+            status = self._status(upd)
+        t0 = cv2.getTickCount()
+        pts, labs = self._display_points(frame, fg, parts)
+        timings["points_ms"] = _ms(t0)
+        timings["total_ms"] = _ms(t_all)
+        return FrameResult(index=frame.index, t_s=frame.t_s, foreground=fg, parts=parts, initialisation=init,
+                           init_state=init_state, held_s=upd.held_s, static_pose=self._current,
+                           new_static_pose=new_pose, ended_static_pose=ended, points_cam_m=pts,
+                           points_part=labs, timings_ms=timings, status=status)
+
+    def finish(self) -> StaticPose | None:
+        """The source ended: the held static pose (if any) ends at the last frame's time."""
+        self._static_state, upd = sp.finish(self._static_state)
+        if upd.ended and self._current is not None:
+            ended = dataclasses.replace(self._current, t_end=upd.t_end)
+            self._current = None
+            return ended
+        return None
+
+    # -- steps ----------------------------------------------------------------------------------
+    def _segment(self, frame: RGBDFrame, timings: dict[str, float]):
+        """Steps 1-6 -> (foreground, initialisation, init_state, parts or None, status or "")."""
+        t0 = cv2.getTickCount()
+        if self._oracle:
+            gt = frame.ground_truth
+            if gt is None:
+                empty = Foreground(np.zeros(frame.depth_m.shape, bool), False, "no ground truth")
+                return empty, None, "lost", None, "oracle segmentation needs synthetic frames (ground truth)"
+            labels = gt.labels
+            mask = (labels > 0) & (frame.depth_m > 0)
+            found = bool(mask.any())
+            fg = Foreground(mask, found, "" if found else "nobody in view",
+                            float(np.median(frame.depth_m[mask])) if found else 0.0, int(found))
+            timings["foreground_ms"] = _ms(t0)
+            if not found:
+                return fg, self._initialisation, "lost", None, "nobody in view"
+            if self._initialisation is None:
+                self._initialisation = self._fallback_initialisation(frame, mask)
+            parts = parts_from_labels(labels)
+            timings["segment_ms"] = _ms(t0)
+            return fg, self._initialisation, "done", parts, ""
+        if self._steps is None:
+            empty = Foreground(np.zeros(frame.depth_m.shape, bool), False, "segmentation not in this build")
+            return empty, None, "waiting", None, "segmentation (steps 1-6) is not available in this build"
+        steps = self._steps
+        fg = steps["extract_foreground"](frame, config=self._seg_config)
+        timings["foreground_ms"] = _ms(t0)
+        t1 = cv2.getTickCount()
+        self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
+        if init is not None:
+            if self._initialisation is None or init is not self._initialisation:
+                self._prior_model = None  # a new person (or re-initialised): forget the old model
+            self._initialisation = init
+        init_phase = _phase(self._init_state, self._initialisation)
+        timings["initialisation_ms"] = _ms(t1)
+        if not fg.found:
+            return fg, self._initialisation, init_phase, None, f"no single person: {fg.reason}"
+        if self._initialisation is None:
+            return fg, None, init_phase, None, "waiting for the start pose (stand facing the robot, arms down)"
+        t2 = cv2.getTickCount()
+        parts = steps["segment_body_parts"](frame, initialisation=self._initialisation,
+                                            config=self._seg_config, foreground=fg)
+        timings["parts_ms"] = _ms(t2)
+        timings["segment_ms"] = _ms(t0)
+        return fg, self._initialisation, init_phase, parts, ""
+
+    def _fallback_initialisation(self, frame: RGBDFrame, mask: np.ndarray) -> Initialisation:
+        vs, us = np.nonzero(mask)
+        step = max(1, len(us) // 4000)
+        pts = frame.intrinsics.backproject(us[::step], vs[::step], frame.depth_m[vs[::step], us[::step]])
+        up = up_from_standing_points(pts)
+        heights = pts @ up
+        top = float(np.max(heights))
+        return Initialisation(stature_m=float(top - np.min(heights)), head_top_height_m=top,
+                              shoulder_height_m=float("nan"), waist_height_m=float("nan"),
+                              hip_height_m=float("nan"), up_cam=tuple(float(x) for x in up), t_s=frame.t_s,
+                              person_depth_m=float(np.median(pts[:, 2])), vertical_source="init_pose")
+
+    def _remember_arms(self, frame: RGBDFrame, parts: BodyParts) -> None:
+        """Per frame: where each lower arm is relative to the trunk's visible surface (arm memory)."""
+        labels, depth = parts.labels, frame.depth_m
+        trunk = depth[::2, ::2][labels[::2, ::2] == PartLabel.UPPER_TRUNK]
+        trunk = trunk[trunk > 0]
+        if trunk.size < 20:
+            return
+        trunk_z = float(np.median(trunk))
+        for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
+            z = depth[::2, ::2][labels[::2, ::2] == label]
+            z = z[z > 0]
+            rel = float(np.median(z)) - trunk_z if z.size >= 5 else None
+            self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s)
+
+    def _static_pose(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation,
+                     upd: sp.StaticUpdate) -> StaticPose:
+        """Paper II-F, II-G: fit the model on the frame the pose turned static, then classify."""
+        model, arm_points = fit_model_on_frame(frame, parts.labels, up_cam=np.array(init.up_cam),
+                                               previous=self._prior_model, config=self.config.ellipsoids)
+        self._prior_model = _merge_prior(self._prior_model, model)
+        features = nisa_features(model, up_cam=np.array(init.up_cam), lower_arm_points_cam=arm_points,
+                                 arm_memory=self._arm_memory, t_s=frame.t_s, config=self.config.classification)
+        acc = accessibility(features)
+        pose = StaticPose(pose_id=self._next_pose_id, t_start=float(upd.t_start), t_detected=float(upd.t_detected),
+                          t_end=None, model=model, features=features, accessibility=acc,
+                          frame_index=frame.index)
+        self._next_pose_id += 1
+        return pose
+
+    def _status(self, upd: sp.StaticUpdate) -> str:
+        if self._current is not None:
+            a = self._current.accessibility
+            finer = f" ({a.finer})" if a.finer is not None else ""
+            return f"static pose #{self._current.pose_id}: level {a.level}{finer}"
+        return f"holding {upd.held_s:.1f} s of {self.config.static_pose.hold_s:.0f} s"
+
+    def _display_points(self, frame: RGBDFrame, fg: Foreground, parts: BodyParts | None):
+        mask = fg.mask & (frame.depth_m > 0) if fg.mask is not None else None
+        if mask is None or not mask.any():
+            return np.zeros((0, 3), np.float32), np.zeros((0,), np.uint8)
+        vs, us = np.nonzero(mask)
+        step = max(1, int(np.ceil(len(us) / self.config.pipeline.display_points)))
+        vs, us = vs[::step], us[::step]
+        pts = frame.intrinsics.backproject(us, vs, frame.depth_m[vs, us]).astype(np.float32)
+        labs = parts.labels[vs, us].astype(np.uint8) if parts is not None else np.zeros(len(us), np.uint8)
+        return pts, labs
+
+
+def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarray,
+                       previous: EllipsoidModel | None = None,
+                       config: EllipsoidConfig = EllipsoidConfig()) -> tuple[EllipsoidModel, dict[str, np.ndarray]]:
+    """Fit the seven parts of one labelled frame; returns the model and each lower arm's points."""
+    fits: dict[str, Any] = {}
+    arm_points: dict[str, np.ndarray] = {}
+    for name in MODEL_PARTS:
+        pts, mask = part_points(frame.depth_m, labels, int(PART_LABELS[name]), frame.intrinsics,
+                                max_points=config.max_points_per_part)
+        noise = depth_noise_var(frame.depth_m, mask) if config.correct_noise else 0.0
+        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
+        if name.endswith("lower_arm"):
+            arm_points[name.split("_")[0]] = pts
+    return build_model(fits, up_cam=up_cam, previous=previous), arm_points
+
+
+def _merge_prior(prior: EllipsoidModel | None, model: EllipsoidModel) -> EllipsoidModel:
+    """Keep the latest *fitted* ellipsoid of every part (what occluded parts are estimated from)."""
+    parts = dict(prior.parts) if prior is not None else {}
+    parts.update({n: e for n, e in model.parts.items() if not e.estimated})
+    return EllipsoidModel(parts=parts)
+
+
+# -- the segmentation steps (steps 1-6), loaded when present ------------------------------------
+
+def _load_segmentation_steps() -> dict[str, Callable] | None:
+    if not _HAVE_SEGMENTATION:
+        return None
+    return {"extract_foreground": _extract_foreground, "tracker_type": _InitialisationTracker,
+            "segment_body_parts": _segment_body_parts, "config_type": _SegmentationConfig}
+
+
+def _takes_config(cls: type) -> bool:
+    return True
+
+
+def _initial_state(tracker: Any) -> Any:
+    for name in ("initial_state", "initial"):
+        attr = getattr(tracker, name, None)
+        if callable(attr):
+            return attr()
+    return None
+
+
+def _phase(state: Any, init: Initialisation | None) -> str:
+    phase = getattr(state, "phase", None) or getattr(state, "state", None)
+    if isinstance(phase, str) and phase in ("waiting", "holding", "done", "lost"):
+        return phase
+    return "done" if init is not None else "waiting"
