@@ -72,7 +72,10 @@ class CameraIntrinsics:
             values = {k: (int(v) if k in ("width", "height") else float(v)) for k, v in data.items()}
         except (TypeError, ValueError) as exc:
             raise InputError(f"{origin}: every field must be a number ({exc})") from None
-        return cls(**values)
+        try:
+            return cls(**values)
+        except InputError as exc:  # name the file, not just the field
+            raise InputError(f"{origin}: {str(exc).removeprefix('intrinsics: ')}") from None
 
     @classmethod
     def from_file(cls, path: str | Path) -> "CameraIntrinsics":
