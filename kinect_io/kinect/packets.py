@@ -40,6 +40,16 @@ class PacketHeader:
         return self.flag & 0x0F
 
 
+class _Hdr:
+    __slots__ = ("flag", "seq", "timestamp")
+
+    def __init__(self, flag: int, seq: int, timestamp: int) -> None:
+        self.flag, self.seq, self.timestamp = flag, seq, timestamp
+
+
+_TS = struct.Struct("<I")
+
+
 def parse_header(packet: bytes | memoryview) -> PacketHeader | None:
     """The packet's header, or None for a packet too short or without the 'RB' magic."""
     if len(packet) < HEADER_SIZE:
@@ -175,13 +185,14 @@ class FrameAssembler:
 
     def feed(self, packet: bytes | memoryview) -> RawFrame | None:
         """Add one packet (header + payload); returns a frame when one completes."""
-        hdr = parse_header(packet)
-        if hdr is None:
+        # Hot path (~8,000 packets/s): unpack the header in place rather than via parse_header.
+        if len(packet) < HEADER_SIZE or packet[0] != 0x52 or packet[1] != 0x42:  # b"RB"
             if len(packet):  # empty iso slots are normal between frames
                 self.stats.bad_packets += 1
             return None
-        if hdr.stream != self.spec.flag:
+        if packet[3] & 0xF0 != self.spec.flag:
             return None
+        hdr = _Hdr(packet[3], packet[5], _TS.unpack_from(packet, 8)[0])
         self.stats.packets += 1
         sof, mof, eof = self.spec.flag | SOF, self.spec.flag | MOF, self.spec.flag | EOF
         n = self.spec.packets_per_frame
@@ -244,7 +255,7 @@ class FrameAssembler:
             return completed or frame
         return completed
 
-    def _restart_if_sof(self, hdr: PacketHeader, packet: bytes | memoryview) -> RawFrame | None:
+    def _restart_if_sof(self, hdr, packet: bytes | memoryview) -> RawFrame | None:
         # The packet that broke sync may itself start the next frame: don't waste it.
         if hdr.flag == (self.spec.flag | SOF):
             self.stats.packets -= 1
