@@ -343,3 +343,32 @@ def test_with_simulated_brian_and_ticker():
     runner.start()  # the ticker thread polls; close() ends it
     runner.close()
     assert runner._ticker is None
+
+
+class BrokenRobot(FakeRobot):
+    def perform(self, behaviour, text):
+        super().perform(behaviour, text)
+        if behaviour.id == "greet":
+            raise RuntimeError("driver crashed")
+
+    def stop(self):
+        super().stop()
+        raise RuntimeError("stop crashed")
+
+
+def test_a_crashing_backend_does_not_wedge_the_queue_or_the_estop():
+    robot, bus = BrokenRobot(), EventBus()
+    records = []
+    bus.subscribe(records.append)
+    runner = StageRunner(load_stages(STAGE_DIR), robot, bus, clock=FakeClock())
+    runner.trigger("greet")
+    runner.trigger("ask_read")
+    assert robot.performed() == ["greet", "ask_read"]
+    assert "driver crashed" in [r.event for r in records if isinstance(r.event, RobotError)][0].message
+    runner.emergency_stop()
+    assert runner.snapshot().estop and runner.snapshot().playing is None
+
+
+def test_hotkeys_are_case_insensitive(rig):
+    runner, robot, _, _ = rig
+    assert runner.press_hotkey("Q") and robot.performed() == ["greet"]

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import itertools
+import logging
 import threading
 import time
 from collections import deque
 from dataclasses import dataclass
 from types import MappingProxyType
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Sequence
 
 from woz_console.bus import EventBus
 from woz_console.events import (BehaviourFinished, BehaviourStarted, BehaviourStopped,
@@ -16,9 +17,11 @@ from woz_console.events import (BehaviourFinished, BehaviourStarted, BehaviourSt
                                 LoopEnded, LoopStarted, OutcomeRecorded, RobotAck, RobotError,
                                 SayText, StageEnded, StageStarted, TimerDue, TimerStarted)
 from woz_console.robot.base import RobotBackend, RobotReport
-from woz_console.stages.schema import Behaviour, Loop, Stage, Timer, estimate_speech_s
-from woz_console.stages.state import (LoopState, QueueItem, RunnerState, TimerState,
-                                      TriggerResult)
+from woz_console.stages.schema import Behaviour, Stage, estimate_speech_s
+from woz_console.stages.progress import ActiveLoop, OwnedRLock, TimerRun
+from woz_console.stages.state import QueueItem, RunnerState, TriggerResult
+
+log = logging.getLogger(__name__)
 
 SAY_BEHAVIOUR_ID = "say"
 FREE_TEXT_STAGE_ID = ""  # free text said outside any stage
@@ -34,45 +37,6 @@ class RunnerConfig:
     done_timeout_extra_s: float = 10.0
 
 
-class _OwnedRLock:
-    """An RLock that knows whether the calling thread holds it (so nested code defers publishing)."""
-
-    def __init__(self) -> None:
-        self._lock = threading.RLock()
-        self._local = threading.local()
-
-    def __enter__(self) -> "_OwnedRLock":
-        self._lock.acquire()
-        self._local.depth = getattr(self._local, "depth", 0) + 1
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self._local.depth -= 1
-        self._lock.release()
-
-    def owned(self) -> bool:
-        return getattr(self._local, "depth", 0) > 0
-
-
-class _ActiveLoop:
-    def __init__(self, loop: Loop, stage_id: str, started_s: float) -> None:
-        self.loop, self.stage_id, self.started_s = loop, stage_id, started_s
-        self.next_index = 0
-        self.iterations = 0
-        self.next_due_s: float | None = started_s  # when to queue the next loop behaviour
-        self.running = True
-        self.end_reason = ""
-        self.ended_s: float | None = None
-
-
-class _TimerRun:
-    def __init__(self, timer: Timer, stage_id: str) -> None:
-        self.timer, self.stage_id = timer, stage_id
-        self.started_s: float | None = None
-        self.stopped_s: float | None = None
-        self.due_published = False
-
-
 class StageRunner:
     """Thread-safe player of the study's stages on one robot, publishing typed events.
 
@@ -86,7 +50,7 @@ class StageRunner:
                  config: RunnerConfig = RunnerConfig()) -> None:
         self.stages: tuple[Stage, ...] = tuple(sorted(stages, key=lambda s: s.order))
         self.robot, self.bus, self.clock, self.config = robot, bus, clock, config
-        self._lock = _OwnedRLock()
+        self._lock = OwnedRLock()
         self._publish_lock = threading.RLock()
         self._outbox: deque[tuple[Event, str]] = deque()
         self._ids = itertools.count(1)
@@ -96,15 +60,15 @@ class StageRunner:
         self._loops: dict[str, tuple[Stage, Loop]] = {lp.id: (s, lp) for s in self.stages for lp in s.loops}
         self._hotkeys: dict[str, str] = {}
         for s in self.stages:
-            self._hotkeys.update({b.hotkey: b.id for b in s.behaviours if b.hotkey})
-            self._hotkeys.update({lp.hotkey: lp.id for lp in s.loops if lp.hotkey})
+            self._hotkeys.update({b.hotkey.lower(): b.id for b in s.behaviours if b.hotkey})
+            self._hotkeys.update({lp.hotkey.lower(): lp.id for lp in s.loops if lp.hotkey})
         self._slots = {s.id: dict(s.slots) for s in self.stages}
-        self._timers = {t.id: _TimerRun(t, s.id) for s in self.stages for t in s.timers}
+        self._timers = {t.id: TimerRun(t, s.id) for s in self.stages for t in s.timers}
         self._current: Stage | None = None
         self._queue: deque[QueueItem] = deque()
         self._playing: QueueItem | None = None
         self._playing_started_s = 0.0
-        self._loop: _ActiveLoop | None = None
+        self._loop: ActiveLoop | None = None
         self._estop = False
         self._estop_reason = ""
         self._last_outcome: str | None = None
@@ -123,7 +87,7 @@ class StageRunner:
 
     @property
     def hotkeys(self) -> MappingProxyType:
-        """key -> behaviour id or loop id (loop hotkeys toggle the loop)."""
+        """lower-cased key -> behaviour id or loop id (loop hotkeys toggle the loop)."""
         return MappingProxyType(dict(self._hotkeys))
 
     # ---- stages ---------------------------------------------------------------------------
@@ -161,7 +125,7 @@ class StageRunner:
 
     def press_hotkey(self, key: str) -> TriggerResult:
         """Dispatch a hotkey: a behaviour's key queues it, a loop's key starts/stops the loop."""
-        target = self._hotkeys.get(key)
+        target = self._hotkeys.get(key.lower())
         if target is None:
             return TriggerResult(False, f"no behaviour has hotkey {key!r}")
         if target in self._loops:
@@ -264,7 +228,14 @@ class StageRunner:
                                         due_after_s=run.timer.due_after_s), "system")
         if item.loop_id is not None and self._loop is not None:
             self._loop.iterations += 1
-        self.robot.perform(self._behaviour_for(item), item.text)
+        try:
+            self.robot.perform(self._behaviour_for(item), item.text)
+        except Exception as exc:  # noqa: BLE001 - a failing backend must not wedge the queue
+            log.exception("robot %s failed to perform %s", self.robot.name, item.behaviour_id)
+            self._emit(RobotError(behaviour_id=item.behaviour_id, message=f"perform failed: {exc}"), "system")
+            if self._playing is item:
+                self._finish_playing_locked(stopped_reason="robot_error")
+                self._advance_locked()
 
     # ---- queue control --------------------------------------------------------------------
     def stop_current(self, reason: str = "operator") -> None:
@@ -324,7 +295,7 @@ class StageRunner:
             if self._loop is not None and self._loop.running:
                 return TriggerResult(False, f"loop {self._loop.loop.id!r} is already running; stop it first")
             stage, loop = found
-            self._loop = _ActiveLoop(loop, stage.id, self.clock())
+            self._loop = ActiveLoop(loop, stage.id, self.clock())
             self._emit(LoopStarted(loop_id=loop.id, stage_id=stage.id, duration_s=loop.duration_s), "operator")
             ids = self._queue_next_loop_behaviour_locked()
         self._flush()
@@ -365,9 +336,9 @@ class StageRunner:
     def emergency_stop(self, reason: str = "operator", detail: str = "") -> None:
         """Stop speech and motion at once, bypassing and clearing the queue; refuse triggers
         until clear_estop(). Safe to call repeatedly (one EmergencyStop event per activation)."""
-        self.robot.stop()  # first, before taking any lock: nothing may delay this
+        self._stop_robot()  # first, before taking any lock: nothing may delay this
         with self._lock:
-            self.robot.stop()  # again under the lock, in case a perform slipped in between
+            self._stop_robot()  # again under the lock, in case a perform slipped in between
             first = not self._estop
             self._estop = True
             if first:
@@ -379,6 +350,12 @@ class StageRunner:
                 self._end_loop_locked("estop", stop_playing=False)
             self._finish_playing_locked(stopped_reason="estop")
         self._flush()
+
+    def _stop_robot(self) -> None:
+        try:
+            self.robot.stop()
+        except Exception:  # noqa: BLE001 - the e-stop must still clear the queue and block triggers
+            log.exception("robot %s failed to stop", self.robot.name)
 
     def clear_estop(self) -> None:
         with self._lock:
@@ -447,32 +424,10 @@ class StageRunner:
                 current_stage_id=current.id if current else None,
                 playing=self._playing,
                 playing_elapsed_s=now - self._playing_started_s if self._playing else 0.0,
-                queue=tuple(self._queue), loop=self._loop_state(now),
-                timers=tuple(self._timer_state(r, now) for r in self._timers.values()),
+                queue=tuple(self._queue), loop=self._loop.snapshot(now) if self._loop else None,
+                timers=tuple(r.snapshot(now) for r in self._timers.values()),
                 estop=self._estop, estop_reason=self._estop_reason, robot=self.robot.state(),
                 slots=slots, last_outcome=self._last_outcome)
-
-    def _loop_state(self, now: float) -> LoopState | None:
-        loop = self._loop
-        if loop is None:
-            return None
-        end = now if loop.running else (loop.ended_s or now)
-        elapsed = end - loop.started_s
-        return LoopState(loop.loop.id, loop.stage_id, loop.loop.label, loop.running, elapsed,
-                         loop.loop.duration_s, max(0.0, loop.loop.duration_s - elapsed) if loop.running else 0.0,
-                         loop.iterations, loop.end_reason)
-
-    @staticmethod
-    def _timer_state(run: _TimerRun, now: float) -> TimerState:
-        t = run.timer
-        if run.started_s is None:
-            status, elapsed = "idle", 0.0
-        elif run.stopped_s is not None:
-            status, elapsed = "stopped", run.stopped_s - run.started_s
-        else:
-            elapsed = now - run.started_s
-            status = "due" if elapsed >= t.due_after_s else "running"
-        return TimerState(t.id, run.stage_id, t.label, status, elapsed, t.due_after_s, t.cue_behaviour)
 
     # ---- events ---------------------------------------------------------------------------
     def _emit(self, event: Event, actor: str) -> None:
@@ -488,10 +443,3 @@ class StageRunner:
                         return
                     event, actor = self._outbox.popleft()
                 self.bus.publish(event, actor=actor)
-
-
-def iter_behaviours(stages: Iterable[Stage]) -> Iterable[tuple[Stage, Behaviour]]:
-    """Every (stage, behaviour) pair in study order."""
-    for stage in sorted(stages, key=lambda s: s.order):
-        for behaviour in stage.behaviours:
-            yield stage, behaviour
