@@ -94,8 +94,8 @@ class ArmTarget:
     elbow_hint: Vec3  # which way the elbow bends (need not be unit)
 
 
-REST_LEFT = ArmTarget((0.05, 0.24, 0.86), (-1.0, 0.4, 0.0))
-REST_RIGHT = ArmTarget((0.05, -0.24, 0.86), (-1.0, -0.4, 0.0))
+REST_LEFT = ArmTarget((0.10, 0.23, 0.83), (-1.0, 0.3, 0.0))
+REST_RIGHT = ArmTarget((0.10, -0.23, 0.83), (-1.0, -0.3, 0.0))
 # Gestures hold their posture until the next behaviour; "cross_arms" is a resting posture in
 # the repetitive stage (Section III.4), the rest return to the neutral rest when done.
 HOLD_GESTURES = frozenset({"cross_arms"})
