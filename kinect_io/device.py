@@ -274,7 +274,8 @@ class KinectSource(FrameSource):
 def open_kinect(arg: str = "", *, realtime: bool = True, loop: bool = False,
                 intrinsics: CameraIntrinsics | None = None, calibration: DepthCalibration | None = None,
                 firmware: str | None = None, config: DeviceConfig = DeviceConfig()) -> KinectSource:
-    """``kinect`` / ``kinect:INDEX`` (a real device) or ``kinect:fake`` (the protocol simulator).
+    """``kinect`` / ``kinect:INDEX`` (a real device) or ``kinect:fake[:SPEC]`` (the protocol simulator
+    playing SPEC, default ``synthetic``, through the real packet/command code).
 
     ``realtime`` and ``loop`` are accepted for the open_source signature; a live device is
     always real time and never loops. Raises DeviceNotAvailable with one line when no usable
@@ -284,9 +285,16 @@ def open_kinect(arg: str = "", *, realtime: bool = True, loop: bool = False,
 
     calibration = calibration or KINECT_V1_CALIBRATION
     arg = (arg or "").strip()
-    if arg == "fake":
-        connect = _fake_connector()
-        description = "kinect:fake (simulated Kinect 1414)"
+    if arg == "fake" or arg.startswith("fake:"):
+        # The protocol simulator playing a scene (default: the synthetic study session); the
+        # synthetic renderer's colour intrinsics are the simulated camera's.
+        from kinect_io.frames import KINECT_V1_INTRINSICS
+        from kinect_io.usb.fake import scene_from_source
+
+        scene_spec = arg.partition(":")[2] or "synthetic"
+        connect = _fake_connector(scene=scene_from_source(scene_spec, calibration))
+        intrinsics = intrinsics or KINECT_V1_INTRINSICS
+        description = f"kinect:fake (simulated Kinect 1414 playing {scene_spec})"
     else:
         def connect():
             return usb_session.connect(arg, firmware_path=firmware)

@@ -370,6 +370,24 @@ def default_scene(i: int) -> tuple[np.ndarray, np.ndarray]:
     return rgb, raw
 
 
+def scene_from_source(spec: str = "synthetic", calibration=None) -> SceneFn:
+    """A scene that plays any FrameSource (default: the synthetic study session) as the camera
+    would see it: registered depth is un-registered into the IR camera and quantised to raw
+    disparity (kinect_io.registration), colour is passed through."""
+    from kinect_io.registration import KINECT_V1_CALIBRATION, meters_to_raw, unregister_depth_from_color
+    from kinect_io.source import open_source
+
+    calibration = calibration or KINECT_V1_CALIBRATION
+    frames = iter(open_source(spec, realtime=False, loop=True))
+
+    def scene(_i: int) -> tuple[np.ndarray, np.ndarray]:
+        f = next(frames)
+        depth_cam_m = unregister_depth_from_color(f.depth_m, calibration, f.intrinsics)
+        raw = meters_to_raw(depth_cam_m, calibration.disparity).astype(np.uint16)
+        return np.ascontiguousarray(f.rgb), raw
+    return scene
+
+
 @dataclass
 class FakeIsoPacketSource:
     """Packets of both streams as the camera sends them, while its registers say it streams.
