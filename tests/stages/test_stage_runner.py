@@ -372,3 +372,23 @@ def test_a_crashing_backend_does_not_wedge_the_queue_or_the_estop():
 def test_hotkeys_are_case_insensitive(rig):
     runner, robot, _, _ = rig
     assert runner.press_hotkey("Q") and robot.performed() == ["greet"]
+
+
+def test_runner_events_round_trip_through_json(rig):
+    import json
+
+    from woz_console.events import EventRecord
+    runner, robot, clock, records = rig
+    runner.start_stage("memory")
+    runner.trigger("give_objects")
+    clock.advance(241)
+    runner.poll()
+    runner.record_outcome("wrong")
+    runner.start_loop("spelling_loop")
+    runner.stop_loop()
+    runner.emergency_stop()
+    kinds_seen = {r.event.kind for r in records}
+    assert {"timer.started", "timer.due", "outcome", "loop.started", "loop.ended", "estop"} <= kinds_seen
+    for r in records:
+        back = EventRecord.from_dict(json.loads(json.dumps(r.to_dict())))
+        assert back.event == r.event and back.seq == r.seq and back.actor == r.actor
