@@ -22,5 +22,26 @@ from woz_console.perception.types import SkinRegions as SkinRegions
 from woz_console.perception.types import StaticPose as StaticPose
 
 # --- segmentation steps (foreground, initialisation, skin, regions, separation, trunks) ---
+from woz_console.perception.foreground import FloorFailure as FloorFailure
+from woz_console.perception.foreground import FloorPlane as FloorPlane
+from woz_console.perception.foreground import extract_foreground as extract_foreground
+from woz_console.perception.foreground import fit_floor_plane as fit_floor_plane
+from woz_console.perception.initialisation import InitFailure as InitFailure
+from woz_console.perception.initialisation import InitialisationTracker as InitialisationTracker
+from woz_console.perception.initialisation import InitTrackerState as InitTrackerState
+from woz_console.perception.initialisation import detect_initialisation as detect_initialisation
+from woz_console.perception.initialisation import estimate_vertical as estimate_vertical
+from woz_console.perception.segmentation import PART_NAMES as PART_NAMES
+from woz_console.perception.segmentation import boxes_from_labels as boxes_from_labels
+from woz_console.perception.segmentation import segment_body_parts as segment_body_parts
+from woz_console.perception.segmentation_config import SegmentationConfig as SegmentationConfig
+from woz_console.perception.separation import HeadAndLowerArms as HeadAndLowerArms
+from woz_console.perception.separation import separate_regions as separate_regions
+from woz_console.perception.separation import split_delaunay as split_delaunay
+from woz_console.perception.separation import split_major_axis as split_major_axis
+from woz_console.perception.skin import detect_skin as detect_skin
+from woz_console.perception.skin_regions import classify_skin_regions as classify_skin_regions
+from woz_console.perception.skin_regions import table_i_case as table_i_case
+from woz_console.perception.trunks import segment_trunks as segment_trunks
 
 # --- static pose, ellipsoids, NISA features, pipeline ---

@@ -1,0 +1,215 @@
+"""Paper II-C, step 2: detect the start pose, measure stature and derive waist/hip heights (+ the vertical)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+from kinect_io.frames import RGBDFrame
+from woz_console.perception import anthropometry as anth
+from woz_console.perception.foreground import FloorPlane, fit_floor_plane
+from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
+from woz_console.perception.skin import detect_skin
+from woz_console.perception.skin_regions import classify_skin_regions
+from woz_console.perception.types import Foreground, Initialisation, SkinRegion
+
+
+@dataclass(frozen=True)
+class InitFailure:
+    """Why this frame does not show a usable start pose (falsy)."""
+
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+def person_points(frame: RGBDFrame, mask: np.ndarray, step: int = 2) -> np.ndarray:
+    """(N, 3) camera-frame points (metres) of the mask's pixels with depth, every step-th row/column."""
+    sub = mask[::step, ::step] & (frame.depth_m[::step, ::step] > 0)
+    vs, us = np.nonzero(sub)
+    vs, us = vs * step, us * step
+    return frame.intrinsics.backproject(us, vs, frame.depth_m[vs, us])
+
+
+def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
+                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                      points_cam_m: np.ndarray | None = None) -> tuple[np.ndarray, str, FloorPlane | None]:
+    """docs/nisa_definitions.md: up_cam from the floor plane, else the init-pose body axis, else camera -y.
+
+    Returns (up_cam (3,), source, floor plane or None).
+    """
+    floor = None
+    if foreground.floor_plane is not None:
+        n = foreground.floor_plane
+        floor = FloorPlane((n[0], n[1], n[2]), n[3], 0)
+    else:
+        fit = fit_floor_plane(frame.depth_m, frame.intrinsics, config=config.floor, exclude=foreground.mask)
+        if isinstance(fit, FloorPlane):
+            floor = fit
+    if floor is not None:
+        return np.asarray(floor.up_cam, float), "floor", floor
+    pts = points_cam_m if points_cam_m is not None else person_points(frame, foreground.mask)
+    if pts.shape[0] > 50:
+        c = pts - pts.mean(axis=0)
+        _, _, vt = np.linalg.svd(c[:: max(1, len(c) // 4000)], full_matrices=False)
+        axis = vt[0] if vt[0][1] < 0 else -vt[0]
+        tilt = math.degrees(math.acos(min(1.0, -axis[1])))
+        if tilt <= config.initialisation.body_axis_max_tilt_deg:
+            return axis / np.linalg.norm(axis), "init_pose", None
+    return np.array([0.0, -1.0, 0.0]), "camera_y", None
+
+
+def _region_axis_tilt_deg(r: SkinRegion) -> float:
+    b = r.box
+    ys, xs = np.nonzero(r.mask[b.y0:b.y1, b.x0:b.x1])
+    dx, dy = xs - xs.mean(), ys - ys.mean()
+    theta = 0.5 * math.atan2(2 * (dx * dy).mean(), (dx * dx).mean() - (dy * dy).mean())
+    return abs(90.0 - abs(math.degrees(theta)))  # 0 = vertical major axis
+
+
+def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
+                          config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> Initialisation | InitFailure:
+    """One frame: is this the start pose (standing facing the robot, arms hanging)? Measure the person if so.
+
+    Stature = measured top of head to the floor along up_cam (the fitted floor plane, else the
+    lowest foot point, which must then be in view). Shoulder, waist and hip heights follow
+    from stature (anthropometry.py).
+    """
+    cfg = config.initialisation
+    if not foreground.found:
+        return InitFailure(foreground.reason or "no single person in view")
+    pts = person_points(frame, foreground.mask)
+    if pts.shape[0] < 100:
+        return InitFailure("too few depth readings on the person")
+    up, source, floor = estimate_vertical(frame, foreground, config=config, points_cam_m=pts)
+    heights = pts @ up
+    head_top = float(np.percentile(heights, cfg.head_top_percentile))
+    H_img = frame.depth_m.shape[0]
+    ys = np.nonzero(foreground.mask.any(axis=1))[0]
+    if ys[0] <= 1:
+        return InitFailure("the top of the head is out of view: step back from the robot")
+    if floor is not None:
+        floor_h = -floor.camera_height_m
+    else:
+        if ys[-1] >= H_img - 1 - cfg.bottom_margin_px:
+            return InitFailure("feet out of view and no floor visible: cannot measure stature")
+        floor_h = float(np.percentile(heights, cfg.lowest_point_percentile))
+    stature = head_top - floor_h
+    if not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
+        return InitFailure(f"measured stature {stature:.2f} m is implausible (not standing upright?)")
+    # Start pose: a face (Table I Case 1) at the top, a hanging lower arm (Case 2) either side.
+    skin = detect_skin(frame, foreground, config=config)
+    regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
+                                    fallback_depth_m=foreground.person_depth_m)
+    heads = [r for r in regions.regions if r.case == "head"]
+    arms = [r for r in regions.regions if r.case == "lower_arm"]
+    if not heads:
+        return InitFailure("no face visible: stand facing the robot")
+
+    def height_of(r: SkinRegion) -> float:
+        b = r.box
+        ys_, xs_ = np.nonzero(r.mask[b.y0:b.y1, b.x0:b.x1])
+        p = frame.intrinsics.backproject(xs_.mean() + b.x0, ys_.mean() + b.y0, r.depth_m)
+        return float(p @ up)
+
+    head = max(heads, key=lambda r: height_of(r))
+    if head_top - height_of(head) > cfg.head_max_below_top_m:
+        return InitFailure("the face is not at the top of the person")
+    head_x = head.box.centroid_px[0]
+    shoulder_h = floor_h + anth.SHOULDER_HEIGHT_RATIO * stature
+    hanging = [r for r in arms if _region_axis_tilt_deg(r) <= cfg.arm_max_tilt_deg
+               and height_of(r) < shoulder_h]
+    left = [r for r in hanging if r.box.centroid_px[0] > head_x]
+    right = [r for r in hanging if r.box.centroid_px[0] < head_x]
+    if not left or not right:
+        return InitFailure("arms not hanging at the sides (need a bare lower arm either side)")
+    return Initialisation(
+        stature_m=stature,
+        head_top_height_m=head_top,
+        shoulder_height_m=shoulder_h,
+        waist_height_m=floor_h + anth.WAIST_HEIGHT_RATIO * stature,
+        hip_height_m=floor_h + anth.HIP_HEIGHT_RATIO * stature,
+        up_cam=tuple(float(v) for v in up),
+        t_s=float(frame.t_s),
+        person_depth_m=float(foreground.person_depth_m),
+        vertical_source=source,
+    )
+
+
+@dataclass(frozen=True)
+class InitTrackerState:
+    """phase: "waiting" | "holding" | "done" | "lost" (FrameResult.init_state)."""
+
+    phase: str = "waiting"
+    hold_start_t_s: float | None = None
+    ref: Initialisation | None = None  # first measurement of the current hold
+    statures_m: tuple[float, ...] = ()
+    initialisation: Initialisation | None = None
+    last_depth_m: float | None = None
+    last_lateral_m: float | None = None
+    last_seen_t_s: float | None = None
+    reason: str = "waiting for the start pose: stand facing the robot, arms hanging"
+
+
+def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
+    box = fg.person_boxes[0] if fg.person_boxes else None
+    if box is None:
+        return 0.0
+    return (box.centroid_px[0] - frame.intrinsics.cx) * fg.person_depth_m / frame.intrinsics.fx
+
+
+@dataclass(frozen=True)
+class InitialisationTracker:
+    """Confirms the start pose once held for hold_s of source time; resets for a new person or on request."""
+
+    config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG
+
+    def initial_state(self) -> InitTrackerState:
+        return InitTrackerState()
+
+    def request_reinitialise(self, state: InitTrackerState) -> InitTrackerState:
+        return InitTrackerState(reason="re-initialisation requested: stand facing the robot, arms hanging")
+
+    def update(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
+               t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
+        """Advance by one frame. Returns the new state and the confirmed Initialisation (None until then)."""
+        cfg = self.config.initialisation
+        if state.phase in ("done", "lost"):
+            if not foreground.found:
+                seen = state.last_seen_t_s if state.last_seen_t_s is not None else t_s
+                if t_s - seen > cfg.lost_s:
+                    return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose"), None
+                return replace(state, phase="lost", reason=foreground.reason), state.initialisation
+            depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
+            if state.last_depth_m is not None and (
+                    abs(depth - state.last_depth_m) > cfg.new_person_depth_m
+                    or abs(lateral - (state.last_lateral_m or 0.0)) > cfg.new_person_lateral_m):
+                return InitTrackerState(reason="a new person appeared: waiting for the start pose"), None
+            return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
+                           last_seen_t_s=t_s, reason=""), state.initialisation
+        det = detect_initialisation(frame, foreground, config=self.config)
+        if not det:
+            return InitTrackerState(reason=det.reason), None
+        if state.phase != "holding" or state.ref is None or not self._same_hold(state.ref, det):
+            return InitTrackerState(phase="holding", hold_start_t_s=t_s, ref=det, statures_m=(det.stature_m,),
+                                    reason="start pose seen: hold still"), None
+        statures = state.statures_m + (det.stature_m,)
+        if t_s - (state.hold_start_t_s or t_s) < cfg.hold_s:
+            return replace(state, statures_m=statures, reason="start pose seen: hold still"), None
+        stature = float(np.median(statures))
+        floor_h = det.head_top_height_m - det.stature_m
+        init = replace(det, stature_m=stature, head_top_height_m=floor_h + stature,
+                       shoulder_height_m=floor_h + anth.SHOULDER_HEIGHT_RATIO * stature,
+                       waist_height_m=floor_h + anth.WAIST_HEIGHT_RATIO * stature,
+                       hip_height_m=floor_h + anth.HIP_HEIGHT_RATIO * stature)
+        return InitTrackerState(phase="done", initialisation=init, last_depth_m=foreground.person_depth_m,
+                                last_lateral_m=_lateral_m(frame, foreground), last_seen_t_s=t_s,
+                                reason=""), init
+
+    def _same_hold(self, ref: Initialisation, det: Initialisation) -> bool:
+        cfg = self.config.initialisation
+        return (abs(det.person_depth_m - ref.person_depth_m) < cfg.hold_depth_m
+                and abs(det.head_top_height_m - ref.head_top_height_m) < cfg.hold_motion_m)

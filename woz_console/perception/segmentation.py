@@ -1,0 +1,95 @@
+"""Paper II-C/II-D, steps 1-6 composed: one frame -> BodyParts (labels, part boxes, skin regions, notes)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from kinect_io.body import MODEL_PARTS, PART_LABELS, PartLabel
+from kinect_io.frames import RGBDFrame
+from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
+from woz_console.perception.separation import separate_regions
+from woz_console.perception.skin import detect_skin
+from woz_console.perception.skin_regions import classify_skin_regions
+from woz_console.perception.trunks import body_geometry, segment_trunks
+from woz_console.perception.types import BodyParts, Box, Foreground, Initialisation
+
+PART_NAMES: tuple[str, ...] = MODEL_PARTS + ("lower_body",)
+
+_CASE_NAMES = {"head": "Case 1", "lower_arm": "Case 2", "crossed_arms": "Case 3a",
+               "two_touching": "Case 3b", "all_three": "Case 4"}
+
+
+def mask_box(mask: np.ndarray) -> Box | None:
+    """Box.from_mask, but through cv2.boundingRect (much faster on full frames)."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    return Box(x, y, x + w, y + h) if w > 0 else None
+
+
+def boxes_from_labels(labels: np.ndarray, within: Box | None = None) -> dict[str, Box | None]:
+    """One Box per part name (None where the part has no pixels); ``within`` limits the search."""
+    x0, y0 = (within.x0, within.y0) if within is not None else (0, 0)
+    crop = labels[within.y0:within.y1, within.x0:within.x1] if within is not None else labels
+    out: dict[str, Box | None] = {}
+    for name in PART_NAMES:
+        b = mask_box(crop == PART_LABELS[name])
+        out[name] = None if b is None else Box(b.x0 + x0, b.y0 + y0, b.x1 + x0, b.y1 + y0)
+    return out
+
+
+def _empty(shape: tuple[int, int], notes: tuple[str, ...], skin=None) -> BodyParts:
+    return BodyParts(np.zeros(shape, np.uint8), {n: None for n in PART_NAMES}, skin, notes)
+
+
+def _midline_px(fg_crop: np.ndarray, skin_crop: np.ndarray, heights: np.ndarray,
+                init: Initialisation | None, x0: int) -> float:
+    """Image column of the upper trunk's centre: median column of non-skin data in the trunk band."""
+    body = fg_crop & ~skin_crop
+    if init is not None:
+        band = body & np.isfinite(heights) & (heights > init.waist_height_m) & (heights < init.shoulder_height_m)
+        if band.sum() > 20:
+            return float(np.median(np.nonzero(band)[1])) + x0
+    cols = np.nonzero(body)[1]
+    return float(np.median(cols)) + x0 if cols.size else float(x0 + fg_crop.shape[1] / 2)
+
+
+def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | None,
+                       config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                       foreground: Foreground | None = None,
+                       background: np.ndarray | None = None) -> BodyParts:
+    """Steps 1-6 for one frame.
+
+    Without an initialisation only the head and lower arms are segmented (the trunks need the
+    waist and hip heights); notes say so. When the foreground is not a single person the
+    labels are empty and the notes carry the foreground's reason.
+    """
+    H, W = frame.depth_m.shape
+    fg = foreground if foreground is not None else extract_foreground(frame, config=config, background=background)
+    if not fg.found:
+        return _empty((H, W), (fg.reason or "no person",))
+    skin = detect_skin(frame, fg, config=config)
+    regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
+                                    fallback_depth_m=fg.person_depth_m)
+    notes = [f"{_CASE_NAMES[r.case]} ({r.case}) at {r.box.centroid_px[0]:.0f},{r.box.centroid_px[1]:.0f}"
+             for r in regions.regions if r.case in _CASE_NAMES]
+    box = mask_box(fg.mask)
+    up = initialisation.up_cam if initialisation is not None else (0.0, -1.0, 0.0)
+    geo = body_geometry(frame, box, up)
+    fg_crop = fg.mask[box.y0:box.y1, box.x0:box.x1]
+    skin_crop = regions.mask[box.y0:box.y1, box.x0:box.x1]
+    mid = _midline_px(fg_crop, skin_crop, geo.heights_m, initialisation, box.x0)
+    sep = separate_regions(regions, midline_x_px=mid, depth_m=fg.person_depth_m,
+                           intrinsics=frame.intrinsics, config=config)
+    notes += list(sep.notes)
+    if initialisation is None:
+        labels = np.zeros((H, W), np.uint8)
+        for m, part in ((sep.head, PartLabel.HEAD), (sep.left_lower_arm, PartLabel.LEFT_LOWER_ARM),
+                        (sep.right_lower_arm, PartLabel.RIGHT_LOWER_ARM)):
+            if m is not None:
+                labels[m] = part
+        notes.append("not initialised: trunks, upper arms and lower body need the waist/hip heights")
+    else:
+        labels, tnotes = segment_trunks(frame, fg.mask, sep, initialisation, config=config, geometry=geo)
+        notes += list(tnotes)
+    return BodyParts(labels, boxes_from_labels(labels, box), regions, tuple(notes))

@@ -1,0 +1,302 @@
+"""Every threshold of segmentation steps 1-6 (paper II-C, II-D, Table I), with its derivation; loadable from TOML."""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, is_dataclass, replace
+from pathlib import Path
+
+from kinect_io.errors import InputError
+from woz_console.perception import anthropometry as anth
+
+
+def _ellipse_area_m2(breadth_m: float, length_m: float) -> float:
+    return math.pi / 4.0 * breadth_m * length_m
+
+
+def _ellipse_perimeter_m(breadth_m: float, length_m: float) -> float:
+    # Ramanujan's first approximation, semi-axes a, b.
+    a, b = breadth_m / 2.0, length_m / 2.0
+    return math.pi * (3 * (a + b) - math.sqrt((3 * a + b) * (a + 3 * b)))
+
+
+# Digitised perimeters: P_i counts boundary pixels (region pixels with a 4-neighbour outside).
+# For a smooth convex outline that count is 0.90-1.0 x its length in pixels (0.90 for a
+# circle: the 8-connected boundary steps diagonally); real skin maps have ragged edges that
+# add ~5-10 % (measured on the PCL five-people frame's forearms: P = 1.06 x 2 (l + b)); faces
+# with hair strands and ears up to ~30 %.
+_P_SMOOTH = 0.90
+_P_RAGGED = 1.10
+_P_RAGGED_HEAD = 1.30
+
+_H, _A = anth.HEAD_SKIN_BREADTH_M, anth.HEAD_SKIN_LENGTH_M
+_LAL, _LAB = anth.LOWER_ARM_SKIN_LENGTH_M, anth.LOWER_ARM_SKIN_BREADTH_M
+# A lower arm is a tapering strip: area ~ 0.85 x length x breadth.
+_ARM_FILL = 0.85
+
+
+@dataclass(frozen=True)
+class ForegroundConfig:
+    """Paper II-C, depth-based person extraction."""
+
+    # Kinect v1 range used by the paper (II-D-1: "within the depth range ... 0.5-4 m").
+    min_depth_m: float = 0.5
+    max_depth_m: float = 4.0
+    # Neighbouring pixels belong to one surface unless their depths differ by more than
+    # edge_sigmas x (axial noise + one disparity step), never less than edge_min_m. Axial
+    # noise sigma(z) = 0.0012 + 0.0019 (z - 0.4)^2 m (Nguyen, Izadi & Lovell 2012, Kinect v1);
+    # disparity step z^2 / (8 f b) with f = 580 px, b = 0.075 m (1/8-pixel disparity units;
+    # Khoshelham & Elberink 2012). At 3 m: 3 x (0.014 + 0.026) = 0.12 m.
+    edge_sigmas: float = 3.0
+    edge_min_m: float = 0.04
+    ir_focal_px: float = 580.0
+    baseline_m: float = 0.075
+    # Components adjacent to the person (within merge_gap_px after a depth edge) and at most
+    # merge_front_m in front / merge_behind_m behind its median depth are the same person: an
+    # arm held out towards the robot reaches ~0.6 m (upper arm + forearm, 0.33 H at H = 1.95).
+    merge_gap_px: int = 3
+    merge_front_m: float = 0.7
+    merge_behind_m: float = 0.35
+    # "Looks like a person" (metric extents of a component at its median depth):
+    # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
+    # width 0.20-1.20 m (a 5th percentile hip breadth 0.29 m seen side-on ~0.2 m; arms out);
+    # height >= min(person_min_height_m, fraction of the field of view's height at that depth)
+    # (at 1 m the 43 deg Kinect v1 field sees only 0.79 m vertically).
+    person_min_area_m2: float = 0.10
+    person_min_width_m: float = 0.20
+    person_max_width_m: float = 1.20
+    person_min_height_m: float = 1.00
+    person_min_height_fov_fraction: float = 0.6
+    person_max_height_m: float = 2.30
+    # A head on shoulders: when the component's top is inside the image, its width over the
+    # top head_probe_m (0.13 H head at H = 1.5 m ~ 0.2 m) must be < head_to_shoulder_max x its
+    # width 0.25-0.55 m below the top (head breadth 0.14-0.165 m vs biacromial 0.26 H ~
+    # 0.39-0.50 m: ratio 0.3-0.45, so 0.8 only rejects flat-topped furniture and walls).
+    head_probe_m: float = 0.18
+    head_to_shoulder_max: float = 0.80
+    # Floor removal: points within floor_tol_m of the floor plane (2.5 x sigma at 4 m plus a
+    # disparity step) belong to the floor, not to the feet standing on it.
+    floor_tol_m: float = 0.06
+    # Background model (optional): a pixel is background when it is no more than
+    # background_tol_m in front of the recorded empty-scene depth.
+    background_tol_m: float = 0.10
+    # Components are labelled on a grid downsampled by this factor (exactness not needed to
+    # find people; the mask is then refined at full resolution by depth agreement).
+    downsample: int = 2
+
+
+@dataclass(frozen=True)
+class FloorConfig:
+    """Floor-plane RANSAC (docs/nisa_definitions.md: the vertical from the floor plane)."""
+
+    rows_fraction: float = 0.45  # candidate points from the lowest 45 % of image rows
+    grid_step_px: int = 6
+    iterations: int = 96
+    inlier_tol_m: float = 0.03  # ~2 x axial noise at 3 m
+    min_inliers: int = 120
+    # The floor's normal is within max_tilt_deg of camera -y: a robot-mounted Kinect is pitched
+    # or rolled by a few degrees up to ~ its tilt motor range (+-27 deg, OpenKinect protocol).
+    max_tilt_deg: float = 35.0
+    min_camera_height_m: float = 0.4  # the floor is at least this far below the camera
+    max_camera_height_m: float = 2.5
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class InitialisationConfig:
+    """Paper II-C, the start pose (standing facing the robot, arms hanging) and stature."""
+
+    # Robust top of head: this percentile of the foreground's heights (hair gives holes).
+    head_top_percentile: float = 99.5
+    lowest_point_percentile: float = 0.5
+    # Arms hanging: each lower arm's major axis within this angle of the vertical; facing: a
+    # Case 1 head region near the top of the person, between the two lower arms.
+    arm_max_tilt_deg: float = 30.0
+    head_max_below_top_m: float = 0.25  # head region centre at most this far below the head top
+    # The feet must be in view (or the floor fitted) to measure stature: the foreground may
+    # not touch the image's bottom rows unless the floor plane is known.
+    bottom_margin_px: int = 3
+    # Holding the pose: confirmed after hold_s of source time (issue: within 3 s), while the
+    # head moves less than hold_motion_m and the depth less than hold_depth_m.
+    hold_s: float = 1.0
+    hold_motion_m: float = 0.08
+    hold_depth_m: float = 0.15
+    # A new person: the foreground's depth jumps by more than new_person_depth_m, or its
+    # lateral position by more than new_person_lateral_m, between consecutive frames
+    # (faster than walking: 1.5 m/s over a 33 ms frame is 0.05 m), or it is lost longer than
+    # lost_s.
+    new_person_depth_m: float = 0.5
+    new_person_lateral_m: float = 0.4
+    lost_s: float = 2.0
+    # Upright body axis fallback: accept the init-pose axis as vertical only if within this
+    # angle of camera -y.
+    body_axis_max_tilt_deg: float = 35.0
+
+
+@dataclass(frozen=True)
+class SkinConfig:
+    """Paper II-D-1, the Chai & Ngan (1999) YCbCr skin map."""
+
+    cb_min: int = 77
+    cb_max: int = 127
+    cr_min: int = 133
+    cr_max: int = 173
+    open_px: int = 3  # light clean-up: 3x3 opening removes isolated pixels
+    close_px: int = 3  # 3x3 closing fills pinholes left by specular highlights
+
+
+@dataclass(frozen=True)
+class TableIConfig:
+    """Paper Table I thresholds as physical sizes; pixels = size x f^2 / z^2 (areas) or x f / z.
+
+    Each number is derived from anthropometry.py (see the expressions in the defaults).
+    """
+
+    # n = N_Amin: smaller than the smallest lower arm (0.85 x 0.10 x 0.045 m = 0.0038 m^2) is
+    # noise (eq. (4) lower bound and the paper's "N_i < n").
+    noise_area_m2: float = round(_ARM_FILL * _LAL.low * _LAB.low, 4)
+    # eq. (1): head skin ellipse pi/4 b l over the b, l ranges: 0.013-0.045 m^2.
+    head_area_min_m2: float = round(_ellipse_area_m2(_H.low, _A.low), 4)
+    head_area_max_m2: float = round(_ellipse_area_m2(_H.high, _A.high), 4)
+    # eq. (2): head outline (Ramanujan) 0.41-0.82 m, x 0.90 smooth / x 1.30 ragged (hair, ears).
+    head_perimeter_min_m: float = round(_P_SMOOTH * _ellipse_perimeter_m(_H.low, _A.low), 3)
+    head_perimeter_max_m: float = round(_P_RAGGED_HEAD * _ellipse_perimeter_m(_H.high, _A.high), 3)
+    # eq. (3): the most elongated head region is a narrow face on a long neck, b/l = 0.40
+    # (0.12 m face breadth over 0.30 m chin-to-hairline plus neck); a hanging lower arm has
+    # b/l < 0.25 (e > 0.97).
+    head_eccentricity_max: float = round(math.sqrt(1 - 0.40**2), 3)
+    # eq. (5): lower arm outline 2 (l + b) over 0.29-1.40 m (x 0.90 smooth / x 1.10: the PCL
+    # frame's bare forearms measure P = 1.06 x 2 (l + b)); P_LAmin < P_Hmin and P_LAmax > P_Hmax
+    # as the paper requires.
+    lower_arm_perimeter_min_m: float = round(_P_SMOOTH * 2 * (_LAL.low + _LAB.low), 3)
+    lower_arm_perimeter_max_m: float = round(_P_RAGGED * 2 * (_LAL.high + _LAB.high), 3)
+    # eq. (4) upper bound: the paper bounds a lower arm by N_Hmin; a bare forearm + hand can be
+    # larger than a small face (0.85 x 0.60 x 0.10 = 0.051 m^2), so we bound it by its own
+    # maximum. Case 1 is tested first, so head-like regions are still heads.
+    lower_arm_area_max_m2: float = round(_ARM_FILL * _LAL.high * _LAB.high, 4)
+    # eq. (7): crossed arms = two forearms between the elbows, the hands tucked against the
+    # upper arms: each visible over at most chest breadth + a forearm breadth (0.174 H + 0.10
+    # = 0.40 m at H = 1.75 m) x 0.09 m, fill 0.85: 2 x 0.85 x 0.40 x 0.09 = 0.061 m^2, +10 %.
+    crossed_area_max_m2: float = 0.068
+    # eq. (8): the paper's lower bound is P_LAmax, which presumes a lower arm's outline is
+    # always shorter than crossed arms'. With bare forearms up to 0.6 m it is not (a 0.55 m
+    # forearm's outline, 1.4 m, exceeds that of two crossed 0.35 m forearms, ~1.3 m), so the
+    # bound is the crossed arms' own minimum: two 0.20 m forearm pieces crossing, outline
+    # ~ 2 x 2 (0.20 + 0.09) x 0.9 = 1.0 m. Upper: 2 x 2 (0.40 + 0.10) x 1.3 = 2.6 m.
+    crossed_perimeter_min_m: float = 1.0
+    crossed_perimeter_max_m: float = 2.6
+    # eq. (9): crossed forearms form a band at least as elongated as a head region (e > e_Hmax
+    # per the paper) but never a line.
+    crossed_eccentricity_max: float = 0.995
+    # eq. (10): two touching = head + a lower arm, or two lower arms: at most N_Hmax + one
+    # lower arm max, or two lower arms, max(0.045 + 0.051, 2 x 0.051) ~ 0.10 m^2, +20 % for a
+    # hand that also bares some wrist/elbow: 0.12 m^2.
+    touching_area_max_m2: float = 0.12
+    # eq. (11): the paper has P_Tmin > P_CAmax; as for eq. (8), the anthropometric outline ranges
+    # overlap, so the bound is the touching pair's own minimum: a small face and a hand,
+    # P_Hmin + P_LAmin ~ 0.63 m, and at most the head's and a lower arm's outlines together,
+    # 1.07 + 1.54 = 2.6 m, +60 % for the concave outline around the contact: 4.2 m.
+    touching_perimeter_min_m: float = 0.0  # set in __post_init__ to P_Hmin + P_LAmin
+    touching_perimeter_max_m: float = 4.2
+    # A region smaller than a head plus two minimal lower arms cannot hold all three parts;
+    # such a region failing eqs. (1)-(12) is resolved by size/elongation (our addition: the
+    # paper's "Case 4 otherwise" assumes its tuned constants leave no such gap).
+    case4_min_area_m2: float = 0.0  # set in __post_init__: N_Hmin + 2 n
+
+    def __post_init__(self) -> None:
+        if self.touching_perimeter_min_m <= 0:
+            object.__setattr__(self, "touching_perimeter_min_m",
+                               round(self.head_perimeter_min_m + self.lower_arm_perimeter_min_m, 3))
+        if self.case4_min_area_m2 <= 0:
+            object.__setattr__(self, "case4_min_area_m2",
+                               round(self.head_area_min_m2 + 2 * self.noise_area_m2, 4))
+
+
+@dataclass(frozen=True)
+class SeparationConfig:
+    """Paper II-D-1, separating Cases 3a, 3b and 4 (3b after McColl, Zhang & Nejat 2011 [11])."""
+
+    contour_step_px: int = 3  # boundary points every 3 px for the Delaunay triangulation
+    # A neck is only searched where both sides keep at least this share of the region's area
+    # (the tips of a region are always narrow, they are not necks).
+    min_side_fraction: float = 0.15
+    # Outline curvature is measured over +-notch_span_px (a wrist-to-forearm taper is gentler
+    # than that; a notch where a hand meets a face is sharper); a neck's two ends must turn
+    # inwards by at least min_neck_concavity radians together (~35 deg).
+    notch_span_px: int = 9
+    min_neck_concavity: float = 0.6
+    cut_thickness_px: int = 2
+
+
+@dataclass(frozen=True)
+class TrunkConfig:
+    """Paper II-D-2, trunks, upper arms and lower body."""
+
+    # Lateral half-width of the trunks about the body midline, as a fraction of stature:
+    # upper trunk half chest breadth 0.174 H / 2 widened by the chest's depth when turned
+    # (~ +20 %); lower trunk half hip breadth 0.191 H / 2 (Drillis & Contini via Winter).
+    upper_trunk_half_width_ratio: float = round(anth.CHEST_BREADTH_RATIO / 2 * 1.2, 4)
+    lower_trunk_half_width_ratio: float = round(anth.HIP_BREADTH_RATIO / 2 * 1.15, 4)
+    # Remaining fragments smaller than this (m^2) are not upper arms (a 5 x 10 cm strip).
+    min_part_area_m2: float = 0.005
+    downsample: int = 1
+
+
+@dataclass(frozen=True)
+class SegmentationConfig:
+    """All of segmentation steps 1-6. Load overrides with SegmentationConfig.from_toml(path)."""
+
+    foreground: ForegroundConfig = field(default_factory=ForegroundConfig)
+    floor: FloorConfig = field(default_factory=FloorConfig)
+    initialisation: InitialisationConfig = field(default_factory=InitialisationConfig)
+    skin: SkinConfig = field(default_factory=SkinConfig)
+    table_i: TableIConfig = field(default_factory=TableIConfig)
+    separation: SeparationConfig = field(default_factory=SeparationConfig)
+    trunks: TrunkConfig = field(default_factory=TrunkConfig)
+
+    @classmethod
+    def from_dict(cls, data: dict, *, origin: str = "segmentation config") -> "SegmentationConfig":
+        """Sections [foreground], [floor], ... each overriding some fields; unknown names are errors."""
+        if not isinstance(data, dict):
+            raise InputError(f"{origin}: expected a table of sections")
+        sections = {f.name: f for f in fields(cls)}
+        kwargs = {}
+        for name, values in data.items():
+            if name not in sections:
+                raise InputError(f"{origin}: unknown section [{name}]; expected one of {', '.join(sections)}")
+            if not isinstance(values, dict):
+                raise InputError(f"{origin}: [{name}] must be a table of fields")
+            default = getattr(cls(), name)
+            known = {f.name: f for f in fields(default)}
+            for key, value in values.items():
+                if key not in known:
+                    raise InputError(f"{origin}: [{name}] unknown field {key!r}")
+                expected = type(getattr(default, key))
+                if expected is float and isinstance(value, int) and not isinstance(value, bool):
+                    value = float(value)
+                if not isinstance(value, expected) or isinstance(value, bool) != (expected is bool):
+                    raise InputError(f"{origin}: [{name}] {key} must be {expected.__name__}, got {value!r}")
+            kwargs[name] = replace(default, **values)
+        return cls(**kwargs)
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> "SegmentationConfig":
+        path = Path(path)
+        try:
+            data = tomllib.loads(path.read_text())
+        except OSError as exc:
+            raise InputError(f"{path}: cannot read segmentation config ({exc.strerror})") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"{path}: not valid TOML ({exc})") from None
+        if "segmentation" in data and isinstance(data["segmentation"], dict):
+            data = data["segmentation"]
+        return cls.from_dict(data, origin=str(path))
+
+    def to_dict(self) -> dict:
+        return {f.name: {g.name: getattr(getattr(self, f.name), g.name)
+                         for g in fields(getattr(self, f.name))}
+                for f in fields(self) if is_dataclass(getattr(self, f.name))}
+
+
+DEFAULT_SEGMENTATION_CONFIG = SegmentationConfig()

@@ -1,0 +1,320 @@
+"""Paper II-D-1, step 5: separate touching skin regions (3a major axis, 3b/4 Delaunay necks) into head and lower arms."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import breadth_first_order, dijkstra
+from scipy.spatial import Delaunay
+
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
+                                                        SeparationConfig)
+from woz_console.perception.skin_regions import region_shape
+from woz_console.perception.types import SkinRegions
+
+
+@dataclass(frozen=True, eq=False)
+class HeadAndLowerArms:
+    """The head and the person's left/right lower arm masks ((H, W) bool, None = not found)."""
+
+    head: np.ndarray | None
+    left_lower_arm: np.ndarray | None
+    right_lower_arm: np.ndarray | None
+    notes: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SplitFailure:
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+def split_major_axis(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Case 3(a): cut a region along the major axis of its moment ellipse (through the centroid)."""
+    ys, xs = _nonzero(mask)
+    cx, cy = xs.mean(), ys.mean()
+    dx, dy = xs - cx, ys - cy
+    mu20, mu02, mu11 = (dx * dx).mean(), (dy * dy).mean(), (dx * dy).mean()
+    theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)  # major-axis direction
+    nx, ny = -math.sin(theta), math.cos(theta)  # its normal
+    side = dx * nx + dy * ny >= 0
+    a = np.zeros_like(mask, dtype=bool)
+    b = np.zeros_like(mask, dtype=bool)
+    a[ys[side], xs[side]] = True
+    b[ys[~side], xs[~side]] = True
+    return a, b
+
+
+def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
+    crop[pad:pad + h, pad:pad + w] = mask[y:y + h, x:x + w]
+    return crop, x - pad, y - pad
+
+
+def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+    """Case 3(b): split two touching parts at the narrowest neck (after McColl, Zhang & Nejat 2011 [11]).
+
+    The region's outline is sampled every contour_step_px and triangulated (Delaunay); triangles
+    inside the region, joined across their shared edges, form a graph whose longest path of
+    connected triangle centroids runs from one part's far end to the other's. Each shared edge
+    on that path is a chord across the region; the separation point is the chord whose ends
+    are the most concave points of the outline (the notches where two parts meet: a neck),
+    among chords that leave both sides at least min_side_fraction of
+    the area. The region is cut along that chord.
+    """
+    crop, ox, oy = _crop(mask)
+    contours, _ = cv2.findContours(crop, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return SplitFailure("empty region")
+    contour = max(contours, key=len)[:, 0, :].astype(np.float64)
+    step = max(1, config.contour_step_px)
+    pts = contour[::step]
+    if len(pts) < 8:
+        return SplitFailure("region too small to triangulate")
+    try:
+        tri = Delaunay(pts)
+    except Exception as exc:  # qhull: degenerate (collinear) outline
+        return SplitFailure(f"triangulation failed ({type(exc).__name__})")
+    simp = tri.simplices
+    cen = pts[simp].mean(axis=1)
+    ci = np.clip(np.round(cen).astype(int), 0, [crop.shape[1] - 1, crop.shape[0] - 1])
+    p = pts[simp]
+    areas = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    # Inside = centroid strictly inside (the outline's slivers have centroids on the boundary).
+    core = cv2.erode(crop, cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3)))
+    inside = (core[ci[:, 1], ci[:, 0]] > 0) & (areas > 0.5)
+    if inside.sum() < 4:
+        return SplitFailure("too few triangles inside the region")
+    # Edges between inside triangles: neighbors[i, j] is the triangle opposite vertex j of i;
+    # the shared chord is i's other two vertices.
+    nb = tri.neighbors
+    ii, jj = np.nonzero((nb > np.arange(len(simp))[:, None]) & inside[:, None])
+    nn = nb[ii, jj]
+    keep = inside[nn]
+    ii, jj, nn = ii[keep], jj[keep], nn[keep]
+    e0 = simp[ii, (jj + 1) % 3]
+    e1 = simp[ii, (jj + 2) % 3]
+    # A chord spanning a notch of the outline lies outside the region: not a link.
+    fr = np.array([0.2, 0.4, 0.6, 0.8])
+    q = pts[e0][:, None, :] + fr[None, :, None] * (pts[e1] - pts[e0])[:, None, :]
+    qi = np.round(q).astype(int)
+    ok = crop[qi[..., 1], qi[..., 0]].all(axis=1) > 0
+    ii, nn, e0, e1 = ii[ok], nn[ok], e0[ok], e1[ok]
+    chords = {}
+    for a_, b_, c0, c1 in zip(ii.tolist(), nn.tolist(), e0.tolist(), e1.tolist()):
+        chords[(a_, b_)] = chords[(b_, a_)] = (c0, c1)
+    rows = np.concatenate([ii, nn])
+    cols = np.concatenate([nn, ii])
+    m = len(simp)
+    w = np.linalg.norm(cen[rows] - cen[cols], axis=1) + 1e-6
+    graph = csr_matrix((w, (rows, cols)), shape=(m, m))
+    start = int(np.nonzero(inside)[0][0])
+    d0 = dijkstra(graph, indices=start)
+    d0[~np.isfinite(d0)] = -1
+    a = int(np.argmax(d0))
+    da, pred = dijkstra(graph, indices=a, return_predecessors=True)
+    da[~np.isfinite(da)] = -1
+    b = int(np.argmax(da))
+    path = [b]
+    while path[-1] != a and pred[path[-1]] >= 0:
+        path.append(int(pred[path[-1]]))
+    path.reverse()
+    if len(path) < 4:
+        return SplitFailure("no path through the region")
+    # Area on a's side of each path chord: triangles reached from a without crossing it.
+    # The inside triangles' dual graph is a tree for a simply connected region; use BFS order
+    # from a and subtree sums.
+    order, parent = breadth_first_order(graph, a, directed=False, return_predecessors=True)
+    sub = np.zeros(m)
+    sub[order] = areas[order]
+    for node in order[::-1]:
+        if parent[node] >= 0:
+            sub[parent[node]] += sub[node]
+    total = sub[a]
+    # Concavity of each outline point: how sharply the outline turns inwards there (radians,
+    # 0 where straight or convex). Two parts meet at such notches, so the separation chord
+    # joins concave points.
+    k = max(2, config.notch_span_px // step)
+    before, after = np.roll(pts, k, axis=0), np.roll(pts, -k, axis=0)
+    va, vb = pts - before, after - pts
+    turn = np.arctan2(va[:, 0] * vb[:, 1] - va[:, 1] * vb[:, 0], (va * vb).sum(axis=1))
+    orient = np.sign(cv2.contourArea(pts.astype(np.float32), oriented=True)) or 1.0
+    # contourArea(oriented) > 0 for clockwise in image coordinates (y down); a convex turn
+    # then has a positive cross product, so concave = the opposite sign.
+    depth = np.clip(-turn * orient, 0.0, None)
+    best, best_score = -1, 0.0
+    for k, (u, v) in enumerate(zip(path[:-1], path[1:])):
+        far_side = sub[v] if parent[v] == u else total - sub[u]
+        frac = far_side / total
+        if not (config.min_side_fraction <= frac <= 1 - config.min_side_fraction):
+            continue
+        e = chords[(u, v)]
+        width = float(np.linalg.norm(pts[e[0]] - pts[e[1]]))
+        # Both ends' concavity; a shorter chord wins ties (a neck is narrow).
+        score = depth[e[0]] + depth[e[1]] - 1e-3 * width
+        if score > best_score:
+            best, best_score = k, score
+    if best < 0 or best_score < config.min_neck_concavity:
+        return SplitFailure("no neck between two parts")
+    e = chords[(path[best], path[best + 1])]
+    p0, p1 = pts[e[0]], pts[e[1]]
+    d = (p1 - p0) / max(1e-6, np.linalg.norm(p1 - p0))
+    q0, q1 = p0 - 2 * d, p1 + 2 * d
+    cut = crop.copy()
+    cv2.line(cut, tuple(int(round(v)) for v in q0), tuple(int(round(v)) for v in q1), 0,
+             thickness=max(1, config.cut_thickness_px))
+    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=4)
+    if n_lab < 3:
+        return SplitFailure("cut did not separate the region")
+    big = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:2] + 1
+    # Give the cut line and any crumbs to the nearer of the two parts.
+    dist_a = cv2.distanceTransform((lab != big[0]).astype(np.uint8), cv2.DIST_L2, 3)
+    dist_b = cv2.distanceTransform((lab != big[1]).astype(np.uint8), cv2.DIST_L2, 3)
+    part_a = (crop > 0) & (dist_a <= dist_b)
+    part_b = (crop > 0) & ~part_a
+    return _paste(part_a, ox, oy, mask.shape), _paste(part_b, ox, oy, mask.shape)
+
+
+def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.ndarray:
+    """A crop (at offset ox, oy; may overhang the frame by its padding) -> full-frame mask."""
+    out = np.zeros(shape, bool)
+    h, w = part.shape
+    y0, x0 = max(0, oy), max(0, ox)
+    y1, x1 = min(shape[0], oy + h), min(shape[1], ox + w)
+    out[y0:y1, x0:x1] = part[y0 - oy:y1 - oy, x0 - ox:x1 - ox]
+    return out
+
+
+def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """np.nonzero of a full-frame mask, searching only its bounding box."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    ys, xs = np.nonzero(mask[y:y + h, x:x + w])
+    return ys + y, xs + x
+
+
+def _ends(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %)."""
+    ys, xs = _nonzero(mask)
+    pts = np.stack([xs, ys], axis=1).astype(np.float64)
+    c = pts.mean(axis=0)
+    cov = np.cov((pts - c).T) if len(pts) > 2 else np.eye(2)
+    evals, evecs = np.linalg.eigh(cov)
+    axis = evecs[:, -1]
+    t = (pts - c) @ axis
+    k = max(1, len(t) // 20)
+    idx = np.argsort(t)
+    return pts[idx[:k]].mean(axis=0), pts[idx[-k:]].mean(axis=0)
+
+
+def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *, crossed: bool = False,
+              lateral_tie_m: float = 0.08) -> np.ndarray:
+    """The end of a lower arm nearer the elbow (image x, y).
+
+    The elbow is the more lateral end (farther from the body midline): the hand reaches in
+    towards the head, chin, other arm or lap. When both ends are about equally lateral (arm
+    hanging) the elbow is the upper end; for crossed arms (Case 3a), whose hands are tucked
+    higher against the other upper arm, the lower end.
+    """
+    e0, e1 = _ends(mask)
+    lat0, lat1 = abs(e0[0] - midline_x_px), abs(e1[0] - midline_x_px)
+    if abs(lat0 - lat1) > lateral_tie_m * px_per_m and not crossed:
+        return e0 if lat0 > lat1 else e1
+    upper, lower = (e0, e1) if e0[1] < e1[1] else (e1, e0)
+    if crossed:
+        return lower
+    return upper
+
+
+def _headness(mask: np.ndarray) -> float:
+    """Lower is more head-like: round (low eccentricity) and large."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    n, _, ecc = region_shape(mask[y:y + h, x:x + w])
+    return ecc - 0.05 * math.log(max(n, 1))
+
+
+def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: float,
+                     intrinsics: CameraIntrinsics,
+                     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> HeadAndLowerArms:
+    """Paper II-D-1: head and lower arms from the classified skin regions.
+
+    Args:
+        regions: classify_skin_regions output.
+        midline_x_px: image column of the body midline (upper trunk centre); the person faces
+            the camera, so the person's left is the image's right.
+        depth_m: the person's depth (for the metric lateral tie test).
+    """
+    cfg = config.separation
+    notes: list[str] = []
+    heads: list[np.ndarray] = []
+    arms: list[tuple[np.ndarray, bool]] = []  # (mask, from crossed arms)
+    for r in regions.regions:
+        if r.case == "head":
+            heads.append(r.mask)
+        elif r.case == "lower_arm":
+            arms.append((r.mask, False))
+        elif r.case == "crossed_arms":
+            a, b = split_major_axis(r.mask)
+            arms += [(a, True), (b, True)]
+            notes.append("Case 3a split along the major axis")
+        elif r.case in ("two_touching", "all_three"):
+            pieces = [r.mask]
+            n_cuts = 1 if r.case == "two_touching" else 2
+            for _ in range(n_cuts):
+                pieces.sort(key=lambda m: -int(m.sum()))
+                res = split_delaunay(pieces[0], config=cfg)
+                if not res:
+                    notes.append(f"Case {'3b' if n_cuts == 1 else '4'}: {res.reason}")
+                    break
+                pieces = [res[0], res[1]] + pieces[1:]
+            label = "3b" if n_cuts == 1 else "4"
+            if len(pieces) == 1:
+                # Unsplittable: one part after all (the head if round, else an arm).
+                if _headness(r.mask) < 0.6:
+                    heads.append(r.mask)
+                else:
+                    arms.append((r.mask, False))
+                continue
+            pieces.sort(key=_headness)
+            has_head = r.case == "all_three" or _headness(pieces[0]) < _headness(pieces[1]) - 0.02
+            if has_head:
+                heads.append(pieces[0])
+                arms += [(p, False) for p in pieces[1:]]
+                notes.append(f"Case {label} split into head + {len(pieces) - 1} lower arm(s)")
+            else:
+                arms += [(p, False) for p in pieces]
+                notes.append(f"Case {label} split into {len(pieces)} lower arms")
+    head = None
+    if heads:
+        heads.sort(key=_headness)
+        head = heads[0]
+        for extra in heads[1:]:
+            arms.append((extra, False))
+            notes.append("second head-like region taken as a lower arm")
+    if len(arms) > 2:
+        arms.sort(key=lambda t: -int(t[0].sum()))
+        notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
+        arms = arms[:2]
+    px_per_m = intrinsics.fx / max(depth_m, 0.3)
+    sided = []
+    for m, crossed in arms:
+        ex, _ = elbow_end(m, midline_x_px, px_per_m, crossed=crossed)
+        sided.append((ex - midline_x_px, m))
+    left = right = None
+    if len(sided) == 2:
+        sided.sort(key=lambda t: t[0])
+        right, left = sided[0][1], sided[1][1]  # image left = person's right
+    elif len(sided) == 1:
+        if sided[0][0] >= 0:
+            left = sided[0][1]
+        else:
+            right = sided[0][1]
+    return HeadAndLowerArms(head, left, right, tuple(notes))

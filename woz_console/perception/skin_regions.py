@@ -1,0 +1,134 @@
+"""Paper Table I, step 4: per skin region N_i, P_i, e_i and its case (head, lower arm, 3a, 3b, 4, noise)."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig, TableIConfig
+from woz_console.perception.types import Box, SkinRegion, SkinRegions
+
+CASES = ("head", "lower_arm", "crossed_arms", "two_touching", "all_three", "noise")
+MAX_NOISE_REGIONS_KEPT = 5  # noise regions are removed from the map; the largest few are reported
+
+
+def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
+    """(N_i, P_i, e_i) of one region: pixel count, boundary-pixel count, moment-ellipse eccentricity.
+
+    P_i counts region pixels with a 4-neighbour outside the region. e_i = sqrt(1 - l2/l1) of
+    the second central moments' eigenvalues (0 = circle, -> 1 = line).
+    """
+    m = mask.astype(np.uint8)
+    n = int(m.sum())
+    if n == 0:
+        return 0, 0.0, 0.0
+    padded = np.pad(m, 1)
+    inner = cv2.erode(padded, cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3)))
+    perim = float(n - int(inner.sum()))
+    mo = cv2.moments(m, binaryImage=True)
+    mu20, mu02, mu11 = mo["mu20"] / n, mo["mu02"] / n, mo["mu11"] / n
+    common = math.sqrt(max(0.0, ((mu20 - mu02) / 2) ** 2 + mu11 ** 2))
+    l1 = (mu20 + mu02) / 2 + common
+    l2 = (mu20 + mu02) / 2 - common
+    ecc = math.sqrt(max(0.0, 1.0 - l2 / l1)) if l1 > 1e-12 else 0.0
+    return n, perim, min(ecc, 1.0)
+
+
+def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: float,
+                 intrinsics: CameraIntrinsics, cfg: TableIConfig) -> str:
+    """Paper Table I, eqs. (1)-(12) in order, thresholds projected at the region's depth.
+
+    Areas scale with f^2 / z^2 and perimeters with f / z (pinhole camera).
+    """
+    z = max(depth_m, 0.3)
+    a = intrinsics.fx * intrinsics.fy / (z * z)  # pixels per m^2
+    p = math.sqrt(intrinsics.fx * intrinsics.fy) / z  # pixels per m
+    N, P, e = n_px, perimeter_px, eccentricity
+    n_noise = cfg.noise_area_m2 * a
+    if N < n_noise:
+        return "noise"
+    NH0, NH1 = cfg.head_area_min_m2 * a, cfg.head_area_max_m2 * a
+    PH0, PH1 = cfg.head_perimeter_min_m * p, cfg.head_perimeter_max_m * p
+    eH = cfg.head_eccentricity_max
+    PLA0, PLA1 = cfg.lower_arm_perimeter_min_m * p, cfg.lower_arm_perimeter_max_m * p
+    NLA1 = cfg.lower_arm_area_max_m2 * a
+    NCA1, PCA1, eCA = cfg.crossed_area_max_m2 * a, cfg.crossed_perimeter_max_m * p, cfg.crossed_eccentricity_max
+    PCA0 = cfg.crossed_perimeter_min_m * p
+    NT1, PT0, PT1 = cfg.touching_area_max_m2 * a, cfg.touching_perimeter_min_m * p, cfg.touching_perimeter_max_m * p
+    # Case 1, eqs. (1)-(3)
+    if NH0 < N < NH1 and PH0 < P < PH1 and 0 <= e < eH:
+        return "head"
+    # Case 2, eqs. (4)-(6) (upper area bound: see TableIConfig.lower_arm_area_max_m2)
+    if n_noise <= N < NLA1 and PLA0 < P < PLA1 and eH < e < 1:
+        return "lower_arm"
+    # Case 3(a), eqs. (7)-(9) (eq. (8)'s lower bound: see TableIConfig.crossed_perimeter_min_m)
+    if NH1 < N < NCA1 and PCA0 < P < PCA1 and eH < e < eCA:
+        return "crossed_arms"
+    # Case 3(b), eqs. (10)-(12) (eq. (11)'s lower bound: see TableIConfig.touching_perimeter_min_m)
+    if NCA1 < N < NT1 and PT0 < P < PT1 and 0 <= e < 1:
+        return "two_touching"
+    # Case 4: none of the above -- but only a region big enough to hold a head and two lower
+    # arms can be all three (TableIConfig.case4_min_area_m2); smaller ones are the part their
+    # size and elongation say.
+    if N >= cfg.case4_min_area_m2 * a:
+        return "all_three"
+    if N < NH0 or e >= eH:
+        return "lower_arm"
+    return "head"
+
+
+def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
+    d = depth_crop[mask_crop]
+    d = d[d > 0]
+    if d.size:
+        return float(np.median(d))
+    return float(fallback_m)
+
+
+def classify_skin_regions(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, *,
+                          config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                          fallback_depth_m: float = 2.0) -> SkinRegions:
+    """Connected skin regions (8-connected) with Table I parameters and cases.
+
+    Args:
+        skin_mask: (H, W) bool skin map (detect_skin).
+        depth_m: (H, W) float32 metres, 0 = no reading.
+        fallback_depth_m: depth used for a region with no depth reading at all.
+    Returns:
+        SkinRegions: mask = the skin map without noise regions; regions sorted by size, noise
+        regions last (only the largest few kept).
+    """
+    H, W = skin_mask.shape
+    x, y, w, h = cv2.boundingRect(skin_mask.astype(np.uint8))
+    if w == 0:
+        return SkinRegions(np.zeros((H, W), bool), ())
+    crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
+    dcrop = depth_m[y:y + h, x:x + w]
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
+    kept, noise = [], []
+    clean = np.zeros((H, W), bool)
+    # Below the noise size even at the far end of the range (4 m): noise, no need to measure.
+    min_px = config.table_i.noise_area_m2 * intrinsics.fx * intrinsics.fy / config.foreground.max_depth_m ** 2
+    for k in range(1, n_lab):
+        bx, by, bw, bh, area = (int(v) for v in stats[k])
+        if area < min_px:
+            continue
+        sub = labels[by:by + bh, bx:bx + bw] == k
+        z = _region_depth(dcrop[by:by + bh, bx:bx + bw], sub, fallback_depth_m)
+        n_px, perim, ecc = region_shape(sub)
+        case = table_i_case(n_px, perim, ecc, z, intrinsics, config.table_i)
+        entry = (n_px, perim, ecc, z, (x + bx, y + by, bw, bh), sub, case)
+        (noise if case == "noise" else kept).append(entry)
+    kept.sort(key=lambda t: -t[0])
+    noise.sort(key=lambda t: -t[0])
+    regions = []
+    for n_px, perim, ecc, z, (gx, gy, bw, bh), sub, case in kept + noise[:MAX_NOISE_REGIONS_KEPT]:
+        m = np.zeros((H, W), bool)
+        m[gy:gy + bh, gx:gx + bw] = sub
+        if case != "noise":
+            clean[gy:gy + bh, gx:gx + bw] |= sub
+        regions.append(SkinRegion(m, n_px, perim, ecc, z, Box(gx, gy, gx + bw, gy + bh), case))
+    return SkinRegions(clean, tuple(regions))

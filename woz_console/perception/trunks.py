@@ -1,0 +1,166 @@
+"""Paper II-D-2, step 6: upper/lower trunk between shoulders, waist and hips; lower body; upper arms (3D heights)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from kinect_io.body import PartLabel
+from kinect_io.frames import RGBDFrame
+from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
+from woz_console.perception.separation import HeadAndLowerArms
+from woz_console.perception.types import Box, Initialisation
+
+
+@dataclass(frozen=True, eq=False)
+class BodyGeometry:
+    """Per-pixel geometry of a crop: height along up_cam and lateral coordinate (metres).
+
+    heights_m / lateral_m: (h, w) float32 for the crop at (y0, x0); NaN where there is no depth.
+    lateral is along the horizontal direction closest to camera +x (image right).
+    """
+
+    y0: int
+    x0: int
+    heights_m: np.ndarray
+    lateral_m: np.ndarray
+
+
+def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]) -> BodyGeometry:
+    intr = frame.intrinsics
+    up = np.asarray(up_cam, float)
+    lat = np.array([1.0, 0.0, 0.0]) - up[0] * up
+    lat /= np.linalg.norm(lat)
+    z = frame.depth_m[box.y0:box.y1, box.x0:box.x1]
+    ru = ((np.arange(box.x0, box.x1, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+    rv = ((np.arange(box.y0, box.y1, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+    zz = np.where(z > 0, z, np.nan).astype(np.float32)
+    heights = zz * (up[0] * ru + up[1] * rv + up[2])
+    lateral = zz * (lat[0] * ru + lat[1] * rv + lat[2])
+    return BodyGeometry(box.y0, box.x0, heights.astype(np.float32), lateral.astype(np.float32))
+
+
+def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
+    if mask is None:
+        return np.zeros((box.height, box.width), bool)
+    return mask[box.y0:box.y1, box.x0:box.x1]
+
+
+def _median(values: np.ndarray) -> float | None:
+    v = values[np.isfinite(values)]
+    return float(np.median(v)) if v.size else None
+
+
+def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
+                   initialisation: Initialisation, *,
+                   config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                   geometry: BodyGeometry | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
+    """Label every foreground pixel with a PartLabel (paper II-D-2).
+
+    Head = the head skin region plus the person's data above the shoulders next to it (hair);
+    shoulders = the minimum height of the head region. Upper trunk = shoulders -> waist,
+    lower trunk = waist -> hips (heights from initialisation, along up_cam), each within
+    the trunk's lateral half-width of its midline. What remains: lower body = the largest
+    remaining region with the lowest centroid (with everything else below the hips), and
+    the remaining regions either side of the midline are the upper arms.
+
+    Returns (labels (H, W) uint8, notes).
+    """
+    cfg = config.trunks
+    H, W = foreground_mask.shape
+    labels = np.zeros((H, W), np.uint8)
+    notes: list[str] = []
+    x, y, w, h = cv2.boundingRect(foreground_mask.astype(np.uint8))
+    if w == 0:
+        return labels, ("no foreground",)
+    box = Box(x, y, x + w, y + h)
+    geo = geometry or body_geometry(frame, box, initialisation.up_cam)
+    fg = _crop(foreground_mask, box)
+    lab = labels[box.y0:box.y1, box.x0:box.x1]
+    hts, latc = geo.heights_m, geo.lateral_m
+    head = _crop(parts.head, box)
+    la_l, la_r = _crop(parts.left_lower_arm, box), _crop(parts.right_lower_arm, box)
+    skin = head | la_l | la_r
+    stature = initialisation.stature_m
+    shoulder = None
+    if head.any():
+        hh = hts[head]
+        hh = hh[np.isfinite(hh)]
+        if hh.size:
+            shoulder = float(np.percentile(hh, 2.0))
+    if shoulder is None:
+        shoulder = initialisation.shoulder_height_m
+        notes.append("shoulders from initialisation (no head region)")
+    waist, hip = initialisation.waist_height_m, initialisation.hip_height_m
+    if shoulder <= waist:
+        shoulder = initialisation.shoulder_height_m
+        notes.append("head region below the waist: shoulders from initialisation")
+    body = fg & ~skin
+    finite = np.isfinite(hts)
+    band_u = body & finite & (hts > waist) & (hts <= shoulder)
+    band_l = body & finite & (hts > hip) & (hts <= waist)
+    mid_u = _median(latc[band_u])
+    mid_l = _median(latc[band_l])
+    if mid_u is None:
+        mid_u = mid_l
+    if mid_l is None:
+        mid_l = mid_u
+    # Head: its skin plus data above the shoulders within the head's lateral extent (hair).
+    if head.any():
+        hl = latc[head & finite]
+        if hl.size:
+            lo, hi = np.percentile(hl, [2, 98])
+            above = body & finite & (hts > shoulder) & (latc >= lo - 0.04) & (latc <= hi + 0.04)
+            head = head | above
+            body &= ~above
+    lab[head] = PartLabel.HEAD
+    lab[la_l] = PartLabel.LEFT_LOWER_ARM
+    lab[la_r] = PartLabel.RIGHT_LOWER_ARM
+    if mid_u is not None:
+        upper = band_u & ~head & (np.abs(latc - mid_u) <= cfg.upper_trunk_half_width_ratio * stature)
+        lab[upper] = PartLabel.UPPER_TRUNK
+        lower = band_l & (np.abs(latc - mid_l) <= cfg.lower_trunk_half_width_ratio * stature)
+        lab[lower] = PartLabel.LOWER_TRUNK
+    else:
+        notes.append("no trunk data between the shoulders and the hips")
+    rest = (fg & (lab == 0)).astype(np.uint8)
+    n_lab, comp, stats, cents = cv2.connectedComponentsWithStats(rest, connectivity=8)
+    if n_lab > 1:
+        z = max(0.5, float(np.nanmedian(np.where(fg & finite, frame.depth_m[box.y0:box.y1, box.x0:box.x1], np.nan))))
+        min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
+        comp_h = np.full(n_lab, np.nan)
+        comp_l = np.full(n_lab, np.nan)
+        # Per-component mean height / lateral (NaN-free pixels only).
+        flat = comp.ravel()
+        okf = finite.ravel() & (flat > 0)
+        cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
+        sh = np.bincount(flat[okf], weights=hts.ravel()[okf], minlength=n_lab)
+        sl = np.bincount(flat[okf], weights=latc.ravel()[okf], minlength=n_lab)
+        has = cnt > 0
+        comp_h[has] = sh[has] / cnt[has]
+        comp_l[has] = sl[has] / cnt[has]
+        areas = stats[:, cv2.CC_STAT_AREA]
+        cand = [k for k in range(1, n_lab) if areas[k] >= min_px and has[k]]
+        below = [k for k in cand if comp_h[k] < hip]
+        lower_body: list[int] = []
+        if below:
+            lower_body = below
+        elif cand:
+            # Paper: "the largest remaining region that has the lowest centroid".
+            big = max(areas[k] for k in cand)
+            lower_body = [min((k for k in cand if areas[k] >= 0.5 * big), key=lambda k: comp_h[k])]
+            if comp_h[lower_body[0]] > waist:
+                lower_body = []  # legs out of view: what remains is upper arms
+        if lower_body:
+            lab[np.isin(comp, lower_body)] = PartLabel.LOWER_BODY
+        arms = [k for k in cand if k not in lower_body]
+        if arms and mid_u is not None:
+            left = [k for k in arms if comp_l[k] > mid_u]
+            right = [k for k in arms if comp_l[k] <= mid_u]
+            # The upper arms are the remaining region(s) on each side (the largest first).
+            for ks, part in ((left, PartLabel.LEFT_UPPER_ARM), (right, PartLabel.RIGHT_UPPER_ARM)):
+                if ks:
+                    lab[np.isin(comp, ks)] = part
+    return labels, tuple(notes)
