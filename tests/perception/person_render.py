@@ -12,6 +12,9 @@ from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid, GroundTruth
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 
 UP = np.array([0.0, -1.0, 0.0])
+# skin (Cb ~ 105, Cr ~ 150: inside Chai & Ngan's box) on the head and lower arms, clothes elsewhere
+COLOURS = {1: (205, 150, 125), 6: (205, 150, 125), 7: (205, 150, 125), 2: (40, 70, 160), 3: (40, 70, 160),
+           4: (40, 70, 160), 5: (40, 70, 160), 8: (50, 50, 60)}
 
 
 def _along(p0, p1, r):
@@ -50,9 +53,14 @@ def person(z=2.0, yaw=0.0, arms="at_sides"):
     return parts
 
 
+# The floor under the feet (camera 0.97 m above it, level) and a wall 4.5 m away, label 0.
+FLOOR = Ellipsoid(np.array([0.0, 0.97 + 0.02, 3.0]), np.array([6.0, 0.02, 6.0]), np.eye(3))
+WALL = Ellipsoid(np.array([0.0, 0.0, 4.5 + 0.02]), np.array([6.0, 3.0, 0.02]), np.eye(3))
+
+
 def frame(parts, *, t_s, index, rng=None, truth=None):
     intr = CameraIntrinsics()
-    depth, labels = render([(int(PART_LABELS[n]), e) for n, e in parts.items()], intr)
+    depth, labels = render([(0, FLOOR), (0, WALL)] + [(int(PART_LABELS[n]), e) for n, e in parts.items()], intr)
     if rng is not None:
         depth = np.where(depth > 0, depth + rng.normal(0, 0.0015, depth.shape) * depth ** 2, 0).astype(np.float32)
     gt = GroundTruth(labels=labels, ellipsoids={n: parts[n] for n in MODEL_PARTS if n in parts},
@@ -61,4 +69,7 @@ def frame(parts, *, t_s, index, rng=None, truth=None):
                      upper_trunk_yaw_deg=0.0, lower_trunk_yaw_deg=0.0, held=True, hold_id=0, pose_name="test",
                      arm_config="test", distance_m=2.0)
     rgb = np.zeros((intr.height, intr.width, 3), np.uint8)
+    rgb[:] = (90, 90, 95)
+    for label, colour in COLOURS.items():
+        rgb[labels == label] = colour
     return RGBDFrame(rgb, depth, t_s, index, intr, gt)

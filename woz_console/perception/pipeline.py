@@ -179,9 +179,8 @@ class Pipeline:
         self._current: StaticPose | None = None
         self._next_pose_id = getattr(self, "_next_pose_id", 0)
         if self._steps is not None and not self._oracle:
-            self._init_tracker = self._steps["tracker_type"](self._seg_config.initialisation) \
-                if _takes_config(self._steps["tracker_type"]) else self._steps["tracker_type"]()
-            self._init_state = _initial_state(self._init_tracker)
+            self._init_tracker = self._steps["tracker_type"](self._seg_config)
+            self._init_state = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
 
     @property
     def current_static_pose(self) -> StaticPose | None:
@@ -264,16 +263,17 @@ class Pipeline:
         timings["foreground_ms"] = _ms(t0)
         t1 = cv2.getTickCount()
         self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
-        if init is not None:
-            if self._initialisation is None or init is not self._initialisation:
-                self._prior_model = None  # a new person (or re-initialised): forget the old model
-            self._initialisation = init
+        if init is not self._initialisation:
+            self._prior_model = None  # a new person (or re-initialised): forget the old model
+            self._arm_memory = ArmMemory()
+        self._initialisation = init
         init_phase = _phase(self._init_state, self._initialisation)
         timings["initialisation_ms"] = _ms(t1)
         if not fg.found:
             return fg, self._initialisation, init_phase, None, f"no single person: {fg.reason}"
         if self._initialisation is None:
-            return fg, None, init_phase, None, "waiting for the start pose (stand facing the robot, arms down)"
+            reason = getattr(self._init_state, "reason", "") or "waiting for the start pose"
+            return fg, None, init_phase, None, reason
         t2 = cv2.getTickCount()
         parts = steps["segment_body_parts"](frame, initialisation=self._initialisation,
                                             config=self._seg_config, foreground=fg)
@@ -331,11 +331,13 @@ class Pipeline:
 
     def _display_points(self, frame: RGBDFrame, fg: Foreground, parts: BodyParts | None):
         mask = fg.mask & (frame.depth_m > 0) if fg.mask is not None else None
-        if mask is None or not mask.any():
+        count = int(np.count_nonzero(mask)) if mask is not None else 0
+        if count == 0:
             return np.zeros((0, 3), np.float32), np.zeros((0,), np.uint8)
-        vs, us = np.nonzero(mask)
-        step = max(1, int(np.ceil(len(us) / self.config.pipeline.display_points)))
-        vs, us = vs[::step], us[::step]
+        # A regular pixel grid (not every k-th pixel of the list) keeps the view evenly covered.
+        stride = max(1, int(np.ceil(np.sqrt(count / self.config.pipeline.display_points))))
+        vs, us = np.nonzero(mask[::stride, ::stride])
+        vs, us = vs * stride, us * stride
         pts = frame.intrinsics.backproject(us, vs, frame.depth_m[vs, us]).astype(np.float32)
         labs = parts.labels[vs, us].astype(np.uint8) if parts is not None else np.zeros(len(us), np.uint8)
         return pts, labs
@@ -373,20 +375,8 @@ def _load_segmentation_steps() -> dict[str, Callable] | None:
             "segment_body_parts": _segment_body_parts, "config_type": _SegmentationConfig}
 
 
-def _takes_config(cls: type) -> bool:
-    return True
-
-
-def _initial_state(tracker: Any) -> Any:
-    for name in ("initial_state", "initial"):
-        attr = getattr(tracker, name, None)
-        if callable(attr):
-            return attr()
-    return None
-
-
 def _phase(state: Any, init: Initialisation | None) -> str:
-    phase = getattr(state, "phase", None) or getattr(state, "state", None)
+    phase = getattr(state, "phase", None)
     if isinstance(phase, str) and phase in ("waiting", "holding", "done", "lost"):
         return phase
     return "done" if init is not None else "waiting"
