@@ -84,3 +84,43 @@ def page(browser):
     pg = browser.new_page()
     yield pg
     pg.close()
+
+
+class ScriptedPipeline:
+    """Stands in for the paper's pipeline where a test needs a known answer on screen: boxes on
+    the moving square, and one static pose (upper T, lower N, lean back, arms N: Table II says
+    III / 8) from t = 1 s on. Its classification comes from the one Table II implementation."""
+
+    def __init__(self) -> None:
+        self.reinit_requests = 0
+        self._pose = None
+
+    def request_reinitialise(self) -> None:
+        self.reinit_requests += 1
+
+    def process(self, frame: RGBDFrame):
+        from kinect_io.body import MODEL_PARTS, Ellipsoid
+        from woz_console.perception.table_ii import classify
+        from woz_console.perception.types import (Accessibility, BodyParts, Box, EllipsoidModel, Feature,
+                                                  Foreground, FrameResult, NisaFeatures, StaticPose)
+        mask = frame.depth_m < 2.5
+        box = Box.from_mask(mask)
+        fg = Foreground(mask=mask, found=box is not None, person_depth_m=1.8, n_people=1)
+        boxes = {"head": box, "upper_trunk": None}
+        parts = BodyParts(labels=np.zeros(mask.shape, np.uint8), boxes=boxes)
+        new = None
+        if frame.t_s >= 1.0 and self._pose is None:
+            level, finer, arms = classify("T", "N", "back", "N", "N")
+            feats = NisaFeatures(Feature("T", measure_deg=1.2, margin=1.8), Feature("N", measure_deg=8.0, margin=5.0),
+                                 Feature("back", measure_deg=-9.0, margin=4.0), Feature("N", measure_m=0.02, margin=0.03),
+                                 Feature("N", measure_m=0.01, margin=0.04), Feature(str(arms)))
+            model = EllipsoidModel({name: Ellipsoid(np.array([0.1 * i - 0.3, 0.0, 1.8]), np.array([0.05, 0.1, 0.05]),
+                                                    np.eye(3), estimated=(i == 3))
+                                    for i, name in enumerate(MODEL_PARTS)})
+            self._pose = StaticPose(1, 0.0, frame.t_s, None, model, feats, Accessibility(str(level), finer),
+                                    frame.index)
+            new = self._pose
+        pts = np.array([[0.0, 0.0, 1.8], [0.1, 0.1, 1.8]], np.float32)
+        return FrameResult(index=frame.index, t_s=frame.t_s, foreground=fg, parts=parts, initialisation=None,
+                           init_state="done", held_s=frame.t_s, static_pose=self._pose, new_static_pose=new,
+                           points_cam_m=pts, points_part=np.array([1, 2], np.uint8))

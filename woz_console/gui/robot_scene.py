@@ -52,7 +52,12 @@ class RobotScene:
         segments = getattr(pose, "segments", None)
         if not segments:
             return
-        key = (round(float(getattr(pose, "t_s", 0.0)), 2), estop)
+        # Redraw only when the figure moved (by ~2 mm), not on every clock tick.
+        key = (tuple((seg.name, tuple(np.round(np.asarray(seg.start_m, float) * 500).astype(int)),
+                      tuple(np.round(np.asarray(seg.end_m, float) * 500).astype(int))) for seg in segments),
+               tuple(np.round(np.asarray(pose.head_center_m, float) * 500).astype(int)),
+               tuple(np.round(np.asarray(pose.R_brian_head, float).ravel() * 100).astype(int)),
+               pose.face, bool(getattr(pose, "speaking", False)), getattr(pose, "speech_text", ""), estop)
         if key == self._last_key:
             return
         self._last_key = key

@@ -1,0 +1,207 @@
+"""The operator console driven like a user, in headless Chromium: feed, level, behaviours, E-stop, hotkeys, session."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import pytest
+
+from conftest import ARTIFACTS, MovingSquareSource, ScriptedPipeline, free_port
+
+pytestmark = [pytest.mark.browser, pytest.mark.timeout(120)]
+
+
+def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.15)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def console(tmp_path_factory):
+    from woz_console.app import AppConfig, ConsoleApp
+    sessions = tmp_path_factory.mktemp("sessions")
+    # 15 fps keeps the browser suite light on a shared 2-core machine (scripts/bench_parts/console.py
+    # measures the full rate).
+    app = ConsoleApp(AppConfig(port=free_port(), sessions_dir=sessions, speak=False, gui_fps=15.0),
+                     source=MovingSquareSource(fps=15.0), pipeline=ScriptedPipeline())
+    app.start()
+    if app.runner is None:
+        app.stop()
+        pytest.skip(f"stage runner unavailable: {app.robot_note or app.stage_error}")
+    yield app
+    app.stop()
+
+
+@pytest.fixture(scope="module")
+def operator_page(console, browser):
+    page = browser.new_page()
+    page.goto(console.url)
+    page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=20000)
+    yield page
+    page.close()
+
+
+def _kinds(app) -> list[str]:
+    return [r.event.kind for r in list(app.events)]
+
+
+def _first_behaviour(app):
+    stage = app.stages[0]
+    return stage, stage.behaviours[0]
+
+
+def test_page_loads_and_feed_updates(console, operator_page):
+    page = operator_page
+    feeds_js = "() => Array.from(document.images).filter(i => i.naturalWidth === 640).length"
+    _wait(lambda: page.evaluate(feeds_js) >= 2, what="the two 640-px feeds")
+    # Count how often an <img> gets a new source in one second: the feeds are live.
+    page.evaluate("""() => { window.__srcChanges = 0;
+        new MutationObserver(ms => { for (const m of ms) if (m.target.tagName === 'IMG') window.__srcChanges++; })
+          .observe(document.body, {subtree: true, attributes: true, attributeFilter: ['src']}); }""")
+    time.sleep(1.0)
+    changes = page.evaluate("() => window.__srcChanges")
+    assert changes >= 5, f"only {changes} feed image updates in 1 s"
+    _wait(lambda: "frame #" in page.get_by_test_id("feed-info").inner_text(), what="frame number shown")
+    _wait(lambda: "live" in page.get_by_test_id("status").inner_text(), what="feed status 'live'")
+
+
+def test_level_and_features_show(console, operator_page):
+    page = operator_page
+    _wait(lambda: page.get_by_test_id("level").inner_text().strip() == "III", what="level III on the page")
+    assert page.get_by_test_id("finer").inner_text().strip() == "8"
+    assert "STATIC" in page.get_by_test_id("static-state").inner_text()
+    assert "back" in page.get_by_test_id("features").inner_text()
+    _wait(lambda: "III" in page.get_by_test_id("static-strip").inner_text(), what="the static-pose strip")
+
+
+def test_click_behaviour_robot_performs_and_logs(console, operator_page):
+    page = operator_page
+    console.clear_estop()
+    stage, b = _first_behaviour(console)
+    page.get_by_role("tab", name=stage.title).click()
+    page.get_by_role("button", name=b.label).first.click()
+    _wait(lambda: console.runner.snapshot().robot.busy, what="robot busy after the click")
+    snap = console.runner.snapshot()
+    assert snap.playing is not None and snap.playing.behaviour_id == b.id
+    rec = _wait(lambda: next((r for r in console.events if r.event.kind == "behaviour.triggered"
+                              and r.event.behaviour_id == b.id), None), what="BehaviourTriggered event")
+    assert rec.event.source == "button"
+    _wait(lambda: b.label in page.get_by_test_id("playing").inner_text(), what="'Playing' shows the behaviour")
+    page.screenshot(path=str(ARTIFACTS / "console_operator.png"))
+
+
+def test_estop_stops_robot(console, operator_page):
+    page = operator_page
+    console.clear_estop()
+    stage, b = _first_behaviour(console)
+    page.get_by_role("button", name=b.label).first.click()
+    _wait(lambda: console.runner.snapshot().robot.busy, what="robot busy")
+    page.get_by_role("button", name="EMERGENCY STOP").click()
+    _wait(lambda: console.runner.snapshot().estop, what="E-stop active")
+    snap = console.runner.snapshot()
+    assert not snap.robot.busy and snap.playing is None and not snap.queue
+    assert "estop" in _kinds(console)
+    page.get_by_test_id("estop-banner").wait_for(timeout=5000)
+    # While stopped, behaviours are refused (the runner says why; the page shows a notification).
+    n = sum(1 for k in _kinds(console) if k == "behaviour.started")
+    page.get_by_role("button", name=b.label).first.click()
+    time.sleep(0.5)
+    assert sum(1 for k in _kinds(console) if k == "behaviour.started") == n
+    page.screenshot(path=str(ARTIFACTS / "console_estop.png"))
+    page.get_by_role("button", name="Clear E-stop (robot may move again)").click()
+    _wait(lambda: not console.runner.snapshot().estop, what="E-stop cleared")
+
+
+def test_hotkey_triggers_behaviour(console, operator_page):
+    page = operator_page
+    console.clear_estop()
+    hot = next(((s, b) for s in console.stages for b in s.behaviours if b.hotkey), None)
+    if hot is None:
+        pytest.skip("no stage behaviour has a hotkey")
+    _stage, b = hot
+    page.evaluate("() => document.activeElement && document.activeElement.blur()")  # not in a text box
+    page.keyboard.press(b.hotkey.upper())
+    rec = _wait(lambda: next((r for r in console.events if r.event.kind == "behaviour.triggered"
+                              and r.event.behaviour_id == b.id and r.event.source == "hotkey"), None),
+                what=f"hotkey {b.hotkey} to trigger {b.id}")
+    assert rec.actor in ("operator", "system")
+    page.keyboard.press("Escape")
+    _wait(lambda: console.runner.snapshot().estop, what="Esc = E-stop")
+    console.clear_estop()
+
+
+def test_observer_cannot_trigger(console, operator_page, browser):
+    page = browser.new_page()
+    try:
+        page.goto(console.gui.observer_url("127.0.0.1"))
+        page.get_by_test_id("observer-banner").wait_for(timeout=20000)
+        page.get_by_test_id("level").wait_for(timeout=5000)
+        assert page.get_by_role("button", name="EMERGENCY STOP").count() == 0
+        stage, b = _first_behaviour(console)
+        assert page.get_by_role("button", name=b.label).count() == 0
+        assert page.get_by_role("button", name="Start session (starts recording)").count() == 0
+        n = len(console.events)
+        page.keyboard.press("Escape")
+        if b.hotkey:
+            page.keyboard.press(b.hotkey.upper())
+        time.sleep(0.5)
+        assert not console.runner.snapshot().estop
+        assert not any(r.event.kind in ("behaviour.triggered", "estop") for r in list(console.events)[n:])
+        _wait(lambda: "1 observer" in operator_page.get_by_test_id("status").inner_text(), what="client count")
+        page.screenshot(path=str(ARTIFACTS / "console_observer.png"))
+    finally:
+        page.close()
+    # A second plain client while the operator is connected is an observer too (server-side rule).
+    assert not console.gui._roles.is_operator(None)
+
+
+def test_session_records_actions(console, operator_page):
+    page = operator_page
+    if console._recording is None:
+        pytest.skip("recorder not available in this build")
+    page.locator("xpath=//label[normalize-space()='Participant id']/ancestor::div[.//input][1]//input").fill("P07")
+    page.get_by_role("button", name="Start session (starts recording)").click()
+    rec = _wait(lambda: console.recorder, what="recorder started")
+    page.get_by_role("button", name="Cue: laughed").click()
+    stage, b = _first_behaviour(console)
+    page.get_by_role("button", name=b.label).first.click()
+    _wait(lambda: "REC" in page.get_by_test_id("status").inner_text(), what="REC shown")
+    events_path = Path(rec.events_path)
+    page.get_by_role("button", name="Stop session").click()
+    _wait(lambda: console.recorder is None, what="session stopped")
+    kinds = [json.loads(line)["kind"] for line in events_path.read_text().splitlines() if line.strip()]
+    for kind in ("session.started", "cue", "behaviour.triggered", "session.stopped"):
+        assert kind in kinds, (kind, kinds)
+    assert Path(rec.path).stat().st_size > 0
+
+
+def test_malformed_stage_script_readable_error(tmp_path, browser):
+    from woz_console.app import AppConfig, ConsoleApp
+    bad = tmp_path / "stages"
+    bad.mkdir()
+    (bad / "intro.toml").write_text('[stage]\nid = "intro"\ntitle = "Intro"\norder = 1\n[[behaviours]]\nid = "x"\n'
+                                    'label = "X"\nduration_s = "long"\n')
+    app = ConsoleApp(AppConfig(port=free_port(), stage_scripts=bad, sessions_dir=tmp_path / "s", speak=False),
+                     source=MovingSquareSource())
+    try:
+        assert "intro.toml" in app.stage_error
+        app.start()
+        page = browser.new_page()
+        try:
+            page.goto(app.url)
+            err = page.get_by_test_id("stage-error")
+            err.wait_for(timeout=20000)
+            text = err.inner_text()
+            assert "intro.toml" in text and "duration_s" in text
+            page.screenshot(path=str(ARTIFACTS / "console_stage_error.png"))
+        finally:
+            page.close()
+    finally:
+        app.stop()
