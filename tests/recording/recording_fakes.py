@@ -3,6 +3,8 @@
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
@@ -21,23 +23,33 @@ def meta(participant: str = "P01") -> SessionStarted:
                           source="fake", config={"k": 1}, stage_script_hashes={"introduction": "abc"})
 
 
-def make_frame(i: int, fps: float = 30.0, rng: np.random.Generator | None = None) -> RGBDFrame:
-    rng = rng or np.random.default_rng(i)
+@lru_cache(maxsize=1)
+def _base() -> tuple[np.ndarray, ...]:
+    rng = np.random.default_rng(0)
     h, w = INTR.height, INTR.width
     yy, xx = np.mgrid[0:h, 0:w]
+    rgb_noise = [rng.integers(0, 6, (h, w, 3), dtype=np.uint8) for _ in range(4)]
+    depth_noise = [rng.normal(0, 0.003, (h, w)).astype(np.float32) for _ in range(4)]
+    holes = [rng.random((h, w)) < 0.02 for _ in range(4)]
+    return xx, yy, rgb_noise, depth_noise, holes
+
+
+def make_frame(i: int, fps: float = 30.0) -> RGBDFrame:
+    """Frame i: a gradient room and a box "person" swaying sideways; noise varies per frame."""
+    xx, yy, rgb_noise, depth_noise, holes = _base()
+    h, w = INTR.height, INTR.width
     shift = int(20 * np.sin(i / 15.0))
     rgb = np.empty((h, w, 3), np.uint8)
     rgb[..., 0] = (xx // 4 + i) % 256
     rgb[..., 1] = (yy // 4) % 256
     rgb[..., 2] = 120
     rgb[150:450, 250 + shift:400 + shift] = (200, 150, 120)
-    noise = rng.integers(0, 6, (h, w, 3), dtype=np.uint8)
-    rgb = rgb + noise
+    rgb += np.roll(rgb_noise[i % 4], i, axis=1)
     depth = (3.0 + 0.0005 * xx).astype(np.float32)
     depth[150:450, 250 + shift:400 + shift] = 1.8
-    depth += (rng.normal(0, 0.003, (h, w)) * depth ** 2).astype(np.float32)
-    depth[rng.random((h, w)) < 0.02] = 0
-    return RGBDFrame(rgb, depth.astype(np.float32), i / fps, i, INTR)
+    depth += np.roll(depth_noise[i % 4], i, axis=0) * depth ** 2
+    depth[np.roll(holes[i % 4], i, axis=1)] = 0
+    return RGBDFrame(rgb, depth, i / fps, i, INTR)
 
 
 def make_pose(pose_id: int, t_start: float, t_detected: float, t_end: float | None,
@@ -90,3 +102,54 @@ class FakePipeline:
                            ended_static_pose=ended, points_cam_m=pts,
                            points_part=labels[::4, ::4][ys, xs],
                            timings_ms={"segment": 5.0}, status="")
+
+
+N_FRAMES = 150
+POSE_FRAMES = dict(period=45, hold_frames=30, detect_frames=15)  # poses 0-2 detected at 15/60/105, end 30/75/120
+
+
+def scripted_events(i: int, t_s: float) -> list:
+    """The operator/stage/robot events of the fake session, by frame index."""
+    from woz_console.events import (BehaviourFinished, BehaviourTriggered, CueMark, EmergencyStop,
+                                    OperatorNote, RobotAck, RobotError, SayText, StageEnded, StageStarted)
+    script = {
+        2: [StageStarted("introduction")],
+        10: [BehaviourTriggered("intro_wave", "introduction", label="Wave", speech="Hello, I am Brian.")],
+        12: [RobotAck("intro_wave", "ok")],
+        20: [BehaviourFinished("intro_wave", "introduction")],
+        40: [OperatorNote("participant smiled"), CueMark("laughed")],
+        50: [StageEnded("introduction"), StageStarted("instruction")],
+        80: [SayText("Please take the first plank."), RobotError("say", "speech engine busy")],
+        100: [EmergencyStop(reason="operator")],
+        140: [StageEnded("instruction")],
+    }
+    return script.get(i, [])
+
+
+def record_fake_session(path, *, n_frames: int = N_FRAMES, config=None):
+    """Record the fake session as fast as possible; returns (recorder, logged EventRecords)."""
+    from woz_console.events import SessionStopped, stamp
+    from woz_console.recording.recorder import RecorderConfig, SessionRecorder
+
+    rec = SessionRecorder(path, meta=meta(), intrinsics=INTR, config=config or RecorderConfig())
+    pipe = FakePipeline(**POSE_FRAMES)
+    logged = []
+    seq = 0
+    frame = None
+    for i in range(n_frames):
+        frame = make_frame(i)
+        for ev in scripted_events(i, frame.t_s):
+            seq += 1
+            r = stamp(ev, t_source_s=frame.t_s, seq=seq, actor="operator")
+            rec.log_event(r)
+            logged.append(r)
+        # block like a real-time source would rather than drop: tests count every frame
+        while rec._queue.full():
+            import time
+            time.sleep(0.002)
+        rec.log_frame(frame, pipe.process(frame))
+    r = stamp(SessionStopped(session_id="test-P01"), t_source_s=frame.t_s, seq=seq + 1)
+    rec.log_event(r)
+    logged.append(r)
+    rec.close()
+    return rec, logged
