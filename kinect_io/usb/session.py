@@ -8,6 +8,7 @@ from typing import Any, Callable
 
 from kinect_io.errors import DeviceNotAvailable
 from kinect_io.kinect.calibration import DeviceRegistration
+from kinect_io.kinect.tilt import LedState
 from kinect_io.usb import discovery, firmware
 from kinect_io.usb.camera import CameraCommander, CommandError
 from kinect_io.usb.iso_stream import IsoConfig, IsoPacketSource, open_camera_usb1
@@ -125,6 +126,13 @@ def connect(selector: str = "", *, backend=None, firmware_path=None,
             raise
         raise discovery.usb_errors.device_error(what, exc) from None
     motor, why = _open_motor(k, backend, firmware_path)
+    if motor is not None and k.model.motor_via_audio:
+        # libfreenect sets the LED of non-1414 devices at open "to keep the camera alive for
+        # some systems which get freezes" (fnusb_keep_alive_led); best effort.
+        try:
+            motor.set_led(LedState.GREEN)
+        except DeviceNotAvailable as exc:
+            log.debug("Kinect keep-alive LED failed: %s", exc)
     return KinectSession(model=k.model, description=what, iso=iso, commander=commander, camera_link=link,
                          motor=motor, motor_unavailable=why, registration=registration,
                          registration_error=reg_error)

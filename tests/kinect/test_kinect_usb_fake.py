@@ -129,7 +129,7 @@ def test_1473_firmware_upload_then_motor_over_audio(tmp_path, monkeypatch):
     assert isinstance(s.motor, motor.AudioMotor), s.motor_unavailable
     s.motor.set_tilt_deg(-7)
     s.motor.set_led(LedState.RED)
-    assert hw.tilt_deg == -7 and hw.led == 4  # alt LED code for solid red
+    assert hw.tilt_deg == -7 and hw.led == 4  # alt LED code for solid red (3 = green was the keep-alive)
     st = s.motor.read_state()
     assert st.accel_counts == (1, 810, 5) and st.motor_tilt_deg == -7
     s.close()
@@ -161,3 +161,14 @@ def test_unplugged_device_maps_to_gone():
     with pytest.raises(usb.core.USBError) as exc:
         c.write_register(0x06, 0)
     assert "disappeared" in str(discovery.usb_errors.device_error("camera", exc.value))
+
+
+def test_usb1_errors_map_to_the_same_lines():
+    from kinect_io.usb._libusb import import_usb1
+    from kinect_io.usb.errors import classify, device_error
+    usb1 = import_usb1()
+    assert classify(usb1.USBErrorAccess()) == "access"
+    assert classify(usb1.USBErrorBusy()) == "busy"
+    assert classify(usb1.USBErrorNoDevice()) == "gone"
+    assert classify(usb1.USBErrorIO()) == "other"
+    assert "USB error" in str(device_error("Kinect camera", usb1.USBErrorIO()))
