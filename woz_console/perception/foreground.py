@@ -229,7 +229,7 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         members = [m for m in _attached(c, comps, labels, cfg, ds, intr) if m.label not in taken]
         labs = [c.label] + [m.label for m in members if m.label not in person_labels]
         taken.update(labs)
-        crops.append(_refine_full(labels, labs, depth, z, ds, cfg))
+        crops.append(_refine_full(labels, labs, depth, z, ds, cfg, floor, intr))
     full = np.zeros((H, W), bool)
     boxes, depths = [], []
     for keep, (fy0, fx0) in crops:
@@ -280,7 +280,8 @@ def _union_component(seed: _Component, members: list[_Component], labels: np.nda
 
 
 def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: np.ndarray, ds: int,
-                 cfg: ForegroundConfig) -> tuple[np.ndarray, tuple[int, int]]:
+                 cfg: ForegroundConfig, floor: FloorPlane | None,
+                 intr: CameraIntrinsics) -> tuple[np.ndarray, tuple[int, int]]:
     """Upsample a downsampled component mask; keep full-res pixels at the component's depth.
 
     Returns the full-resolution mask of the component's bounding box and the box's (y0, x0).
@@ -305,8 +306,13 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     d = depth[fy0:fy1, fx0:fx1]
     thr = kinect_edge_threshold_m(zup, cfg) * 1.5
     keep = (up > 0) & (d > 0) & (np.abs(d - zup) < thr)
+    if floor is not None:  # the floor next to the feet is at the feet's depth: cut by height
+        n = floor.up_cam
+        ru = ((np.arange(fx0, fx1, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+        rv = ((np.arange(fy0, fy1, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+        keep &= d * (n[0] * ru + n[1] * rv + n[2]) + floor.camera_height_m > cfg.floor_tol_m
     # Pixels with no reading inside the person (hair, dark cloth) stay the person's when
-    # enclosed by it: a 5x5 closing, applied to the no-reading pixels only.
-    closed = cv2.morphologyEx(keep.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8)) > 0
+    # enclosed by it: a 3x3 closing, applied to the no-reading pixels only.
+    closed = cv2.morphologyEx(keep.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
     keep |= closed & (d == 0)
     return keep, (fy0, fx0)

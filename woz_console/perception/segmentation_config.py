@@ -177,8 +177,9 @@ class TableIConfig:
     lower_arm_area_max_m2: float = round(_ARM_FILL * _LAL.high * _LAB.high, 4)
     # eq. (7): crossed arms = two forearms between the elbows, the hands tucked against the
     # upper arms: each visible over at most chest breadth + a forearm breadth (0.174 H + 0.10
-    # = 0.40 m at H = 1.75 m) x 0.09 m, fill 0.85: 2 x 0.85 x 0.40 x 0.09 = 0.061 m^2, +10 %.
-    crossed_area_max_m2: float = 0.068
+    # = 0.40 m at H = 1.75 m) x 0.09 m, fill 0.85: 2 x 0.85 x 0.40 x 0.09 = 0.061 m^2, +20 %
+    # (taller people, pixel rounding at range).
+    crossed_area_max_m2: float = 0.075
     # eq. (8): the paper's lower bound is P_LAmax, which presumes a lower arm's outline is
     # always shorter than crossed arms'. With bare forearms up to 0.6 m it is not (a 0.55 m
     # forearm's outline, 1.4 m, exceeds that of two crossed 0.35 m forearms, ~1.3 m), so the
@@ -199,18 +200,19 @@ class TableIConfig:
     # 1.07 + 1.54 = 2.6 m, +60 % for the concave outline around the contact: 4.2 m.
     touching_perimeter_min_m: float = 0.0  # set in __post_init__ to P_Hmin + P_LAmin
     touching_perimeter_max_m: float = 4.2
-    # A region smaller than a head plus two minimal lower arms cannot hold all three parts;
-    # such a region failing eqs. (1)-(12) is resolved by size/elongation (our addition: the
-    # paper's "Case 4 otherwise" assumes its tuned constants leave no such gap).
-    case4_min_area_m2: float = 0.0  # set in __post_init__: N_Hmin + 2 n
+    # Table I leaves gaps: a region failing eqs. (1)-(12) is Case 4 only if it is at least
+    # N_CAmax (two lower arms' worth: room for a head and two lower arms); a smaller one
+    # bigger than a head (it failed eq. (8)/(9), e.g. a round head + forearm) is taken as Case
+    # 3b; one no bigger than a head is the part its elongation says. (Our addition: the
+    # paper's "Case 4 otherwise" assumes its tuned constants leave no such gap.)
+    case4_min_area_m2: float = 0.0  # set in __post_init__ to crossed_area_max_m2
 
     def __post_init__(self) -> None:
         if self.touching_perimeter_min_m <= 0:
             object.__setattr__(self, "touching_perimeter_min_m",
                                round(self.head_perimeter_min_m + self.lower_arm_perimeter_min_m, 3))
         if self.case4_min_area_m2 <= 0:
-            object.__setattr__(self, "case4_min_area_m2",
-                               round(self.head_area_min_m2 + 2 * self.noise_area_m2, 4))
+            object.__setattr__(self, "case4_min_area_m2", self.crossed_area_max_m2)
 
 
 @dataclass(frozen=True)

@@ -70,11 +70,12 @@ def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: f
     # Case 3(b), eqs. (10)-(12) (eq. (11)'s lower bound: see TableIConfig.touching_perimeter_min_m)
     if NCA1 < N < NT1 and PT0 < P < PT1 and 0 <= e < 1:
         return "two_touching"
-    # Case 4: none of the above -- but only a region big enough to hold a head and two lower
-    # arms can be all three (TableIConfig.case4_min_area_m2); smaller ones are the part their
-    # size and elongation say.
+    # Case 4: none of the above -- if big enough to hold a head and two lower arms
+    # (TableIConfig.case4_min_area_m2); smaller leftovers are two parts (3b) or one part.
     if N >= cfg.case4_min_area_m2 * a:
         return "all_three"
+    if N > NH1:
+        return "two_touching"
     if N < NH0 or e >= eH:
         return "lower_arm"
     return "head"

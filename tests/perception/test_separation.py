@@ -1,0 +1,114 @@
+"""Step 5 (paper II-D-1): Case 3a major-axis split, Case 3b/4 Delaunay neck split, the person's left/right."""
+
+import cv2
+import numpy as np
+
+from p1_constructed_scene import person_frame
+from kinect_io.body import PartLabel
+from kinect_io.frames import KINECT_V1_INTRINSICS as K
+from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.segmentation_config import SegmentationConfig
+from woz_console.perception.separation import separate_regions, split_delaunay, split_major_axis
+from woz_console.perception.skin import detect_skin
+from woz_console.perception.skin_regions import classify_skin_regions
+from woz_console.perception.types import SkinRegion, SkinRegions, Box
+
+CFG = SegmentationConfig()
+
+
+def _iou(a, b):
+    return (a & b).sum() / max(1, (a | b).sum())
+
+
+def _best_match(pieces, truth):
+    return max(_iou(p, truth) for p in pieces)
+
+
+def test_major_axis_split_of_stacked_forearms():
+    m = np.zeros((240, 320), np.uint8)
+    cv2.rectangle(m, (60, 100), (260, 115), 1, -1)
+    cv2.rectangle(m, (60, 116), (260, 131), 1, -1)
+    a, b = split_major_axis(m > 0)
+    top = np.zeros_like(a)
+    top[100:116, 60:261] = True
+    assert _best_match((a, b), top) > 0.9
+    assert not (a & b).any() and ((a | b) == (m > 0)).all()
+
+
+def _draw(shapes):
+    m = np.zeros((240, 320), np.uint8)
+    parts = []
+    for kind, args in shapes:
+        p = np.zeros_like(m)
+        if kind == "ellipse":
+            cv2.ellipse(p, *args, 0, 0, 360, 1, -1)
+        else:
+            cv2.line(p, *args[:2], 1, thickness=args[2])
+        parts.append(p > 0)
+        m |= p
+    # pixels drawn twice go to the later part (as the nearer one would hide the other)
+    for i in range(len(parts) - 1):
+        for later in parts[i + 1:]:
+            parts[i] &= ~later
+    return m > 0, parts
+
+
+def test_delaunay_splits_hand_on_head_hand_to_chin_and_clasped_hands():
+    cases = {
+        "hand_on_head": [("ellipse", ((100, 100), (30, 40))), ("line", ((125, 80), (230, 160), 18))],
+        "hand_to_chin": [("ellipse", ((160, 60), (25, 35))), ("line", ((100, 200), (165, 95), 16))],
+        "clasped": [("line", ((60, 60), (160, 180), 16)), ("line", ((260, 60), (160, 180), 16))],
+    }
+    for name, shapes in cases.items():
+        m, truth = _draw(shapes)
+        res = split_delaunay(m, config=CFG.separation)
+        assert res, (name, res)
+        a, b = res
+        assert not (a & b).any() and ((a | b) == m).all()
+        for t in truth:
+            assert _best_match((a, b), t) > 0.8, name
+
+
+def test_a_single_strip_has_no_neck():
+    m = np.zeros((240, 320), np.uint8)
+    cv2.line(m, (60, 120), (260, 125), 1, thickness=16)
+    res = split_delaunay(m > 0, config=CFG.separation)
+    assert not res and "neck" in res.reason
+
+
+def _regions(frame):
+    fg = extract_foreground(frame, config=CFG)
+    skin = detect_skin(frame, fg, config=CFG)
+    return fg, classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=CFG)
+
+
+def test_arms_at_sides_get_the_persons_left_and_right():
+    frame, truth = person_frame(arms="sides", dist_m=2.2)
+    fg, regions = _regions(frame)
+    sep = separate_regions(regions, midline_x_px=320.0, depth_m=fg.person_depth_m, intrinsics=K, config=CFG)
+    assert _iou(sep.head, truth == PartLabel.HEAD) > 0.6  # face + neck; the hair is added in step 6
+    # The person's left arm is on the image's right.
+    assert _iou(sep.left_lower_arm, truth == PartLabel.LEFT_LOWER_ARM) > 0.9
+    assert _iou(sep.right_lower_arm, truth == PartLabel.RIGHT_LOWER_ARM) > 0.9
+    assert np.nonzero(sep.left_lower_arm)[1].mean() > 320
+
+
+def test_hand_on_head_case_3b_gives_head_and_the_right_lower_arm():
+    frame, truth = person_frame(arms="hand_on_head", dist_m=2.2)
+    fg, regions = _regions(frame)
+    assert [r.case for r in regions.regions] == ["two_touching"]
+    sep = separate_regions(regions, midline_x_px=320.0, depth_m=fg.person_depth_m, intrinsics=K, config=CFG)
+    assert sep.head is not None and sep.right_lower_arm is not None and sep.left_lower_arm is None
+    assert _iou(sep.right_lower_arm, truth == PartLabel.RIGHT_LOWER_ARM) > 0.75
+    assert any("3b" in n for n in sep.notes)
+
+
+def test_case_4_applies_the_delaunay_split_twice():
+    m, truth = _draw([("ellipse", ((160, 70), (28, 38))), ("line", ((60, 200), (150, 95), 16)),
+                      ("line", ((260, 200), (170, 95), 16))])
+    region = SkinRegion(m, int(m.sum()), 0.0, 0.5, 2.0, Box(0, 0, 320, 240), "all_three")
+    sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=160.0, depth_m=2.0, intrinsics=K, config=CFG)
+    assert sep.head is not None and sep.left_lower_arm is not None and sep.right_lower_arm is not None
+    assert _iou(sep.head, truth[0]) > 0.8
+    assert _iou(sep.right_lower_arm, truth[1]) > 0.8  # image left = person's right
+    assert _iou(sep.left_lower_arm, truth[2]) > 0.8
