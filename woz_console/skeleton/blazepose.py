@@ -8,7 +8,8 @@ scripts/fetch_blazepose.py.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Mapping
 
 import cv2
 import numpy as np
@@ -18,8 +19,17 @@ from kinect_io.frames import RGBDFrame
 from woz_console.skeleton.joints import Skeleton
 from woz_console.skeleton.model_files import model_path
 
-INPUT_SIZE = 256  # pose_landmark_full.tflite: 1x256x256x3 float32 in [0, 1]
+# pose_landmark_full.tflite, as MediaPipe's own graphs drive it (mediapipe/modules/pose_landmark/
+# pose_landmark_by_roi_cpu.pbtxt and tensors_to_pose_landmarks_and_segmentation.pbtxt): input
+# 1x256x256x3 float32 RGB in [0, 1]; output "Identity" 1x195 = 39 landmarks x (x, y, z,
+# visibility, presence) with x, y in pixels of the 256x256 input, visibility and presence as
+# logits (MediaPipe applies a sigmoid); the first 33 are the pose landmarks, the rest auxiliary
+# (ROI tracking). "Identity_1" 1x1 is the pose-presence score, already a probability (MediaPipe
+# thresholds it at 0.5 without an activation). Checked on this machine on a real and a
+# synthetic frame (tests/skeleton/test_blazepose_inference.py).
+INPUT_SIZE = 256
 N_LANDMARKS = 33
+N_MODEL_LANDMARKS = 39
 
 # BlazePose topology (MediaPipe Pose docs): the indices we use. Left/right are the person's.
 LM = {"nose": 0, "ear_left": 7, "ear_right": 8, "shoulder_left": 11, "shoulder_right": 12,
@@ -35,6 +45,22 @@ class BlazePoseConfig:
     depth_window_px: int = 5  # half-size of the window for the robust depth median
     min_visibility: float = 0.5  # landmarks below this (sigmoid of the model's logit) are dropped
     spine_fraction: float = 0.35  # Kinect SDK "Spine" sits about a third of the way up hip->shoulder centre
+    # A landmark lifted with the depth lands on the body's visible surface; the features want
+    # joint centres (as the Kinect SDK reports them: Shotton et al. 2011 push their surface
+    # proposals back by a learned offset, 0.039 m). Each joint is pushed back along its viewing
+    # ray by the depth of the body from the surface seen at that pixel to the joint centre
+    # (ANSUR II means, Gordon et al. 2014): head = half the head length (~0.19 m, the face is
+    # seen); shoulder = the deltoid/upper-arm radius (biceps circumference ~0.30 m); elbow =
+    # forearm radius at the elbow (~0.27 m circumference); hand = half the hand thickness
+    # (~0.03 m); hip = half the lower trunk's depth at the hip joints (the pelvis front is seen;
+    # waist/buttock depth ~0.20-0.24 m). Checked against the true ellipsoids of synthetic frames.
+    # The hidden-by-the-trunk rule (lift_to_skeleton): the trunk's front-to-back depth (ANSUR II
+    # chest depth ~0.24 m, as features.SkeletonFeatureConfig) and how far in front of the torso
+    # surface a reading must be to count as an occluder in front (a forearm is ~0.08 m thick).
+    trunk_depth_m: float = 0.24
+    occluder_min_m: float = 0.04
+    surface_to_centre_m: Mapping[str, float] = field(default_factory=lambda: {
+        "head": 0.09, "shoulder": 0.045, "elbow": 0.035, "hand": 0.015, "hip": 0.10})
     num_threads: int = 1
 
 
@@ -67,8 +93,12 @@ class BlazePoseLandmarker:
         self._interpreter.allocate_tensors()
         self._input = self._interpreter.get_input_details()[0]["index"]
         outputs = {tuple(d["shape"]): d["index"] for d in self._interpreter.get_output_details()}
-        self._out_landmarks = outputs[(1, N_LANDMARKS * 5)]
-        self._out_presence = outputs[(1, 1)]
+        try:
+            self._out_landmarks = outputs[(1, N_MODEL_LANDMARKS * 5)]
+            self._out_presence = outputs[(1, 1)]
+        except KeyError:
+            raise InputError(f"{path}: not the pose_landmark_full model this code expects (outputs "
+                             f"{sorted(outputs)}); re-run scripts/fetch_blazepose.py") from None
 
     def square_crop(self, mask: np.ndarray) -> tuple[int, int, int] | None:
         """(x0, y0, side) of a square around the foreground mask, with margin; None if empty."""
@@ -90,8 +120,8 @@ class BlazePoseLandmarker:
         inp = cv2.resize(patch, (INPUT_SIZE, INPUT_SIZE), interpolation=cv2.INTER_AREA)
         self._interpreter.set_tensor(self._input, (inp.astype(np.float32) / 255.0)[None])
         self._interpreter.invoke()
-        raw = self._interpreter.get_tensor(self._out_landmarks).reshape(N_LANDMARKS, 5)
-        presence = float(_sigmoid(self._interpreter.get_tensor(self._out_presence).reshape(())))
+        raw = self._interpreter.get_tensor(self._out_landmarks).reshape(N_MODEL_LANDMARKS, 5)[:N_LANDMARKS]
+        presence = float(self._interpreter.get_tensor(self._out_presence).reshape(()))
         scale = side / INPUT_SIZE
         xy = np.stack([raw[:, 0] * scale + x0, raw[:, 1] * scale + y0], axis=1)
         return Landmarks2D(xy, _sigmoid(raw[:, 3]), presence)
@@ -114,30 +144,74 @@ def _depth_at(depth_m: np.ndarray, mask: np.ndarray, u: float, v: float, r: int)
     return float(np.median(values)) if values.size else 0.0
 
 
+def _torso_polygon(landmarks: Landmarks2D, min_visibility: float) -> np.ndarray | None:
+    """(4, 2) image polygon shoulder L, shoulder R, hip R, hip L, or None unless all four are visible."""
+    idx = [LM["shoulder_left"], LM["shoulder_right"], LM["hip_right"], LM["hip_left"]]
+    if float(landmarks.visibility[idx].min()) < min_visibility:
+        return None
+    sl, sr, hr, hl = landmarks.xy_px[idx].astype(np.float64)
+    # The trunk's silhouette reaches below the hip joints (0.53 H) to the crotch (~0.47 H),
+    # about a fifth of the shoulder-hip length (Drillis & Contini heights, 0.818 H shoulders).
+    hr = hr + 0.2 * (hr - sr)
+    hl = hl + 0.2 * (hl - sl)
+    return np.stack([sl, sr, hr, hl])
+
+
+def _torso_depth(depth_m: np.ndarray, mask: np.ndarray, polygon: np.ndarray) -> float:
+    """Median foreground depth inside the torso polygon (its visible front surface), 0 if none."""
+    inside = np.zeros(depth_m.shape, np.uint8)
+    cv2.fillConvexPoly(inside, np.round(polygon).astype(np.int32), 1)
+    values = depth_m[(inside > 0) & mask & (depth_m > 0)]
+    return float(np.median(values)) if values.size else 0.0
+
+
 def lift_to_skeleton(frame: RGBDFrame, landmarks: Landmarks2D, foreground: np.ndarray,
                      config: BlazePoseConfig = BlazePoseConfig()) -> Skeleton:
-    """2D landmarks + registered depth -> the paper's 12 joints in the camera frame (metres)."""
+    """2D landmarks + registered depth -> the paper's 12 joints in the camera frame (metres).
+
+    Trunk joints (head, shoulders, hips) need the model's visibility >= min_visibility. Arm
+    joints are lifted whatever their visibility (the model still places an occluded hand; its
+    visibility says whether it is seen, not where it is), with one rule (ours): an arm joint
+    the model calls hidden that lies over the torso, where the depth is not clearly in front of
+    the torso surface (nothing is occluding it from the front), is hidden *by* the trunk —
+    it is placed behind the trunk's back surface. Without this a hand behind the back would be
+    lifted onto the chest surface and read as in front.
+    """
     r = config.depth_window_px
     points: dict[str, np.ndarray] = {}
     conf: dict[str, float] = {}
+    polygon = _torso_polygon(landmarks, config.min_visibility)
+    torso_z = _torso_depth(frame.depth_m, foreground, polygon) if polygon is not None else 0.0
 
-    def lift(name: str, indices: list[int]) -> None:
-        vis = landmarks.visibility[indices]
-        if float(vis.mean()) < config.min_visibility:
+    def lift(name: str, indices: list[int], *, arm: bool = False) -> None:
+        vis = float(landmarks.visibility[indices].mean())
+        if vis < config.min_visibility and not arm:
             return
         u, v = landmarks.xy_px[indices].mean(axis=0)
         z = _depth_at(frame.depth_m, foreground, u, v, r)
+        if z <= 0:  # just off the silhouette (a landmark on the outline): a wider window
+            z = _depth_at(frame.depth_m, foreground, u, v, 3 * r)
+        hidden_by_trunk = (arm and vis < config.min_visibility and torso_z > 0
+                           and cv2.pointPolygonTest(polygon.astype(np.float32), (float(u), float(v)), False) >= 0
+                           and not (0 < z < torso_z - config.occluder_min_m))
+        if hidden_by_trunk:
+            z_centre = torso_z + config.trunk_depth_m + config.surface_to_centre_m.get(name.split("_")[0], 0.0)
+            points[name] = frame.intrinsics.backproject(np.array(u), np.array(v), np.array(z_centre)).reshape(3)
+            conf[name] = vis
+            return
         if z <= 0:
             return
-        points[name] = frame.intrinsics.backproject(np.array(u), np.array(v), np.array(z)).reshape(3)
-        conf[name] = float(vis.mean())
+        surface = frame.intrinsics.backproject(np.array(u), np.array(v), np.array(z)).reshape(3)
+        ray = surface / np.linalg.norm(surface)
+        points[name] = surface + config.surface_to_centre_m.get(name.split("_")[0], 0.0) * ray
+        conf[name] = vis
 
     lift("head", [LM["ear_left"], LM["ear_right"], LM["nose"]])
     for side in ("left", "right"):
         lift(f"shoulder_{side}", [LM[f"shoulder_{side}"]])
-        lift(f"elbow_{side}", [LM[f"elbow_{side}"]])
-        lift(f"hand_{side}", [LM[f"wrist_{side}"], LM[f"index_{side}"], LM[f"pinky_{side}"]])
         lift(f"hip_{side}", [LM[f"hip_{side}"]])
+        lift(f"elbow_{side}", [LM[f"elbow_{side}"]], arm=True)
+        lift(f"hand_{side}", [LM[f"wrist_{side}"], LM[f"index_{side}"], LM[f"pinky_{side}"]], arm=True)
     if "shoulder_left" in points and "shoulder_right" in points:
         points["shoulder_center"] = (points["shoulder_left"] + points["shoulder_right"]) / 2
     if "hip_left" in points and "hip_right" in points:
