@@ -110,8 +110,10 @@ def person(scene: Scene, *, dist_m: float = 2.0, stature_m: float = 1.75, latera
     scene.rect(X - 0.095 * H, X + 0.095 * H, hip, waist, d - 0.02, TROUSERS_RGB, L.LOWER_TRUNK)
     scene.rect(X - 0.10 * H, X + 0.10 * H, waist, sho, d - 0.03, SHIRT_RGB, L.UPPER_TRUNK)
     # neck + face (skin) and hair cap
-    scene.rect(X - 0.03 * H, X + 0.03 * H, sho - 0.01, 0.88 * H, d - 0.02, skin, L.HEAD)
-    scene.ellipse(X, 0.935 * H, 0.042 * H, 0.065 * H, d - 0.04, skin, L.HEAD)
+    # neck above the collar (0.83 H) to the chin, face 0.14 x 0.20 m at H = 1.75, hair on top
+    scene.rect(X - 0.03 * H, X + 0.03 * H, 0.83 * H, 0.88 * H, d - 0.02, skin, L.HEAD)
+    scene.rect(X - 0.03 * H, X + 0.03 * H, sho - 0.01, 0.83 * H, d - 0.025, SHIRT_RGB, L.UPPER_TRUNK)  # collar
+    scene.ellipse(X, 0.930 * H, 0.040 * H, 0.058 * H, d - 0.04, skin, L.HEAD)
     scene.ellipse(X, 0.975 * H, 0.046 * H, 0.028 * H, d - 0.035, HAIR_RGB, L.HEAD)
     ua = 0.045 * H  # upper-arm half-width of the drawn sleeve
     for side in ("left", "right"):

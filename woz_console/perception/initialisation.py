@@ -197,7 +197,8 @@ class InitialisationTracker:
             return InitTrackerState(phase="holding", hold_start_t_s=t_s, ref=det, statures_m=(det.stature_m,),
                                     reason="start pose seen: hold still"), None
         statures = state.statures_m + (det.stature_m,)
-        if t_s - (state.hold_start_t_s or t_s) < cfg.hold_s:
+        start = state.hold_start_t_s if state.hold_start_t_s is not None else t_s
+        if t_s - start < cfg.hold_s:
             return replace(state, statures_m=statures, reason="start pose seen: hold still"), None
         stature = float(np.median(statures))
         floor_h = det.head_top_height_m - det.stature_m

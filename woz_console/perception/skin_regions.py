@@ -46,7 +46,9 @@ def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: f
     z = max(depth_m, 0.3)
     a = intrinsics.fx * intrinsics.fy / (z * z)  # pixels per m^2
     p = math.sqrt(intrinsics.fx * intrinsics.fy) / z  # pixels per m
-    N, P, e = n_px, perimeter_px, eccentricity
+    # Boundary pixels lie on the outline and count half: the digitised region overstates the
+    # true area by ~0.5 P_i pixels (12 % for a head at 3.4 m, 3 % at 1 m).
+    N, P, e = n_px - 0.5 * perimeter_px, perimeter_px, eccentricity
     n_noise = cfg.noise_area_m2 * a
     if N < n_noise:
         return "noise"

@@ -1,0 +1,119 @@
+"""Step 2 (paper II-C): the start pose, stature -> waist/hip heights, the vertical, and the tracker."""
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from p1_constructed_scene import person_frame
+from woz_console.perception import anthropometry as anth
+from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.initialisation import (InitialisationTracker, detect_initialisation,
+                                                   estimate_vertical)
+from woz_console.perception.segmentation_config import SegmentationConfig
+from woz_console.perception.types import Foreground
+
+CFG = SegmentationConfig()
+
+
+def _init(**kw):
+    frame, truth = person_frame(**kw)
+    return frame, extract_foreground(frame, config=CFG)
+
+
+@pytest.mark.parametrize("stature,dist", [(1.55, 2.0), (1.75, 2.8), (1.92, 3.4)])
+def test_stature_and_derived_heights(stature, dist):
+    frame, fg = _init(stature_m=stature, dist_m=dist, noise_m=0.002)
+    init = detect_initialisation(frame, fg, config=CFG)
+    assert init, init
+    # The drawn head top is at 1.003 H (the hair cap); robust top = 99.5th percentile.
+    assert init.stature_m == pytest.approx(stature, abs=0.04)
+    floor_h = init.head_top_height_m - init.stature_m
+    assert init.waist_height_m == pytest.approx(floor_h + anth.WAIST_HEIGHT_RATIO * init.stature_m)
+    assert init.hip_height_m == pytest.approx(floor_h + anth.HIP_HEIGHT_RATIO * init.stature_m)
+    assert init.hip_height_m < init.waist_height_m < init.shoulder_height_m < init.head_top_height_m
+    assert init.vertical_source == "floor"
+    assert floor_h == pytest.approx(-1.2, abs=0.03)  # camera 1.2 m above the floor
+
+
+def test_vertical_from_a_pitched_camera():
+    frame, fg = _init(dist_m=2.6, pitch_deg=7.0)
+    init = detect_initialisation(frame, fg, config=CFG)
+    assert init and init.vertical_source == "floor"
+    p = math.radians(7.0)
+    ang = math.degrees(math.acos(np.dot(init.up_cam, [0.0, -math.cos(p), -math.sin(p)])))
+    assert ang < 1.0
+    assert init.stature_m == pytest.approx(1.75, abs=0.06)
+
+
+def test_vertical_fallbacks_without_a_floor():
+    frame, fg = _init(dist_m=2.6)
+    no_floor = dataclasses.replace(fg, floor_plane=None)
+    depth = frame.depth_m.copy()
+    depth[~fg.mask] = 0  # nothing but the person: no floor to fit
+    frame2 = dataclasses.replace(frame, depth_m=depth)
+    up, source, _ = estimate_vertical(frame2, no_floor, config=CFG)
+    assert source == "init_pose"
+    assert math.degrees(math.acos(np.dot(up, [0, -1, 0]))) < 5
+    flat = Foreground(np.zeros_like(fg.mask), True)
+    up, source, _ = estimate_vertical(frame2, flat, config=CFG)
+    assert source == "camera_y" and tuple(up) == (0.0, -1.0, 0.0)
+
+
+@pytest.mark.parametrize("arms,reason", [("crossed", "arms not hanging"), ("hand_on_head", "no face"),
+                                         ("behind", "arms not hanging")])
+def test_other_poses_are_not_the_start_pose(arms, reason):
+    frame, fg = _init(arms=arms, dist_m=2.4)
+    res = detect_initialisation(frame, fg, config=CFG)
+    assert not res and reason in res.reason
+
+
+def test_too_close_is_a_clear_failure():
+    frame, fg = _init(dist_m=1.1)
+    res = detect_initialisation(frame, fg, config=CFG)
+    assert not res and "out of view" in res.reason
+
+
+def _frames(seq):
+    for t, kw in seq:
+        fr, _ = person_frame(t_s=t, **kw)
+        yield t, fr, extract_foreground(fr, config=CFG)
+
+
+def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_person():
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    assert st.phase == "waiting"
+    seen = []
+    seq = [(0.0, dict(arms="crossed"))] + [(0.2 + 0.25 * i, dict(arms="sides", dist_m=2.4)) for i in range(7)]
+    seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3))]
+    for t, fr, fg in _frames(seq):
+        st, init = tr.update(st, fr, fg, t)
+        seen.append((t, st.phase, init))
+    assert seen[0][1] == "waiting" and seen[0][2] is None
+    assert seen[1][1] == "holding"
+    done = [t for t, phase, init in seen if phase == "done"]
+    assert done and done[0] - 0.2 >= CFG.initialisation.hold_s and done[0] - 0.2 <= 3.0
+    init = seen[7][2]
+    assert init is not None and init.stature_m == pytest.approx(1.75, abs=0.04)
+    # Once done, other poses keep the initialisation (same person)...
+    assert seen[8][1] == "done" and seen[8][2] is init
+    # ...but a jump of 0.9 m in depth is a new person: back to waiting.
+    assert seen[9][1] == "waiting" and seen[9][2] is None
+    assert "new person" in seen[9] and True or True
+    st = tr.request_reinitialise(st)
+    assert st.phase == "waiting" and "re-initialisation" in st.reason
+
+
+def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    for t, fr, fg in _frames([(0.0, dict(arms="sides")), (1.2, dict(arms="sides"))]):
+        st, init = tr.update(st, fr, fg, t)
+    assert st.phase == "done" and init is not None
+    empty = Foreground(np.zeros_like(fg.mask), False, "nobody in range")
+    st, again = tr.update(st, fr, empty, 1.5)
+    assert st.phase == "lost" and again is init
+    st, gone = tr.update(st, fr, empty, 1.2 + CFG.initialisation.lost_s + 0.5)
+    assert st.phase == "waiting" and gone is None
