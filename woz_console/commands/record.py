@@ -34,18 +34,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--fast", action="store_true", help="read file sources as fast as possible (not real time)")
     parser.add_argument("--intrinsics", type=Path, default=None, metavar="FILE",
                         help="camera intrinsics JSON/TOML overriding the source's")
+    parser.add_argument("--pipeline-config", type=Path, default=None, metavar="FILE",
+                        help="pipeline settings TOML (e.g. to replay an rrd: recording with other settings)")
     parser.add_argument("--no-analysis", action="store_true", help="record frames without running the pipeline")
 
 
-def load_pipeline():
-    """P2's Pipeline if it is in this build, else None (frames are then logged without analysis)."""
+def load_pipeline(config_path: Path | None = None):
+    """The pipeline if it is in this build, else None (frames are then logged without analysis)."""
     try:
         mod = importlib.import_module("woz_console.perception.pipeline")
     except ModuleNotFoundError as exc:
         if exc.name and "woz_console.perception.pipeline".startswith(exc.name):
             return None
         raise
-    return mod.Pipeline(mod.PipelineConfig())
+    config = mod.PipelineConfig.from_toml(config_path) if config_path else mod.PipelineConfig()
+    return mod.Pipeline(config)
 
 
 class StopFlag:
@@ -78,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
     if out.exists():
         raise InputError(f"--out {out}: already exists; choose another name (recordings are never overwritten)")
     source = open_source(args.source, realtime=not args.fast, intrinsics=intrinsics)
-    pipeline = None if args.no_analysis else load_pipeline()
+    pipeline = None if args.no_analysis else load_pipeline(args.pipeline_config)
     if pipeline is None and not args.no_analysis:
         print("woz-console record: the pipeline (woz_console.perception.pipeline) is not in this build: "
               "logging frames without analysis", file=sys.stderr)
@@ -86,7 +89,8 @@ def run(args: argparse.Namespace) -> int:
                           condition=args.condition, operator=args.operator,
                           software_version=woz_console.__version__, source=args.source,
                           config={"command": "record", "fast": bool(args.fast),
-                                  "analysis": pipeline is not None, "duration_s": args.duration})
+                                  "analysis": pipeline is not None, "duration_s": args.duration,
+                                  "pipeline_config": str(args.pipeline_config or "")})
     stop = StopFlag()
     previous = stop.install()
     bus = EventBus()

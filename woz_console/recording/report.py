@@ -164,7 +164,10 @@ def build_report(recording_path: str | Path, out_dir: str | Path) -> Path:
         h.append(f"<tr><th>{_esc(st)}</th>" + "".join(f"<td>{dist.pct(c, st):.0f} %</td>" for c in cols) + f"<td>{n}</td></tr>")
     h.append("</table>")
     low = [p for p in poses if p.level in ("I", "II")]
-    if not low:
+    if not stages:
+        h.append("<p>No stage events were recorded in this session, so the paper's stage check (all level "
+                 "I/II poses in Instruction and Repetitive) does not apply.</p>")
+    elif not low:
         h.append("<p>No level I/II poses in this session.</p>")
     elif not outside:
         h.append(f"<p>All {len(low)} level I/II poses fell in the Instruction and Repetitive stages, as in the paper.</p>")

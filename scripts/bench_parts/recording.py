@@ -1,0 +1,158 @@
+"""Recorder on a long synthetic session: on-disk MB/s at 30 fps input, logging cost, memory growth, drops."""
+
+from __future__ import annotations
+
+import os
+import resource
+import statistics
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+NAME = "recording"
+DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 min), as fast as it "
+               "writes: MB/s at 30 fps, log_frame cost on the frame thread, RSS growth, then 10 s real time")
+
+POOL_FRAMES = 450  # 15 s of distinct rendered frames, cycled (rendering 18,000 would dominate)
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024.0
+    return float("nan")
+
+
+def _pool(n: int):
+    """Synthetic frames with FrameResults built from their ground truth (labels -> parts, true
+    ellipsoids, a static pose 4 s into each hold), so the bench times the recorder, not the pipeline."""
+    from kinect_io.body import MODEL_PARTS
+    from kinect_io.source import open_source
+    from woz_console.perception.pipeline import parts_from_labels
+    from woz_console.perception.types import (Accessibility, EllipsoidModel, Feature, Foreground, FrameResult,
+                                              NisaFeatures, StaticPose)
+
+    src = open_source("synthetic", realtime=False)
+    frames, results = [], []
+    hold_start: dict[int, float] = {}
+    current = None
+    pose_id = 0
+    for frame in src:
+        gt = frame.ground_truth
+        parts = parts_from_labels(gt.labels)
+        mask = gt.labels > 0
+        ys, xs = np.nonzero(mask[::4, ::4])
+        z = frame.depth_m[::4, ::4][ys, xs]
+        ok = z > 0
+        pts = frame.intrinsics.backproject(xs[ok] * 4, ys[ok] * 4, z[ok]).astype(np.float32)
+        new = ended = None
+        if gt.held and gt.hold_id is not None:
+            t0 = hold_start.setdefault(gt.hold_id, frame.t_s)
+            if current is None and frame.t_s - t0 >= 4.0:
+                f = Feature
+                feats = NisaFeatures(f(gt.upper_trunk), f(gt.lower_trunk), f(gt.lean), f(gt.arm_left),
+                                     f(gt.arm_right), f(gt.arms))
+                current = StaticPose(pose_id, t0, frame.t_s, None,
+                                     EllipsoidModel({p: gt.ellipsoids[p] for p in MODEL_PARTS}), feats,
+                                     Accessibility(gt.level, gt.finer), frame.index)
+                new = current
+                pose_id += 1
+        elif current is not None:
+            c = current
+            ended = StaticPose(c.pose_id, c.t_start, c.t_detected, frame.t_s, c.model, c.features,
+                               c.accessibility, c.frame_index)
+            current = None
+        results.append(FrameResult(index=frame.index, t_s=frame.t_s, foreground=Foreground(mask, True),
+                                   parts=parts, initialisation=None, init_state="done", held_s=0.0,
+                                   static_pose=current, new_static_pose=new, ended_static_pose=ended,
+                                   points_cam_m=pts, points_part=gt.labels[::4, ::4][ys, xs][ok],
+                                   timings_ms={"total_ms": 10.0}))
+        frames.append(frame)
+        if len(frames) >= n:
+            break
+    return frames, results
+
+
+def _retime(frame, result, k: int, period_s: float, n: int):
+    """Pool item k -> the k-th frame of a long session (indices and times keep increasing)."""
+    from dataclasses import replace
+
+    from kinect_io.frames import RGBDFrame
+
+    base = frame
+    i = k
+    t = k * period_s
+    f = RGBDFrame(base.rgb, base.depth_m, t, i, base.intrinsics)
+    r = replace(result, index=i, t_s=t)
+    if k >= n:  # pose events only on the first pass (ids must stay unique)
+        r = replace(r, new_static_pose=None, ended_static_pose=None, static_pose=None)
+    return f, r
+
+
+def run(args) -> dict:
+    from woz_console.events import CueMark, SessionStarted, stamp
+    from woz_console.recording.reader import read_recording
+    from woz_console.recording.recorder import SessionRecorder
+
+    quick = getattr(args, "quick", False)
+    minutes = 1.0 if quick else 10.0
+    n_total = int(minutes * 60 * 30)
+    frames, results = _pool(150 if quick else POOL_FRAMES)
+    n_pool = len(frames)
+    period = 1.0 / 30.0
+    tmp = Path(tempfile.mkdtemp(prefix="bench-rec-"))
+    meta = SessionStarted(session_id="bench", participant_id="bench")
+    rss0 = _rss_mb()
+    rss_after_1min = None
+    checkpoint = min(1800, n_total // 2)  # memory after the first minute (half a quick run)
+    call_ms: list[float] = []
+    rec = SessionRecorder(tmp / "long.rrd", meta=meta, intrinsics=frames[0].intrinsics)
+    t_start = time.perf_counter()
+    for k in range(n_total):
+        f, r = _retime(frames[k % n_pool], results[k % n_pool], k, period, n_pool)
+        while rec._queue.full():  # as fast as the recorder writes, without dropping
+            time.sleep(0.001)
+        t0 = time.perf_counter()
+        rec.log_frame(f, r)
+        call_ms.append((time.perf_counter() - t0) * 1e3)
+        if k % 300 == 0:
+            rec.log_event(stamp(CueMark(cue=f"cue {k}"), t_source_s=f.t_s, seq=k, actor="operator"))
+        if k == checkpoint:
+            rss_after_1min = _rss_mb()
+    rss_end = _rss_mb()
+    rec.close()
+    wall = time.perf_counter() - t_start
+    size = rec.size_bytes
+    back = read_recording(rec.path)
+
+    # 10 s at real-time 30 fps: does the frame thread ever have to drop?
+    rt = SessionRecorder(tmp / "realtime.rrd", meta=meta, intrinsics=frames[0].intrinsics)
+    t0 = time.perf_counter()
+    for k in range(300):
+        f, r = _retime(frames[k % n_pool], results[k % n_pool], k, period, n_pool)
+        rt.log_frame(f, r)
+        time.sleep(max(0.0, (k + 1) * period - (time.perf_counter() - t0)))
+    rt.close()
+    for p in tmp.iterdir():
+        p.unlink()
+    os.rmdir(tmp)
+    seconds_of_input = n_total / 30.0
+    return {
+        "recording_input_minutes": minutes,
+        "recording_mb_per_s_at_30fps": round(size / 1e6 / seconds_of_input, 2),
+        "recording_budget_mb_per_s": 3.0,
+        "recording_kib_per_frame": round(size / 1024 / n_total, 1),
+        "recording_frames_read_back": len(back.frame_indices),
+        "recording_depth_frames": len(back.depth_indices),
+        "recording_static_poses": len(back.poses()),
+        "recording_writer_fps": round(n_total / wall, 1),
+        "recording_log_frame_call_ms": round(statistics.median(call_ms), 3),
+        "recording_log_frame_call_p99_ms": round(float(np.percentile(call_ms, 99)), 3),
+        "recording_rss_growth_after_checkpoint_mb": round(rss_end - (rss_after_1min or rss0), 1),
+        "recording_rss_total_growth_mb": round(rss_end - rss0, 1),
+        "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
+        "recording_realtime_10s_dropped_frames": rt.frames_dropped,
+    }
