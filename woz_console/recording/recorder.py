@@ -428,13 +428,19 @@ def _annotation_context() -> list:
 def _dedupe_key(record: EventRecord) -> tuple[str, object] | None:
     kind = record.event.kind
     data = record.event
+    # the time is part of the key: a pipeline restarted mid-session may reuse pose ids
     if kind == "pose.static":
-        return (kind, dict(data.pose).get("pose_id"))  # type: ignore[attr-defined]
+        pose = dict(data.pose)  # type: ignore[attr-defined]
+        return (kind, (pose.get("pose_id"), _rounded(pose.get("t_detected"))))
     if kind == "pose.ended":
-        return (kind, data.pose_id)  # type: ignore[attr-defined]
+        return (kind, (data.pose_id, _rounded(data.t_end)))  # type: ignore[attr-defined]
     if kind == "session.started":
         return (kind, data.session_id)  # type: ignore[attr-defined]
     return None
+
+
+def _rounded(t: object) -> object:
+    return round(float(t), 6) if isinstance(t, (int, float)) else t
 
 
 def _event_level(kind: str) -> str:
