@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
+import json
 import logging
 import signal
 import sys
@@ -51,6 +53,14 @@ def load_pipeline(config_path: Path | None = None):
     return mod.Pipeline(config)
 
 
+def _config_dict(pipeline) -> dict:
+    """The pipeline's full settings, for the recording's metadata (replays can then be compared)."""
+    config = getattr(pipeline, "config", None)
+    if config is None or not dataclasses.is_dataclass(config):
+        return {}
+    return json.loads(json.dumps(dataclasses.asdict(config), default=str))
+
+
 class StopFlag:
     """Set by SIGINT/SIGTERM so the main loop ends and the recording gets its footer."""
 
@@ -90,7 +100,8 @@ def run(args: argparse.Namespace) -> int:
                           software_version=woz_console.__version__, source=args.source,
                           config={"command": "record", "fast": bool(args.fast),
                                   "analysis": pipeline is not None, "duration_s": args.duration,
-                                  "pipeline_config": str(args.pipeline_config or "")})
+                                  "pipeline_config": str(args.pipeline_config or ""),
+                                  "pipeline": _config_dict(pipeline)})
     stop = StopFlag()
     previous = stop.install()
     bus = EventBus()
