@@ -48,6 +48,14 @@ def operator_page(console, browser):
     page.close()
 
 
+def _shot(page, name: str) -> None:
+    """Save a screenshot artefact; a slow font load must not fail the test it illustrates."""
+    try:
+        page.screenshot(path=str(ARTIFACTS / name), timeout=15000)
+    except Exception as exc:  # noqa: BLE001 - the artefact is for people, the assertions are the test
+        print(f"screenshot {name} skipped: {exc}")
+
+
 def _kinds(app) -> list[str]:
     return [r.event.kind for r in list(app.events)]
 
@@ -94,7 +102,7 @@ def test_click_behaviour_robot_performs_and_logs(console, operator_page):
                               and r.event.behaviour_id == b.id), None), what="BehaviourTriggered event")
     assert rec.event.source == "button"
     _wait(lambda: b.label in page.get_by_test_id("playing").inner_text(), what="'Playing' shows the behaviour")
-    page.screenshot(path=str(ARTIFACTS / "console_operator.png"))
+    _shot(page, "console_operator.png")
 
 
 def test_estop_stops_robot(console, operator_page):
@@ -114,7 +122,7 @@ def test_estop_stops_robot(console, operator_page):
     page.get_by_role("button", name=b.label).first.click()
     time.sleep(0.5)
     assert sum(1 for k in _kinds(console) if k == "behaviour.started") == n
-    page.screenshot(path=str(ARTIFACTS / "console_estop.png"))
+    _shot(page, "console_estop.png")
     page.get_by_role("button", name="Clear E-stop (robot may move again)").click()
     _wait(lambda: not console.runner.snapshot().estop, what="E-stop cleared")
 
@@ -155,7 +163,7 @@ def test_observer_cannot_trigger(console, operator_page, browser):
         assert not console.runner.snapshot().estop
         assert not any(r.event.kind in ("behaviour.triggered", "estop") for r in list(console.events)[n:])
         _wait(lambda: "1 observer" in operator_page.get_by_test_id("status").inner_text(), what="client count")
-        page.screenshot(path=str(ARTIFACTS / "console_observer.png"))
+        _shot(page, "console_observer.png")
     finally:
         page.close()
     # A second plain client while the operator is connected is an observer too (server-side rule).
@@ -200,7 +208,7 @@ def test_malformed_stage_script_readable_error(tmp_path, browser):
             err.wait_for(timeout=20000)
             text = err.inner_text()
             assert "intro.toml" in text and "duration_s" in text
-            page.screenshot(path=str(ARTIFACTS / "console_stage_error.png"))
+            _shot(page, "console_stage_error.png")
         finally:
             page.close()
     finally:

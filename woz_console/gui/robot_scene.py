@@ -44,7 +44,8 @@ class RobotScene:
         self._joints: dict[str, Any] = {}
         self._head: Any = None
         self._face: dict[str, Any] = {}
-        self._bubble = scene.add_label(f"{ROBOT_PATH}/bubble", "", position=(0.0, 0.0, 1.9), font_screen_scale=1.3)
+        self._bubble = scene.add_label(f"{ROBOT_PATH}/bubble", " ", position=(0.0, 0.0, 1.9), font_screen_scale=1.3,
+                                       visible=False)
         self._last_key: Any = None
         self._estop: bool | None = None
 
@@ -92,8 +93,10 @@ class RobotScene:
         text = str(getattr(pose, "speech_text", "") or "")
         speaking = bool(getattr(pose, "speaking", False))
         bubble = f"🗨 {text}" if (text and speaking) else ""
-        if self._bubble.text != bubble:
+        if bubble and self._bubble.text != bubble:
             self._bubble.text = bubble
+        if self._bubble.visible != bool(bubble):
+            self._bubble.visible = bool(bubble)
 
     def _draw_head(self, pose: Any) -> None:
         c = np.asarray(pose.head_center_m, float)

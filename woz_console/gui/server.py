@@ -83,9 +83,9 @@ class ConsoleGui:
         self._access = AccessibilityPanel(gui, order=-40)
         gui.main_panel.dock_right()
 
-        # Initial view: over the robot's shoulder towards the participant.
-        self.server.initial_camera.position = (0.6, -2.4, 2.1)
-        self.server.initial_camera.look_at = (0.0, 1.6, 0.9)
+        # Initial view: from the side, the robot's face and the participant both in sight.
+        self.server.initial_camera.position = (2.6, -1.6, 2.0)
+        self.server.initial_camera.look_at = (0.0, 1.0, 1.0)
         self.person = PersonScene(self.server.scene, config.scene)
         self.robot = RobotScene(self.server.scene)
 

@@ -1,0 +1,143 @@
+"""Console delivery measured in the real browser: feed fps and frame->browser latency (frame index stamped in the JPEG)."""
+
+from __future__ import annotations
+
+import os
+import socket
+import statistics
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+
+NAME = "console"
+DESCRIPTION = "console feed fps and frame->browser latency in headless Chromium (640x480 JPEG, target >= 25 fps, <= 100 ms)"
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                 "--disable-component-update", "--disable-sync", "--no-first-run", "--use-gl=swiftshader",
+                 "--enable-unsafe-swiftshader"]
+
+# In the page: for every colour-feed image that loads, read the 20-bit index stamp
+# (woz_console.gui.feeds.stamp_index: 8x8 cells, start cell white) and note the wall time.
+PAGE_JS = """() => {
+  window.__seen = [];
+  const cv = document.createElement('canvas'); cv.width = 200; cv.height = 12;
+  const cx = cv.getContext('2d', {willReadFrequently: true});
+  const read = (img) => {
+    if (img.naturalWidth !== 640) return;
+    cx.drawImage(img, 0, 0);
+    const px = cx.getImageData(0, 0, 200, 12).data;
+    const at = (x, y) => px[(y * 200 + x) * 4];
+    if (at(4, 6) < 128) return;  // no start cell: the depth feed
+    let v = 0;
+    for (let b = 0; b < 20; b++) if (at((b + 1) * 8 + 4, 6) >= 128) v |= (1 << b);
+    window.__seen.push([v, Date.now()]);
+  };
+  window.__loads = 0;
+  const onLoad = (img) => { window.__loads++; try { read(img); } catch (err) {} };
+  new MutationObserver(ms => { for (const m of ms) {
+    const img = m.target;
+    if (img.tagName !== 'IMG') continue;
+    if (img.complete && img.naturalWidth) onLoad(img);
+    else img.addEventListener('load', () => onLoad(img), {once: true});
+  }}).observe(document.body, {subtree: true, attributes: true, attributeFilter: ['src']});
+}"""
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _stamped_source(sent: dict[int, float], fps: float, lock: threading.Lock):
+    from kinect_io.frames import CameraIntrinsics, RGBDFrame
+    from kinect_io.source import FrameSource
+
+    class Source(FrameSource):
+        kind = "synthetic"
+        description = "bench:moving-square"
+
+        @property
+        def nominal_fps(self) -> float:
+            return fps
+
+        @property
+        def intrinsics(self) -> CameraIntrinsics:
+            return CameraIntrinsics()
+
+        def _frames(self) -> Iterator[RGBDFrame]:
+            # A room-like image (smooth gradients, some edges and sensor noise): a realistic JPEG size.
+            yy, xx = np.mgrid[0:480, 0:640]
+            base = np.stack([xx * 150 // 640 + 50, yy * 120 // 480 + 60, (xx + yy) * 80 // 1120 + 80], -1)
+            base[(xx // 80 + yy // 60) % 2 == 0] += 25
+            base = (base + np.random.default_rng(0).normal(0, 4, base.shape)).clip(0, 255).astype(np.uint8)
+            depth = np.full((480, 640), 2.5, np.float32)
+            i = 0
+            while not self._closed:
+                rgb = np.roll(base, i * 3, axis=1)
+                with lock:
+                    sent[i] = time.time()
+                yield RGBDFrame(rgb, depth, i / fps, i)
+                i += 1
+
+    return Source(realtime=True)
+
+
+def run(args) -> dict:
+    if not Path(CHROMIUM).exists():
+        return {"console_skipped": "no /usr/bin/chromium"}
+    from playwright.sync_api import sync_playwright
+
+    from woz_console.app import AppConfig, ConsoleApp
+
+    duration_s = 5.0 if getattr(args, "quick", False) else 15.0
+    sent: dict[int, float] = {}
+    lock = threading.Lock()
+    app = ConsoleApp(AppConfig(port=_free_port(), sessions_dir=Path(tempfile.mkdtemp()), stamp_frames=True,
+                               speak=False), source=_stamped_source(sent, 30.0, lock))
+    app.pipeline = None  # transport only: the pipeline's own cost is in the perception benchmarks
+    app.pipeline_note = "benchmark: transport only"
+    url = app.start()
+    user_dir = tempfile.mkdtemp(prefix="woz-bench-chromium-")
+    try:
+        with sync_playwright() as p:
+            ctx = p.chromium.launch_persistent_context(user_dir, executable_path=CHROMIUM, args=CHROMIUM_ARGS,
+                                                       headless=True, viewport={"width": 1600, "height": 1000})
+            page = ctx.new_page()
+            page.goto(url)
+            page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=60000)
+            page.evaluate(PAGE_JS)
+            # Warm-up: a page that loaded under load first works through what arrived meanwhile;
+            # measure the steady state after it.
+            time.sleep(3.0)
+            page.evaluate("() => { window.__seen = []; }")
+            time.sleep(duration_s)
+            seen = page.evaluate("() => window.__seen")
+            loads = page.evaluate("() => window.__loads")
+            ctx.close()
+    finally:
+        app.stop()
+    with lock:
+        sent_copy = dict(sent)
+    lat_ms = [(t_ms / 1000.0 - sent_copy[i]) * 1000.0 for i, t_ms in seen if i in sent_copy]
+    indices = sorted({i for i, _ in seen})
+    if len(seen) < 2 or not lat_ms:
+        return {"console_browser_frames": len(seen), "console_img_loads": loads,
+                "console_error": "no stamped frames reached the page"}
+    span_s = (seen[-1][1] - seen[0][1]) / 1000.0
+    source_frames = max(sent_copy) - min(indices) + 1 if indices else 0
+    return {
+        "console_browser_fps": round((len(indices) - 1) / span_s, 1) if span_s > 0 else 0.0,
+        "console_latency_ms_median": round(statistics.median(lat_ms), 1),
+        "console_latency_ms_p90": round(float(np.percentile(lat_ms, 90)), 1),
+        "console_frames_shown": len(indices),
+        "console_img_loads": loads,
+        "console_frames_skipped_pct": round(100.0 * (1 - len(indices) / max(source_frames, 1)), 1),
+        "console_targets": "fps >= 25, median latency <= 100 ms",
+        "console_load_average_1min": round(os.getloadavg()[0], 1),  # the browser shares the machine
+    }
