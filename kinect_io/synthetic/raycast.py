@@ -1,0 +1,208 @@
+"""Vectorised ray casting of scaled capsules (ellipsoids are the zero-length case) over image boxes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinect_io.frames import CameraIntrinsics
+
+
+@dataclass(frozen=True, eq=False)
+class Primitive:
+    """A scaled capsule in the camera frame.
+
+    The solid is {p : dist(S^-1 R^T (p - center), segment z in [-h, h]) <= 1} with
+    S = diag(scale): an elliptic cylinder of half-axes (sx, sy) and half-length h*sz along the
+    local z axis, closed by half-ellipsoid caps of height sz. h = 0 gives an ellipsoid.
+
+    Attributes:
+        center_m: (3,) camera frame.  R: (3, 3) R_cam_local.  scale_m: (3,) (sx, sy, sz).
+        half_len: h, in units of sz.  label: PartLabel value.  owner: person index.
+        mat_lo / mat_hi / split_m: material below / above local z = split_m (metres, the
+            local axis), e.g. a sleeve ending part-way down an arm.
+    """
+
+    center_m: np.ndarray
+    R: np.ndarray
+    scale_m: np.ndarray
+    half_len: float
+    label: int
+    mat_lo: int
+    mat_hi: int = -1
+    split_m: float = -1e9
+    owner: int = 0
+
+    @property
+    def bound_radius_m(self) -> float:
+        return float(np.max(self.scale_m) + self.half_len * self.scale_m[2])
+
+    def contains(self, points_m: np.ndarray, margin_m: float = 0.0) -> np.ndarray:
+        """(N, 3) camera-frame points -> bool inside (shrunk by margin_m, roughly)."""
+        q = (np.asarray(points_m) - self.center_m) @ self.R / self.scale_m
+        z = np.clip(q[:, 2], -self.half_len, self.half_len)
+        d = np.sqrt(q[:, 0] ** 2 + q[:, 1] ** 2 + (q[:, 2] - z) ** 2)
+        return d <= 1.0 - margin_m / float(np.min(self.scale_m))
+
+    def volume_m3(self) -> float:
+        sx, sy, sz = self.scale_m
+        return float(sx * sy * sz * (4.0 / 3.0 * np.pi + 2.0 * self.half_len * np.pi))
+
+
+@dataclass(frozen=True, eq=False)
+class RayHits:
+    """Nearest hits inside an image box (v0:v1, u0:u1).
+
+    depth_m: (h, w) float32 z (inf = no hit); label / material: uint8 (255 = none);
+    owner: uint8 person index; normal_cam: (h, w, 3) float32 unit normals (0 where no hit).
+    """
+
+    v0: int
+    u0: int
+    depth_m: np.ndarray
+    label: np.ndarray
+    material: np.ndarray
+    owner: np.ndarray
+    normal_cam: np.ndarray
+
+    @property
+    def box(self) -> tuple[int, int, int, int]:
+        h, w = self.depth_m.shape
+        return self.v0, self.v0 + h, self.u0, self.u0 + w
+
+
+_CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
+
+
+def _project_box(p: Primitive, intr: CameraIntrinsics) -> tuple[int, int, int, int] | None:
+    """Image box (v0, v1, u0, u1) of the primitive's oriented bounding box, clipped."""
+    ext = np.array([p.scale_m[0], p.scale_m[1], p.scale_m[2] * (1.0 + p.half_len)])
+    pts = p.center_m + (_CORNERS * ext) @ p.R.T
+    z = pts[:, 2]
+    if z.max() < 0.05:
+        return None
+    z = np.maximum(z, 0.05)
+    us = intr.cx + intr.fx * pts[:, 0] / z
+    vs = intr.cy + intr.fy * pts[:, 1] / z
+    u0, u1 = int(us.min()), int(us.max()) + 2
+    v0, v1 = int(vs.min()), int(vs.max()) + 2
+    u0, v0 = max(u0, 0), max(v0, 0)
+    u1, v1 = min(u1, intr.width), min(v1, intr.height)
+    if u1 <= u0 or v1 <= v0:
+        return None
+    return v0, v1, u0, u1
+
+
+def primitives_box(prims: list[Primitive], intr: CameraIntrinsics, boxes=None) -> tuple[int, int, int, int] | None:
+    """Union of the primitives' projected image boxes (v0, v1, u0, u1), or None if none is visible."""
+    boxes = [b for b in (boxes or [_project_box(p, intr) for p in prims]) if b is not None]
+    if not boxes:
+        return None
+    return (min(b[0] for b in boxes), max(b[1] for b in boxes),
+            min(b[2] for b in boxes), max(b[3] for b in boxes))
+
+
+def _intersect(p: Primitive, xn: np.ndarray, yn: np.ndarray):
+    """Dense ray-primitive intersection over a box: (t, a0, a1, a2, bb, zc); t = inf on a miss."""
+    M = (p.R / p.scale_m[None, :]).T.astype(np.float32)  # S^-1 R^T
+    bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
+    a0 = M[0, 0] * xn + M[0, 1] * yn + M[0, 2]
+    a1 = M[1, 0] * xn + M[1, 1] * yn + M[1, 2]
+    a2 = M[2, 0] * xn + M[2, 1] * yn + M[2, 2]
+    h = np.float32(p.half_len)
+    A2 = a0 * a0 + a1 * a1
+    B = a0 * bb[0] + a1 * bb[1]
+    C = bb[0] ** 2 + bb[1] ** 2 - 1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if h > 0:
+            disc = B * B - A2 * C
+            tc = (B - np.sqrt(disc)) / A2   # NaN where the infinite cylinder is missed
+            zl = tc * a2 - bb[2]
+            # nearest cap centre for rays that hit the cylinder outside the straight part
+            s = np.clip(zl, -h, h)
+            s = np.where(np.isnan(s), 0, s).astype(np.float32)
+        else:
+            s = np.float32(0.0)
+        b2 = bb[2] + s
+        A3 = A2 + a2 * a2
+        B3 = B + a2 * b2
+        C3 = C + b2 * b2
+        disc3 = B3 * B3 - A3 * C3
+        ts = (B3 - np.sqrt(disc3)) / A3
+        if h > 0:
+            cyl = np.abs(zl) <= h
+            t = np.where(cyl, tc, ts)
+            zc = np.where(cyl, zl, s)
+        else:
+            t, zc = ts, s
+        t = np.where(t > 0, t, np.inf)  # NaN compares False -> inf
+    return t.astype(np.float32), a0, a1, a2, bb, zc
+
+
+def raycast(prims: list[Primitive], intr: CameraIntrinsics) -> RayHits | None:
+    """Cast one ray per pixel through the primitives' union box; nearest hit wins.
+
+    Rays start at the camera centre with direction (xn, yn, 1), so the ray parameter t is the
+    depth z directly. Each primitive is tested only inside the image box of its oriented
+    bounding box, with dense array arithmetic (no per-pixel indexing in the hot loop).
+    """
+    boxes = [_project_box(p, intr) for p in prims]
+    box = primitives_box(prims, intr, boxes)
+    if box is None:
+        return None
+    V0, V1, U0, U1 = box
+    H, W = V1 - V0, U1 - U0
+    xn_all = ((np.arange(U0, U1, dtype=np.float32) - intr.cx) / intr.fx)
+    yn_all = ((np.arange(V0, V1, dtype=np.float32) - intr.cy) / intr.fy)
+    depth = np.full((H, W), np.inf, np.float32)
+    winner = np.full((H, W), -1, np.int16)
+    for i, (p, b) in enumerate(zip(prims, boxes)):
+        if b is None:
+            continue
+        v0, v1, u0, u1 = b
+        xn = xn_all[u0 - U0:u1 - U0][None, :]
+        yn = yn_all[v0 - V0:v1 - V0][:, None]
+        t = _intersect(p, xn, yn)[0]
+        sub_d = depth[v0 - V0:v1 - V0, u0 - U0:u1 - U0]
+        win = t < sub_d
+        np.copyto(sub_d, t, where=win)
+        np.copyto(winner[v0 - V0:v1 - V0, u0 - U0:u1 - U0], np.int16(i), where=win)
+    label = np.full((H, W), 255, np.uint8)
+    material = np.full((H, W), 255, np.uint8)
+    owner = np.full((H, W), 255, np.uint8)
+    normal = np.zeros((H, W, 3), np.float32)
+    # Second pass on each primitive's visible pixels only (gathered): labels, materials, normals.
+    flat_label, flat_mat, flat_owner = label.reshape(-1), material.reshape(-1), owner.reshape(-1)
+    flat_n = normal.reshape(-1, 3)
+    flat_t = depth.reshape(-1)
+    for i, (p, b) in enumerate(zip(prims, boxes)):
+        if b is None:
+            continue
+        v0, v1, u0, u1 = b
+        rr, cc = np.nonzero(winner[v0 - V0:v1 - V0, u0 - U0:u1 - U0] == i)
+        if rr.size == 0:
+            continue
+        rr += v0 - V0
+        cc += u0 - U0
+        idx = rr * W + cc
+        t = flat_t[idx]
+        x, y = xn_all[cc], yn_all[rr]
+        M = (p.R / p.scale_m[None, :]).T.astype(np.float32)
+        bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
+        q0 = t * (M[0, 0] * x + M[0, 1] * y + M[0, 2]) - bb[0]
+        q1 = t * (M[1, 0] * x + M[1, 1] * y + M[1, 2]) - bb[1]
+        q2 = t * (M[2, 0] * x + M[2, 1] * y + M[2, 2]) - bb[2]
+        flat_label[idx] = p.label
+        flat_owner[idx] = p.owner
+        if p.mat_hi >= 0:
+            flat_mat[idx] = np.where(q2 * p.scale_m[2] >= p.split_m, p.mat_hi, p.mat_lo)
+        else:
+            flat_mat[idx] = p.mat_lo
+        # normal = R S^-1 (hit - nearest axis point), the gradient of the scaled distance
+        zc = np.clip(q2, -p.half_len, p.half_len)
+        nl = np.stack([q0, q1, q2 - zc], axis=1) / p.scale_m.astype(np.float32)
+        n = nl @ p.R.T.astype(np.float32)
+        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
+        flat_n[idx] = n
+    return RayHits(V0, U0, depth, label, material, owner, normal)

@@ -1,0 +1,270 @@
+"""Renders a scenario's frames: cached room background + the people's box, Kinect depth, truth."""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+
+from kinect_io.body import Ellipsoid, GroundTruth
+from kinect_io.frames import RGBDFrame
+from kinect_io.synthetic.kinect_depth import DEFAULT_KINECT, KinectDepthConfig, sensor_depth
+from kinect_io.synthetic.kinematics import (EYE, HAIR, LIPS, SHIRT, SHOES, SKIN, TROUSERS, Body,
+                                            build_body, sway_transform)
+from kinect_io.synthetic.raycast import RayHits, raycast
+from kinect_io.synthetic.room import render_room
+from kinect_io.synthetic.timeline import ActorState, Scenario
+from kinect_io.synthetic.truth import LazyEllipsoids, nisa_truth, part_ellipsoids
+
+
+@dataclass(frozen=True)
+class RenderConfig:
+    """Colour-camera look: lighting, image noise, softness (values chosen by eye against the
+    real PCL frame in shared/data/real: soft, slightly noisy, no hard aliasing)."""
+
+    ambient: float = 0.58
+    diffuse: float = 0.50
+    colour_noise_sigma: float = 3.0      # 8-bit levels, per channel
+    blur_sigma_px: float = 0.7           # optics + Bayer demosaicing softness
+    texture_amplitude: float = 0.05      # low-frequency albedo variation of skin and cloth
+    background_banks: int = 4            # pre-noised background frames cycled per frame
+    body_cache: int = 6                  # body renders kept (held poses re-use them)
+
+
+DEFAULT_RENDER = RenderConfig()
+
+_DARK_MATERIALS_LUMA = 0.18  # albedo luma below this absorbs IR: more dropouts
+
+
+@dataclass(frozen=True, eq=False)
+class BodyLayer:
+    """One render of the people in their joint image box (cached while nothing moves)."""
+
+    hits: RayHits
+    rgb: np.ndarray       # (h, w, 3) float32 0-255 shaded, without noise
+    dark: np.ndarray      # (h, w) bool IR-absorbing surfaces
+
+
+class SceneRenderer:
+    """Turns a Scenario into RGBDFrames with GroundTruth, deterministically per (seed, index)."""
+
+    def __init__(self, scenario: Scenario, *, render: RenderConfig = DEFAULT_RENDER,
+                 kinect: KinectDepthConfig = DEFAULT_KINECT) -> None:
+        self.scenario = scenario
+        self.cfg = render
+        self.kinect = kinect
+        cam = scenario.camera
+        self.intr = cam.intrinsics
+        rng = np.random.default_rng([scenario.seed, 7])
+        self.bg_z, bg_rgb = render_room(scenario.room, cam, rng)
+        H, W = self.bg_z.shape
+        # Colour-camera gain / white balance for this session.
+        self.wb = rng.uniform([0.94, 0.96, 0.92], [1.06, 1.03, 1.08]).astype(np.float32)
+        self.bg_rgb = cv2.GaussianBlur(np.clip(bg_rgb * 255.0 * self.wb, 0, 255), (0, 0),
+                                       render.blur_sigma_px)
+        # Noise fields, larger than the image, sliced at random offsets per frame.
+        pad = 96
+        white = rng.standard_normal((H + pad, W + pad)).astype(np.float32)
+        smooth = cv2.GaussianBlur(rng.standard_normal((H + pad, W + pad)).astype(np.float32), (0, 0), 1.5) * 2.4
+        c = kinect.noise_correlated_frac
+        self._depth_noise = np.sqrt(1 - c * c) * white + c * smooth
+        self._colour_noise = (rng.standard_normal((H + pad, W + pad, 3)) * render.colour_noise_sigma).astype(np.float32)
+        self._uniform = rng.random((2, H + pad, W + pad), np.float32)
+        self._texture = 1.0 + render.texture_amplitude * cv2.GaussianBlur(
+            rng.standard_normal((H, W)).astype(np.float32), (0, 0), 4.0) * 4.0
+        self._pad = pad
+        self._banks = []
+        for k in range(render.background_banks):
+            brng = np.random.default_rng([scenario.seed, 11, k])
+            depth = sensor_depth(self.bg_z, brng, cfg=kinect, fx_px=self.intr.fx)
+            depth[:, :kinect.left_border_px] = 0.0
+            noise = brng.standard_normal((H, W, 3)).astype(np.float32) * render.colour_noise_sigma
+            rgb = np.clip(self.bg_rgb + noise, 0, 255).astype(np.uint8)
+            self._banks.append((depth, rgb))
+        self._cache: OrderedDict = OrderedDict()
+        self._truth_cache: OrderedDict = OrderedDict()
+        self._light_cam = cam.to_cam(scenario.room.light_m)
+
+    # --- body layer ------------------------------------------------------------------------
+    def _albedos(self, states: list[ActorState]) -> dict[int, np.ndarray]:
+        tables = {}
+        for st in states:
+            a = st.person.appearance
+            t = np.zeros((8, 3), np.float32)
+            t[SKIN], t[HAIR], t[SHIRT] = a.skin_rgb, a.hair_rgb, a.shirt_rgb
+            t[TROUSERS], t[SHOES] = a.trousers_rgb, a.shoes_rgb
+            t[EYE] = a.skin_rgb * 0.35
+            t[LIPS] = a.skin_rgb * np.array([1.0, 0.78, 0.8])
+            tables[st.owner] = t
+        return tables
+
+    def _body_layer(self, states: list[ActorState], get_bodies) -> BodyLayer | None:
+        key = tuple(st.render_key for st in states)
+        if key in self._cache:
+            self._cache.move_to_end(key)
+            return self._cache[key]
+        cam = self.scenario.camera
+        prims = [cam.prim_to_cam(p) for b in get_bodies() for p in b.primitives]
+        hits = raycast(prims, self.intr)
+        layer = None
+        if hits is not None:
+            h, w = hits.depth_m.shape
+            rr, cc = np.nonzero(np.isfinite(hits.depth_m))
+            idx = rr * w + cc
+            tables = self._albedos(states)
+            mat = np.minimum(hits.material.reshape(-1)[idx], 7)
+            own = hits.owner.reshape(-1)[idx]
+            albedo = np.zeros((idx.size, 3), np.float32)
+            for o, table in tables.items():
+                sel = own == o
+                albedo[sel] = table[mat[sel]]
+            v0, v1, u0, u1 = hits.box
+            z = hits.depth_m.reshape(-1)[idx]
+            P = np.stack([((cc + u0) - self.intr.cx) / self.intr.fx * z,
+                          ((rr + v0) - self.intr.cy) / self.intr.fy * z, z], axis=1)
+            L = self._light_cam.astype(np.float32) - P
+            L /= np.linalg.norm(L, axis=1, keepdims=True) + 1e-9
+            n = hits.normal_cam.reshape(-1, 3)[idx]
+            lam = np.clip(np.sum(n * L, axis=1), 0, 1)
+            # A soft fill from the camera side (lab ceiling bounce) keeps shadows from going black.
+            fill = np.clip(-n[:, 2], 0, 1)
+            shade = self.cfg.ambient * (0.75 + 0.25 * fill) + self.cfg.diffuse * lam
+            shade *= self._texture[rr + v0, cc + u0]
+            rgb = np.zeros((h * w, 3), np.float32)
+            rgb[idx] = albedo * (shade[:, None] * 255.0) * self.wb
+            luma = albedo @ np.array([0.299, 0.587, 0.114], np.float32)
+            dark = np.zeros(h * w, bool)
+            dark[idx] = (luma < _DARK_MATERIALS_LUMA) & (mat != SKIN)
+            layer = BodyLayer(hits, rgb.reshape(h, w, 3), dark.reshape(h, w))
+        self._cache[key] = layer
+        while len(self._cache) > self.cfg.body_cache:
+            self._cache.popitem(last=False)
+        return layer
+
+    # --- ground truth ------------------------------------------------------------------------
+    def _truth(self, st: ActorState, get_body, labels: np.ndarray, n_people: int) -> GroundTruth:
+        cam = self.scenario.camera
+        held = st.render_key[0] == "h"
+        # Holds: the truth of the un-swayed pose, computed once; the sway is a rigid motion, so
+        # the ellipsoids follow it exactly and the classes do not change (+-0.25 deg).
+        key = st.render_key[:3] if held else st.render_key
+        cached = self._truth_cache.get(key)
+        if cached is None:
+            tbody = (build_body(st.person, replace(st.pose, sway_deg=(0.0, 0.0)), st.placement)
+                     if held else get_body())
+            prims = [cam.prim_to_cam(p) for p in tbody.primitives if p.owner == st.owner]
+            prims = [replace(p, owner=0) for p in prims]
+            # transitions: computed on first access, with fewer samples (a new solid every frame)
+            ell = part_ellipsoids(prims) if held else LazyEllipsoids(lambda: part_ellipsoids(prims, n_samples=250))
+            cached = (ell,
+                      nisa_truth(tbody, cam.position_m, st.person.shape.chest_half_depth_m),
+                      tbody.joints["hip_centre"])
+            self._truth_cache[key] = cached
+            while len(self._truth_cache) > 16:
+                self._truth_cache.popitem(last=False)
+        ell, nt, hip = cached
+        if held and st.pose.sway_deg != (0.0, 0.0):
+            Rw, pivot = sway_transform(st.pose.sway_deg, st.placement)
+            Rc = cam.R_cam_world @ Rw @ cam.R_world_cam
+            pc = cam.to_cam(pivot)
+            ell = {k: Ellipsoid(pc + Rc @ (e.center_m - pc), e.radii_m, Rc @ e.R) for k, e in ell.items()}
+        dist = float(np.hypot(hip[0] - cam.position_m[0], hip[1] - cam.position_m[1]))
+        return GroundTruth(
+            labels=labels, ellipsoids=ell, upper_trunk=nt.upper_trunk, lower_trunk=nt.lower_trunk,
+            lean=nt.lean, arm_left=nt.arm_left, arm_right=nt.arm_right, arms=nt.arms,
+            level=nt.level, finer=nt.finer, upper_trunk_yaw_deg=nt.upper_trunk_yaw_deg,
+            lower_trunk_yaw_deg=nt.lower_trunk_yaw_deg, held=st.held, hold_id=st.hold_id,
+            pose_name=st.pose_name, arm_config=st.arm_config, distance_m=dist,
+            extra={"lean_pitch_deg": nt.lean_pitch_deg, "lean_roll_deg": nt.lean_roll_deg,
+                   "margins": nt.margins, "skin_tone_index": st.person.appearance.skin_tone_index,
+                   "stature_m": st.person.shape.stature_m, "person_seed": st.person.seed,
+                   "up_cam": cam.up_cam.tolist(), "camera_height_m": cam.height_m,
+                   "camera_pitch_deg": cam.pitch_deg, "camera_roll_deg": cam.roll_deg,
+                   "n_people": n_people})
+
+    def _empty_truth(self, labels: np.ndarray, n_people: int) -> GroundTruth:
+        cam = self.scenario.camera
+        return GroundTruth(labels=labels, ellipsoids={}, upper_trunk="", lower_trunk="", lean="",
+                           arm_left="", arm_right="", arms="", level="", finer=0,
+                           upper_trunk_yaw_deg=float("nan"), lower_trunk_yaw_deg=float("nan"),
+                           held=False, hold_id=None, pose_name="empty", arm_config="",
+                           distance_m=float("nan"),
+                           extra={"up_cam": cam.up_cam.tolist(), "n_people": n_people,
+                                  "camera_height_m": cam.height_m, "camera_pitch_deg": cam.pitch_deg,
+                                  "camera_roll_deg": cam.roll_deg})
+
+    # --- one frame ---------------------------------------------------------------------------
+    def render(self, index: int) -> RGBDFrame:
+        """Frame ``index`` (t = index / fps): pure function of the scenario and the index."""
+        sc = self.scenario
+        t_s = index / sc.fps
+        rng = np.random.default_rng([sc.seed, 1, index])
+        states = sc.states_at(t_s)
+        bodies: list[Body] = []
+
+        def get_bodies() -> list[Body]:
+            if not bodies:
+                bodies.extend(build_body(st.person, st.pose, st.placement, owner=st.owner) for st in states)
+            return bodies
+
+        k = int(rng.integers(len(self._banks)))
+        depth_bank, rgb_bank = self._banks[k]
+        depth = depth_bank.copy()
+        rgb = rgb_bank.copy()
+        H, W = depth.shape
+        labels = np.zeros((H, W), np.uint8)
+        layer = self._body_layer(states, get_bodies) if states else None
+        if layer is not None:
+            self._composite(layer, rng, depth, rgb, labels)
+        subject = [i for i, st in enumerate(states) if st.owner == 0]
+        if subject:
+            gt = self._truth(states[subject[0]], lambda: get_bodies()[subject[0]], labels, len(states))
+        else:
+            gt = self._empty_truth(labels, len(states))
+        return RGBDFrame(rgb, depth, t_s, index, self.intr, gt)
+
+    def _composite(self, layer: BodyLayer, rng: np.random.Generator, depth: np.ndarray,
+                   rgb: np.ndarray, labels: np.ndarray) -> None:
+        """Paste the body layer into the frame and re-simulate the sensor around it."""
+        H, W = depth.shape
+        hits = layer.hits
+        v0, v1, u0, u1 = hits.box
+        bz = hits.depth_m
+        finite = np.isfinite(bz)
+        zmin = float(np.min(bz[finite])) if finite.any() else 1.0
+        shadow_px = int(np.ceil(self.kinect.projector_focal_px * self.kinect.projector_baseline_m
+                                / max(zmin, 0.3))) + 3
+        # Region to re-simulate: the body box, widened left for the projector shadow.
+        R0, R1 = max(v0 - 2, 0), min(v1 + 2, H)
+        C0, C1 = max(u0 - shadow_px, 0), min(u1 + 3, W)
+        h, w = R1 - R0, C1 - C0
+        inner = (slice(v0 - R0, v1 - R0), slice(u0 - C0, u1 - C0))
+        zt = self.bg_z[R0:R1, C0:C1].copy()
+        vis = np.zeros((h, w), bool)
+        vis[inner] = bz < zt[inner]
+        np.copyto(zt[inner], bz, where=vis[inner])
+        dark = np.zeros((h, w), bool)
+        dark[inner] = layer.dark & vis[inner]
+        oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
+        sl = (slice(oy, oy + h), slice(ox, ox + w))
+        d = sensor_depth(zt, rng, dark=dark, noise_std=self._depth_noise[sl],
+                         uniform=(self._uniform[0][sl], self._uniform[1][sl]), cfg=self.kinect,
+                         fx_px=self.intr.fx)
+        d[:, :max(0, self.kinect.left_border_px - C0)] = 0.0
+        depth[R0:R1, C0:C1] = d
+        # Colour: clean background + body, softened, plus fresh sensor noise in the region.
+        col = self.bg_rgb[R0:R1, C0:C1].copy()
+        np.copyto(col[inner], layer.rgb, where=vis[inner][..., None])
+        col = cv2.GaussianBlur(col, (0, 0), self.cfg.blur_sigma_px)
+        oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
+        col += self._colour_noise[oy:oy + h, ox:ox + w]
+        rgb[R0:R1, C0:C1] = np.clip(col, 0, 255).astype(np.uint8)
+        sub_lab = np.where(vis[inner] & (hits.owner == 0), hits.label, 0).astype(np.uint8)
+        labels[v0:v1, u0:u1] = sub_lab
+
+    def body_at(self, index: int) -> list[Body]:
+        """The posed bodies (world frame) of frame ``index`` (for tests and tools)."""
+        states = self.scenario.states_at(index / self.scenario.fps)
+        return [build_body(st.person, st.pose, st.placement, owner=st.owner) for st in states]
