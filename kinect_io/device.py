@@ -292,7 +292,10 @@ def open_kinect(arg: str = "", *, realtime: bool = True, loop: bool = False,
         from kinect_io.usb.fake import scene_from_source
 
         scene_spec = arg.partition(":")[2] or "synthetic"
-        connect = _fake_connector(scene=scene_from_source(scene_spec, calibration))
+        from kinect_io.usb.fake import FakeKinectHardware
+
+        connect = _fake_connector(FakeKinectHardware(accel_follows_tilt=True),
+                                  scene=scene_from_source(scene_spec, calibration))
         intrinsics = intrinsics or KINECT_V1_INTRINSICS
         description = f"kinect:fake (simulated Kinect 1414 playing {scene_spec})"
     else:

@@ -67,6 +67,7 @@ class FakeKinectHardware:
     led: int = 0
     accel_counts: tuple[int, int, int] = (0, int(COUNTS_PER_G), 0)
     firmware_loaded: bool = False
+    accel_follows_tilt: bool = False  # gravity seen by the accelerometer turns with the motor
     plugged: bool = True
     open_errno: int | None = None  # e.g. errno.EACCES to simulate a missing udev rule
     claim_errno: int | None = None  # e.g. errno.EBUSY
@@ -88,6 +89,14 @@ class FakeKinectHardware:
         self._audio_replies: list[bytes] = []
         self._boot_expect = 0
         self._reenumerate_after_reply = False
+
+    def _tilted(self, deg: float) -> None:
+        self.tilt_deg = deg
+        if self.accel_follows_tilt:
+            import math
+
+            r = math.radians(deg)
+            self.accel_counts = (0, int(round(COUNTS_PER_G * math.cos(r))), int(round(COUNTS_PER_G * math.sin(r))))
 
     # -- topology ---------------------------------------------------------------------------
     def devices(self) -> list[FakeUsbDevice]:
@@ -176,7 +185,7 @@ class FakeKinectHardware:
     def motor_control(self, request_type: int, request: int, value: int, length: int) -> bytes:
         self.motor_requests.append((request, value))
         if request_type == 0x40 and request == motor_proto.REQ_SET_TILT:
-            self.tilt_deg = struct.unpack("<h", struct.pack("<H", value))[0] / 2.0
+            self._tilted(struct.unpack("<h", struct.pack("<H", value))[0] / 2.0)
             return b""
         if request_type == 0x40 and request == motor_proto.REQ_SET_LED:
             self.led = value
@@ -208,7 +217,7 @@ class FakeKinectHardware:
             return len(data)
         arg2 = struct.unpack_from("<i", data, 16)[0] if len(data) >= 20 else None
         if cmd == motor_proto.AUDIO_CMD_TILT:
-            self.tilt_deg = float(arg2)
+            self._tilted(float(arg2))
         elif cmd == motor_proto.AUDIO_CMD_LED:
             self.led = arg2
         elif cmd == motor_proto.AUDIO_CMD_STATE:
