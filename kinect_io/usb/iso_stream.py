@@ -44,7 +44,10 @@ class IsoConfig:
 
     transfers: int = 32
     packets_per_transfer: int = 16
-    depth_packet_bytes: int = 1760
+    # Per-packet buffer sizes when the endpoint's max iso packet size can't be read. Depth
+    # packets carry at most 1760 bytes, but libfreenect sizes both buffers 1920
+    # (DEPTH_PKTBUF/VIDEO_PKTBUF): a buffer smaller than what the endpoint may send overflows.
+    depth_packet_bytes: int = 1920
     video_packet_bytes: int = 1920
 
 

@@ -138,10 +138,12 @@ def test_open_source_kinect_without_device_is_one_line():
         pytest.skip("a Kinect is attached")
 
 
-def test_cli_prints_one_line_without_device(tmp_path):
-    proc = subprocess.run([sys.executable, "-m", "woz_console", "record", "kinect", "--out",
-                           str(tmp_path / "x.rrd"), "--duration", "1"],
-                          capture_output=True, text=True, timeout=60, cwd=ROOT)
+@pytest.mark.parametrize("argv", [["analyze", "kinect", "--out", "x.jsonl"],
+                                  ["record", "kinect", "--out", "x.rrd", "--duration", "1"]])
+def test_cli_prints_one_line_without_device(tmp_path, argv):
+    proc = subprocess.run([sys.executable, "-m", "woz_console", *argv],
+                          capture_output=True, text=True, timeout=60, cwd=tmp_path,
+                          env={**__import__("os").environ, "PYTHONPATH": str(ROOT)})
     if "Kinect attached" in proc.stdout:
         pytest.skip("a Kinect is attached")
     assert proc.returncode != 0
