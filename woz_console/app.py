@@ -183,7 +183,8 @@ class ConsoleApp:
         if getattr(self.source, "kind", "") == "device":
             found = _optional("woz_console.gui.device_panel", "add_device_panel")
             if found is not None:
-                device_panel = lambda gui: found[0](gui, self.source)  # noqa: E731
+                def device_panel(gui: Any, can_control: Callable[[Any], bool]) -> Any:
+                    return found[0](gui, self.source, can_control=can_control)
         self.gui = ConsoleGui(self, stage_views(self.stages), config=GuiConfig(
             host=self.config.host, port=self.config.port, stamp_frames=self.config.stamp_frames),
             stage_error=self.stage_error, device_panel=device_panel)

@@ -72,7 +72,8 @@ class ConsoleGui:
         if device_panel is not None:
             with self._feed_panel.add_tab("Kinect", viser.Icon.DEVICE_COMPUTER_CAMERA):
                 try:
-                    device_panel(gui)
+                    self._device = device_panel(
+                        gui, lambda client: client is not None and self._roles.is_operator(client.client_id))
                 except Exception:  # noqa: BLE001 - the device panel is optional
                     log.exception("device panel failed")
         self._feed_panel.dock_left()
@@ -174,6 +175,9 @@ class ConsoleGui:
             panel.update(view)
 
     def stop(self) -> None:
+        device = getattr(self, "_device", None)
+        if device is not None and hasattr(device, "close"):
+            device.close()
         self.server.stop()
 
 

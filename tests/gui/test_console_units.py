@@ -1,0 +1,76 @@
+"""Console pieces without a browser: feed drawing, frame stamp, roles, stage views, panel HTML."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from kinect_io.body import PART_COLORS_RGB
+from woz_console.gui.accessibility_panel import level_html, strip_html
+from woz_console.gui.feeds import colorize_depth, draw_part_boxes, read_stamp, stamp_index
+from woz_console.gui.observer import Roles
+from woz_console.gui.status_panel import now_html
+from woz_console.gui.view import ConsoleView, RunnerView, StaticPoseEntry, stage_views
+from woz_console.perception.types import Box
+
+
+def test_boxes_drawn_in_paper_colours():
+    rgb = np.full((480, 640, 3), 128, np.uint8)
+    out = draw_part_boxes(rgb, {"head": Box(100, 100, 160, 170), "left_lower_arm": Box(300, 200, 340, 300),
+                                "upper_trunk": None})
+    assert tuple(out[140, 100]) == PART_COLORS_RGB["head"]  # left edge of the head box
+    assert tuple(out[250, 339]) == PART_COLORS_RGB["left_lower_arm"]  # right edge, half-open box
+    assert tuple(rgb[140, 100]) == (128, 128, 128), "the input frame must not be drawn on"
+    assert tuple(out[400, 500]) == (128, 128, 128)
+
+
+def test_depth_colour_map():
+    depth = np.zeros((480, 640), np.float32)
+    depth[:, 320:] = 0.6
+    depth[:, 600:] = 3.9
+    out = colorize_depth(depth)
+    assert tuple(out[10, 10]) == (0, 0, 0)  # no reading
+    near, far = out[10, 400].astype(int), out[10, 620].astype(int)
+    assert near[0] > near[2] and far[2] > far[0]  # near is red, far is blue (TURBO)
+
+
+def test_stamp_survives_jpeg():
+    rgb = (np.random.default_rng(1).random((480, 640, 3)) * 255).astype(np.uint8)
+    for index in (0, 1, 777, 2 ** 20 - 1):
+        stamped = stamp_index(rgb, index)
+        ok, buf = cv2.imencode(".jpg", stamped, [cv2.IMWRITE_JPEG_QUALITY, 75])
+        decoded = cv2.imdecode(buf, cv2.IMREAD_COLOR)
+        assert read_stamp(decoded) == index
+    assert read_stamp(np.zeros((480, 640, 3), np.uint8)) is None
+
+
+def test_roles_first_is_operator_and_observer_link_never():
+    roles = Roles()
+    assert roles.assign(1, wants_observer=True) == "observer"  # observer link, even with no operator
+    assert roles.assign(2, wants_observer=False) == "operator"
+    assert roles.assign(3, wants_observer=False) == "observer"
+    assert roles.is_operator(2) and not roles.is_operator(3) and not roles.is_operator(None)
+    assert roles.counts() == (3, 2)
+    roles.release(2)
+    assert not roles.is_operator(2)
+    assert roles.assign(4, wants_observer=False) == "operator"  # operator's seat is free again
+
+
+def test_stage_views_follow_the_scripts():
+    from woz_console.stages import default_stage_dir, load_stages
+    stages = load_stages(default_stage_dir())
+    views = stage_views(stages)
+    assert [v.stage_id for v in views] == [s.id for s in sorted(stages, key=lambda s: s.order)]
+    total = sum(len(v.behaviours) for v in views)
+    assert total == sum(len(s.behaviours) for s in stages) > 0
+    for v in views:
+        for b in v.behaviours:
+            assert b.hotkey is None or b.hotkey == b.hotkey.upper() or len(b.hotkey) > 1
+
+
+def test_panels_render_estop_stale_and_levels():
+    html_now = now_html(ConsoleView(runner=RunnerView(estop=True, estop_reason="stale_feed"), sensor_state="stale"))
+    assert "E-STOPPED" in html_now and "STALE" in html_now
+    assert "—" in level_html(None, held_s=0.0, static_now=False)
+    strip = strip_html([StaticPoseEntry(3, 1.0, 5.0, 9.0, "II", 4, "instruction", 0.0)])
+    assert "II" in strip and "instruction" in strip and "8 s" in strip
