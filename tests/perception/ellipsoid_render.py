@@ -23,7 +23,14 @@ def render(ellipsoids, intr=CameraIntrinsics(), labels=None):
     d = np.stack([(us - intr.cx) / intr.fx, (vs - intr.cy) / intr.fy, np.ones_like(us)], -1).reshape(-1, 3)
     depth = np.full(h * w, np.inf)
     lab = np.zeros(h * w, np.uint8)
-    for label, e in ellipsoids:
+    for item in ellipsoids:
+        label, e = item[0], item[1]
+        if len(item) > 2 and item[2] == "cylinder":
+            t = _cylinder_hits(d, e)
+            closer = t < depth
+            depth[closer] = t[closer]
+            lab[closer] = label
+            continue
         M = e.R @ np.diag(1.0 / e.radii_m ** 2) @ e.R.T
         c = e.center_m
         a = np.einsum("ij,jk,ik->i", d, M, d)
@@ -55,3 +62,21 @@ def trunk(center, yaw_deg=0.0, pitch_deg=0.0, radii=(0.22, 0.17, 0.12)):
     if np.linalg.det(R) < 0:
         R[:, 2] *= -1
     return Ellipsoid(np.array(center, float), np.array(radii, float), R)
+
+
+def _cylinder_hits(d, e):
+    """Ray parameters of the first hit with an elliptic cylinder: axis = R[:, 0] (half-length
+    radii[0]), cross-section semi-axes radii[1], radii[2]; no end caps (inf = no hit)."""
+    local_d = d @ e.R  # ray directions in the cylinder frame
+    local_o = -e.center_m @ e.R  # camera origin in the cylinder frame
+    b1, b2 = e.radii_m[1], e.radii_m[2]
+    A = (local_d[:, 1] / b1) ** 2 + (local_d[:, 2] / b2) ** 2
+    B = 2 * (local_o[1] * local_d[:, 1] / b1 ** 2 + local_o[2] * local_d[:, 2] / b2 ** 2)
+    C = (local_o[1] / b1) ** 2 + (local_o[2] / b2) ** 2 - 1.0
+    disc = B * B - 4 * A * C
+    t = np.full(len(d), np.inf)
+    ok = disc > 0
+    t[ok] = (-B[ok] - np.sqrt(disc[ok])) / (2 * A[ok])
+    along = local_o[0] + t * local_d[:, 0]
+    t[(np.abs(along) > e.radii_m[0]) | (t <= 0)] = np.inf
+    return t

@@ -60,7 +60,9 @@ WALL = Ellipsoid(np.array([0.0, 0.0, 4.5 + 0.02]), np.array([6.0, 3.0, 0.02]), n
 
 def frame(parts, *, t_s, index, rng=None, truth=None):
     intr = CameraIntrinsics()
-    depth, labels = render([(0, FLOOR), (0, WALL)] + [(int(PART_LABELS[n]), e) for n, e in parts.items()], intr)
+    # trunks as elliptic cylinders (a torso's cross-section is about constant along it), the rest ellipsoids
+    depth, labels = render([(0, FLOOR), (0, WALL)] + [
+        (int(PART_LABELS[n]), e, "cylinder" if n.endswith("trunk") else "ellipsoid") for n, e in parts.items()], intr)
     if rng is not None:
         depth = np.where(depth > 0, depth + rng.normal(0, 0.0015, depth.shape) * depth ** 2, 0).astype(np.float32)
     gt = GroundTruth(labels=labels, ellipsoids={n: parts[n] for n in MODEL_PARTS if n in parts},

@@ -17,8 +17,9 @@ from woz_console.perception.ellipsoids import (FitFailure, build_model, depth_no
 INTR = CameraIntrinsics()
 
 
-def _fit(e, rng, label=2, part="upper_trunk", noise=True):
-    depth, lab = render([(label, e)])
+def _fit(e, rng, label=2, part="head", noise=True, shape="ellipsoid"):
+    # part "head" = the ellipsoid surface model; trunks use the cylinder model
+    depth, lab = render([(label, e, shape)])
     if noise:
         depth = kinect_noise(depth, rng)
     pts, mask = part_points(depth, lab, label, INTR, max_points=2500)
@@ -49,8 +50,22 @@ def test_naive_moments_would_be_biased():
     depth, lab = render([(2, e)])
     pts, _ = part_points(depth, lab, 2, INTR, max_points=2500)
     assert e.center_m[2] - pts[:, 2].mean() > 0.06
-    f = fit_ellipsoid(pts, part="upper_trunk")
+    f = fit_ellipsoid(pts, part="head")
     assert abs(f.center_m[2] - e.center_m[2]) < 0.015
+
+
+@pytest.mark.parametrize("z, yaw", [(1.5, 0.0), (2.0, 12.0), (3.0, 20.0), (2.5, 35.0)])
+def test_elliptic_cylinder_trunk_round_trip(z, yaw):
+    # Trunks are fitted with the elliptic-cylinder surface model (a torso's cross-section is
+    # about constant along its axis): render one, recover its axes and semi-axes.
+    rng = np.random.default_rng(int(z * 10 + yaw))
+    e = trunk((0.0, 0.0, z), yaw, radii=(0.2, 0.17, 0.12))
+    f = _fit(e, rng, part="upper_trunk", shape="cylinder")
+    assert isinstance(f, Ellipsoid)
+    assert np.linalg.norm(f.center_m - e.center_m) < 0.02
+    assert np.allclose(f.radii_m, e.radii_m, rtol=0.15)  # perspective is approximate for cylinders
+    for k in range(3):
+        assert _axis_angle_deg(f.R[:, k], e.R[:, k]) < 4.0
 
 
 def test_forearm_round_trip():
@@ -72,7 +87,7 @@ def test_outliers_are_gated_out():
     pts, mask = part_points(depth, lab, 2, INTR, max_points=2500)
     # 5 % mislabelled pixels of something 0.4 m in front (e.g. a hand)
     bad = pts[rng.choice(len(pts), 35, replace=False)] - np.array([0.0, 0.0, 0.4])
-    f = fit_ellipsoid(np.vstack([pts, bad]), noise_var_m2=depth_noise_var(depth, mask), part="upper_trunk")
+    f = fit_ellipsoid(np.vstack([pts, bad]), noise_var_m2=depth_noise_var(depth, mask), part="head")
     assert np.linalg.norm(f.center_m - e.center_m) < 0.025
     assert np.allclose(f.radii_m, e.radii_m, rtol=0.12)
 
@@ -91,7 +106,7 @@ def test_model_estimates_occluded_parts_from_adjoining_ones():
     lua = Ellipsoid(np.array([0.21, -0.07, 2.0]), np.array([0.15, 0.045, 0.045]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1])
     depth, lab = render([(1, head), (2, ut), (3, lt), (4, lua)])
     depth = kinect_noise(depth, rng)
-    fits = fit_parts(depth, lab, INTR)
+    fits, _ = fit_parts(depth, lab, INTR)
     assert isinstance(fits["upper_trunk"], Ellipsoid) and isinstance(fits["right_lower_arm"], FitFailure)
     model = build_model(fits, up_cam=np.array([0.0, -1.0, 0.0]))
     assert set(model.parts) == {"head", "upper_trunk", "lower_trunk", "left_upper_arm", "right_upper_arm",

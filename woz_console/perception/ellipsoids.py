@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping
 
+import cv2
 import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
@@ -51,6 +52,9 @@ DEPTH_RATIO: Mapping[str, float] = {
     "head": 1.25, "upper_trunk": 0.75, "lower_trunk": 0.78,
     "left_upper_arm": 1.0, "right_upper_arm": 1.0, "left_lower_arm": 1.0, "right_lower_arm": 1.0,
 }
+PART_SHAPES: Mapping[str, str] = {"head": "ellipsoid", "upper_trunk": "cylinder", "lower_trunk": "cylinder",
+                                  "left_upper_arm": "ellipsoid", "right_upper_arm": "ellipsoid",
+                                  "left_lower_arm": "ellipsoid", "right_lower_arm": "ellipsoid"}
 # Plausible range of measured depth extent / smaller lateral semi-axis before it is replaced.
 DEPTH_RATIO_RANGE: tuple[float, float] = (0.4, 2.5)
 
@@ -64,6 +68,13 @@ DEFAULT_RADII_M: Mapping[str, tuple[float, float, float]] = {
     "left_upper_arm": (0.16, 0.045, 0.045), "right_upper_arm": (0.16, 0.045, 0.045),
     "left_lower_arm": (0.215, 0.035, 0.035), "right_lower_arm": (0.215, 0.035, 0.035),
 }
+
+# Parts that can cover each rigid part from the camera (the arms in front of the trunks, a hand
+# in front of the face): their enclosed pixels are filled before the moments (fill_occlusions).
+_ARMS = tuple(int(PART_LABELS[n]) for n in ("left_upper_arm", "right_upper_arm", "left_lower_arm",
+                                             "right_lower_arm"))
+OCCLUDERS: Mapping[str, tuple[int, ...]] = {"upper_trunk": _ARMS, "lower_trunk": _ARMS,
+                                            "head": _ARMS[2:]}
 
 # Paper II-F: the reverse tree. Head and lower arms are the base; the upper trunk hangs under
 # the head, the lower trunk under the upper trunk, each upper arm between its lower arm's
@@ -88,6 +99,12 @@ class EllipsoidConfig:
     # keep points whose normalised radius |Q^-1/2 (p - c)| <= gate: visible-surface points lie
     # at ~1, noise spreads them; outliers (mixed pixels, mislabelled neighbours) lie beyond.
     gate: float = 1.3
+    # corners of a cylinder's surface lie at normalised radius sqrt(2)
+    gate_cylinder: float = 1.6
+    # The surface model of each part's moments: trunks and limbs are closer to elliptic
+    # cylinders (cross-sections constant along the body axis) than to ellipsoids; the head is
+    # an ellipsoid. The fitted ellipsoid has the cylinder's semi-axes.
+    shapes: Mapping[str, str] = field(default_factory=lambda: dict(PART_SHAPES))
     # subtract the depth noise variance estimated from the part's own pixels (see depth_noise_var)
     correct_noise: bool = True
     depth_ratio: Mapping[str, float] = field(default_factory=lambda: dict(DEPTH_RATIO))
@@ -120,7 +137,8 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
         center, Q = result
         diff = pts - center
         s2 = np.einsum("ij,jk,ik->i", diff, np.linalg.inv(Q), diff)
-        new_keep = s2 <= config.gate ** 2
+        gate = config.gate_cylinder if config.shapes.get(part, "ellipsoid") == "cylinder" else config.gate
+        new_keep = s2 <= gate ** 2
         if np.array_equal(new_keep, keep):
             break
         keep = new_keep
@@ -130,13 +148,22 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
     return _ellipsoid_from_quadric(center, Q)
 
 
-def _cap_moments(h: float) -> tuple[float, float, float]:
-    """(lateral variance, depth mean, depth variance) of the unit sphere's visible cap.
+def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, float]:
+    """(lateral variance, depth mean, depth variance) of the unit shape's visible front surface.
 
-    The cap ends at the contour plane h = r / D in front of the centre (h = 0 for an orthographic
-    view); its points, uniform over the projected disc, have lateral variance (1 - h^2) / 4 and
-    depth w = sqrt(1 - rho^2) with w^2 uniform on [h^2, 1].
+    The visible part ends at the contour, h = r / D in front of the centre (h = 0 for an
+    orthographic view). "ellipsoid": the unit sphere's cap, points uniform over the projected
+    disc: lateral variance (1 - h^2) / 4, depth w = sqrt(1 - rho^2) with w^2 uniform on
+    [h^2, 1]. "cylinder": a unit circular cylinder seen side-on (axis across the line of sight),
+    points uniform over the projected rectangle: lateral x uniform on [-a, a], a = sqrt(1 - h^2),
+    depth w = sqrt(1 - x^2). Elliptic shapes are affine images of these, so the same constants hold.
     """
+    if shape == "cylinder":
+        a = float(np.sqrt(1.0 - h * h))
+        kappa = a * a / 3.0
+        mu_w = (a * h + float(np.arcsin(a))) / (2.0 * a)
+        var_w = 1.0 - a * a / 3.0 - mu_w * mu_w
+        return kappa, mu_w, var_w
     kappa = (1.0 - h * h) / 4.0
     mu_w = (2.0 / 3.0) * (1.0 - h ** 3) / (1.0 - h * h)
     var_w = (1.0 + h * h) / 2.0 - mu_w * mu_w
@@ -162,9 +189,10 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str,
     noise = noise_var_m2 if config.correct_noise else 0.0
     resid = Cvv - explained - noise  # depth variance not explained by the lateral position
     lo, hi = config.depth_ratio_range
+    shape = config.shapes.get(part, "ellipsoid")
     h = 0.0
     for _ in range(4):  # perspective: the cap ends at h = d / distance in front of the centre
-        kappa, mu_w, var_w = _cap_moments(h)
+        kappa, mu_w, var_w = _cap_moments(h, shape)
         r_lat_min = float(np.sqrt(lat_eig[0] / kappa))
         depth2 = resid / var_w
         if not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
@@ -208,7 +236,10 @@ def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
     For a smooth surface the second difference d(u-1) - 2 d(u) + d(u+1) is almost pure noise,
     with variance 6 sigma^2; steps (silhouettes, mixed pixels) are excluded by a robust clip.
     """
-    d = np.where(mask, depth_m, 0.0).astype(np.float64)
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    if w < 3:
+        return 0.0
+    d = np.where(mask[y:y + h, x:x + w], depth_m[y:y + h, x:x + w], 0.0).astype(np.float64)
     left, mid, right = d[:, :-2], d[:, 1:-1], d[:, 2:]
     valid = (left > 0) & (mid > 0) & (right > 0)
     if valid.sum() < 20:
@@ -224,30 +255,86 @@ def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
 
 
 def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics, *,
-                max_points: int) -> tuple[np.ndarray, np.ndarray]:
-    """Backproject a part's labelled pixels with depth: ((N, 3) points_cam_m, (H, W) bool mask).
+                max_points: int, fill_from: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+    """Backproject a part's labelled pixels with depth: ((N, 3) points_cam_m, (H, W) bool mask used).
 
-    Subsampled by a fixed stride over the part's pixels, which keeps the sampling uniform over
-    the image (what the moment formulas assume) and the result deterministic.
+    Subsampled on a regular pixel lattice anchored to the image, which keeps the sampling
+    uniform over the image (what the moment formulas assume) and the result deterministic. fill_from: labels
+    of parts that may lie in front of this one (arms over a trunk); their pixels enclosed by
+    this part along a row are filled with this part's depth interpolated along the row
+    (see fill_occlusions), so an arm across the chest does not punch a hole in its moments.
     """
-    mask = (labels == label) & (depth_m > 0)
-    vs, us = np.nonzero(mask)
-    if len(us) > max_points:
-        step = int(np.ceil(len(us) / max_points))
-        vs, us = vs[::step], us[::step]
-    return intrinsics.backproject(us, vs, depth_m[vs, us]), mask
+    mask_full = labels == label
+    x, y, w, h = cv2.boundingRect(mask_full.astype(np.uint8))
+    if w == 0:
+        return np.zeros((0, 3)), np.zeros(labels.shape, bool)
+    depth = depth_m[y:y + h, x:x + w]
+    mask = mask_full[y:y + h, x:x + w] & (depth > 0)
+    if fill_from:
+        occluder = np.isin(labels[y:y + h, x:x + w], fill_from)
+        depth, mask = fill_occlusions(depth, mask, occluder)
+    n = int(np.count_nonzero(mask))
+    if n > max_points:
+        # a regular pixel lattice (every s-th row and column): uniform over the image and
+        # symmetric, unlike every k-th pixel in raster order, which skews rows of even length
+        s = int(np.ceil(np.sqrt(n / max_points)))
+        lattice = np.zeros_like(mask)
+        lattice[(-y) % s::s, (-x) % s::s] = True
+        vs, us = np.nonzero(mask & lattice)
+    else:
+        vs, us = np.nonzero(mask)
+    full = np.zeros(labels.shape, bool)
+    full[y:y + h, x:x + w] = mask
+    return intrinsics.backproject(us + x, vs + y, depth[vs, us]), full
+
+
+def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fill occluder pixels lying between a part's pixels on the same row with interpolated depth.
+
+    Only enclosed gaps are filled (part pixels on both sides in that row): where an arm covers the
+    part's edge the true outline is unknown, and guessing it would bias the breadth.
+    Returns (depth, mask) with the filled pixels added.
+    """
+    gaps = occluder & ~mask
+    if not gaps.any():
+        return depth_m, mask
+    h, w = mask.shape
+    cols = np.arange(w, dtype=np.float64)
+    out_d = depth_m.astype(np.float64).copy()
+    out_m = mask.copy()
+    for r in np.nonzero(gaps.any(axis=1))[0]:
+        have = np.nonzero(mask[r])[0]
+        if len(have) < 2:
+            continue
+        fill = np.nonzero(gaps[r])[0]
+        fill = fill[(fill > have[0]) & (fill < have[-1])]
+        if len(fill) == 0:
+            continue
+        out_d[r, fill] = np.interp(cols[fill], cols[have], out_d[r, have])
+        out_m[r, fill] = True
+    return out_d.astype(depth_m.dtype), out_m
 
 
 def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, *,
-              config: EllipsoidConfig = EllipsoidConfig()) -> dict[str, Ellipsoid | FitFailure]:
-    """Fit every model part present in a label image (no estimation of the missing ones)."""
-    out: dict[str, Ellipsoid | FitFailure] = {}
+              config: EllipsoidConfig = EllipsoidConfig()
+              ) -> tuple[dict[str, Ellipsoid | FitFailure], dict[str, np.ndarray]]:
+    """Fit every model part of a label image (no estimation of missing ones).
+
+    Returns (part -> Ellipsoid or FitFailure, part -> the (N, 3) points it was fitted to).
+    """
+    fits: dict[str, Ellipsoid | FitFailure] = {}
+    points: dict[str, np.ndarray] = {}
     for name in MODEL_PARTS:
-        pts, mask = part_points(depth_m, labels, int(PART_LABELS[name]), intrinsics,
-                                max_points=config.max_points_per_part)
-        noise = depth_noise_var(depth_m, mask) if config.correct_noise else 0.0
-        out[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
-    return out
+        label = int(PART_LABELS[name])
+        pts, _ = part_points(depth_m, labels, label, intrinsics, max_points=config.max_points_per_part,
+                             fill_from=OCCLUDERS.get(name, ()))
+        noise = 0.0
+        if config.correct_noise and len(pts):
+            # from the part's own pixels (filled ones are interpolated, noise free)
+            noise = depth_noise_var(depth_m, labels == label)
+        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
+        points[name] = pts
+    return fits, points
 
 
 # --- reverse tree: estimating occluded parts (paper, Results) ---------------------------------

@@ -24,8 +24,7 @@ from woz_console.perception import static_pose as sp
 from woz_console.perception.accessibility import accessibility
 from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig,
                                                           config_from_mapping)
-from woz_console.perception.ellipsoids import (EllipsoidConfig, FitFailure, build_model, depth_noise_var,
-                                               fit_ellipsoid, part_points)
+from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
 from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, StaticPose)
@@ -264,7 +263,7 @@ class Pipeline:
         t1 = cv2.getTickCount()
         self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
         if init is not self._initialisation:
-            self._prior_model = None  # a new person (or re-initialised): forget the old model
+            self._prior_model = None  # a new person / re-initialised: forget them
             self._arm_memory = ArmMemory()
         self._initialisation = init
         init_phase = _phase(self._init_state, self._initialisation)
@@ -347,15 +346,8 @@ def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarr
                        previous: EllipsoidModel | None = None,
                        config: EllipsoidConfig = EllipsoidConfig()) -> tuple[EllipsoidModel, dict[str, np.ndarray]]:
     """Fit the seven parts of one labelled frame; returns the model and each lower arm's points."""
-    fits: dict[str, Any] = {}
-    arm_points: dict[str, np.ndarray] = {}
-    for name in MODEL_PARTS:
-        pts, mask = part_points(frame.depth_m, labels, int(PART_LABELS[name]), frame.intrinsics,
-                                max_points=config.max_points_per_part)
-        noise = depth_noise_var(frame.depth_m, mask) if config.correct_noise else 0.0
-        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
-        if name.endswith("lower_arm"):
-            arm_points[name.split("_")[0]] = pts
+    fits, points = fit_parts(frame.depth_m, labels, frame.intrinsics, config=config)
+    arm_points = {side: points[f"{side}_lower_arm"] for side in ("left", "right")}
     return build_model(fits, up_cam=up_cam, previous=previous), arm_points
 
 
