@@ -116,13 +116,17 @@ def test_device_controls_drive_the_motor():
 
 def test_stall_without_unplug_is_sensor_lost():
     src, hw = _source()
+    lost = []
+    src.add_status_listener(lambda s: lost.append(s.message) if s.state is SensorState.LOST else None)
     try:
         _take(src, 2)
         hw.registers[0x06] = 0  # the camera stops sending depth (a hung device)
         deadline = time.monotonic() + 5
-        while src.status.state is not SensorState.LOST and time.monotonic() < deadline:
+        while not lost and time.monotonic() < deadline:
             time.sleep(0.02)
-        assert src.status.state is SensorState.LOST and "no frames" in src.status.message
+        assert lost and "no frames" in lost[0]
+        # the reconnect re-runs the start sequence, so this simulated camera streams again
+        assert len(_take(src, 2)) == 2 and hw.depth_streaming
     finally:
         src.close()
 
