@@ -268,3 +268,17 @@ class SceneRenderer:
         """The posed bodies (world frame) of frame ``index`` (for tests and tools)."""
         states = self.scenario.states_at(index / self.scenario.fps)
         return [build_body(st.person, st.pose, st.placement, owner=st.owner) for st in states]
+
+    def true_depth(self, index: int) -> np.ndarray:
+        """(H, W) float32 noise-free depth of frame ``index`` (room + people; inf = nothing)."""
+        z = self.bg_z.copy()
+        states = self.scenario.states_at(index / self.scenario.fps)
+        if states:
+            cam = self.scenario.camera
+            prims = [cam.prim_to_cam(p) for st in states
+                     for p in build_body(st.person, st.pose, st.placement, owner=st.owner).primitives]
+            hits = raycast(prims, self.intr)
+            if hits is not None:
+                v0, v1, u0, u1 = hits.box
+                np.minimum(z[v0:v1, u0:u1], hits.depth_m, out=z[v0:v1, u0:u1])
+        return z
