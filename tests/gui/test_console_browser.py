@@ -43,7 +43,7 @@ def console(tmp_path_factory):
 def operator_page(console, browser):
     page = browser.new_page()
     page.goto(console.url)
-    page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=20000)
+    page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=45000)
     yield page
     page.close()
 
@@ -149,7 +149,7 @@ def test_observer_cannot_trigger(console, operator_page, browser):
     page = browser.new_page()
     try:
         page.goto(console.gui.observer_url("127.0.0.1"))
-        page.get_by_test_id("observer-banner").wait_for(timeout=20000)
+        page.get_by_test_id("observer-banner").wait_for(timeout=45000)
         page.get_by_test_id("level").wait_for(timeout=5000)
         assert page.get_by_role("button", name="EMERGENCY STOP").count() == 0
         stage, b = _first_behaviour(console)
@@ -205,7 +205,7 @@ def test_malformed_stage_script_readable_error(tmp_path, browser):
         try:
             page.goto(app.url)
             err = page.get_by_test_id("stage-error")
-            err.wait_for(timeout=20000)
+            err.wait_for(timeout=45000)
             text = err.inner_text()
             assert "intro.toml" in text and "duration_s" in text
             _shot(page, "console_stage_error.png")

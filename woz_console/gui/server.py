@@ -57,7 +57,7 @@ class ConsoleGui:
         gui = self.server.gui
         gui.configure_theme(dark_mode=True, control_width="large", show_share_button=False,
                             brand_color=(54, 79, 199))
-        gui.set_panel_label("woz-console — operator")
+        gui.set_panel_label("woz-console")
 
         # Left: the live feeds and status, in a docked panel.
         self._feed_panel = gui.add_panel()
@@ -98,6 +98,8 @@ class ConsoleGui:
         wants_observer = websocket_path(self.server, client) == OBSERVER_WS_PATH
         role = self._roles.assign(client.client_id, wants_observer=wants_observer)
         log.info("client %d connected as %s", client.client_id, role)
+        client.gui.set_panel_label("woz-console — operator" if role == "operator"
+                                   else "woz-console — observer (read only)")
         if role == "operator":
             panel = OperatorPanel(client, self._controller, self._stages, is_operator=self._roles.is_operator,
                                   config=self._config.operator, stage_error=self._stage_error)
