@@ -84,12 +84,12 @@ def test_lean_unknown_when_upside_down():
     assert lean_from_centres(HIP + np.array([0, 0.5, 0]), HIP, UP).value == UNKNOWN
 
 
-def _forearm(forward_m, n=40):
-    rng = np.random.default_rng(0)
+def _forearm(forward_m, n=9):
+    """Points along a forearm axis (elbow -> hand) at a constant forward coordinate."""
     pts = np.zeros((n, 3))
-    pts[:, 0] = rng.uniform(-0.1, 0.1, n)
-    pts[:, 1] = rng.uniform(-0.2, 0.0, n)
-    pts[:, 2] = forward_m + rng.normal(0, 0.003, n)
+    pts[:, 0] = np.linspace(-0.1, 0.1, n)
+    pts[:, 1] = np.linspace(-0.2, 0.0, n)
+    pts[:, 2] = forward_m
     return pts
 
 
@@ -103,8 +103,12 @@ def test_arm_classes_in_trunk_frame():
     assert a.value == "A" and a.margin == pytest.approx(0.06, abs=0.01)
     edge = arm_class(_forearm(0.135), front, back)  # 1.5 cm in front: not "a couple of cm"
     assert edge.value == "N" and edge.margin < 0.01
-    u = arm_class(_forearm(0.2, n=3), front, back)
-    assert u.value == UNKNOWN and "few points" in u.reason
+    u = arm_class(np.zeros((0, 3)), front, back)
+    assert u.value == UNKNOWN
+    # hand behind the back but the elbow at the side: A is judged on the hand points
+    pts = _forearm(0.0)
+    pts[-3:, 2] = -0.15
+    assert arm_class(pts, front, back, hand_points_in_trunk_frame=pts[-3:]).value == "A"
 
 
 def test_arm_memory_going_behind():
@@ -123,16 +127,22 @@ def test_arm_memory_going_behind():
 def test_features_from_model_with_hidden_arm():
     ut = _trunk([0.0, -0.05, 2.0], 0.0)
     lt = _trunk([0.0, 0.3, 2.0], 0.0, radii=(0.13, 0.16, 0.11))
-    model = EllipsoidModel(parts={"upper_trunk": ut, "lower_trunk": lt})
-    rng = np.random.default_rng(1)
     # the left forearm across the chest, 20 cm in front of the trunk centre (camera -z)
-    left = np.column_stack([rng.uniform(-0.1, 0.1, 60), rng.uniform(-0.05, 0.05, 60), np.full(60, 1.8)])
+    left = Ellipsoid(np.array([0.0, -0.05, 1.8]), np.array([0.12, 0.035, 0.035]), np.eye(3))
+    hidden = Ellipsoid(np.array([-0.25, 0.2, 2.1]), np.array([0.12, 0.035, 0.035]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1],
+                       estimated=True)
+    model = EllipsoidModel(parts={"upper_trunk": ut, "lower_trunk": lt, "left_lower_arm": left,
+                                  "right_lower_arm": hidden})
     mem = ArmMemory()
     for i, rel in enumerate([0.0, 0.04, 0.08]):
         mem = update_arm_memory(mem, "right", rel, 1.0 + 0.1 * i)
-    f = nisa_features(model, up_cam=UP, lower_arm_points_cam={"left": left}, arm_memory=mem, t_s=6.0)
+    f = nisa_features(model, up_cam=UP, arm_memory=mem, t_s=6.0)
     assert f.upper_trunk.value == "T" and f.lower_trunk.value == "T" and f.lean.value == "upright"
     assert f.arm_left.value == "T" and f.arm_right.value == "A" and "behind" in f.arm_right.reason
     assert f.arms.value == "T"
-    f2 = nisa_features(model, up_cam=UP, lower_arm_points_cam={}, t_s=6.0)
+    f2 = nisa_features(EllipsoidModel(parts={"upper_trunk": ut, "lower_trunk": lt}), up_cam=UP, t_s=6.0)
     assert f2.arm_left.value == UNKNOWN and f2.arms.value == UNKNOWN
+    # the chest's front surface measured from visible points moves the threshold
+    chest = np.column_stack([np.zeros(50), np.linspace(-0.1, 0.0, 50), np.full(50, 2.0 - 0.19)])
+    f3 = nisa_features(model, up_cam=UP, upper_trunk_points_cam=chest, arm_memory=mem, t_s=6.0)
+    assert f3.arm_left.value == "N"  # the forearm is 20 cm in front of the centre, only 1 cm in front of this chest

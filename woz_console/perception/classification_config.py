@@ -42,11 +42,9 @@ class ClassificationConfig:
     # surface "by more than a couple of centimetres"; A when the wrist/hand is behind the back.
     arm_front_margin_m: float = 0.02
     arm_back_margin_m: float = 0.0
-    # Ours: the distal share of a lower arm's points taken as wrist + hand (forearm ~ 0.25 m and
+    # Ours: the distal share of the lower arm's axis taken as wrist + hand (forearm ~ 0.25 m and
     # hand ~ 0.19 m long, Drillis & Contini 1966 segment lengths 0.146 H / 0.108 H).
     hand_fraction: float = 0.35
-    # Ours: fewer points than this on a lower arm = not measurable (a few noisy pixels).
-    min_arm_points: int = 12
     # nisa_definitions.md: "an arm that is not visible and was last seen going behind the body
     # is A". Ours: "going behind" = last seen with its depth at or behind the upper trunk's
     # visible surface (+ this), within this many seconds before the pose was detected.

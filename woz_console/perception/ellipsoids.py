@@ -289,30 +289,36 @@ def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics:
 
 
 def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Fill occluder pixels lying between a part's pixels on the same row with interpolated depth.
+    """Fill occluder pixels enclosed by a part's pixels (on their row or column) with interpolated depth.
 
-    Only enclosed gaps are filled (part pixels on both sides in that row): where an arm covers the
-    part's edge the true outline is unknown, and guessing it would bias the breadth.
+    Only enclosed gaps are filled — part pixels on both sides along the row (an arm across the
+    chest) or above and below along the column (arms across the whole width): where an arm
+    covers the part's edge the true outline is unknown, and guessing it would bias the breadth.
+    Where both directions apply the two interpolations are averaged.
     Returns (depth, mask) with the filled pixels added.
     """
     gaps = occluder & ~mask
     if not gaps.any():
         return depth_m, mask
-    h, w = mask.shape
-    cols = np.arange(w, dtype=np.float64)
-    out_d = depth_m.astype(np.float64).copy()
-    out_m = mask.copy()
-    for r in np.nonzero(gaps.any(axis=1))[0]:
-        have = np.nonzero(mask[r])[0]
-        if len(have) < 2:
-            continue
-        fill = np.nonzero(gaps[r])[0]
-        fill = fill[(fill > have[0]) & (fill < have[-1])]
-        if len(fill) == 0:
-            continue
-        out_d[r, fill] = np.interp(cols[fill], cols[have], out_d[r, have])
-        out_m[r, fill] = True
-    return out_d.astype(depth_m.dtype), out_m
+    d = depth_m.astype(np.float64)
+    total = np.zeros_like(d)
+    count = np.zeros(d.shape, np.int32)
+    for img_d, img_m, img_g, tot, cnt in ((d, mask, gaps, total, count), (d.T, mask.T, gaps.T, total.T, count.T)):
+        idx = np.arange(img_d.shape[1], dtype=np.float64)
+        for r in np.nonzero(img_g.any(axis=1))[0]:
+            have = np.nonzero(img_m[r])[0]
+            if len(have) < 2:
+                continue
+            fill = np.nonzero(img_g[r])[0]
+            fill = fill[(fill > have[0]) & (fill < have[-1])]
+            if len(fill) == 0:
+                continue
+            tot[r, fill] += np.interp(idx[fill], idx[have], img_d[r, have])
+            cnt[r, fill] += 1
+    filled = count > 0
+    out_d = d.copy()
+    out_d[filled] = total[filled] / count[filled]
+    return out_d.astype(depth_m.dtype), mask | filled
 
 
 def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, *,

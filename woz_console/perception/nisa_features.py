@@ -9,8 +9,6 @@ Vertical = ``up_cam`` (gravity, from Initialisation), never the camera's y axis.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Mapping
-
 import numpy as np
 
 from kinect_io.body import Ellipsoid
@@ -167,19 +165,20 @@ def trunk_frame(upper_trunk: Ellipsoid, up_cam: np.ndarray) -> TrunkFrame:
 def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: float, *,
               hand_points_in_trunk_frame: np.ndarray | None = None,
               config: ClassificationConfig = ClassificationConfig()) -> Feature:
-    """One arm's class from its lower-arm (+ hand) points in the upper trunk frame (column 2 = forward).
+    """One arm's class from points along its lower arm and hand, in the upper trunk frame (column 2 = forward).
 
-    T: the lower arm/hand reaches more than arm_front_margin_m in front of the chest's front
-    surface (90th percentile of the points' forward coordinate); A: the wrist/hand (median of the
-    hand points) is behind the back surface; N otherwise. measure_m = the T measure (signed
-    distance in front of the front surface) unless A; margin = metres to the nearer threshold.
+    The points are the forearm's axis (elbow -> wrist -> hand; from the lower-arm ellipsoid, or
+    a skeleton's joints), hand points its distal part. T: any of them more than
+    arm_front_margin_m in front of the chest's front surface; A: all hand points behind the back
+    surface; N otherwise. measure_m = signed distance of the most forward point in front of the
+    front surface (of the hand behind the back for A); margin = metres to the nearer threshold.
     """
     pts = np.asarray(points_in_trunk_frame, float).reshape(-1, 3)
-    if len(pts) < config.min_arm_points:
-        return Feature(UNKNOWN, reason=f"lower arm has too few points ({len(pts)})")
+    if len(pts) == 0:
+        return Feature(UNKNOWN, reason="no lower-arm points")
     hand = pts if hand_points_in_trunk_frame is None else np.asarray(hand_points_in_trunk_frame, float).reshape(-1, 3)
-    front = float(np.percentile(pts[:, 2], 90)) - chest_front_m  # + = in front of the chest
-    hand_behind = -float(np.median(hand[:, 2])) - back_m  # + = behind the back surface
+    front = float(pts[:, 2].max()) - chest_front_m  # + = in front of the chest
+    hand_behind = -float(hand[:, 2].max()) - back_m  # + = the whole hand behind the back surface
     t_excess = front - config.arm_front_margin_m
     a_excess = hand_behind - config.arm_back_margin_m
     if t_excess > 0:
@@ -189,14 +188,29 @@ def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: f
     return Feature(str(Orientation.N), measure_m=front, margin=min(-t_excess, -a_excess))
 
 
-def hand_points(points_cam_m: np.ndarray, shoulder_cam: np.ndarray, fraction: float) -> np.ndarray:
-    """The distal `fraction` of a lower arm's points (farthest from the shoulder): wrist + hand."""
-    pts = np.asarray(points_cam_m, float).reshape(-1, 3)
-    if len(pts) == 0:
-        return pts
-    dist = np.linalg.norm(pts - shoulder_cam, axis=1)
-    cut = np.quantile(dist, 1.0 - fraction)
-    return pts[dist >= cut]
+def forearm_axis_points(lower_arm: Ellipsoid, shoulder_cam: np.ndarray, *, n: int = 9,
+                        hand_fraction: float = 0.35) -> tuple[np.ndarray, np.ndarray]:
+    """(n points along the lower arm's long axis, elbow end -> hand end; the distal hand_fraction of them)."""
+    a = lower_arm.R[:, 0] * lower_arm.radii_m[0]
+    p1, p2 = lower_arm.center_m + a, lower_arm.center_m - a
+    elbow, hand = (p1, p2) if np.linalg.norm(p1 - shoulder_cam) <= np.linalg.norm(p2 - shoulder_cam) else (p2, p1)
+    t = np.linspace(0.0, 1.0, n)
+    pts = elbow + t[:, None] * (hand - elbow)
+    return pts, pts[t >= 1.0 - hand_fraction]
+
+
+def chest_front_from_points(points_in_trunk_frame: np.ndarray, half_breadth_m: float,
+                            half_height_m: float, min_points: int = 20) -> float | None:
+    """The chest's front surface measured directly: median forward coordinate of its central visible points.
+
+    Only the band around the trunk's centre line (where the front surface is furthest forward
+    and flattest) is used; None when too little of it is visible.
+    """
+    pts = np.asarray(points_in_trunk_frame, float).reshape(-1, 3)
+    central = (np.abs(pts[:, 0]) < 0.35 * half_breadth_m) & (np.abs(pts[:, 1]) < 0.6 * half_height_m)
+    if central.sum() < min_points:
+        return None
+    return float(np.median(pts[central, 2]))
 
 
 # --- memory of where an arm went (for arms that vanish behind the body) -------------------------
@@ -238,14 +252,15 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
 # --- all features from the model ---------------------------------------------------------------
 
 def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
-                  lower_arm_points_cam: Mapping[str, np.ndarray],
+                  upper_trunk_points_cam: np.ndarray | None = None,
                   arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
                   config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
     """The six NISA features of one static pose (docs/nisa_definitions.md).
 
     Args:
         model: the ellipsoid model (estimated parts are never measured).
-        lower_arm_points_cam: side ("left"/"right") -> (N, 3) points of that lower arm, camera frame.
+        upper_trunk_points_cam: (N, 3) the upper trunk's visible points (its front surface is
+            measured from them; else the ellipsoid's half depth).
         arm_memory: recent sightings, for arms that are not visible (last seen going behind -> A).
     """
     up = _unit(np.asarray(up_cam, float))
@@ -261,15 +276,23 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         lean = lean_from_centres(ut.center_m + r_ut * a_ut, lt.center_m - r_lt * a_lt, up, config=config)
 
     arms: dict[str, Feature] = {}
+    frame = trunk_frame(ut, up) if ut is not None and not ut.estimated else None
+    chest_front = frame.chest_front_m if frame is not None else 0.0
+    if frame is not None and upper_trunk_points_cam is not None and len(upper_trunk_points_cam):
+        _, r_vert, k_up = vertical_axis(ut, up)
+        half_breadth = float(max(r for k, r in enumerate(ut.radii_m) if k != k_up))
+        measured = chest_front_from_points(frame.to_trunk(upper_trunk_points_cam), half_breadth, r_vert)
+        if measured is not None:
+            chest_front = measured
     for side in ("left", "right"):
-        if ut is None or ut.estimated:
+        if frame is None:
             arms[side] = Feature(UNKNOWN, reason="upper trunk not measured: no frame for the arms")
             continue
-        frame = trunk_frame(ut, up)
-        pts = np.asarray(lower_arm_points_cam.get(side, np.zeros((0, 3))), float).reshape(-1, 3)
-        if len(pts) >= config.min_arm_points:
-            hand = hand_points(pts, shoulder_point(ut, side, up), config.hand_fraction)
-            arms[side] = arm_class(frame.to_trunk(pts), frame.chest_front_m, frame.back_m,
+        lower_arm = model.parts.get(f"{side}_lower_arm")
+        if lower_arm is not None and not lower_arm.estimated:
+            axis_pts, hand = forearm_axis_points(lower_arm, shoulder_point(ut, side, up),
+                                                 hand_fraction=config.hand_fraction)
+            arms[side] = arm_class(frame.to_trunk(axis_pts), chest_front, frame.back_m,
                                    hand_points_in_trunk_frame=frame.to_trunk(hand), config=config)
         elif went_behind(getattr(arm_memory, side), t_s, config):
             last = getattr(arm_memory, side)[-1]

@@ -309,10 +309,10 @@ class Pipeline:
     def _static_pose(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation,
                      upd: sp.StaticUpdate) -> StaticPose:
         """Paper II-F, II-G: fit the model on the frame the pose turned static, then classify."""
-        model, arm_points = fit_model_on_frame(frame, parts.labels, up_cam=np.array(init.up_cam),
-                                               previous=self._prior_model, config=self.config.ellipsoids)
+        model, points = fit_model_on_frame(frame, parts.labels, up_cam=np.array(init.up_cam),
+                                           previous=self._prior_model, config=self.config.ellipsoids)
         self._prior_model = _merge_prior(self._prior_model, model)
-        features = nisa_features(model, up_cam=np.array(init.up_cam), lower_arm_points_cam=arm_points,
+        features = nisa_features(model, up_cam=np.array(init.up_cam), upper_trunk_points_cam=points["upper_trunk"],
                                  arm_memory=self._arm_memory, t_s=frame.t_s, config=self.config.classification)
         acc = accessibility(features)
         pose = StaticPose(pose_id=self._next_pose_id, t_start=float(upd.t_start), t_detected=float(upd.t_detected),
@@ -345,10 +345,9 @@ class Pipeline:
 def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarray,
                        previous: EllipsoidModel | None = None,
                        config: EllipsoidConfig = EllipsoidConfig()) -> tuple[EllipsoidModel, dict[str, np.ndarray]]:
-    """Fit the seven parts of one labelled frame; returns the model and each lower arm's points."""
+    """Fit the seven parts of one labelled frame; returns the model and each part's fitted points."""
     fits, points = fit_parts(frame.depth_m, labels, frame.intrinsics, config=config)
-    arm_points = {side: points[f"{side}_lower_arm"] for side in ("left", "right")}
-    return build_model(fits, up_cam=up_cam, previous=previous), arm_points
+    return build_model(fits, up_cam=up_cam, previous=previous), points
 
 
 def _merge_prior(prior: EllipsoidModel | None, model: EllipsoidModel) -> EllipsoidModel:
