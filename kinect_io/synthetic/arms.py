@@ -155,7 +155,7 @@ def arm_states(config: str, shape: BodyShape, *, mirror: bool = False) -> tuple[
         st = {a: _state(S[a], tgt, shape, [0.0, 0.0, -1.0]), b: side(b)}
     elif config == "hands_on_hips":
         def hip(s):
-            tgt = [s * (waist_hb + rw + 0.012), 0.004 * H, z_of(0.575)]
+            tgt = [s * (max(waist_hb * 1.05, 0.92 * hip_hb) + rw + 0.012), 0.004 * H, z_of(0.575)]
             return _state(S[s], tgt, shape, [s * 1.0, -0.6, 0.0], hand_dir=[-s * 0.3, 0.6, -0.8])
         st = {+1.0: hip(+1.0), -1.0: hip(-1.0)}
     else:  # pragma: no cover - guarded above

@@ -44,7 +44,7 @@ class KinectDepthConfig:
     projector_focal_px: float = 580.0   # IR camera focal length (Burrus calibration ~ 580-590 px)
     edge_jump_rel: float = 0.06         # a depth jump > 6 % between neighbours is an edge
     edge_drop_p: float = 0.55
-    hole_rate: float = 0.0006            # fraction of pixels starting a hole seed per frame
+    hole_rate: float = 0.0002            # fraction of pixels starting a hole seed per frame
     dark_material_drop_p: float = 0.006
     left_border_px: int = 8
 
@@ -125,7 +125,11 @@ def sensor_depth(z_true: np.ndarray, rng: np.random.Generator, *, dark: np.ndarr
         noise_std = np.sqrt(1 - c * c) * white + c * smooth
     z = zt + noise_std * noise_sigma_m(zt, cfg).astype(np.float32)
     out = quantise(np.where(valid, z, 0), cfg)
-    lost = ~valid
+    # The range limits act on the true surface (a far wall ends along its iso-depth line, not
+    # in a dither of noisy readings around 4 m).
+    lost = ~valid | (zt < cfg.model.min_depth_m) | (zt > cfg.model.max_depth_m)
+    # noise pushing a just-in-range surface out of range: keep its noise-free reading
+    out = np.where((out == 0) & ~lost, quantise(zt, cfg), out)
     if shadow:
         lost |= projector_shadow(np.where(valid, z_true, np.inf), cfg, fx_px) & valid
     u1, u2 = uniform if uniform is not None else (rng.random((H, W), np.float32), rng.random((H, W), np.float32))

@@ -170,11 +170,16 @@ def build_body(person: Person, pose: Pose, place: Placement, *, owner: int = 0) 
 
     # --- trunk -------------------------------------------------------------------------------
     hem_from_hip = (app.hem_height_ratio - S.ratios.hip_height) * H
+    # Lower trunk = pelvis (hip breadth, rounded top so it tapers into the waist) + the waist.
     lt_bot = up_t(R_lower, -0.012 * H)
-    lt_top = up_t(R_lower, S.waist_z_m - S.hip_z_m + 0.01 * H)
-    prims.append(_capsule(lt_bot, lt_top, S.hip_half_breadth_m, S.hip_half_depth_m, lab.LOWER_TRUNK,
+    pelvis_top = up_t(R_lower, 0.045 * H)
+    prims.append(_capsule(lt_bot, pelvis_top, S.hip_half_breadth_m, S.hip_half_depth_m, lab.LOWER_TRUNK,
                           TROUSERS, x_hint=R_lower[:, 0], cap=0.035 * H, mat_hi=SHIRT,
                           split_from_p0_m=hem_from_hip + 0.012 * H, owner=owner))
+    lt_top = up_t(R_lower, S.waist_z_m - S.hip_z_m + 0.01 * H)
+    prims.append(_capsule(up_t(R_lower, 0.0), lt_top, S.waist_half_breadth_m * 1.05,
+                          S.waist_half_depth_m * 1.03, lab.LOWER_TRUNK, TROUSERS, x_hint=R_lower[:, 0],
+                          cap=0.03 * H, mat_hi=SHIRT, split_from_p0_m=hem_from_hip, owner=owner))
     # Upper trunk = chest (waist to shoulders, long rounded caps so the shading flows like a
     # torso) + a slimmer abdomen filling the waist; both labelled upper trunk.
     chest_lo = up_t(R_upper, (S.ratios.chest_height - 0.045 - S.ratios.hip_height) * H)
