@@ -12,7 +12,6 @@ sys.path.insert(0, str(Path(__file__).resolve().parent / "perception"))
 from person_render import frame, person  # noqa: E402
 
 from woz_console.cli import main
-from woz_console.perception import pipeline as pipeline_module
 
 tum = pytest.importorskip("kinect_io.tum", reason="kinect_io.tum (TumWriter) not in this build")
 
@@ -41,8 +40,6 @@ def test_analyze_tum_recording(recording, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "frames" in err and "static pose" in err
     lines = [json.loads(s) for s in out.read_text().splitlines()]
-    if not pipeline_module._HAVE_SEGMENTATION:
-        pytest.skip("segmentation steps 1-6 not in this build yet: no poses to check")
     assert len(lines) >= 1  # (what the poses are depends on segmentation quality: scripts/evaluate.py)
     for d in lines:
         assert set(d) >= {"t_start", "t_detected", "t_end", "upper_trunk", "lower_trunk", "lean", "arm_left",

@@ -45,3 +45,24 @@ from woz_console.perception.skin_regions import table_i_case as table_i_case
 from woz_console.perception.trunks import segment_trunks as segment_trunks
 
 # --- static pose, ellipsoids, NISA features, pipeline ---
+from woz_console.perception.accessibility import accessibility as accessibility
+from woz_console.perception.classification_config import ClassificationConfig as ClassificationConfig
+from woz_console.perception.classification_config import StaticPoseConfig as StaticPoseConfig
+from woz_console.perception.ellipsoids import EllipsoidConfig as EllipsoidConfig
+from woz_console.perception.ellipsoids import FitFailure as FitFailure
+from woz_console.perception.ellipsoids import build_model as build_model
+from woz_console.perception.ellipsoids import fit_ellipsoid as fit_ellipsoid
+from woz_console.perception.ellipsoids import fit_parts as fit_parts
+from woz_console.perception.nisa_features import ArmMemory as ArmMemory
+from woz_console.perception.nisa_features import arm_class as arm_class
+from woz_console.perception.nisa_features import lean_from_centres as lean_from_centres
+from woz_console.perception.nisa_features import nisa_features as nisa_features
+from woz_console.perception.nisa_features import orientation_from_yaw as orientation_from_yaw
+from woz_console.perception.nisa_features import trunk_yaw_deg as trunk_yaw_deg
+from woz_console.perception.pipeline import Pipeline as Pipeline
+from woz_console.perception.pipeline import PipelineConfig as PipelineConfig
+from woz_console.perception.pipeline import PipelineSettings as PipelineSettings
+from woz_console.perception.pipeline import fit_model_on_frame as fit_model_on_frame
+from woz_console.perception.pipeline import parts_from_labels as parts_from_labels
+from woz_console.perception.static_pose import StaticTrackerState as StaticTrackerState
+from woz_console.perception.static_pose import StaticUpdate as StaticUpdate

@@ -12,7 +12,7 @@ import dataclasses
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any, Mapping
 
 import cv2
 import numpy as np
@@ -25,6 +25,10 @@ from woz_console.perception.accessibility import accessibility
 from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig,
                                                           config_from_mapping)
 from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
+from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.initialisation import InitialisationTracker, estimate_vertical
+from woz_console.perception.segmentation import segment_body_parts
+from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, StaticPose)
@@ -42,25 +46,11 @@ class PipelineSettings:
     display_points: int = 5000
 
 
-try:  # steps 1-6 (paper II-C, II-D)
-    from woz_console.perception.foreground import extract_foreground as _extract_foreground
-    from woz_console.perception.initialisation import InitialisationTracker as _InitialisationTracker
-    from woz_console.perception.segmentation import segment_body_parts as _segment_body_parts
-    from woz_console.perception.segmentation_config import SegmentationConfig as _SegmentationConfig
-    _HAVE_SEGMENTATION = True
-except ModuleNotFoundError:  # pragma: no cover - only while the segmentation is being built
-    _HAVE_SEGMENTATION = False
-
-
-def _segmentation_config_type():
-    return _SegmentationConfig if _HAVE_SEGMENTATION else None
-
-
 @dataclass(frozen=True)
 class PipelineConfig:
     """Everything the pipeline is configured by; every section loadable from one TOML file."""
 
-    segmentation: Any = None  # SegmentationConfig of steps 1-6 (None = its defaults)
+    segmentation: SegmentationConfig = field(default_factory=SegmentationConfig)  # steps 1-6
     static_pose: StaticPoseConfig = field(default_factory=StaticPoseConfig)
     classification: ClassificationConfig = field(default_factory=ClassificationConfig)
     ellipsoids: EllipsoidConfig = field(default_factory=EllipsoidConfig)
@@ -74,12 +64,9 @@ class PipelineConfig:
         if unknown:
             raise InputError(f"{origin}: unknown section(s) {', '.join(unknown)}; expected some of "
                              f"{', '.join(sorted(known))}")
-        seg = None
+        seg = SegmentationConfig()
         if "segmentation" in data:
-            seg_type = _segmentation_config_type()
-            if seg_type is None:
-                raise InputError(f"{origin}: [segmentation] given but segmentation is not in this build")
-            seg = seg_type.from_dict(data["segmentation"], origin=f"{origin} [segmentation]")
+            seg = SegmentationConfig.from_dict(data["segmentation"], origin=f"{origin} [segmentation]")
         settings = config_from_mapping(PipelineSettings, data.get("pipeline"), origin=f"{origin} [pipeline]")
         if settings.segmentation not in ("paper", "oracle"):
             raise InputError(f"{origin} [pipeline] segmentation must be \"paper\" or \"oracle\", "
@@ -133,18 +120,6 @@ def _ms(t0: int) -> float:
     return (cv2.getTickCount() - t0) * 1000.0 / cv2.getTickFrequency()
 
 
-def up_from_standing_points(points_cam_m: np.ndarray) -> np.ndarray:
-    """Vertical from a person standing upright (the start pose): their points' longest principal axis.
-
-    Used only when no floor / accelerometer / initialisation step is available ("init_pose").
-    """
-    pts = np.asarray(points_cam_m, float)
-    c = np.cov((pts - pts.mean(0)).T)
-    w, v = np.linalg.eigh(c)
-    up = v[:, -1]
-    return up if up[1] < 0 else -up  # image y points down
-
-
 class Pipeline:
     """Stateful composition of the pure steps; one instance per source.
 
@@ -156,9 +131,6 @@ class Pipeline:
         self.config = config
         self._oracle = config.pipeline.segmentation == "oracle"
         self._seg_config = config.segmentation
-        self._steps = _load_segmentation_steps()
-        if self._seg_config is None and self._steps is not None:
-            self._seg_config = self._steps["config_type"]()
         self._reinit_requests = 0
         self._reinit_handled = 0
         self._reset()
@@ -177,9 +149,8 @@ class Pipeline:
         self._prior_model: EllipsoidModel | None = None
         self._current: StaticPose | None = None
         self._next_pose_id = getattr(self, "_next_pose_id", 0)
-        if self._steps is not None and not self._oracle:
-            self._init_tracker = self._steps["tracker_type"](self._seg_config)
-            self._init_state = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
+        self._init_tracker = InitialisationTracker(self._seg_config)
+        self._init_state = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
 
     @property
     def current_static_pose(self) -> StaticPose | None:
@@ -250,15 +221,11 @@ class Pipeline:
             if not found:
                 return fg, self._initialisation, "lost", None, "nobody in view"
             if self._initialisation is None:
-                self._initialisation = self._fallback_initialisation(frame, mask)
+                self._initialisation = self._oracle_initialisation(frame, fg)
             parts = parts_from_labels(labels)
             timings["segment_ms"] = _ms(t0)
             return fg, self._initialisation, "done", parts, ""
-        if self._steps is None:
-            empty = Foreground(np.zeros(frame.depth_m.shape, bool), False, "segmentation not in this build")
-            return empty, None, "waiting", None, "segmentation (steps 1-6) is not available in this build"
-        steps = self._steps
-        fg = steps["extract_foreground"](frame, config=self._seg_config)
+        fg = extract_foreground(frame, config=self._seg_config)
         timings["foreground_ms"] = _ms(t0)
         t1 = cv2.getTickCount()
         self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
@@ -266,7 +233,7 @@ class Pipeline:
             self._prior_model = None  # a new person / re-initialised: forget them
             self._arm_memory = ArmMemory()
         self._initialisation = init
-        init_phase = _phase(self._init_state, self._initialisation)
+        init_phase = self._init_state.phase
         timings["initialisation_ms"] = _ms(t1)
         if not fg.found:
             return fg, self._initialisation, init_phase, None, f"no single person: {fg.reason}"
@@ -274,23 +241,19 @@ class Pipeline:
             reason = getattr(self._init_state, "reason", "") or "waiting for the start pose"
             return fg, None, init_phase, None, reason
         t2 = cv2.getTickCount()
-        parts = steps["segment_body_parts"](frame, initialisation=self._initialisation,
-                                            config=self._seg_config, foreground=fg)
+        parts = segment_body_parts(frame, initialisation=self._initialisation, config=self._seg_config,
+                                   foreground=fg)
         timings["parts_ms"] = _ms(t2)
         timings["segment_ms"] = _ms(t0)
         return fg, self._initialisation, init_phase, parts, ""
 
-    def _fallback_initialisation(self, frame: RGBDFrame, mask: np.ndarray) -> Initialisation:
-        vs, us = np.nonzero(mask)
-        step = max(1, len(us) // 4000)
-        pts = frame.intrinsics.backproject(us[::step], vs[::step], frame.depth_m[vs[::step], us[::step]])
-        up = up_from_standing_points(pts)
-        heights = pts @ up
-        top = float(np.max(heights))
-        return Initialisation(stature_m=float(top - np.min(heights)), head_top_height_m=top,
-                              shoulder_height_m=float("nan"), waist_height_m=float("nan"),
-                              hip_height_m=float("nan"), up_cam=tuple(float(x) for x in up), t_s=frame.t_s,
-                              person_depth_m=float(np.median(pts[:, 2])), vertical_source="init_pose")
+    def _oracle_initialisation(self, frame: RGBDFrame, fg: Foreground) -> Initialisation:
+        """Oracle mode: only the vertical is needed (estimate_vertical: floor, else body axis)."""
+        up, source, _ = estimate_vertical(frame, fg, config=self._seg_config)
+        nan = float("nan")
+        return Initialisation(stature_m=nan, head_top_height_m=nan, shoulder_height_m=nan, waist_height_m=nan,
+                              hip_height_m=nan, up_cam=tuple(float(x) for x in up), t_s=frame.t_s,
+                              person_depth_m=fg.person_depth_m, vertical_source=source)
 
     def _remember_arms(self, frame: RGBDFrame, parts: BodyParts) -> None:
         """Per frame: where each lower arm is relative to the trunk's visible surface (arm memory)."""
@@ -355,19 +318,3 @@ def _merge_prior(prior: EllipsoidModel | None, model: EllipsoidModel) -> Ellipso
     parts = dict(prior.parts) if prior is not None else {}
     parts.update({n: e for n, e in model.parts.items() if not e.estimated})
     return EllipsoidModel(parts=parts)
-
-
-# -- the segmentation steps (steps 1-6), loaded when present ------------------------------------
-
-def _load_segmentation_steps() -> dict[str, Callable] | None:
-    if not _HAVE_SEGMENTATION:
-        return None
-    return {"extract_foreground": _extract_foreground, "tracker_type": _InitialisationTracker,
-            "segment_body_parts": _segment_body_parts, "config_type": _SegmentationConfig}
-
-
-def _phase(state: Any, init: Initialisation | None) -> str:
-    phase = getattr(state, "phase", None)
-    if isinstance(phase, str) and phase in ("waiting", "holding", "done", "lost"):
-        return phase
-    return "done" if init is not None else "waiting"
