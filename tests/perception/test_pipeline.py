@@ -96,3 +96,17 @@ def test_config_from_toml(tmp_path):
     p.write_text("[static_pose]\nhold_seconds = 3\n")
     with pytest.raises(InputError, match="hold_seconds"):
         PipelineConfig.from_toml(p)
+
+
+def test_real_pcl_frame_reports_no_single_person():
+    # ../shared/data/real/pcl_five_people: people walking away; the pipeline must not crash and
+    # must say that no single person faces the robot (issue 3, "Real-frame check").
+    from kinect_io.source import open_source
+
+    path = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "real" / "pcl_five_people"
+    if not path.is_dir():
+        pytest.skip(f"{path} not present")
+    with open_source(f"tum:{path}", realtime=False) as source:
+        results = [Pipeline().process(f) for f in source]
+    assert results and all(r.static_pose is None for r in results)
+    assert "no single person" in results[0].status
