@@ -41,7 +41,7 @@ def run(args) -> dict:
     init = init if isinstance(init, Initialisation) else None
     up = init.up_cam if init is not None else None
     ours: list[float] = []
-    skel: dict[str, list[float]] = {k: [] for k in ("crop_ms", "inference_ms", "lift_ms", "features_ms", "total_ms")}
+    skel: dict[str, list[float]] = {k: [] for k in ("inference_ms", "lift_ms", "features_ms", "total_ms")}
     for frame in frames[1:]:
         t0 = time.perf_counter()
         fg = extract_foreground(frame)

@@ -75,4 +75,4 @@ def test_arms_at_sides_classified_like_the_truth(frame_and_result):
     f = res.features
     assert (f.arm_left.value, f.arm_right.value) == (gt.arm_left, gt.arm_right) == ("N", "N")
     assert res.accessibility.level == gt.level
-    assert set(res.timings_ms) >= {"crop_ms", "inference_ms", "lift_ms", "features_ms", "total_ms"}
+    assert set(res.timings_ms) >= {"inference_ms", "lift_ms", "features_ms", "total_ms"}

@@ -28,7 +28,7 @@ ARMS = {
     "hands_on_hips": (((0.30, 0.25, -0.03), (0.14, 0.05, 0.03)), "N"),
     "reach_to_robot": (((0.20, 0.45, 0.25), (0.15, 0.45, 0.50)), "T"),
     "hand_to_chin": (((0.15, 0.35, 0.16), (0.02, 0.62, 0.14)), "T"),
-    "grazing_chest": (((0.20, 0.30, 0.03), (-0.05, 0.35, 0.095)), "N"),  # 1.5 cm proud: not T
+    "grazing_chest": (((0.20, 0.30, 0.03), (-0.05, 0.35, 0.135)), "N"),  # 1.5 cm proud: not T
 }
 
 
@@ -73,7 +73,7 @@ def test_each_arm_class(config, camera_pitch):
     assert f.arm_right.value == "N"
     assert f.arm_left.margin is not None and f.arm_left.margin >= 0
     if config == "grazing_chest":
-        assert f.arm_left.margin < 0.015  # just short of "a couple of centimetres": low confidence
+        assert f.arm_left.margin < 0.01  # just short of "a couple of centimetres": low confidence
 
 
 @pytest.mark.parametrize("config", ["crossed", "behind_back"])

@@ -43,7 +43,7 @@ class SkeletonResult:
     """One frame of the baseline: the landmarks and joints it saw and the level they give.
 
     accessibility is UNKNOWN with the reason when no person / no pose / joints missing.
-    timings_ms: crop_ms, inference_ms (incl. the crop resize), lift_ms, features_ms, total_ms.
+    timings_ms: inference_ms (crops + resizes + 1 + refine_passes inferences), lift_ms, features_ms, total_ms.
     """
 
     t_s: float
@@ -81,13 +81,10 @@ class SkeletonBaseline:
         if not foreground.found:
             return unknown(f"no single person: {foreground.reason or 'not found'}")
         t0 = time.perf_counter()
-        crop = self.landmarker.square_crop(foreground.mask)
-        crop_ms = _ms(t0)
-        if crop is None:
-            return unknown("empty foreground")
-        t0 = time.perf_counter()
-        lm = self.landmarker.landmarks(frame.rgb, crop)
+        lm, crop = self.landmarker.detect(frame.rgb, foreground.mask)
         inference_ms = _ms(t0)
+        if lm is None:
+            return unknown("empty foreground")
         if lm.presence < self.config.min_presence:
             return unknown(f"BlazePose sees no pose in the crop (presence {lm.presence:.2f})", landmarks=lm, crop=crop)
         t0 = time.perf_counter()
@@ -96,7 +93,7 @@ class SkeletonBaseline:
         t0 = time.perf_counter()
         features, acc = classify_skeleton(sk, up_cam=up, config=self.config.features)
         features_ms = _ms(t0)
-        timings = {"crop_ms": crop_ms, "inference_ms": inference_ms, "lift_ms": lift_ms,
+        timings = {"inference_ms": inference_ms, "lift_ms": lift_ms,
                    "features_ms": features_ms, "total_ms": _ms(t_all)}
         return SkeletonResult(frame.t_s, frame.index, sk, lm, crop, features, acc, timings)
 

@@ -62,15 +62,24 @@ class BlazePoseConfig:
     surface_to_centre_m: Mapping[str, float] = field(default_factory=lambda: {
         "head": 0.09, "shoulder": 0.045, "elbow": 0.035, "hand": 0.015, "hip": 0.10})
     num_threads: int = 1
+    # Second inference on the model's own ROI (MediaPipe's tracking step: its auxiliary keypoints,
+    # box scaled 1.25, pose_landmarks_to_roi.pbtxt), and that scale.
+    refine_passes: int = 1
+    roi_scale: float = 1.25
 
 
 @dataclass(frozen=True, eq=False)
 class Landmarks2D:
-    """Model output mapped to image pixels: xy_px (33, 2), visibility (33,) in 0..1, presence score."""
+    """Model output mapped to image pixels: xy_px (33, 2), visibility (33,) in 0..1, presence score.
+
+    aux_xy_px: (2, 2) MediaPipe's auxiliary ROI keypoints (body centre, a point at the body's
+    scale), from which its tracker crops the next frame.
+    """
 
     xy_px: np.ndarray
     visibility: np.ndarray
     presence: float
+    aux_xy_px: np.ndarray | None = None
 
 
 def _sigmoid(x: np.ndarray) -> np.ndarray:
@@ -120,11 +129,37 @@ class BlazePoseLandmarker:
         inp = cv2.resize(patch, (INPUT_SIZE, INPUT_SIZE), interpolation=cv2.INTER_AREA)
         self._interpreter.set_tensor(self._input, (inp.astype(np.float32) / 255.0)[None])
         self._interpreter.invoke()
-        raw = self._interpreter.get_tensor(self._out_landmarks).reshape(N_MODEL_LANDMARKS, 5)[:N_LANDMARKS]
+        raw = self._interpreter.get_tensor(self._out_landmarks).reshape(N_MODEL_LANDMARKS, 5)
         presence = float(self._interpreter.get_tensor(self._out_presence).reshape(()))
         scale = side / INPUT_SIZE
         xy = np.stack([raw[:, 0] * scale + x0, raw[:, 1] * scale + y0], axis=1)
-        return Landmarks2D(xy, _sigmoid(raw[:, 3]), presence)
+        return Landmarks2D(xy[:N_LANDMARKS], _sigmoid(raw[:N_LANDMARKS, 3]), presence,
+                           xy[N_LANDMARKS:N_LANDMARKS + 2])
+
+    def roi_from_landmarks(self, lm: Landmarks2D) -> tuple[int, int, int] | None:
+        """MediaPipe's tracking ROI from the auxiliary keypoints (pose_landmarks_to_roi.pbtxt):
+        centre = aux 0, side = 2 |aux 1 - aux 0| x 1.25, square (its rotation is not applied)."""
+        if lm.aux_xy_px is None:
+            return None
+        c, s = lm.aux_xy_px
+        side = int(round(2.0 * float(np.linalg.norm(s - c)) * self.config.roi_scale))
+        if side < 16:
+            return None
+        return int(round(c[0] - side / 2)), int(round(c[1] - side / 2)), side
+
+    def detect(self, rgb: np.ndarray, mask: np.ndarray) -> tuple[Landmarks2D | None, tuple[int, int, int] | None]:
+        """Crop around the foreground, infer; then `refine_passes` times re-crop at the model's own
+        ROI and infer again (what MediaPipe's tracker does from one frame to the next)."""
+        crop = self.square_crop(mask)
+        if crop is None:
+            return None, None
+        lm = self.landmarks(rgb, crop)
+        for _ in range(self.config.refine_passes):
+            roi = self.roi_from_landmarks(lm) if lm.presence >= 0.5 else None
+            if roi is None:
+                break
+            crop, lm = roi, self.landmarks(rgb, roi)
+        return lm, crop
 
 
 def _depth_at(depth_m: np.ndarray, mask: np.ndarray, u: float, v: float, r: int) -> float:

@@ -9,8 +9,8 @@ Joints are joint centres (inside the body, as the Kinect SDK / OpenNI report the
 landmarks lifted onto the depth surface are pushed back to centres in blazepose.py). A joint is
 not a chest surface, so the chest's front and back surfaces are estimated: the trunk's mid-plane
 passes through the shoulder joints and the chest extends one anthropometric half-depth in front
-of and behind it (SkeletonFeatureConfig). The lower arm's front surface is its joint line plus
-the forearm radius, as the pipeline measures the lower arm's visible (front) pixels.
+of and behind it (SkeletonFeatureConfig). The lower arm is its elbow -> hand joint line, as the
+pipeline measures the lower-arm ellipsoid's axis (arm_class takes axis points from either).
 """
 
 from __future__ import annotations
@@ -39,15 +39,9 @@ class SkeletonFeatureConfig:
     # shoulder joints sit near the thorax's mid-depth, so the front and back surfaces are
     # +-0.12 m from the trunk mid-plane through them.
     chest_half_depth_m: float = 0.12
-    # Forearm radius: ANSUR II forearm circumference ~0.27 m (flexed), ~0.25 m relaxed -> r ~0.04 m;
-    # it turns the elbow->hand joint line into the lower arm's front surface.
-    forearm_radius_m: float = 0.04
-    # Points sampled along elbow -> hand to stand for the lower arm's pixels (>= min_arm_points
-    # of ClassificationConfig so arm_class measures it like the pipeline's lower-arm points).
-    lower_arm_samples: int = 16
-    # Share of the elbow->hand line nearest the hand taken as wrist + hand (the A test); the
-    # pipeline's hand_fraction applies to pixels, a joint line needs only the hand end.
-    hand_fraction: float = 0.2
+    # Points sampled along elbow -> hand (the lower arm's axis, as the pipeline samples the
+    # lower-arm ellipsoid's axis for arm_class).
+    lower_arm_samples: int = 9
     classification: ClassificationConfig = field(default_factory=ClassificationConfig)
 
 
@@ -135,10 +129,11 @@ def arm_feature(sk: Skeleton, side: str, frame: TrunkFrame | None,
                 config: SkeletonFeatureConfig = SkeletonFeatureConfig()) -> Feature:
     """One arm's T/N/A from its elbow and hand joints against the estimated chest surfaces.
 
-    The elbow->hand line, moved forward by the forearm radius, stands for the lower arm's front
-    surface (arm_class's T test: its 90th percentile more than arm_front_margin_m in front of
-    the chest front); the hand end of the line (centre, not surface) is tested against the back
-    surface (A). An untracked hand -> UNKNOWN (an elbow alone does not say where the hand is).
+    The elbow->hand joint line is the lower arm's axis (arm_class's T test: any of it more than
+    arm_front_margin_m in front of the chest front); the hand joint is the hand for the A test
+    (the pipeline's hand_fraction takes the distal share of an ellipsoid axis that runs to the
+    fingertips; a joint line ends at the hand already). An untracked hand -> UNKNOWN (an elbow
+    alone does not say where the hand is).
     """
     if frame is None:
         return Feature(UNKNOWN, reason="shoulders not tracked: no upper-trunk frame for the arms")
@@ -148,15 +143,10 @@ def arm_feature(sk: Skeleton, side: str, frame: TrunkFrame | None,
     hand = np.asarray(hand, float)
     elbow = sk.get(f"elbow_{side}")
     elbow = hand if elbow is None else np.asarray(elbow, float)
-    n = max(config.lower_arm_samples, config.classification.min_arm_points)
-    w = np.linspace(0.0, 1.0, n)[:, None]
-    line_cam = elbow + w * (hand - elbow)
-    line = frame.to_trunk(line_cam)
-    front = line.copy()
-    front[:, 2] += config.forearm_radius_m
-    hand_end = line[w[:, 0] >= 1.0 - config.hand_fraction]
+    w = np.linspace(0.0, 1.0, max(config.lower_arm_samples, 2))[:, None]
+    line = frame.to_trunk(elbow + w * (hand - elbow))
     note = "" if sk.get(f"elbow_{side}") is not None else f"{side} elbow not tracked: hand only"
-    f = arm_class(front, frame.chest_front_m, frame.back_m, hand_points_in_trunk_frame=hand_end,
+    f = arm_class(line, frame.chest_front_m, frame.back_m, hand_points_in_trunk_frame=line[-1:],
                   config=config.classification)
     return Feature(f.value, measure_m=f.measure_m, margin=f.margin, reason=f.reason or note)
 
