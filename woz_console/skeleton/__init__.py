@@ -10,10 +10,6 @@ from woz_console.skeleton.blazepose import BlazePoseConfig as BlazePoseConfig
 from woz_console.skeleton.blazepose import BlazePoseLandmarker as BlazePoseLandmarker
 from woz_console.skeleton.blazepose import Landmarks2D as Landmarks2D
 from woz_console.skeleton.blazepose import lift_to_skeleton as lift_to_skeleton
-from woz_console.skeleton.live import LiveSkeleton as LiveSkeleton
-from woz_console.skeleton.live import SkeletonView as SkeletonView
-from woz_console.skeleton.overlay import draw_skeleton as draw_skeleton
-from woz_console.skeleton.overlay import level_text as level_text
 from woz_console.skeleton.features import SkeletonFeatureConfig as SkeletonFeatureConfig
 from woz_console.skeleton.features import classify_skeleton as classify_skeleton
 from woz_console.skeleton.features import skeleton_features as skeleton_features
@@ -21,4 +17,8 @@ from woz_console.skeleton.joints import JOINT_NAMES as JOINT_NAMES
 from woz_console.skeleton.joints import Skeleton as Skeleton
 from woz_console.skeleton.joints import iter_joints_jsonl as iter_joints_jsonl
 from woz_console.skeleton.joints import read_joints_jsonl as read_joints_jsonl
+from woz_console.skeleton.live import LiveSkeleton as LiveSkeleton
+from woz_console.skeleton.live import SkeletonView as SkeletonView
 from woz_console.skeleton.model_files import model_path as model_path
+from woz_console.skeleton.overlay import draw_skeleton as draw_skeleton
+from woz_console.skeleton.overlay import level_text as level_text

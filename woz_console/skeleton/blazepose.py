@@ -158,7 +158,10 @@ class BlazePoseLandmarker:
             roi = self.roi_from_landmarks(lm) if lm.presence >= 0.5 else None
             if roi is None:
                 break
-            crop, lm = roi, self.landmarks(rgb, roi)
+            refined = self.landmarks(rgb, roi)
+            if refined.presence < lm.presence:
+                break  # the model is surer on the foreground crop: keep it
+            crop, lm = roi, refined
         return lm, crop
 
 
