@@ -63,12 +63,21 @@ class Scene:
         wall_z = (wall_m / np.maximum(c - r * s, 1e-6)).astype(np.float32)
         self._paint(~floor, wall_z, WALL_RGB, PartLabel.BACKGROUND)
 
-    def rect(self, lat0, lat1, h0, h1, dist, rgb, label) -> None:
+    def _rounded(self, m: np.ndarray, dist: float, round_m: float) -> np.ndarray:
+        """Depth of a part bulging towards the camera by round_m across its width (a cylinder)."""
+        if round_m <= 0 or not m.any():
+            return np.float32(dist)
+        xs = np.nonzero(m.any(axis=0))[0]
+        c, half = 0.5 * (xs[0] + xs[-1]), max(1.0, 0.5 * (xs[-1] - xs[0] + 1))
+        u = np.clip((np.arange(m.shape[1]) - c) / half, -1, 1)
+        return (dist - round_m * np.sqrt(1 - u * u))[None, :].astype(np.float32) * np.ones((m.shape[0], 1), np.float32)
+
+    def rect(self, lat0, lat1, h0, h1, dist, rgb, label, round_m: float = 0.0) -> None:
         p0 = self.project(lat0, h1, dist)
         p1 = self.project(lat1, h0, dist)
         m = np.zeros(self.depth.shape, np.uint8)
         cv2.rectangle(m, (int(round(p0[0])), int(round(p0[1]))), (int(round(p1[0])), int(round(p1[1]))), 1, -1)
-        self._paint(m > 0, dist, rgb, label)
+        self._paint(m > 0, self._rounded(m > 0, dist, round_m), rgb, label)
 
     def segment(self, a, b, width_m, dist, rgb, label) -> None:
         """A thick line between world points a=(lat, height), b=(lat, height) at one distance."""
@@ -78,12 +87,12 @@ class Scene:
         cv2.line(m, (int(round(pa[0])), int(round(pa[1]))), (int(round(pb[0])), int(round(pb[1]))), 1, thickness=t)
         self._paint(m > 0, dist, rgb, label)
 
-    def ellipse(self, lat, height, rx_m, ry_m, dist, rgb, label) -> None:
+    def ellipse(self, lat, height, rx_m, ry_m, dist, rgb, label, round_m: float = 0.0) -> None:
         c = self.project(lat, height, dist)
         m = np.zeros(self.depth.shape, np.uint8)
         ax = (max(1, int(round(rx_m * self.intr.fx / dist))), max(1, int(round(ry_m * self.intr.fy / dist))))
         cv2.ellipse(m, (int(round(c[0])), int(round(c[1]))), ax, 0, 0, 360, 1, -1)
-        self._paint(m > 0, dist, rgb, label)
+        self._paint(m > 0, self._rounded(m > 0, dist, round_m), rgb, label)
 
     def frame(self, t_s: float = 0.0, index: int = 0, noise_m: float = 0.0, seed: int = 0) -> RGBDFrame:
         depth = self.depth.copy()
@@ -106,15 +115,15 @@ def person(scene: Scene, *, dist_m: float = 2.0, stature_m: float = 1.75, latera
     tip = elbow - (0.146 + 0.108) * H
     # legs
     for s in (-1, 1):
-        scene.rect(X + s * 0.015 * H, X + s * 0.09 * H, 0.0, hip, d, TROUSERS_RGB, L.LOWER_BODY)
-    scene.rect(X - 0.095 * H, X + 0.095 * H, hip, waist, d - 0.02, TROUSERS_RGB, L.LOWER_TRUNK)
-    scene.rect(X - 0.10 * H, X + 0.10 * H, waist, sho, d - 0.03, SHIRT_RGB, L.UPPER_TRUNK)
+        scene.rect(X + s * 0.015 * H, X + s * 0.09 * H, 0.0, hip, d, TROUSERS_RGB, L.LOWER_BODY, round_m=0.06)
+    scene.rect(X - 0.095 * H, X + 0.095 * H, hip, waist, d - 0.02, TROUSERS_RGB, L.LOWER_TRUNK, round_m=0.10)
+    scene.rect(X - 0.10 * H, X + 0.10 * H, waist, sho, d - 0.03, SHIRT_RGB, L.UPPER_TRUNK, round_m=0.10)
     # neck + face (skin) and hair cap
     # neck above the collar (0.83 H) to the chin, face 0.14 x 0.20 m at H = 1.75, hair on top
     scene.rect(X - 0.03 * H, X + 0.03 * H, 0.83 * H, 0.88 * H, d - 0.02, skin, L.HEAD)
     scene.rect(X - 0.03 * H, X + 0.03 * H, sho - 0.01, 0.83 * H, d - 0.025, SHIRT_RGB, L.UPPER_TRUNK)  # collar
-    scene.ellipse(X, 0.930 * H, 0.040 * H, 0.058 * H, d - 0.04, skin, L.HEAD)
-    scene.ellipse(X, 0.975 * H, 0.046 * H, 0.028 * H, d - 0.035, HAIR_RGB, L.HEAD)
+    scene.ellipse(X, 0.930 * H, 0.040 * H, 0.058 * H, d - 0.04, skin, L.HEAD, round_m=0.07)
+    scene.ellipse(X, 0.975 * H, 0.046 * H, 0.028 * H, d - 0.035, HAIR_RGB, L.HEAD, round_m=0.06)
     ua = 0.045 * H  # upper-arm half-width of the drawn sleeve
     for side in ("left", "right"):
         s = 1 if side == "left" else -1  # person's left = image right (+lateral)

@@ -24,6 +24,9 @@ class FloorPlane:
     up_cam: tuple[float, float, float]
     camera_height_m: float
     n_inliers: int
+    # Forward extent of the supporting points (m): a floor seen only as a thin far strip fixes
+    # the floor's height there but hardly its tilt, so it should not define the vertical.
+    depth_spread_m: float = 0.0
 
     def as_tuple(self) -> tuple[float, float, float, float]:
         return (*self.up_cam, self.camera_height_m)
@@ -63,7 +66,20 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     pts = intrinsics.backproject(uu[ok], vv[ok], sub[ok])
     rng = np.random.default_rng(config.seed)
     m = pts.shape[0]
+    # Seen from a robot ~1.2 m high the floor may fill only the last few dozen rows (from
+    # ~2.6 m out): draw half the hypotheses from the lowest rows so it is found even then.
+    # ... and the other half from the lowest valid points of each column (floor where visible).
+    cols = uu[ok]
+    rows = vv[ok]
+    order = np.lexsort((-rows, cols))  # by column, lowest (largest v) first
+    first = np.ones(order.size, bool)
+    first[1:] = cols[order][1:] != cols[order][:-1]
+    rank = np.arange(order.size) - np.maximum.accumulate(np.where(first, np.arange(order.size), 0))
+    low = order[rank < config.low_points_per_column]
     idx = rng.integers(0, m, size=(config.iterations, 3))
+    if low.size >= 3:
+        half = config.iterations // 2
+        idx[:half] = low[rng.integers(0, low.size, size=(half, 3))]
     p0, p1, p2 = pts[idx[:, 0]], pts[idx[:, 1]], pts[idx[:, 2]]
     n = np.cross(p1 - p0, p2 - p0)
     norm = np.linalg.norm(n, axis=1)
@@ -77,22 +93,33 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     if not good.any():
         return FloorFailure("no horizontal plane below the camera in the lowest rows")
     n, d = n[good], d[good]
-    resid = np.abs(pts @ n.T + d[None, :])
-    counts = (resid < config.inlier_tol_m).sum(axis=0)
+    signed = pts @ n.T + d[None, :]
+    resid = np.abs(signed)
+    tol = np.full(pts.shape[0], config.inlier_tol_m)
+    inl_mask = resid < tol[:, None]
+    counts = inl_mask.sum(axis=0)
+    # The floor has (almost) nothing below it: a plane cutting through legs or furniture does.
+    below = (signed < -config.below_margin_m).mean(axis=0)
+    counts = np.where(below <= config.max_below_fraction, counts, 0)
+    if counts.max() < config.min_inliers:
+        return FloorFailure(f"no floor plane (best has {int(counts.max())} supporting points)")
+    # (A table top is no floor: the floor's points lie below it, so the check above rejects it.)
     best = int(np.argmax(counts))
-    if counts[best] < config.min_inliers:
-        return FloorFailure(f"floor plane has only {int(counts[best])} supporting points")
-    inl = pts[resid[:, best] < config.inlier_tol_m]
-    # Least-squares refinement of the best hypothesis on its inliers.
-    c = inl.mean(axis=0)
-    _, _, vt = np.linalg.svd(inl - c, full_matrices=False)
-    normal = vt[2]
-    if normal[1] > 0:
-        normal = -normal
-    height = float(-normal @ c)
-    if not (config.min_camera_height_m <= height <= config.max_camera_height_m):
-        normal, height = n[best], float(d[best])
-    return FloorPlane(tuple(float(x) for x in normal), height, int(inl.shape[0]))
+    normal, height = n[best], float(d[best])
+    for _ in range(2):  # least-squares refinement on the inliers of the current plane
+        inl = pts[np.abs(pts @ normal + height) < tol]
+        if inl.shape[0] < config.min_inliers:
+            break
+        c = inl.mean(axis=0)
+        _, _, vt = np.linalg.svd(inl - c, full_matrices=False)
+        nn = vt[2] if vt[2][1] < 0 else -vt[2]
+        hh = float(-nn @ c)
+        if not (config.min_camera_height_m <= hh <= config.max_camera_height_m) or nn @ normal < math.cos(math.radians(3.0)):
+            break  # refinement must stay a small correction of the chosen hypothesis
+        normal, height = nn, hh
+    inl = pts[np.abs(pts @ normal + height) < tol]
+    spread = float(np.percentile(inl[:, 2], 95) - np.percentile(inl[:, 2], 5)) if inl.shape[0] else 0.0
+    return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread)
 
 
 def _rays(shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> tuple[np.ndarray, np.ndarray]:
@@ -128,32 +155,56 @@ class _Component:
     h: int
 
 
-def _looks_like_person(comp: _Component, labels: np.ndarray, cfg: ForegroundConfig,
-                       fx: float, fy: float, ds: int, image_h: int) -> tuple[bool, str]:
+def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, cfg: ForegroundConfig,
+                       intr: CameraIntrinsics, ds: int, image_h: int,
+                       floor: "FloorPlane | None" = None) -> tuple[bool, str]:
+    fx, fy, cx, cy = intr.fx, intr.fy, intr.cx, intr.cy
     z = comp.depth_m
     area = comp.n_px * (ds * z) ** 2 / (fx * fy)
     width = comp.w * ds * z / fx
     height = comp.h * ds * z / fy
     fov_h = image_h * z / fy
     min_h = min(cfg.person_min_height_m, cfg.person_min_height_fov_fraction * fov_h)
+    cut_top = comp.y0 <= 1
+    cut_bottom = False
+    if (comp.y0 + comp.h) * ds >= image_h - cfg.border_margin_px:
+        # Touching the bottom edge means "feet out of view" only if the lowest ray, at the
+        # person's depth, passes above the floor (else the feet would be in the image).
+        if floor is not None:
+            n = floor.up_cam
+            ray_h = z * (n[0] * 0.0 + n[1] * (image_h - 1 - cy) / fy + n[2]) + floor.camera_height_m
+            cut_bottom = ray_h > cfg.feet_cut_min_m
+        else:
+            cut_bottom = z < cfg.feet_cut_max_depth_m
+    if cut_top or cut_bottom:
+        min_h = min(min_h, cfg.person_min_height_cut_m)  # cut off by the image border
     if area < cfg.person_min_area_m2:
         return False, f"area {area:.2f} m^2"
     if not (cfg.person_min_width_m <= width <= cfg.person_max_width_m):
         return False, f"width {width:.2f} m"
     if not (min_h <= height <= cfg.person_max_height_m):
         return False, f"height {height:.2f} m"
-    if comp.y0 > 1:  # top inside the image: a head must sit on shoulders
-        crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
-        px_per_m = fy / (ds * z)
-        r_head = max(1, int(cfg.head_probe_m * px_per_m))
-        r_s0, r_s1 = int(0.25 * px_per_m), max(int(0.25 * px_per_m) + 1, int(0.55 * px_per_m))
-        if r_s1 <= crop.shape[0]:
-            cols = np.nonzero(crop[:r_head].any(axis=0))[0]
-            head_w = (cols.max() - cols.min() + 1) if cols.size else 0
-            cols = np.nonzero(crop[r_s0:r_s1].any(axis=0))[0]
-            shoulder_w = (cols.max() - cols.min() + 1) if cols.size else 0
-            if shoulder_w == 0 or head_w > cfg.head_to_shoulder_max * shoulder_w:
-                return False, "no head on shoulders"
+    # Not a flat object: a cabinet or door front is a plane to within the sensor noise, a
+    # person (head, chest, arms, legs at different depths; a rounded trunk) is not.
+    crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
+    vs, us = np.nonzero(crop)
+    step = max(1, len(vs) // 1500)
+    vs, us = vs[::step], us[::step]
+    zz = z_ds[comp.y0 + vs, comp.x0 + us].astype(np.float64)
+    pts = np.stack([((comp.x0 + us) * ds - cx) * zz / fx, ((comp.y0 + vs) * ds - cy) * zz / fy, zz], axis=1)
+    c = pts - pts.mean(axis=0)
+    normal = np.linalg.svd(c, full_matrices=False)[2][2]
+    res = np.abs(c @ normal)
+    # axial noise and the disparity quantisation's own spread (uniform: step / sqrt(12))
+    sigma = math.hypot(0.0012 + 0.0019 * (z - 0.4) ** 2, z * z / (8.0 * cfg.ir_focal_px * cfg.baseline_m) / math.sqrt(12))
+    if floor is not None and floor.depth_spread_m >= cfg.floor_spread_for_top_m:
+        # A standing (or seated) person's head is >= person_min_top_m above the floor.
+        top_h = float(np.percentile(pts @ np.asarray(floor.up_cam), 99)) + floor.camera_height_m
+        if top_h < cfg.person_min_top_m:
+            return False, f"top only {top_h:.2f} m above the floor"
+    p90 = float(np.percentile(res, 90))
+    if p90 < max(cfg.flat_min_m, cfg.flat_sigmas * sigma):
+        return False, f"flat (furniture or a wall): 90 % within {p90 * 100:.1f} cm of a plane"
     return True, ""
 
 
@@ -205,7 +256,7 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
                                 int(s[2]), int(s[3])))
     people = []
     for c in comps:
-        ok, _ = _looks_like_person(c, labels, cfg, intr.fx, intr.fy, ds, H)
+        ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
         if ok:
             people.append(c)
     if not people:
@@ -214,7 +265,7 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         for c in sorted(comps, key=lambda c: -c.n_px)[:6]:
             members = _attached(c, comps, labels, cfg, ds, intr)
             merged = _union_component(c, members, labels)
-            ok, _ = _looks_like_person(merged[0], merged[1], cfg, intr.fx, intr.fy, ds, H)
+            ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
             if ok:
                 people.append(c)
                 break
@@ -251,21 +302,34 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
 
 
 def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg: ForegroundConfig,
-              ds: int, intr: CameraIntrinsics) -> list[_Component]:
-    """Components touching the seed (within merge_gap_px) at a depth an arm could be at."""
+              ds: int, intr: CameraIntrinsics, rounds: int = 4) -> list[_Component]:
+    """Components touching the seed, or touching those (within merge_gap_px, a few hops: head
+    -> neck -> trunk across the self-occlusion under the chin), at a depth an arm could be at."""
     g = cfg.merge_gap_px
-    y0, y1 = max(0, seed.y0 - g), min(labels.shape[0], seed.y0 + seed.h + g)
-    x0, x1 = max(0, seed.x0 - g), min(labels.shape[1], seed.x0 + seed.w + g)
-    crop = labels[y0:y1, x0:x1]
-    grown = cv2.dilate((crop == seed.label).astype(np.uint8), np.ones((2 * g + 1, 2 * g + 1), np.uint8))
-    near = set(np.unique(crop[grown > 0]).tolist()) - {0, seed.label}
-    out = []
+    by_label = {c.label: c for c in comps}
+    ok_labels = set()
     for c in comps:
-        if c.label in near and seed.depth_m - cfg.merge_front_m <= c.depth_m <= seed.depth_m + cfg.merge_behind_m:
-            area = c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy)
-            if area < 0.5:  # not a wall or a table
-                out.append(c)
-    return out
+        area = c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy)
+        if (c.label != seed.label and area < 0.5  # not a wall or a table
+                and seed.depth_m - cfg.merge_front_m <= c.depth_m <= seed.depth_m + cfg.merge_behind_m):
+            ok_labels.add(c.label)
+    members: set[int] = set()
+    frontier = {seed.label}
+    kernel = np.ones((2 * g + 1, 2 * g + 1), np.uint8)
+    for _ in range(rounds):
+        if not frontier:
+            break
+        group = [by_label.get(k, seed) for k in frontier]
+        y0 = max(0, min(c.y0 for c in group) - g)
+        x0 = max(0, min(c.x0 for c in group) - g)
+        y1 = min(labels.shape[0], max(c.y0 + c.h for c in group) + g)
+        x1 = min(labels.shape[1], max(c.x0 + c.w for c in group) + g)
+        crop = labels[y0:y1, x0:x1]
+        grown = cv2.dilate(np.isin(crop, list(frontier)).astype(np.uint8), kernel)
+        near = set(np.unique(crop[grown > 0]).tolist()) & ok_labels
+        frontier = near - members
+        members |= frontier
+    return [by_label[k] for k in members]
 
 
 def _union_component(seed: _Component, members: list[_Component], labels: np.ndarray) -> tuple[_Component, np.ndarray]:

@@ -39,17 +39,17 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
                       points_cam_m: np.ndarray | None = None) -> tuple[np.ndarray, str, FloorPlane | None]:
     """docs/nisa_definitions.md: up_cam from the floor plane, else the init-pose body axis, else camera -y.
 
-    Returns (up_cam (3,), source, floor plane or None).
+    Returns (up_cam (3,), source, floor plane or None). A floor seen only as a thin far strip
+    (FloorPlane.depth_spread_m small) gives the floor's height but not the vertical.
     """
     floor = None
-    if foreground.floor_plane is not None:
+    fit = fit_floor_plane(frame.depth_m, frame.intrinsics, config=config.floor, exclude=foreground.mask)
+    if isinstance(fit, FloorPlane):
+        floor = fit
+    elif foreground.floor_plane is not None:
         n = foreground.floor_plane
-        floor = FloorPlane((n[0], n[1], n[2]), n[3], 0)
-    else:
-        fit = fit_floor_plane(frame.depth_m, frame.intrinsics, config=config.floor, exclude=foreground.mask)
-        if isinstance(fit, FloorPlane):
-            floor = fit
-    if floor is not None:
+        floor = FloorPlane((n[0], n[1], n[2]), n[3], 0, 0.0)
+    if floor is not None and floor.depth_spread_m >= config.floor.min_spread_for_vertical_m:
         return np.asarray(floor.up_cam, float), "floor", floor
     pts = points_cam_m if points_cam_m is not None else person_points(frame, foreground.mask)
     if pts.shape[0] > 50:
@@ -58,8 +58,8 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
         axis = vt[0] if vt[0][1] < 0 else -vt[0]
         tilt = math.degrees(math.acos(min(1.0, -axis[1])))
         if tilt <= config.initialisation.body_axis_max_tilt_deg:
-            return axis / np.linalg.norm(axis), "init_pose", None
-    return np.array([0.0, -1.0, 0.0]), "camera_y", None
+            return axis / np.linalg.norm(axis), "init_pose", floor
+    return np.array([0.0, -1.0, 0.0]), "camera_y", floor
 
 
 def _region_axis_tilt_deg(r: SkinRegion) -> float:
@@ -81,18 +81,27 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     cfg = config.initialisation
     if not foreground.found:
         return InitFailure(foreground.reason or "no single person in view")
-    pts = person_points(frame, foreground.mask)
+    pts = person_points(frame, foreground.mask, step=1)
     if pts.shape[0] < 100:
         return InitFailure("too few depth readings on the person")
     up, source, floor = estimate_vertical(frame, foreground, config=config, points_cam_m=pts)
     heights = pts @ up
-    head_top = float(np.percentile(heights, cfg.head_top_percentile))
+    # Top of the head: the k-th highest point (robust to a few stray readings; a percentile
+    # would sit several cm below the crown's apex on a round head).
+    k = min(len(heights) - 1, cfg.head_top_rank)
+    head_top = float(np.partition(heights, len(heights) - 1 - k)[len(heights) - 1 - k])
     H_img = frame.depth_m.shape[0]
     ys = np.nonzero(foreground.mask.any(axis=1))[0]
     if ys[0] <= 1:
         return InitFailure("the top of the head is out of view: step back from the robot")
     if floor is not None:
-        floor_h = -floor.camera_height_m
+        # The floor under the person: where the vertical through the person's centroid meets
+        # the floor plane (the plane may be tilted against up_cam when only a far strip of
+        # floor is visible and the vertical came from the body axis).
+        n_f = np.asarray(floor.up_cam)
+        c = pts.mean(axis=0)
+        t = (n_f @ c + floor.camera_height_m) / max(1e-6, float(n_f @ up))
+        floor_h = float(up @ c - t)
     else:
         if ys[-1] >= H_img - 1 - cfg.bottom_margin_px:
             return InitFailure("feet out of view and no floor visible: cannot measure stature")

@@ -79,8 +79,18 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     fg_crop = fg.mask[box.y0:box.y1, box.x0:box.x1]
     skin_crop = regions.mask[box.y0:box.y1, box.x0:box.x1]
     mid = _midline_px(fg_crop, skin_crop, geo.heights_m, initialisation, box.x0)
+    # Where the head skin (face + neck, centroid ~0.09 H below the top of the head: Drillis &
+    # Contini chin at 0.870 H, acromion 0.818 H) should be: below the top of the person near
+    # the midline.
+    stature = initialisation.stature_m if initialisation is not None else 1.70
+    px_per_m = frame.intrinsics.fy / max(fg.person_depth_m, 0.3)
+    c0 = int(np.clip(mid - 0.1 * px_per_m - box.x0, 0, box.width - 1))
+    c1 = int(np.clip(mid + 0.1 * px_per_m - box.x0, c0 + 1, box.width))
+    rows = np.nonzero(fg_crop[:, c0:c1].any(axis=1))[0]
+    top = (rows[0] if rows.size else 0) + box.y0
+    expected_head = (mid, top + 0.09 * stature * px_per_m)
     sep = separate_regions(regions, midline_x_px=mid, depth_m=fg.person_depth_m,
-                           intrinsics=frame.intrinsics, config=config)
+                           intrinsics=frame.intrinsics, config=config, expected_head_px=expected_head)
     notes += list(sep.notes)
     if initialisation is None:
         labels = np.zeros((H, W), np.uint8)

@@ -61,20 +61,36 @@ class ForegroundConfig:
     # "Looks like a person" (metric extents of a component at its median depth):
     # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
     # width 0.20-1.20 m (a 5th percentile hip breadth 0.29 m seen side-on ~0.2 m; arms out);
-    # height >= min(person_min_height_m, fraction of the field of view's height at that depth)
+    # height >= min(person_min_height_m (a 1.45 m person with the feet hidden by a chair or
+    # desk), fraction of the field of view's height at that depth)
     # (at 1 m the 43 deg Kinect v1 field sees only 0.79 m vertically).
     person_min_area_m2: float = 0.10
     person_min_width_m: float = 0.20
-    person_max_width_m: float = 1.20
-    person_min_height_m: float = 1.00
+    person_max_width_m: float = 1.00
+    person_min_height_m: float = 1.25
     person_min_height_fov_fraction: float = 0.6
     person_max_height_m: float = 2.30
-    # A head on shoulders: when the component's top is inside the image, its width over the
-    # top head_probe_m (0.13 H head at H = 1.5 m ~ 0.2 m) must be < head_to_shoulder_max x its
-    # width 0.25-0.55 m below the top (head breadth 0.14-0.165 m vs biacromial 0.26 H ~
-    # 0.39-0.50 m: ratio 0.3-0.45, so 0.8 only rejects flat-topped furniture and walls).
-    head_probe_m: float = 0.18
-    head_to_shoulder_max: float = 0.80
+    # ... but a person cut off by the image's top or bottom edge (close, or a camera pitched
+    # up) need only show head and shoulders to the chest: 0.13 H + 0.18 H at H = 1.5 m.
+    # "Cut at the bottom" = within border_margin_px of the bottom row, where the lowest ray at
+    # the person's depth is > feet_cut_min_m above the floor (or, with no floor fitted, the
+    # person is nearer than feet_cut_max_depth_m: a Kinect ~1.2 m high with its 43 deg field
+    # sees the floor from ~2.6 m on).
+    person_min_height_cut_m: float = 0.45
+    # With a fitted floor: the top of a person is >= 1.2 m above it (a 1.45 m adult seated on
+    # a chair: sitting height 0.52 H + seat 0.45 m; standing: >= 1.45 m). Tables, sofas and
+    # chairs are lower.
+    person_min_top_m: float = 1.2
+    floor_spread_for_top_m: float = 0.6  # only with a floor whose tilt is known (FloorConfig)
+    border_margin_px: int = 16
+    feet_cut_min_m: float = 0.10
+    feet_cut_max_depth_m: float = 2.6
+    # Not flat: the 90th percentile of the component's distances from its best-fit plane must
+    # exceed max(flat_min_m, flat_sigmas x (axial noise + disparity step)). A person's head,
+    # chest, arms and legs are 5-15 cm apart in depth and the trunk is rounded; a cabinet or
+    # door front is a plane (the 90th percentile of |noise| is 1.6 sigma).
+    flat_min_m: float = 0.025
+    flat_sigmas: float = 2.0
     # Floor removal: points within floor_tol_m of the floor plane (2.5 x sigma at 4 m plus a
     # disparity step) belong to the floor, not to the feet standing on it.
     floor_tol_m: float = 0.06
@@ -90,14 +106,23 @@ class ForegroundConfig:
 class FloorConfig:
     """Floor-plane RANSAC (docs/nisa_definitions.md: the vertical from the floor plane)."""
 
-    rows_fraction: float = 0.45  # candidate points from the lowest 45 % of image rows
-    grid_step_px: int = 6
-    iterations: int = 96
+    rows_fraction: float = 0.35  # candidate points from the lowest 35 % of image rows
+    low_points_per_column: int = 3  # half the hypotheses from each column's lowest points
+    grid_step_px: int = 4
+    iterations: int = 200
     inlier_tol_m: float = 0.03  # ~2 x axial noise at 3 m
-    min_inliers: int = 120
+    min_inliers: int = 150
     # The floor's normal is within max_tilt_deg of camera -y: a robot-mounted Kinect is pitched
-    # or rolled by a few degrees up to ~ its tilt motor range (+-27 deg, OpenKinect protocol).
-    max_tilt_deg: float = 35.0
+    # or rolled by a few degrees (a robot mounts it level; its tilt motor reaches +-27 deg but a
+    # camera tilted that far no longer sees a person whole at 1-3.5 m).
+    max_tilt_deg: float = 15.0
+    # At most this fraction of the candidate points may lie more than below_margin_m below the
+    # floor (4 x the axial noise at 4 m; Kinect noise puts ~0.1 % of floor points that low).
+    max_below_fraction: float = 0.005
+    below_margin_m: float = 0.12
+    # The floor defines the vertical only if its supporting points span >= this in depth
+    # (a thin far strip pins the height there but leaves the tilt to +-5 deg or worse).
+    min_spread_for_vertical_m: float = 0.6
     min_camera_height_m: float = 0.4  # the floor is at least this far below the camera
     max_camera_height_m: float = 2.5
     seed: int = 0
@@ -107,8 +132,9 @@ class FloorConfig:
 class InitialisationConfig:
     """Paper II-C, the start pose (standing facing the robot, arms hanging) and stature."""
 
-    # Robust top of head: this percentile of the foreground's heights (hair gives holes).
-    head_top_percentile: float = 99.5
+    # Robust top of head: the head_top_rank-th highest of the person's points (a few stray
+    # edge readings above the crown are ignored; 10 points ~ a 3x3 patch).
+    head_top_rank: int = 10
     lowest_point_percentile: float = 0.5
     # Arms hanging: each lower arm's major axis within this angle of the vertical; facing: a
     # Case 1 head region near the top of the person, between the two lower arms.
@@ -242,6 +268,9 @@ class TrunkConfig:
     lower_trunk_half_width_ratio: float = round(anth.HIP_BREADTH_RATIO / 2 * 1.15, 4)
     # Remaining fragments smaller than this (m^2) are not upper arms (a 5 x 10 cm strip).
     min_part_area_m2: float = 0.005
+    # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
+    # take its label (Kinect v1 random holes are a few pixels across).
+    fill_gap_px: float = 4.0
     downsample: int = 1
 
 

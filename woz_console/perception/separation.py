@@ -215,98 +215,137 @@ def _ends(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return pts[idx[:k]].mean(axis=0), pts[idx[-k:]].mean(axis=0)
 
 
-def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *, crossed: bool = False,
+def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
               lateral_tie_m: float = 0.08) -> np.ndarray:
     """The end of a lower arm nearer the elbow (image x, y).
 
     The elbow is the more lateral end (farther from the body midline): the hand reaches in
     towards the head, chin, other arm or lap. When both ends are about equally lateral (arm
-    hanging) the elbow is the upper end; for crossed arms (Case 3a), whose hands are tucked
-    higher against the other upper arm, the lower end.
+    hanging) the elbow is the upper end. (Crossed arms: see separate_regions.)
     """
     e0, e1 = _ends(mask)
     lat0, lat1 = abs(e0[0] - midline_x_px), abs(e1[0] - midline_x_px)
-    if abs(lat0 - lat1) > lateral_tie_m * px_per_m and not crossed:
+    if abs(lat0 - lat1) > lateral_tie_m * px_per_m:
         return e0 if lat0 > lat1 else e1
-    upper, lower = (e0, e1) if e0[1] < e1[1] else (e1, e0)
-    if crossed:
-        return lower
-    return upper
+    return e0 if e0[1] < e1[1] else e1
 
 
-def _headness(mask: np.ndarray) -> float:
-    """Lower is more head-like: round (low eccentricity) and large."""
+def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float) -> float:
+    """Lower is more head-like: round (low eccentricity), large, and near where the head should be.
+
+    expected_head_px: image (x, y) of the head's centre predicted from the person's top and
+    body midline; a piece 0.25 m away from it scores +1 (more than any shape difference).
+    """
     x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
-    n, _, ecc = region_shape(mask[y:y + h, x:x + w])
-    return ecc - 0.05 * math.log(max(n, 1))
+    sub = mask[y:y + h, x:x + w]
+    n, _, ecc = region_shape(sub)
+    score = ecc - 0.05 * math.log(max(n, 1))
+    if expected_head_px is not None and n:
+        ys, xs = np.nonzero(sub)
+        d = math.hypot(xs.mean() + x - expected_head_px[0], ys.mean() + y - expected_head_px[1])
+        score += d / (0.25 * px_per_m)
+    return score
+
+
+def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
+    if expected_head_px is None:
+        return False
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
 
 
 def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: float,
                      intrinsics: CameraIntrinsics,
-                     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> HeadAndLowerArms:
+                     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                     expected_head_px: tuple[float, float] | None = None) -> HeadAndLowerArms:
     """Paper II-D-1: head and lower arms from the classified skin regions.
 
     Args:
         regions: classify_skin_regions output.
         midline_x_px: image column of the body midline (upper trunk centre); the person faces
             the camera, so the person's left is the image's right.
-        depth_m: the person's depth (for the metric lateral tie test).
+        depth_m: the person's depth (for metric tests).
+        expected_head_px: where the head should be (image x, y), e.g. below the top of the
+            person on the midline. Table I classifies each region on its own; when several
+            regions or pieces could be the head, the one nearest this point is (hands clasped
+            in front can look like a face by size and shape alone).
     """
     cfg = config.separation
+    px_per_m = intrinsics.fx / max(depth_m, 0.3)
     notes: list[str] = []
     heads: list[np.ndarray] = []
     arms: list[tuple[np.ndarray, bool]] = []  # (mask, from crossed arms)
+
+    def headness(m: np.ndarray) -> float:
+        return _headness(m, expected_head_px, px_per_m)
+
+    def split_3b(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
+        pieces = [mask]
+        for _ in range(n_cuts):
+            pieces.sort(key=lambda m: -int(m.sum()))
+            res = split_delaunay(pieces[0], config=cfg)
+            if not res:
+                notes.append(f"Case {'3b' if n_cuts == 1 else '4'}: {res.reason}")
+                break
+            pieces = [res[0], res[1]] + pieces[1:]
+        return pieces
+
     for r in regions.regions:
         if r.case == "head":
             heads.append(r.mask)
         elif r.case == "lower_arm":
             arms.append((r.mask, False))
+        elif r.case == "crossed_arms" and _reaches_head(r.mask, expected_head_px):
+            # Crossed arms lie below the shoulders; a Case 3a region that reaches up to the head
+            # is a hand at the face resting on the other arm (Fig. 4a): separate it as 3b twice.
+            pieces = split_3b(r.mask, 2)
+            pieces.sort(key=headness)
+            heads.append(pieces[0])
+            arms += [(p, False) for p in pieces[1:]]
+            notes.append(f"Case 3a region reaches the head: separated as 3b into {len(pieces)} parts")
         elif r.case == "crossed_arms":
             a, b = split_major_axis(r.mask)
             arms += [(a, True), (b, True)]
             notes.append("Case 3a split along the major axis")
         elif r.case in ("two_touching", "all_three"):
-            pieces = [r.mask]
-            n_cuts = 1 if r.case == "two_touching" else 2
-            for _ in range(n_cuts):
-                pieces.sort(key=lambda m: -int(m.sum()))
-                res = split_delaunay(pieces[0], config=cfg)
-                if not res:
-                    notes.append(f"Case {'3b' if n_cuts == 1 else '4'}: {res.reason}")
-                    break
-                pieces = [res[0], res[1]] + pieces[1:]
-            label = "3b" if n_cuts == 1 else "4"
+            label = "3b" if r.case == "two_touching" else "4"
+            pieces = split_3b(r.mask, 1 if label == "3b" else 2)
             if len(pieces) == 1:
-                # Unsplittable: one part after all (the head if round, else an arm).
-                if _headness(r.mask) < 0.6:
-                    heads.append(r.mask)
-                else:
-                    arms.append((r.mask, False))
+                # Unsplittable: one part after all (judged with the head candidates below).
+                heads.append(r.mask)
                 continue
-            pieces.sort(key=_headness)
-            has_head = r.case == "all_three" or _headness(pieces[0]) < _headness(pieces[1]) - 0.02
-            if has_head:
-                heads.append(pieces[0])
-                arms += [(p, False) for p in pieces[1:]]
-                notes.append(f"Case {label} split into head + {len(pieces) - 1} lower arm(s)")
-            else:
-                arms += [(p, False) for p in pieces]
-                notes.append(f"Case {label} split into {len(pieces)} lower arms")
+            pieces.sort(key=headness)
+            heads.append(pieces[0])
+            arms += [(p, False) for p in pieces[1:]]
+            notes.append(f"Case {label} split into {len(pieces)} parts")
     head = None
     if heads:
-        heads.sort(key=_headness)
+        heads.sort(key=headness)
         head = heads[0]
+        if expected_head_px is not None and headness(head) > 2.0:
+            arms.append((head, False))  # nothing near where the head should be
+            head = None
+            notes.append("no skin region near the head position")
         for extra in heads[1:]:
-            arms.append((extra, False))
-            notes.append("second head-like region taken as a lower arm")
+            # A second head-like region is not the head: two lower arms touching (hands
+            # clasped) or one lower arm.
+            pieces = split_3b(extra, 1)
+            arms += [(p, False) for p in pieces]
+            notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
     if len(arms) > 2:
         arms.sort(key=lambda t: -int(t[0].sum()))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
         arms = arms[:2]
-    px_per_m = intrinsics.fx / max(depth_m, 0.3)
     sided = []
     for m, crossed in arms:
-        ex, _ = elbow_end(m, midline_x_px, px_per_m, crossed=crossed)
+        if crossed:
+            # Crossed forearms each run from their own elbow (the outer end on their side) to
+            # a hand tucked less far out on the other side: the piece lying more to the image
+            # right is the person's left forearm.
+            xs = _nonzero(m)[1]
+            ex = 0.5 * (xs.min() + xs.max())
+        else:
+            ex, _ = elbow_end(m, midline_x_px, px_per_m)
         sided.append((ex - midline_x_px, m))
     left = right = None
     if len(sided) == 2:

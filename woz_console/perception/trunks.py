@@ -163,4 +163,16 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
             for ks, part in ((left, PartLabel.LEFT_UPPER_ARM), (right, PartLabel.RIGHT_UPPER_ARM)):
                 if ks:
                     lab[np.isin(comp, ks)] = part
+    # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
+    # label of the nearest labelled pixel, within a few pixels.
+    gaps = fg & (lab == 0)
+    if gaps.any() and (lab > 0).any():
+        _, nearest = cv2.distanceTransformWithLabels((lab == 0).astype(np.uint8), cv2.DIST_L2, 3,
+                                                     labelType=cv2.DIST_LABEL_PIXEL)
+        ys, xs = np.nonzero(lab > 0)
+        lut = np.zeros(int(nearest.max()) + 1, np.uint8)
+        lut[nearest[ys, xs]] = lab[ys, xs]
+        dist = cv2.distanceTransform((lab == 0).astype(np.uint8), cv2.DIST_L2, 3)
+        fill = gaps & (dist <= cfg.fill_gap_px)
+        lab[fill] = lut[nearest[fill]]
     return labels, tuple(notes)
