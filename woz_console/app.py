@@ -1,9 +1,10 @@
-"""The composition root: source thread -> pipeline -> console GUI + recorder; bus -> recorder + GUI; runner -> robot."""
+"""The composition root: source thread -> pipeline thread -> console GUI + recorder; bus -> recorder + GUI; runner -> robot."""
 
 from __future__ import annotations
 
 import importlib
 import logging
+import queue
 import signal
 import threading
 import time
@@ -92,6 +93,7 @@ class ConsoleApp:
         self._session: dict[str, Any] = {}
         self._session_note = ""
         self._threads: list[threading.Thread] = []
+        self._frames: queue.Queue = queue.Queue(maxsize=2)  # source -> pipeline, bounded (no backlog)
         self.bus = EventBus()
         self.events: deque[EventRecord] = deque(maxlen=500)  # recent events (tests, diagnostics)
         self.bus.subscribe(self.events.append)
@@ -190,7 +192,8 @@ class ConsoleApp:
             stage_error=self.stage_error, device_panel=device_panel)
         if self.runner is not None:
             self.runner.start()
-        for target, name in ((self._source_loop, "source-pipeline"), (self._gui_loop, "gui-push")):
+        for target, name in ((self._source_loop, "source"), (self._pipeline_loop, "pipeline"),
+                             (self._gui_loop, "gui-push")):
             t = threading.Thread(target=target, name=name, daemon=True)
             t.start()
             self._threads.append(t)
@@ -234,47 +237,76 @@ class ConsoleApp:
 
     # ------------------------------------------------------------------ threads
     def _source_loop(self) -> None:
-        """Read every frame, run the pipeline on it, record it; publish the newest for the GUI."""
+        """Read frames into a short queue (the synthetic renderer and the pipeline then use both cores)."""
+        _END = None
         try:
             for frame in self.source:
                 if self._stop.is_set():
                     break
                 t_wall = time.time()
-                self.bus.set_source_time(frame.t_s)
-                result = None
-                t0 = time.perf_counter()
-                if self.pipeline is not None:
+                # Blocking put: every frame is analysed; a slow pipeline paces a file or synthetic
+                # source (a device source buffers/drops in its own reader).
+                while not self._stop.is_set():
                     try:
-                        result = self.pipeline.process(frame)
-                    except Exception as exc:  # noqa: BLE001 - keep the feed alive, say why analysis stopped
-                        log.exception("pipeline failed on frame %d", frame.index)
-                        self.pipeline_note = f"pipeline error: {exc}"[:200]
-                        self.pipeline = None
-                ms = (time.perf_counter() - t0) * 1000.0
-                if result is not None:
-                    self._publish_result_events(result)
-                with self._lock:
-                    recorder = self._recorder
-                if recorder is not None:
-                    recorder.log_frame(frame, result)
-                with self._lock:
-                    lt = self._latest
-                    lt.frame, lt.result, lt.frame_wall_s = frame, result, t_wall
-                    lt.frames_seen += 1
-                    lt.pipeline_ms = ms if result is not None else None
-                    lt.times.append(t_wall)
+                        self._frames.put((frame, t_wall), timeout=0.2)
+                        break
+                    except queue.Full:
+                        continue
         except SourceError as exc:
             log.error("source: %s", exc)
-            self.pipeline_note = self.pipeline_note or ""
             with self._lock:
                 self._source_error = str(exc)
         except Exception:  # noqa: BLE001
             log.exception("source thread failed")
         finally:
+            while True:
+                try:
+                    self._frames.put(_END, timeout=0.2)
+                    break
+                except queue.Full:
+                    if self._stop.is_set():
+                        break
+
+    def _pipeline_loop(self) -> None:
+        """Run the pipeline on every frame, record it, and publish the newest (frame, result) for the GUI."""
+        while True:
+            try:
+                item = self._frames.get(timeout=0.2)
+            except queue.Empty:
+                if self._stop.is_set():
+                    break
+                continue
+            if item is None:
+                break
+            frame, t_wall = item
+            self.bus.set_source_time(frame.t_s)
+            result = None
+            t0 = time.perf_counter()
+            pipeline = self.pipeline
+            if pipeline is not None:
+                try:
+                    result = pipeline.process(frame)
+                except Exception as exc:  # noqa: BLE001 - keep the feed alive, say why analysis stopped
+                    log.exception("pipeline failed on frame %d", frame.index)
+                    self.pipeline_note = f"pipeline error: {exc}"[:200]
+                    self.pipeline = None
+            ms = (time.perf_counter() - t0) * 1000.0
+            if result is not None:
+                self._publish_result_events(result)
             with self._lock:
-                self._source_ended = True
-            if not self._stop.is_set():
-                self.bus.publish(SensorStatus(state="lost", detail="source ended"), actor="system")
+                recorder = self._recorder
+            if recorder is not None:
+                recorder.log_frame(frame, result)
+            with self._lock:
+                lt = self._latest
+                lt.frame, lt.result, lt.frame_wall_s = frame, result, t_wall
+                lt.frames_seen += 1
+                lt.pipeline_ms = ms if result is not None else None
+                lt.times.append(time.time())
+        with self._lock:
+            self._source_ended = True
+        if not self._stop.is_set():
+            self.bus.publish(SensorStatus(state="lost", detail="source ended"), actor="system")
 
     def _publish_result_events(self, result: FrameResult) -> None:
         if result.init_state != self._last_init_state:

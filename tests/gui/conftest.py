@@ -124,3 +124,22 @@ class ScriptedPipeline:
         return FrameResult(index=frame.index, t_s=frame.t_s, foreground=fg, parts=parts, initialisation=None,
                            init_state="done", held_s=frame.t_s, static_pose=self._pose, new_static_pose=new,
                            points_cam_m=pts, points_part=np.array([1, 2], np.uint8))
+
+
+def screenshot(page, name: str) -> Path | None:
+    """Save artifacts/NAME; falls back to CDP capture (no font wait) when the page is slow under load."""
+    import base64
+    path = ARTIFACTS / name
+    try:
+        page.screenshot(path=str(path), timeout=10000)
+        return path
+    except Exception:  # noqa: BLE001 - Playwright waits for web fonts; CDP does not
+        pass
+    try:
+        cdp = page.context.new_cdp_session(page)
+        data = cdp.send("Page.captureScreenshot", {"format": "png"})["data"]
+        path.write_bytes(base64.b64decode(data))
+        return path
+    except Exception as exc:  # noqa: BLE001 - the artefact is for people; assertions are the test
+        print(f"screenshot {name} skipped: {exc}")
+        return None

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import ARTIFACTS, MovingSquareSource, ScriptedPipeline, free_port
+from conftest import MovingSquareSource, ScriptedPipeline, free_port, screenshot
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(120)]
 
@@ -49,11 +49,7 @@ def operator_page(console, browser):
 
 
 def _shot(page, name: str) -> None:
-    """Save a screenshot artefact; a slow font load must not fail the test it illustrates."""
-    try:
-        page.screenshot(path=str(ARTIFACTS / name), timeout=15000)
-    except Exception as exc:  # noqa: BLE001 - the artefact is for people, the assertions are the test
-        print(f"screenshot {name} skipped: {exc}")
+    screenshot(page, name)
 
 
 def _kinds(app) -> list[str]:

@@ -46,6 +46,10 @@ def run(args: argparse.Namespace) -> int:
         url = app.start()
         print(f"woz-console: operator console at {url}", flush=True)
         print(f"woz-console: observer (read-only) view at {app.observer_url}", flush=True)
+        address = getattr(app.robot, "address", None)
+        if address is not None:
+            print(f"woz-console: external robot adapter listening on {address[0]}:{address[1]} "
+                  "(JSON lines, docs/robot_protocol.md)", flush=True)
         if args.host not in ("127.0.0.1", "localhost", "::1"):
             print(f"woz-console: warning: listening on {args.host} — anyone who can reach it can operate the "
                   "robot (no authentication)", file=sys.stderr, flush=True)
