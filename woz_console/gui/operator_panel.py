@@ -39,7 +39,7 @@ class OperatorConfig:
     cues: tuple[str, ...] = ("laughed", "looked away", "confused", "spoke to robot", "touched face",
                              "left the area")
     estop_hotkey: str = "escape"
-    conditions: tuple[str, ...] = ("", "A", "B", "pilot")
+    conditions: tuple[str, ...] = ("unspecified", "A", "B", "pilot")  # "unspecified" is recorded as ""
 
 
 class OperatorPanel:
@@ -79,8 +79,9 @@ class OperatorPanel:
         if stage_error:
             gui.add_html(f"<div style='color:#e03131;font-size:13px;padding:0 8px' data-testid='stage-error-op'>"
                          f"Stage scripts not loaded — behaviours unavailable.</div>", order=9)
-        tabs = gui.add_tab_group(order=10)
+        tabs = gui.add_tab_group(order=10) if self._stages else None
         for stage in self._stages:
+            assert tabs is not None
             tab = tabs.add_tab(stage.label)
             self._stage_tabs[stage.stage_id] = tab
             with tab:
@@ -173,7 +174,9 @@ class OperatorPanel:
             self._client.add_notification("Participant id needed", "Type the participant id first.",
                                           color="yellow", auto_close_seconds=4.0)
             return
-        self._controller.start_session(participant, str(self._condition.value), actor=self.actor)
+        condition = str(self._condition.value)
+        self._controller.start_session(participant, "" if condition == "unspecified" else condition,
+                                       actor=self.actor)
 
     def update(self, view: ConsoleView) -> None:
         r = view.runner

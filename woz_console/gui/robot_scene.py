@@ -92,7 +92,7 @@ class RobotScene:
         self._draw_head(pose)
         text = str(getattr(pose, "speech_text", "") or "")
         speaking = bool(getattr(pose, "speaking", False))
-        bubble = f"🗨 {text}" if (text and speaking) else ""
+        bubble = f"“{text}”" if (text and speaking) else ""
         if bubble and self._bubble.text != bubble:
             self._bubble.text = bubble
         if self._bubble.visible != bool(bubble):
