@@ -37,9 +37,8 @@ def test_record_synthetic_then_replay_rrd_through_the_pipeline(tmp_path):
     assert back.session["source"] == f"rrd:{out}"
 
 
-def test_review_headless_prints_loopback_commands(tmp_path):
-    out = tmp_path / "r.rrd"
-    assert _run("record", "synthetic", "--out", str(out), "--duration", "0.2", "--fast", "--no-analysis").returncode == 0
+def test_review_headless_prints_loopback_commands(tmp_path, fake_session):
+    out = fake_session[0]
     env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
     p = _run("review", str(out), env=env)
     assert p.returncode == 0, p.stderr

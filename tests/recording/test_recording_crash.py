@@ -100,16 +100,22 @@ def test_kill_9_loses_at_most_1s_of_frames_and_no_events(tmp_path):
     assert sorted(r.event.pose["pose_id"] for r in jsonl if r.event.kind == "pose.static") == poses
 
 
-@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
-def test_record_command_ends_cleanly_on_signal(tmp_path, sig):
+@pytest.fixture(scope="module")
+def tum_dir(tmp_path_factory):
     sys.path.insert(0, str(HERE))
     import recording_fakes as F
     from kinect_io.tum import TumWriter
 
-    tum = tmp_path / "tum"
+    tum = tmp_path_factory.mktemp("tum") / "tum"
     with TumWriter(tum) as w:
         for i in range(60):
             w.write(F.make_frame(i))
+    return tum
+
+
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_record_command_ends_cleanly_on_signal(tmp_path, tum_dir, sig):
+    tum = tum_dir
     out = tmp_path / "sig.rrd"
     # --loop is not a record option; a 60-frame real-time source lasts 2 s: signal at ~1 s
     proc = subprocess.Popen([sys.executable, "-m", "woz_console", "record", f"tum:{tum}", "--out", str(out),

@@ -20,10 +20,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def small(tmp_path_factory):
-    path = tmp_path_factory.mktemp("err") / "small.rrd"
-    F.record_fake_session(path, n_frames=70)
-    return path
+def small(fake_session):
+    return fake_session[0]
 
 
 def test_truncated_rrd_reads_what_is_whole(small, tmp_path):
@@ -32,7 +30,7 @@ def test_truncated_rrd_reads_what_is_whole(small, tmp_path):
     cut.write_bytes(data[: int(len(data) * 0.6)])  # mid-message, footer gone
     rec = read_recording(cut)
     assert rec.truncated_bytes > 0 and not rec.clean_close
-    assert 0 < len(rec.frame_indices) < 70
+    assert 0 < len(rec.frame_indices) < F.N_FRAMES
     assert rec.events[0].event.kind == "session.started"
 
 
@@ -83,12 +81,12 @@ def test_sheet_without_columns_or_mismatched_with_session(small, tmp_path):
     sheet.write_text("pose,level\n1,IV\n")
     with pytest.raises(InputError, match="missing column"):
         read_coder_sheet(sheet)
-    rec = read_recording(small)  # poses 0 and 1
+    rec = read_recording(small)  # poses 0, 1, 2
     sheet.write_text(HEADER + "test-P01,0,0.5,,,iv,11,\ntest-P01,7,0.5,,,II,5,\n")
     with pytest.raises(InputError, match="line 3, column pose_id: pose 7 is not in"):
         match_sheet(rec, read_coder_sheet(sheet), sheet)
     sheet.write_text(HEADER + "test-P01,0,0.5,,,IV,11,\n")
-    with pytest.raises(InputError, match=r"pose\(s\) 1 .* are not in the sheet"):
+    with pytest.raises(InputError, match=r"pose\(s\) 1, 2 .* are not in the sheet"):
         match_sheet(rec, read_coder_sheet(sheet), sheet)
     sheet.write_text(HEADER + "other,0,0.5,,,IV,11,\ntest-P01,1,0.5,,,II,5,\n")
     with pytest.raises(InputError, match="line 2, column session_id"):
@@ -96,7 +94,7 @@ def test_sheet_without_columns_or_mismatched_with_session(small, tmp_path):
 
 
 def test_jsonl_partial_last_line_skipped_bad_middle_line_named(small, tmp_path):
-    log = small.with_name("small.events.jsonl")
+    log = small.with_name("events.jsonl")
     lines = log.read_text().splitlines()
     cut = tmp_path / "cut.jsonl"
     cut.write_text("\n".join(lines[:3]) + "\n" + lines[3][: len(lines[3]) // 2])  # crash mid-write

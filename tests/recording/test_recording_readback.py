@@ -27,9 +27,8 @@ POSE_CHECKS = {15, 30, 60, 75, 105, 120}  # frames where a pose was detected or 
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory):
-    path = tmp_path_factory.mktemp("rec") / "session.rrd"
-    recorder, logged = F.record_fake_session(path)
+def session(fake_session):
+    path, recorder, logged = fake_session
     return path, recorder, logged, read_recording(path)
 
 

@@ -21,10 +21,8 @@ REPO = Path(__file__).resolve().parents[2]
 
 
 @pytest.fixture(scope="module")
-def session(tmp_path_factory):
-    path = tmp_path_factory.mktemp("rep") / "s.rrd"
-    F.record_fake_session(path)
-    return path
+def session(fake_session):
+    return fake_session[0]
 
 
 def test_report_html_plot_thumbnails(session, tmp_path):

@@ -44,7 +44,10 @@ class RecorderConfig:
     labels_every_n: the part-label SegmentationImage every Nth frame (with depth).
     points_every_n / max_points: the downsampled person point cloud.
     queue_frames: frames waiting for the logging thread; when full, new frames are dropped
-        (counted) — events never are. Bounds what a kill -9 can lose (0.4 s at 30 fps).
+        (counted) — events never are.
+    flush_every_frames / batch_flush_tick_s: the logging thread flushes rerun every N frames
+        (and the batcher at the latest after the tick). With queue_frames they bound what a
+        kill -9 can lose: (12 + 10) frames = 0.73 s at 30 fps. Events are flushed one by one.
     png_compression: OpenCV PNG level for depth (1 = fastest; 3+ saves ~2 % for 30 % more time).
     """
 
@@ -54,10 +57,12 @@ class RecorderConfig:
     points_every_n: int = 3
     max_points: int = 1500
     queue_frames: int = 12
+    flush_every_frames: int = 10
+    batch_flush_tick_s: float = 0.5
     png_compression: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("depth_every_n", "labels_every_n", "points_every_n", "queue_frames"):
+        for name in ("depth_every_n", "labels_every_n", "points_every_n", "queue_frames", "flush_every_frames"):
             if int(getattr(self, name)) < 1:
                 raise InputError(f"recorder config: {name} must be >= 1")
         if not 1 <= int(self.jpeg_quality) <= 100:
@@ -123,8 +128,14 @@ class SessionRecorder:
         self._last_status = ""
         self._closed = False
 
+        # Not LOW_LATENCY (8 ms ticks): that makes a chunk of nearly every log call, and the .rrd
+        # footer's manifest keeps a record per chunk in memory — ~15 KB a frame, 0.5 GB per
+        # 10 minutes (measured). Chunks of flush_every_frames rows instead, and an explicit
+        # flush after every event / static pose, so crash safety does not depend on the tick.
         self._rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=self.recording_id,
-                                       batcher_config=rr.ChunkBatcherConfig.LOW_LATENCY())
+                                       batcher_config=rr.ChunkBatcherConfig(
+                                           flush_tick=config.batch_flush_tick_s,
+                                           flush_num_bytes=8 * 1024 * 1024))
         self._rec.save(str(path), default_blueprint=build_blueprint())
         self._events = EventLog(self.events_path)
         self._log_static()
@@ -302,6 +313,12 @@ class SessionRecorder:
             try:
                 self._log_frame_now(*item)
                 self.frames_logged += 1
+                if self.frames_logged % self.config.flush_every_frames == 0:
+                    # Backpressure + crash safety: rerun's writer buffers without limit, so a busy
+                    # CPU grows memory; a blocking flush every few frames bounds that backlog (a
+                    # slow disk then fills *our* bounded queue, which drops frames, counted) and
+                    # puts those frames on disk.
+                    self._rec.flush()
             except Exception:  # noqa: BLE001 - one bad frame must not end the recording
                 log.exception("recorder: could not log frame")
 
