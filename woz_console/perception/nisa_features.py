@@ -271,9 +271,10 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
     if ut is None or lt is None or ut.estimated or lt.estimated:
         lean = Feature(UNKNOWN, reason="a trunk is not measured (occluded or not segmented)")
     else:
-        a_ut, r_ut, _ = vertical_axis(ut, up)
-        a_lt, r_lt, _ = vertical_axis(lt, up)
-        lean = lean_from_centres(ut.center_m + r_ut * a_ut, lt.center_m - r_lt * a_lt, up, config=config)
+        # The trunk axis through the two trunks' centres: both lie on it (each trunk is a band of
+        # the tilted torso) and centres are the most robust moments, unlike the ends of short,
+        # wide, partly occluded ellipsoids' axes.
+        lean = lean_from_centres(ut.center_m, lt.center_m, up, config=config)
 
     arms: dict[str, Feature] = {}
     frame = trunk_frame(ut, up) if ut is not None and not ut.estimated else None
