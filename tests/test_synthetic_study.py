@@ -51,7 +51,10 @@ def _boxes(labels):
     for name in MODEL_PARTS:
         v, u = np.nonzero(labels == PART_LABELS[name])
         if v.size > 30:
-            out[name] = np.array([u.mean() / W, v.mean() / H, (u.max() - u.min()) / W, (v.max() - v.min()) / H])
+            # robust extent (0.5-99.5 %): a one-pixel sliver where two parts' surfaces meet at
+            # a silhouette may come and go with the sway
+            (u0, u1), (v0, v1) = np.percentile(u, [0.5, 99.5]), np.percentile(v, [0.5, 99.5])
+            out[name] = np.array([u.mean() / W, v.mean() / H, (u1 - u0) / W, (v1 - v0) / H])
     return out
 
 

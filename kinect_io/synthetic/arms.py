@@ -138,7 +138,7 @@ def arm_states(config: str, shape: BodyShape, *, mirror: bool = False) -> tuple[
               b: support}
     elif config == "hand_on_head_other_behind":
         top = [a * 0.05 * H, 0.008 * H, z_of(0.935)]
-        st = {a: _state(S[a], top, shape, [a * 0.5, 1.0, 0.0], hand_dir=[-a * 0.6, 0.05, 1.0]),
+        st = {a: _state(S[a], top, shape, [a * 0.5, 1.0, 0.0], hand_dir=[-a * 1.0, 0.0, 0.7]),
               b: behind(b, 0.0)}
     elif config == "grasp_other_elbow":
         passive = across(b, 0.03, 0.600, x_frac=0.5)
@@ -155,7 +155,7 @@ def arm_states(config: str, shape: BodyShape, *, mirror: bool = False) -> tuple[
         st = {a: _state(S[a], tgt, shape, [0.0, 0.0, -1.0]), b: side(b)}
     elif config == "hands_on_hips":
         def hip(s):
-            tgt = [s * (max(waist_hb * 1.05, 0.92 * hip_hb) + rw + 0.012), 0.004 * H, z_of(0.575)]
+            tgt = [s * (max(waist_hb * 1.05, 0.97 * hip_hb) + rw + 0.012), 0.004 * H, z_of(0.575)]
             return _state(S[s], tgt, shape, [s * 1.0, -0.6, 0.0], hand_dir=[-s * 0.3, 0.6, -0.8])
         st = {+1.0: hip(+1.0), -1.0: hip(-1.0)}
     else:  # pragma: no cover - guarded above

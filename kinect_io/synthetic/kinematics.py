@@ -170,27 +170,24 @@ def build_body(person: Person, pose: Pose, place: Placement, *, owner: int = 0) 
 
     # --- trunk -------------------------------------------------------------------------------
     hem_from_hip = (app.hem_height_ratio - S.ratios.hip_height) * H
-    # Lower trunk = pelvis (hip breadth, rounded top so it tapers into the waist) + the waist.
+    # Lower trunk: hips to waist, flat-ish ends so it meets the upper trunk at a belt line
+    # (each trunk twists on its own, so they cannot be one solid).
     lt_bot = up_t(R_lower, -0.012 * H)
-    pelvis_top = up_t(R_lower, 0.045 * H)
-    prims.append(_capsule(lt_bot, pelvis_top, S.hip_half_breadth_m, S.hip_half_depth_m, lab.LOWER_TRUNK,
-                          TROUSERS, x_hint=R_lower[:, 0], cap=0.035 * H, mat_hi=SHIRT,
+    lt_top = up_t(R_lower, S.waist_z_m - S.hip_z_m - 0.002 * H)
+    prims.append(_capsule(lt_bot, lt_top, 0.92 * S.hip_half_breadth_m, S.hip_half_depth_m, lab.LOWER_TRUNK,
+                          TROUSERS, x_hint=R_lower[:, 0], cap=0.03 * H, mat_hi=SHIRT,
                           split_from_p0_m=hem_from_hip + 0.012 * H, owner=owner))
-    lt_top = up_t(R_lower, S.waist_z_m - S.hip_z_m + 0.01 * H)
-    prims.append(_capsule(up_t(R_lower, 0.0), lt_top, S.waist_half_breadth_m * 1.05,
-                          S.waist_half_depth_m * 1.03, lab.LOWER_TRUNK, TROUSERS, x_hint=R_lower[:, 0],
-                          cap=0.03 * H, mat_hi=SHIRT, split_from_p0_m=hem_from_hip, owner=owner))
-    # Upper trunk = chest (waist to shoulders, long rounded caps so the shading flows like a
-    # torso) + a slimmer abdomen filling the waist; both labelled upper trunk.
-    chest_lo = up_t(R_upper, (S.ratios.chest_height - 0.045 - S.ratios.hip_height) * H)
-    waist_u = up_t(R_upper, S.waist_z_m - S.hip_z_m - 0.02 * H)
-    chest_top = up_t(R_upper, S.shoulder_z_m - S.hip_z_m + 0.008 * H)
-    prims.append(_capsule(waist_u, chest_lo + R_upper[:, 2] * 0.02 * H, S.waist_half_breadth_m * 1.04,
-                          S.waist_half_depth_m * 1.0, lab.UPPER_TRUNK, SHIRT, x_hint=R_upper[:, 0],
-                          cap=0.04 * H, owner=owner))
-    prims.append(_capsule(waist_u + R_upper[:, 2] * 0.03 * H, chest_top, S.chest_half_breadth_m,
-                          S.chest_half_depth_m, lab.UPPER_TRUNK, SHIRT, x_hint=R_upper[:, 0],
-                          cap=0.075 * H, owner=owner))
+    # Upper trunk: chest (waist to below the shoulders) + a shoulder yoke, a horizontal capsule
+    # between the shoulder joints whose round ends become the shoulders.
+    chest_lo = up_t(R_upper, S.waist_z_m - S.hip_z_m - 0.008 * H)
+    chest_top = up_t(R_upper, S.shoulder_z_m - S.hip_z_m - 0.03 * H)
+    prims.append(_capsule(chest_lo, chest_top, S.chest_half_breadth_m, S.chest_half_depth_m,
+                          lab.UPPER_TRUNK, SHIRT, x_hint=R_upper[:, 0], cap=0.045 * H, owner=owner))
+    yoke_c = sh_c - R_upper[:, 2] * 0.012 * H
+    sh_half = S.shoulder_half_breadth_m
+    prims.append(_capsule(yoke_c - R_upper[:, 0] * sh_half, yoke_c + R_upper[:, 0] * sh_half,
+                          0.75 * S.chest_half_depth_m, 0.028 * H * S.girth ** 0.5, lab.UPPER_TRUNK, SHIRT,
+                          x_hint=R_upper[:, 1], owner=owner))
     J["chest_centre"] = 0.5 * (chest_lo + chest_top)
 
     # --- neck and head -------------------------------------------------------------------------

@@ -131,6 +131,16 @@ class SceneRenderer:
             # A soft fill from the camera side (lab ceiling bounce) keeps shadows from going black.
             fill = np.clip(-n[:, 2], 0, 1)
             shade = self.cfg.ambient * (0.75 + 0.25 * fill) + self.cfg.diffuse * lam
+            # Soften the shading across primitive junctions (bodies have no creases where two
+            # capsules meet): normalised Gaussian blur of the shade over ~2 cm on the body.
+            sigma_px = max(0.8, 0.02 * self.intr.fx / float(np.median(z)))
+            sh_img = np.zeros(h * w, np.float32)
+            sh_img[idx] = shade
+            mask = np.zeros(h * w, np.float32)
+            mask[idx] = 1.0
+            num = cv2.GaussianBlur(sh_img.reshape(h, w), (0, 0), sigma_px).reshape(-1)[idx]
+            den = cv2.GaussianBlur(mask.reshape(h, w), (0, 0), sigma_px).reshape(-1)[idx]
+            shade = 0.35 * shade + 0.65 * num / np.maximum(den, 1e-3)
             shade *= self._texture[rr + v0, cc + u0]
             rgb = np.zeros((h * w, 3), np.float32)
             rgb[idx] = albedo * (shade[:, None] * 255.0) * self.wb
