@@ -112,6 +112,7 @@ def run(args: argparse.Namespace) -> int:
         with source, SessionRecorder(out, meta=meta, intrinsics=intrinsics or source.intrinsics) as recorder:
             bus.subscribe(recorder.log_event)
             print(f"recording {args.source} -> {out} (events: {recorder.events_path})", file=sys.stderr, flush=True)
+            block = bool(args.fast) or not source.is_live
             t_first = None
             init_state = None
             for frame in source:
@@ -128,7 +129,8 @@ def run(args: argparse.Namespace) -> int:
                 if result is not None and result.init_state != init_state:
                     init_state = result.init_state
                     bus.publish(InitialisationChanged(state=init_state, detail=result.status), actor="pipeline")
-                recorder.log_frame(frame, result)
+                # Not live, or --fast: nobody is waiting for the next frame, so never drop one.
+                recorder.log_frame(frame, result, block=block)
                 frames += 1
             else:
                 if stop.event.is_set():

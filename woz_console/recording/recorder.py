@@ -153,11 +153,12 @@ class SessionRecorder:
         except OSError:
             return 0
 
-    def log_frame(self, frame: RGBDFrame, result: FrameResult | None) -> None:
+    def log_frame(self, frame: RGBDFrame, result: FrameResult | None, *, block: bool = False) -> None:
         """Record one processed frame (``result`` None = no analysis, colour/depth only).
 
         Static-pose events in ``result`` are written now (never dropped); the images and
-        annotations go to the logging thread, and are dropped (counted) if it is behind.
+        annotations go to the logging thread, and are dropped (counted) if it is behind —
+        unless ``block`` (batch work from files: wait rather than lose frames).
         """
         if self._closed:
             return
@@ -172,7 +173,9 @@ class SessionRecorder:
                 pose_check = True
         item = (frame, result, pose_check, time.time())
         try:
-            if pose_check:  # the frame a pose was classified on: worth waiting for
+            if block:
+                self._queue.put(item)
+            elif pose_check:  # the frame a pose was classified on: worth waiting for
                 self._queue.put(item, timeout=1.0)
             else:
                 self._queue.put_nowait(item)
