@@ -134,7 +134,7 @@ def test_label_counts_and_left_right():
 
 @pytest.mark.parametrize("tone", range(N_SKIN_TONES))
 def test_skin_inside_chai_ngan_clothes_mostly_outside(tone):
-    _, f = _frame(f"hold_at_sides?seed={10 + tone}&skin={tone}")
+    _, f = _frame(f"hold_at_sides?seed=10&skin={tone}")
     lab, rgb = f.ground_truth.labels, f.rgb
     assert f.ground_truth.extra["skin_tone_index"] == tone
     lower_arm = (lab == PartLabel.LEFT_LOWER_ARM) | (lab == PartLabel.RIGHT_LOWER_ARM)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import threading
 from collections import OrderedDict
 from dataclasses import dataclass, replace
 
@@ -57,32 +58,10 @@ class SceneRenderer:
         self.kinect = kinect
         cam = scenario.camera
         self.intr = cam.intrinsics
-        rng = np.random.default_rng([scenario.seed, 7])
-        self.bg_z, bg_rgb = render_room(scenario.room, cam, rng)
-        H, W = self.bg_z.shape
-        # Colour-camera gain / white balance for this session.
-        self.wb = rng.uniform([0.94, 0.96, 0.92], [1.06, 1.03, 1.08]).astype(np.float32)
-        self.bg_rgb = cv2.GaussianBlur(np.clip(bg_rgb * 255.0 * self.wb, 0, 255), (0, 0),
-                                       render.blur_sigma_px)
-        # Noise fields, larger than the image, sliced at random offsets per frame.
-        pad = 96
-        white = rng.standard_normal((H + pad, W + pad)).astype(np.float32)
-        smooth = cv2.GaussianBlur(rng.standard_normal((H + pad, W + pad)).astype(np.float32), (0, 0), 1.5) * 2.4
-        c = kinect.noise_correlated_frac
-        self._depth_noise = np.sqrt(1 - c * c) * white + c * smooth
-        self._colour_noise = (rng.standard_normal((H + pad, W + pad, 3)) * render.colour_noise_sigma).astype(np.float32)
-        self._uniform = rng.random((2, H + pad, W + pad), np.float32)
-        self._texture = 1.0 + render.texture_amplitude * cv2.GaussianBlur(
-            rng.standard_normal((H, W)).astype(np.float32), (0, 0), 4.0) * 4.0
-        self._pad = pad
-        self._banks = []
-        for k in range(render.background_banks):
-            brng = np.random.default_rng([scenario.seed, 11, k])
-            depth = sensor_depth(self.bg_z, brng, cfg=kinect, fx_px=self.intr.fx)
-            depth[:, :kinect.left_border_px] = 0.0
-            noise = brng.standard_normal((H, W, 3)).astype(np.float32) * render.colour_noise_sigma
-            rgb = np.clip(self.bg_rgb + noise, 0, 255).astype(np.uint8)
-            self._banks.append((depth, rgb))
+        bg = _background(scenario, render, kinect)
+        self.bg_z, self.bg_rgb, self.wb = bg["z"], bg["rgb"], bg["wb"]
+        self._depth_noise, self._colour_noise = bg["depth_noise"], bg["colour_noise"]
+        self._uniform, self._texture, self._pad, self._banks = bg["uniform"], bg["texture"], bg["pad"], bg["banks"]
         self._cache: OrderedDict = OrderedDict()
         self._truth_cache: OrderedDict = OrderedDict()
         self._light_cam = cam.to_cam(scenario.room.light_m)
@@ -292,3 +271,55 @@ class SceneRenderer:
                 v0, v1, u0, u1 = hits.box
                 np.minimum(z[v0:v1, u0:u1], hits.depth_m, out=z[v0:v1, u0:u1])
         return z
+
+
+# Room renders and noise banks depend only on (seed, camera, room, configs): scenarios of the
+# same seed share them (the console switching scenario, tests). Small, bounded, read-only.
+_BACKGROUNDS: OrderedDict = OrderedDict()
+_BACKGROUNDS_LOCK = threading.Lock()
+_BACKGROUNDS_MAX = 3
+
+
+def _background(scenario: Scenario, render: RenderConfig, kinect: KinectDepthConfig) -> dict:
+    cam, room = scenario.camera, scenario.room
+    key = (scenario.seed, cam.height_m, cam.pitch_deg, cam.roll_deg, cam.intrinsics, room.back_m,
+           room.half_width_m, room.ceiling_m, render, kinect)
+    with _BACKGROUNDS_LOCK:
+        if key in _BACKGROUNDS:
+            _BACKGROUNDS.move_to_end(key)
+            return _BACKGROUNDS[key]
+    intr = cam.intrinsics
+    rng = np.random.default_rng([scenario.seed, 7])
+    bg_z, bg_rgb = render_room(room, cam, rng)
+    H, W = bg_z.shape
+    # Colour-camera gain / white balance for this session.
+    wb = rng.uniform([0.94, 0.96, 0.92], [1.06, 1.03, 1.08]).astype(np.float32)
+    bg_rgb = cv2.GaussianBlur(np.clip(bg_rgb * 255.0 * wb, 0, 255), (0, 0), render.blur_sigma_px)
+    # Noise fields, larger than the image, sliced at random offsets per frame.
+    pad = 96
+    white = rng.standard_normal((H + pad, W + pad), np.float32)
+    smooth = cv2.GaussianBlur(rng.standard_normal((H + pad, W + pad), np.float32), (0, 0), 1.5) * 2.4
+    c = kinect.noise_correlated_frac
+    out = {
+        "z": bg_z, "rgb": bg_rgb, "wb": wb, "pad": pad,
+        "depth_noise": np.sqrt(1 - c * c) * white + c * smooth,
+        "colour_noise": rng.standard_normal((H + pad, W + pad, 3), np.float32) * render.colour_noise_sigma,
+        "uniform": rng.random((2, H + pad, W + pad), np.float32),
+        "texture": 1.0 + render.texture_amplitude * cv2.GaussianBlur(
+            rng.standard_normal((H, W), np.float32), (0, 0), 4.0) * 4.0,
+        "banks": [],
+    }
+    for k in range(render.background_banks):
+        brng = np.random.default_rng([scenario.seed, 11, k])
+        depth = sensor_depth(bg_z, brng, cfg=kinect, fx_px=intr.fx)
+        depth[:, :kinect.left_border_px] = 0.0
+        noise = brng.standard_normal((H, W, 3), np.float32) * render.colour_noise_sigma
+        out["banks"].append((depth, np.clip(bg_rgb + noise, 0, 255).astype(np.uint8)))
+    for v in list(out.values()) + [a for pair in out["banks"] for a in pair]:
+        if isinstance(v, np.ndarray):
+            v.flags.writeable = False
+    with _BACKGROUNDS_LOCK:
+        _BACKGROUNDS[key] = out
+        while len(_BACKGROUNDS) > _BACKGROUNDS_MAX:
+            _BACKGROUNDS.popitem(last=False)
+    return out
