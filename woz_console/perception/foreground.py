@@ -188,7 +188,7 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     # person (head, chest, arms, legs at different depths; a rounded trunk) is not.
     crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
     vs, us = np.nonzero(crop)
-    step = max(1, len(vs) // 1500)
+    step = max(1, len(vs) // 600)
     vs, us = vs[::step], us[::step]
     zz = z_ds[comp.y0 + vs, comp.x0 + us].astype(np.float64)
     pts = np.stack([((comp.x0 + us) * ds - cx) * zz / fx, ((comp.y0 + vs) * ds - cy) * zz / fy, zz], axis=1)

@@ -108,8 +108,8 @@ class FloorConfig:
 
     rows_fraction: float = 0.35  # candidate points from the lowest 35 % of image rows
     low_points_per_column: int = 3  # half the hypotheses from each column's lowest points
-    grid_step_px: int = 4
-    iterations: int = 200
+    grid_step_px: int = 6
+    iterations: int = 120
     inlier_tol_m: float = 0.03  # ~2 x axial noise at 3 m
     min_inliers: int = 150
     # The floor's normal is within max_tilt_deg of camera -y: a robot-mounted Kinect is pitched
@@ -270,7 +270,7 @@ class TrunkConfig:
     min_part_area_m2: float = 0.005
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
-    fill_gap_px: float = 4.0
+    fill_gap_px: int = 2
     downsample: int = 1
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -203,16 +204,22 @@ def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _ends(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %)."""
-    ys, xs = _nonzero(mask)
-    pts = np.stack([xs, ys], axis=1).astype(np.float64)
-    c = pts.mean(axis=0)
-    cov = np.cov((pts - c).T) if len(pts) > 2 else np.eye(2)
-    evals, evecs = np.linalg.eigh(cov)
-    axis = evecs[:, -1]
-    t = (pts - c) @ axis
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    sub = mask[y:y + h, x:x + w]
+    mo = cv2.moments(sub.astype(np.uint8), binaryImage=True)
+    if mo["m00"] == 0:
+        c = np.array([x, y], float)
+        return c, c
+    cx, cy = mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]
+    theta = 0.5 * math.atan2(2 * mo["mu11"], mo["mu20"] - mo["mu02"])
+    ys, xs = np.nonzero(sub)
+    t = (xs - cx) * math.cos(theta) + (ys - cy) * math.sin(theta)
     k = max(1, len(t) // 20)
-    idx = np.argsort(t)
-    return pts[idx[:k]].mean(axis=0), pts[idx[-k:]].mean(axis=0)
+    lo = np.argpartition(t, k - 1)[:k]
+    hi = np.argpartition(-t, k - 1)[:k]
+    e0 = np.array([xs[lo].mean() + x, ys[lo].mean() + y])
+    e1 = np.array([xs[hi].mean() + x, ys[hi].mean() + y])
+    return e0, e1
 
 
 def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
@@ -245,6 +252,14 @@ def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px
         d = math.hypot(xs.mean() + x - expected_head_px[0], ys.mean() + y - expected_head_px[1])
         score += d / (0.25 * px_per_m)
     return score
+
+
+def _contains(mask: np.ndarray, point_px: tuple[float, float], px_per_m: float, radius_m: float = 0.06) -> bool:
+    """Some of the region lies within radius_m of the point."""
+    r = int(max(1, radius_m * px_per_m))
+    x, y = int(round(point_px[0])), int(round(point_px[1]))
+    sub = mask[max(0, y - r):y + r + 1, max(0, x - r):x + r + 1]
+    return bool(sub.any())
 
 
 def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
@@ -290,7 +305,16 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             pieces = [res[0], res[1]] + pieces[1:]
         return pieces
 
-    for r in regions.regions:
+    regs = list(regions.regions)
+    if expected_head_px is not None and not any(r.case == "head" for r in regs):
+        # No region looks like a head on its own, but one reaches where the head is: a hand
+        # at the face (Fig. 4a/b) made face + lower arm one elongated region. Separate it.
+        for i, r in enumerate(regs):
+            if r.case == "lower_arm" and _reaches_head(r.mask, expected_head_px) \
+                    and _contains(r.mask, expected_head_px, px_per_m):
+                regs[i] = dataclasses.replace(r, case="two_touching")
+                notes.append("lower-arm region covers the head position: separated as Case 3b")
+    for r in regs:
         if r.case == "head":
             heads.append(r.mask)
         elif r.case == "lower_arm":

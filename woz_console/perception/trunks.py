@@ -143,10 +143,27 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         comp_l[has] = sl[has] / cnt[has]
         areas = stats[:, cv2.CC_STAT_AREA]
         cand = [k for k in range(1, n_lab) if areas[k] >= min_px and has[k]]
-        below = [k for k in cand if comp_h[k] < hip]
         lower_body: list[int] = []
-        if below:
-            lower_body = below
+        # Everything remaining below the hips is the lower body (legs); above the hips only the
+        # upper arms remain. (Splitting at the hip height first keeps a hanging upper arm that
+        # touches the thigh's side from joining the legs' region.)
+        low = rest.astype(bool) & finite & (hts < hip)
+        if low.any():
+            lab[low] = PartLabel.LOWER_BODY
+            rest2 = (fg & (lab == 0)).astype(np.uint8)
+            n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest2, connectivity=8)
+            flat = comp.ravel()
+            okf = finite.ravel() & (flat > 0)
+            cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
+            sh = np.bincount(flat[okf], weights=hts.ravel()[okf], minlength=n_lab)
+            sl = np.bincount(flat[okf], weights=latc.ravel()[okf], minlength=n_lab)
+            has = cnt > 0
+            comp_h = np.full(n_lab, np.nan)
+            comp_l = np.full(n_lab, np.nan)
+            comp_h[has] = sh[has] / cnt[has]
+            comp_l[has] = sl[has] / cnt[has]
+            areas = stats[:, cv2.CC_STAT_AREA]
+            cand = [k for k in range(1, n_lab) if areas[k] >= min_px and has[k]]
         elif cand:
             # Paper: "the largest remaining region that has the lowest centroid".
             big = max(areas[k] for k in cand)
@@ -167,12 +184,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     # label of the nearest labelled pixel, within a few pixels.
     gaps = fg & (lab == 0)
     if gaps.any() and (lab > 0).any():
-        _, nearest = cv2.distanceTransformWithLabels((lab == 0).astype(np.uint8), cv2.DIST_L2, 3,
-                                                     labelType=cv2.DIST_LABEL_PIXEL)
-        ys, xs = np.nonzero(lab > 0)
-        lut = np.zeros(int(nearest.max()) + 1, np.uint8)
-        lut[nearest[ys, xs]] = lab[ys, xs]
-        dist = cv2.distanceTransform((lab == 0).astype(np.uint8), cv2.DIST_L2, 3)
-        fill = gaps & (dist <= cfg.fill_gap_px)
-        lab[fill] = lut[nearest[fill]]
+        k = int(2 * cfg.fill_gap_px + 1)
+        grown = cv2.dilate(lab, np.ones((k, k), np.uint8))  # the largest label id nearby: fine for slivers
+        lab[gaps] = grown[gaps]
     return labels, tuple(notes)
