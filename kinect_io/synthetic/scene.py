@@ -89,48 +89,48 @@ class SceneRenderer:
         hits = raycast(prims, self.intr)
         layer = None
         if hits is not None:
-            h, w = hits.depth_m.shape
-            rr, cc = np.nonzero(np.isfinite(hits.depth_m))
-            idx = rr * w + cc
-            tables = self._albedos(states)
-            mat = np.minimum(hits.material.reshape(-1)[idx], 7)
-            own = hits.owner.reshape(-1)[idx]
-            albedo = np.zeros((idx.size, 3), np.float32)
-            for o, table in tables.items():
-                sel = own == o
-                albedo[sel] = table[mat[sel]]
-            v0, v1, u0, u1 = hits.box
-            z = hits.depth_m.reshape(-1)[idx]
-            P = np.stack([((cc + u0) - self.intr.cx) / self.intr.fx * z,
-                          ((rr + v0) - self.intr.cy) / self.intr.fy * z, z], axis=1)
-            L = self._light_cam.astype(np.float32) - P
-            L /= np.linalg.norm(L, axis=1, keepdims=True) + 1e-9
-            n = hits.normal_cam.reshape(-1, 3)[idx]
-            lam = np.clip(np.sum(n * L, axis=1), 0, 1)
-            # A soft fill from the camera side (lab ceiling bounce) keeps shadows from going black.
-            fill = np.clip(-n[:, 2], 0, 1)
-            shade = self.cfg.ambient * (0.75 + 0.25 * fill) + self.cfg.diffuse * lam
-            # Soften the shading across primitive junctions (bodies have no creases where two
-            # capsules meet): normalised Gaussian blur of the shade over ~2 cm on the body.
-            sigma_px = max(0.8, 0.02 * self.intr.fx / float(np.median(z)))
-            sh_img = np.zeros(h * w, np.float32)
-            sh_img[idx] = shade
-            mask = np.zeros(h * w, np.float32)
-            mask[idx] = 1.0
-            num = cv2.GaussianBlur(sh_img.reshape(h, w), (0, 0), sigma_px).reshape(-1)[idx]
-            den = cv2.GaussianBlur(mask.reshape(h, w), (0, 0), sigma_px).reshape(-1)[idx]
-            shade = 0.35 * shade + 0.65 * num / np.maximum(den, 1e-3)
-            shade *= self._texture[rr + v0, cc + u0]
-            rgb = np.zeros((h * w, 3), np.float32)
-            rgb[idx] = albedo * (shade[:, None] * 255.0) * self.wb
-            luma = albedo @ np.array([0.299, 0.587, 0.114], np.float32)
-            dark = np.zeros(h * w, bool)
-            dark[idx] = (luma < _DARK_MATERIALS_LUMA) & (mat != SKIN)
-            layer = BodyLayer(hits, rgb.reshape(h, w, 3), dark.reshape(h, w))
+            layer = self._shade(states, hits)
         self._cache[key] = layer
         while len(self._cache) > self.cfg.body_cache:
             self._cache.popitem(last=False)
         return layer
+
+    def _shade(self, states: list[ActorState], hits: RayHits) -> BodyLayer:
+        """Lambertian shading of the hits under the room's ceiling light (dense over the box)."""
+        h, w = hits.depth_m.shape
+        v0, v1, u0, u1 = hits.box
+        finite = np.isfinite(hits.depth_m)
+        z = np.where(finite, hits.depth_m, 0).astype(np.float32)
+        xs = ((np.arange(u0, u1, dtype=np.float32) - self.intr.cx) / self.intr.fx)[None, :]
+        ys = ((np.arange(v0, v1, dtype=np.float32) - self.intr.cy) / self.intr.fy)[:, None]
+        lx, ly, lz = (float(c) for c in self._light_cam)
+        Lx, Ly, Lz = lx - xs * z, ly - ys * z, lz - z
+        inv = 1.0 / np.sqrt(Lx * Lx + Ly * Ly + Lz * Lz)
+        nx, ny, nz = hits.normal_cam[..., 0], hits.normal_cam[..., 1], hits.normal_cam[..., 2]
+        lam = np.clip((nx * Lx + ny * Ly + nz * Lz) * inv, 0, 1)
+        # A soft fill from the camera side (lab ceiling bounce) keeps shadows from going black.
+        fill = np.clip(-nz, 0, 1)
+        shade = (self.cfg.ambient * (0.75 + 0.25 * fill) + self.cfg.diffuse * lam) * finite
+        # Soften the shading across primitive junctions (bodies have no creases where two
+        # capsules meet): normalised blur of the shade over ~2 cm on the body.
+        zmed = float(np.median(z[finite])) if finite.any() else 2.0
+        k = int(max(1.0, 0.02 * self.intr.fx / zmed)) * 2 + 1
+        mask = finite.astype(np.float32)
+        num = cv2.stackBlur(shade.astype(np.float32), (k, k))
+        den = cv2.stackBlur(mask, (k, k))
+        shade = (0.35 * shade + 0.65 * num / np.maximum(den, 1e-3)) * self._texture[v0:v1, u0:u1]
+        # albedo lookup: (owner, material) -> RGB
+        tables = self._albedos(states)
+        n_own = max(tables) + 1
+        lut = np.zeros((n_own * 8 + 1, 3), np.float32)
+        for o, table in tables.items():
+            lut[o * 8:(o + 1) * 8] = table
+        code = np.where(finite, hits.owner.astype(np.int32) * 8 + np.minimum(hits.material, 7), n_own * 8)
+        albedo = lut[code]
+        rgb = albedo * (shade * 255.0)[..., None] * self.wb
+        luma = albedo @ np.array([0.299, 0.587, 0.114], np.float32)
+        dark = finite & (luma < _DARK_MATERIALS_LUMA) & (hits.material != SKIN)
+        return BodyLayer(hits, rgb.astype(np.float32), dark)
 
     # --- ground truth ------------------------------------------------------------------------
     def _truth(self, st: ActorState, get_body, labels: np.ndarray, n_people: int) -> GroundTruth:

@@ -1,4 +1,8 @@
-"""Synthetic scene render rate on one core: per-frame ms (held vs transition frames) and fps of the default study."""
+"""Synthetic scene render rate on one core: per-frame ms (held vs transition frames) and fps of the default study.
+
+Reports wall-clock and process CPU time per frame: on a shared machine the wall clock includes
+waiting for a core, the CPU time is what one core spends on a frame.
+"""
 
 from __future__ import annotations
 
@@ -39,7 +43,7 @@ def run(args) -> dict:
     cv2.setNumThreads(1)
     n = 300 if getattr(args, "quick", False) else 1800
     m = _measure("study?seed=0", n)
-    near = _measure("study?seed=0&distance_m=1.0", n // 3)
+    near = _measure("study?seed=0&distance_m=1.0", n // 2)
     wall, cpu, held = m["wall"], m["cpu"], m["held"]
     return {
         "synthetic_frames": int(n),
@@ -51,7 +55,12 @@ def run(args) -> dict:
         "synthetic_transition_ms_median": round(float(np.median(wall[~held])), 2) if (~held).any() else None,
         "synthetic_cpu_ms_mean": round(float(cpu.mean()), 2),
         "synthetic_cpu_fps": round(1000.0 / float(cpu.mean()), 1),
+        "synthetic_transition_cpu_ms_median": round(float(np.median(cpu[~held])), 2) if (~held).any() else None,
+        "synthetic_held_cpu_ms_median": round(float(np.median(cpu[held])), 2),
         "synthetic_near_1m_render_ms_mean": round(float(near["wall"].mean()), 2),
+        "synthetic_near_1m_cpu_ms_mean": round(float(near["cpu"].mean()), 2),
+        "synthetic_near_1m_transition_cpu_ms_median": round(float(np.median(near["cpu"][~near["held"]])), 2)
+        if (~near["held"]).any() else None,
         "synthetic_near_1m_fps": round(1000.0 / float(near["wall"].mean()), 1),
         "synthetic_scene_open_s": round(statistics.mean([m["open_s"], near["open_s"]]), 2),
     }
