@@ -2,7 +2,8 @@
 
 segment_ms: segmentation steps 1-6 + static-pose tracking per frame (issue target <= 12 ms, i.e.
 <= 0.36 of the 33 ms frame period); fit_classify_ms: ellipsoid fit + NISA classification when a
-pose turns static (target <= 30 ms).
+pose turns static (target <= 30 ms). Times are CPU time of this single-threaded process (one
+core's cost, not inflated by other load on a shared machine); wall-clock medians beside them.
 """
 
 from __future__ import annotations
@@ -35,45 +36,68 @@ def _frames(n: int):
     return frames, np.array(ev.scenario.camera.up_cam)
 
 
+def _cpu_ms(fn, *a, **kw):
+    """(result, CPU milliseconds of this process, wall milliseconds)."""
+    c0, w0 = time.process_time(), time.perf_counter()
+    out = fn(*a, **kw)
+    return out, (time.process_time() - c0) * 1000.0, (time.perf_counter() - w0) * 1000.0
+
+
 def run(args) -> dict:
+    """Times are CPU time of this single-threaded process (what one core spends, unaffected by
+    other load on a shared machine); wall-clock medians are reported beside them."""
     cv2.setNumThreads(1)
     from woz_console.perception import static_pose as sp
     from woz_console.perception.accessibility import accessibility
+    from woz_console.perception.foreground import extract_foreground
+    from woz_console.perception.initialisation import InitialisationTracker
     from woz_console.perception.nisa_features import nisa_features
-    from woz_console.perception.pipeline import Pipeline, fit_model_on_frame
+    from woz_console.perception.pipeline import fit_model_on_frame
+    from woz_console.perception.segmentation import segment_body_parts
+    from woz_console.perception.segmentation_config import SegmentationConfig
 
     n = 90 if getattr(args, "quick", False) else 300
     frames, up = _frames(n)
-    pipe = Pipeline()
-    # Per frame: steps 1-6 (pipeline's segment_ms, which includes foreground and initialisation)
-    # plus the static-pose tracker update, timed separately around the pure step.
-    seg_ms = []
-    state = sp.StaticTrackerState()
+    cfg = SegmentationConfig()
+    tracker = InitialisationTracker(cfg)
+    init_state = tracker.initial_state()
+    static_state = sp.StaticTrackerState()
+
+    def per_frame(frame, init_state, static_state):
+        fg = extract_foreground(frame, config=cfg)
+        init_state, init = tracker.update(init_state, frame, fg, frame.t_s)
+        parts = segment_body_parts(frame, initialisation=init, config=cfg, foreground=fg) if fg.found else None
+        static_state, _ = sp.update(static_state, parts.boxes if parts is not None else None, frame.t_s,
+                                    image_size=(frame.depth_m.shape[1], frame.depth_m.shape[0]))
+        return init_state, static_state, init
+
+    seg_cpu, seg_wall = [], []
     for frame in frames:
-        result = pipe.process(frame)
-        t0 = time.perf_counter()
-        boxes = result.parts.boxes if result.parts is not None else None
-        state, _ = sp.update(state, boxes, frame.t_s, image_size=(frame.depth_m.shape[1], frame.depth_m.shape[0]))
-        static_ms = (time.perf_counter() - t0) * 1000.0
-        if "segment_ms" in result.timings_ms:
-            seg_ms.append(result.timings_ms["segment_ms"] + static_ms)
+        (init_state, static_state, init), cpu, wall = _cpu_ms(per_frame, frame, init_state, static_state)
+        if init is not None:  # full segmentation (trunks need the initialisation)
+            seg_cpu.append(cpu)
+            seg_wall.append(wall)
     # Fit + classify on held-pose frames, with ground-truth labels (the cost does not depend on
     # who labelled the pixels).
-    fit_ms = []
+    def fit_classify(frame):
+        model, points = fit_model_on_frame(frame, frame.ground_truth.labels, up_cam=up)
+        return accessibility(nisa_features(model, up_cam=up, upper_trunk_points_cam=points["upper_trunk"]))
+
     reps = 5 if getattr(args, "quick", False) else 20
     held = [f for f in frames if f.ground_truth is not None and f.ground_truth.held][::10][:reps] or frames[:reps]
+    fit_cpu, fit_wall = [], []
     for frame in held:
-        t0 = time.perf_counter()
-        model, points = fit_model_on_frame(frame, frame.ground_truth.labels, up_cam=up)
-        feats = nisa_features(model, up_cam=up, upper_trunk_points_cam=points["upper_trunk"])
-        accessibility(feats)
-        fit_ms.append((time.perf_counter() - t0) * 1000.0)
-    seg_median = float(np.median(seg_ms)) if seg_ms else float("nan")
+        _, cpu, wall = _cpu_ms(fit_classify, frame)
+        fit_cpu.append(cpu)
+        fit_wall.append(wall)
+    seg_median = float(np.median(seg_cpu)) if seg_cpu else float("nan")
     return {
         "segment_ms_median": round(seg_median, 2),
-        "segment_ms_p90": round(float(np.percentile(seg_ms, 90)), 2) if seg_ms else float("nan"),
-        "segment_frames": len(seg_ms),
-        "fit_classify_ms_median": round(float(np.median(fit_ms)), 2),
-        "fit_classify_ms_p90": round(float(np.percentile(fit_ms, 90)), 2),
+        "segment_ms_p90": round(float(np.percentile(seg_cpu, 90)), 2) if seg_cpu else float("nan"),
+        "segment_wall_ms_median": round(float(np.median(seg_wall)), 2) if seg_wall else float("nan"),
+        "segment_frames": len(seg_cpu),
+        "fit_classify_ms_median": round(float(np.median(fit_cpu)), 2),
+        "fit_classify_ms_p90": round(float(np.percentile(fit_cpu, 90)), 2),
+        "fit_classify_wall_ms_median": round(float(np.median(fit_wall)), 2),
         "ratio_to_frame_period": round(seg_median / 33.3, 3),
     }

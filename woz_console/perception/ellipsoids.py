@@ -94,8 +94,10 @@ class EllipsoidConfig:
     """Fitting options (ours; [17] gives none for depth data)."""
 
     min_points: int = 25  # fewer = FitFailure("too few points")
-    max_points_per_part: int = 2500  # pixel-uniform subsample (speed; the moments need ~100s)
-    max_iterations: int = 10
+    max_points_per_part: int = 1500  # pixel-lattice subsample (speed); ~1500 keeps 3.5 m noise averaged
+    max_iterations: int = 8
+    # stable = fewer than this share of the points changed sides of the gate
+    stable_fraction: float = 0.002
     # keep points whose normalised radius |Q^-1/2 (p - c)| <= gate: visible-surface points lie
     # at ~1, noise spreads them; outliers (mixed pixels, mislabelled neighbours) lie beyond.
     gate: float = 1.3
@@ -136,12 +138,13 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
             return result
         center, Q = result
         diff = pts - center
-        s2 = np.einsum("ij,jk,ik->i", diff, np.linalg.inv(Q), diff)
+        s2 = ((diff @ np.linalg.inv(Q)) * diff).sum(axis=1)
         gate = config.gate_cylinder if config.shapes.get(part, "ellipsoid") == "cylinder" else config.gate
         new_keep = s2 <= gate ** 2
-        if np.array_equal(new_keep, keep):
-            break
+        changed = int(np.count_nonzero(new_keep != keep))
         keep = new_keep
+        if changed <= config.stable_fraction * len(pts):
+            break
     if isinstance(result, FitFailure):
         return result
     center, Q = result
@@ -214,9 +217,9 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str,
 
 def _view_basis(v: np.ndarray) -> np.ndarray:
     """Orthonormal columns (e1, e2, v): e1 roughly camera x, e2 roughly camera y."""
-    e1 = np.cross(np.array([0.0, 1.0, 0.0]), v)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(v, e1)
+    e1 = np.array([v[2], 0.0, -v[0]])  # (0, 1, 0) x v, written out (np.cross is slow on 3-vectors)
+    e1 /= np.sqrt(e1 @ e1)
+    e2 = np.array([v[1] * e1[2] - v[2] * e1[1], v[2] * e1[0] - v[0] * e1[2], v[0] * e1[1] - v[1] * e1[0]])
     return np.stack([e1, e2, v], axis=1)
 
 
@@ -278,9 +281,9 @@ def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics:
         # a regular pixel lattice (every s-th row and column): uniform over the image and
         # symmetric, unlike every k-th pixel in raster order, which skews rows of even length
         s = int(np.ceil(np.sqrt(n / max_points)))
-        lattice = np.zeros_like(mask)
-        lattice[(-y) % s::s, (-x) % s::s] = True
-        vs, us = np.nonzero(mask & lattice)
+        r0, c0 = (-y) % s, (-x) % s
+        vs, us = np.nonzero(mask[r0::s, c0::s])
+        vs, us = vs * s + r0, us * s + c0
     else:
         vs, us = np.nonzero(mask)
     full = np.zeros(labels.shape, bool)
