@@ -232,3 +232,17 @@ def test_evaluation_set_covers_configs_tones_distances():
     f = src.read_frame(int((h.t_start_s + 1.0) * 30))
     gt = f.ground_truth
     assert gt.held and gt.hold_id == h.hold_id and gt.level == h.level and gt.finer == h.finer
+
+
+def test_intrinsics_override_renders_at_that_camera():
+    from kinect_io.frames import CameraIntrinsics
+    small = CameraIntrinsics(fx=262.5, fy=262.5, cx=159.5, cy=119.5, width=320, height=240)
+    src = open_source("synthetic:hold_crossed_front?seed=7", realtime=False, intrinsics=small)
+    assert src.intrinsics == small
+    f = src.read_frame(0)
+    full = open_synthetic("hold_crossed_front?seed=7", realtime=False).read_frame(0)
+    assert f.rgb.shape == (240, 320, 3) and f.intrinsics == small
+    # half the focal length and size: about a quarter of the labelled pixels, same truth
+    ratio = (f.ground_truth.labels > 0).sum() / (full.ground_truth.labels > 0).sum()
+    assert 0.2 < ratio < 0.3
+    assert f.ground_truth.finer == full.ground_truth.finer
