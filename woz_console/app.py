@@ -47,6 +47,7 @@ class AppConfig:
     history_len: int = 50  # static poses kept for the strip
     stamp_frames: bool = False  # benchmark: frame index painted into the colour feed
     speak: bool = True  # simulated robot speaks through espeak-ng when installed
+    send_buffer_bytes: int = 256 * 1024  # per-client websocket send buffer (see gui.observer.limit_send_buffer)
 
 
 def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
@@ -188,7 +189,8 @@ class ConsoleApp:
                 def device_panel(gui: Any, can_control: Callable[[Any], bool]) -> Any:
                     return found[0](gui, self.source, can_control=can_control)
         self.gui = ConsoleGui(self, stage_views(self.stages), config=GuiConfig(
-            host=self.config.host, port=self.config.port, stamp_frames=self.config.stamp_frames),
+            host=self.config.host, port=self.config.port, stamp_frames=self.config.stamp_frames,
+            send_buffer_bytes=self.config.send_buffer_bytes),
             stage_error=self.stage_error, device_panel=device_panel)
         if self.runner is not None:
             self.runner.start()

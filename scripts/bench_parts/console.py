@@ -88,21 +88,21 @@ def _stamped_source(sent: dict[int, float], fps: float, lock: threading.Lock):
     return Source(realtime=True)
 
 
-def run(args) -> dict:
-    if not Path(CHROMIUM).exists():
-        return {"console_skipped": "no /usr/bin/chromium"}
+def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float) -> dict:
     from playwright.sync_api import sync_playwright
 
     from woz_console.app import AppConfig, ConsoleApp
 
-    duration_s = 5.0 if getattr(args, "quick", False) else 15.0
     sent: dict[int, float] = {}
     lock = threading.Lock()
     app = ConsoleApp(AppConfig(port=_free_port(), sessions_dir=Path(tempfile.mkdtemp()), stamp_frames=True,
-                               speak=False), source=_stamped_source(sent, 30.0, lock))
+                               speak=False, send_buffer_bytes=send_buffer_bytes),
+                     source=_stamped_source(sent, 30.0, lock))
     app.pipeline = None  # transport only: the pipeline's own cost is in the perception benchmarks
     app.pipeline_note = "benchmark: transport only"
     url = app.start()
+    if dpr is not None:
+        url += f"?fixedDpr={dpr}"
     user_dir = tempfile.mkdtemp(prefix="woz-bench-chromium-")
     try:
         with sync_playwright() as p:
@@ -112,9 +112,18 @@ def run(args) -> dict:
             page.goto(url)
             page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=60000)
             page.evaluate(PAGE_JS)
-            # Warm-up: a page that loaded under load first works through what arrived meanwhile;
-            # measure the steady state after it.
-            time.sleep(3.0)
+            # Catch-up: a page that loaded under load first works through the frames that arrived
+            # while it was starting; measure the steady state once the newest shown frame is < 0.5 s old.
+            t_ready = time.time()
+            catch_up_s = None
+            while time.time() - t_ready < 60.0:
+                time.sleep(0.5)
+                last = page.evaluate("() => window.__seen.length ? window.__seen[window.__seen.length - 1] : null")
+                with lock:
+                    t_sent = sent.get(last[0]) if last else None
+                if t_sent is not None and last[1] / 1000.0 - t_sent < 0.5:
+                    catch_up_s = time.time() - t_ready
+                    break
             page.evaluate("() => { window.__seen = []; }")
             time.sleep(duration_s)
             seen = page.evaluate("() => window.__seen")
@@ -132,6 +141,7 @@ def run(args) -> dict:
     span_s = (seen[-1][1] - seen[0][1]) / 1000.0
     source_frames = max(sent_copy) - min(indices) + 1 if indices else 0
     return {
+        "console_catch_up_s": None if catch_up_s is None else round(catch_up_s, 1),
         "console_browser_fps": round((len(indices) - 1) / span_s, 1) if span_s > 0 else 0.0,
         "console_latency_ms_median": round(statistics.median(lat_ms), 1),
         "console_latency_ms_p90": round(float(np.percentile(lat_ms, 90)), 1),
@@ -141,3 +151,16 @@ def run(args) -> dict:
         "console_targets": "fps >= 25, median latency <= 100 ms",
         "console_load_average_1min": round(os.getloadavg()[0], 1),  # the browser shares the machine
     }
+
+
+def run(args) -> dict:
+    if not Path(CHROMIUM).exists():
+        return {"console_skipped": "no /usr/bin/chromium"}
+    duration_s = 5.0 if getattr(args, "quick", False) else 15.0
+    out = _measure(send_buffer_bytes=256 * 1024, dpr=None, duration_s=duration_s)
+    # Same, with the 3D view drawn at a quarter of the pixels: on this GPU-less machine the
+    # software WebGL renderer competes with the feeds for the CPU (an operator PC has a GPU).
+    low = _measure(send_buffer_bytes=256 * 1024, dpr=0.25, duration_s=duration_s)
+    out.update({f"{k}_dpr025": v for k, v in low.items()
+                if k.startswith(("console_browser_fps", "console_latency", "console_catch_up"))})
+    return out

@@ -42,10 +42,16 @@ def console(tmp_path_factory):
 @pytest.fixture(scope="module")
 def operator_page(console, browser):
     page = browser.new_page()
-    page.goto(console.url)
+    page.goto(_light(console.url))
     page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=45000)
     yield page
     page.close()
+
+
+def _light(url: str) -> str:
+    """Draw the 3D view at half resolution: software WebGL on a shared 2-core CI machine is the
+    heaviest thing in the page (viser's own ``fixedDpr`` URL parameter)."""
+    return url + ("&" if "?" in url else "?") + "fixedDpr=0.5"
 
 
 def _shot(page, name: str) -> None:
@@ -144,7 +150,7 @@ def test_hotkey_triggers_behaviour(console, operator_page):
 def test_observer_cannot_trigger(console, operator_page, browser):
     page = browser.new_page()
     try:
-        page.goto(console.gui.observer_url("127.0.0.1"))
+        page.goto(_light(console.gui.observer_url("127.0.0.1")))
         page.get_by_test_id("observer-banner").wait_for(timeout=45000)
         page.get_by_test_id("level").wait_for(timeout=5000)
         assert page.get_by_role("button", name="EMERGENCY STOP").count() == 0
@@ -199,7 +205,7 @@ def test_malformed_stage_script_readable_error(tmp_path, browser):
         app.start()
         page = browser.new_page()
         try:
-            page.goto(app.url)
+            page.goto(_light(app.url))
             err = page.get_by_test_id("stage-error")
             err.wait_for(timeout=45000)
             text = err.inner_text()

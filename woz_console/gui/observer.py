@@ -61,6 +61,24 @@ def websocket_path(server: viser.ViserServer, client: viser.ClientHandle) -> str
         return "/"
 
 
+def limit_send_buffer(server: viser.ViserServer, client: viser.ClientHandle, nbytes: int) -> bool:
+    """Cap the kernel send buffer of the client's websocket (pinned viser internals, like websocket_path).
+
+    Loopback TCP autotunes to megabytes: a browser that falls behind then has seconds of feed
+    queued in the socket. With a small buffer the backlog stays in viser's per-client buffer,
+    which keeps only the newest image per element. Returns False if it could not be set.
+    """
+    import socket
+
+    try:
+        conn = server._websock_server._live_connections[client.client_id]  # noqa: SLF001
+        sock = conn.transport.get_extra_info("socket")
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_SNDBUF, int(nbytes))
+        return True
+    except Exception:  # noqa: BLE001
+        return False
+
+
 def add_observer_banner(client: viser.ClientHandle) -> None:
     client.gui.add_html(
         "<div style='background:#364fc7;color:white;border-radius:8px;padding:8px;margin:0 8px;text-align:center'"

@@ -12,7 +12,8 @@ import viser
 
 from woz_console.gui import feeds as feeds_mod
 from woz_console.gui.accessibility_panel import AccessibilityPanel
-from woz_console.gui.observer import OBSERVER_WS_PATH, Roles, add_observer_banner, websocket_path
+from woz_console.gui.observer import (OBSERVER_WS_PATH, Roles, add_observer_banner, limit_send_buffer,
+                                      websocket_path)
 from woz_console.gui.operator_panel import Controller, OperatorConfig, OperatorPanel
 from woz_console.gui.robot_scene import RobotScene
 from woz_console.gui.scene3d import PersonScene, SceneConfig
@@ -32,6 +33,7 @@ class GuiConfig:
     operator: OperatorConfig = OperatorConfig()
     feed_panel_width_px: int = 520
     stamp_frames: bool = False  # paint the frame index into the colour feed (benchmark only)
+    send_buffer_bytes: int = 256 * 1024  # ~3 feed frames in flight per client (0 = kernel default)
     points_every_s: float = 0.2  # the live point cloud is refreshed at 5 Hz (the model on static poses)
 
 
@@ -50,6 +52,7 @@ class ConsoleGui:
         self._last_pose: StaticPose | None = None
         self._last_frame_index: int | None = None
         self._t_points = 0.0
+        self._t_info = 0.0
         self._push_times: list[float] = []
 
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
@@ -96,6 +99,8 @@ class ConsoleGui:
     # --- clients and roles ---
     def _on_connect(self, client: viser.ClientHandle) -> None:
         wants_observer = websocket_path(self.server, client) == OBSERVER_WS_PATH
+        if self._config.send_buffer_bytes:
+            limit_send_buffer(self.server, client, self._config.send_buffer_bytes)
         role = self._roles.assign(client.client_id, wants_observer=wants_observer)
         log.info("client %d connected as %s", client.client_id, role)
         client.gui.set_panel_label("woz-console — operator" if role == "operator"
@@ -150,7 +155,10 @@ class ConsoleGui:
         age_ms = (now - view.frame_wall_s) * 1000.0 if view.frame_wall_s else None
         fps = ((len(self._push_times) - 1) / (self._push_times[-1] - self._push_times[0])
                if len(self._push_times) > 1 and self._push_times[-1] > self._push_times[0] else 0.0)
-        self._feed_info.content = _feed_info_html(frame.index, age_ms, fps, t_s=frame.t_s)
+        # The frame line goes out at ~5 Hz: one message per frame more would cost the browser as much as a feed.
+        if now - self._t_info >= 0.2:
+            self._t_info = now
+            self._feed_info.content = _feed_info_html(frame.index, age_ms, fps, t_s=frame.t_s)
         if result is not None and now - self._t_points >= self._config.points_every_s and len(result.points_cam_m):
             self._t_points = now
             self.person.set_points(result.points_cam_m, result.points_part)
