@@ -107,6 +107,15 @@ def make_room(rng: np.random.Generator) -> Room:
                      np.array([0.15, 0.15, 0.18])))
     boxes.append(Box(np.array([chair_x - 0.04, chair_y - 0.04, 0.0]), np.array([chair_x + 0.04, chair_y + 0.04, 0.42]),
                      np.array([0.2, 0.2, 0.2])))
+    # A monitor on the desk and a bag on the floor by the cabinet (small things at other depths).
+    mx = x0 + side * rng.uniform(0.4, 1.1)
+    boxes.append(Box(np.array([mx - 0.27, back - 0.45, 0.75]), np.array([mx + 0.27, back - 0.40, 1.12]),
+                     np.array([0.08, 0.08, 0.09])))
+    boxes.append(Box(np.array([mx - 0.05, back - 0.45, 0.75]), np.array([mx + 0.05, back - 0.35, 0.80]),
+                     np.array([0.12, 0.12, 0.12])))
+    bx = cab_x + rng.uniform(-0.3, 0.3)
+    boxes.append(Box(np.array([bx - 0.18, back - 0.95, 0.0]), np.array([bx + 0.18, back - 0.7, 0.42]),
+                     rng.choice([[0.15, 0.2, 0.35], [0.45, 0.12, 0.1], [0.2, 0.2, 0.2]])))
     posters = []
     for _ in range(int(rng.integers(1, 4))):
         px = rng.uniform(-hw + 0.3, hw - 1.0)
@@ -149,8 +158,13 @@ def render_room(room: Room, cam: Camera, rng: np.random.Generator) -> tuple[np.n
                 alb = room.floor_rgb[None, None, :] * var[..., None]
             elif axis == 2:
                 alb = np.ones((Hh, Ww, 3)) * 0.92
+                m = (np.abs(P[..., 0] - room.light_m[0]) < 0.6) & (np.abs(P[..., 1] - room.light_m[1]) < 0.3)
+                alb[m] = 1.6  # the ceiling light panel itself
             else:
                 alb = np.ones((Hh, Ww, 3)) * room.wall_rgb
+                if axis == 0:  # a door on each side wall
+                    m = (P[..., 1] > 1.2) & (P[..., 1] < 2.1) & (P[..., 2] < 2.05)
+                    alb[m] = np.array([0.45, 0.33, 0.22])
                 if axis == 1:
                     for x0, x1, z0, z1, rgb in room.posters:
                         m = (P[..., 0] > x0) & (P[..., 0] < x1) & (P[..., 2] > z0) & (P[..., 2] < z1)
