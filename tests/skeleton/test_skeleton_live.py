@@ -99,3 +99,16 @@ def test_overlay_draws_joined_joints_and_level_text():
     assert draw_skeleton(rgb, None, CameraIntrinsics()) is rgb
     assert level_text(Accessibility("IV", 11)) == "IV (11)"
     assert level_text(Accessibility("UNKNOWN", None, "no pose")) == "UNKNOWN: no pose"
+
+
+def test_console_line_shows_both_levels_and_whether_they_agree():
+    from woz_console.perception.types import EllipsoidModel, Feature, NisaFeatures, StaticPose
+    from woz_console.skeleton.live import SkeletonView
+    from woz_console.skeleton.overlay import skeleton_html
+
+    f = Feature("T")
+    ours = StaticPose(3, 0.0, 4.0, None, EllipsoidModel({}), NisaFeatures(f, f, f, f, f, f), Accessibility("IV", 11), 9)
+    view = SkeletonView(enabled=True, latest=None, pose_levels={3: Accessibility("II", 5)})
+    text = skeleton_html(view, ours)
+    assert "skeleton II (5) vs ours IV (11)" in text and "disagree" in text
+    assert "off" in skeleton_html(SkeletonView(enabled=False, error="model missing"), ours)

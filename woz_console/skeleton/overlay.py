@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import html
+
 import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.types import Accessibility
+from woz_console.perception.types import Accessibility, StaticPose
 from woz_console.skeleton.baseline import SkeletonResult
 
 # The 12 paper joints joined as the Kinect SDK draws its skeleton (Fig. 4 column v of the paper).
@@ -43,3 +45,22 @@ def level_text(acc: Accessibility | None) -> str:
     if not acc.known:
         return f"UNKNOWN: {acc.reason}" if acc.reason else "UNKNOWN"
     return f"{acc.level} ({acc.finer if acc.finer is not None else 'finer ?'})"
+
+
+def skeleton_html(view, our_pose: StaticPose | None) -> str:
+    """The console's line beside our level: the skeleton's level now, and on our last static pose.
+
+    view: a live.SkeletonView (duck-typed: enabled, latest, pose_levels, error).
+    """
+    if view is None or not view.enabled:
+        return f"<small>skeleton baseline off{': ' + html.escape(view.error) if view is not None and view.error else ''}</small>"
+    now = level_text(view.latest.accessibility if view.latest is not None else None)
+    parts = [f"<b>Skeleton (BlazePose)</b> now: {html.escape(now)}"]
+    if our_pose is not None:
+        theirs = view.pose_levels.get(our_pose.pose_id)
+        ours = level_text(our_pose.accessibility)
+        agree = theirs is not None and theirs.level == our_pose.accessibility.level and theirs.finer == our_pose.accessibility.finer
+        mark = "" if theirs is None else (" ✓ agree" if agree else " ✗ disagree")
+        parts.append(f"static pose #{our_pose.pose_id}: skeleton {html.escape(level_text(theirs))} "
+                     f"vs ours {html.escape(ours)}{mark}")
+    return "<small>" + "<br>".join(parts) + "</small>"
