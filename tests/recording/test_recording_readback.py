@@ -45,6 +45,8 @@ def test_entities_and_counts(session):
     assert rows[E.CAMERA] == 1 and rows[E.SESSION] == 1
     # level/finer only while a pose is held: frames 15-29, 60-74, 105-119
     assert rows[E.LEVEL] == 45 + 1 and rows[E.FINER] == 45 + 1  # + the static SeriesPoints style row
+    assert rows[E.STAGE_INDEX] == 4 * 2 + 1  # 4 stage events, each a step (old, new) + static style
+    assert rows[E.TIMINGS] == F.N_FRAMES + 1  # all steps in one entity + static series names
     assert {"frame", "source_time", "wall_time"} <= rec.timelines
     assert rec.frame_times_s[30] == pytest.approx(1.0)
     assert recorder.frames_dropped == 0 and rec.summary["frames_logged"] == F.N_FRAMES

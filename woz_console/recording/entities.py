@@ -36,8 +36,8 @@ LEVEL = "nisa/level"                      # Scalars 1..4 (I..IV) while a static 
 FINER = "nisa/finer"                      # Scalars 1..12
 HELD = "nisa/held_s"                      # Scalars: how long the current pose has been held
 FEATURES = "nisa/features"                # TextLog + AnyValues per static pose
-STAGE_INDEX = "nisa/stage"                # Scalars: stage number (1..4 in study order, 0 = none)
-TIMINGS = "pipeline/timings"              # Scalars per pipeline step, ms
+STAGE_INDEX = "nisa/stage"                # Scalars: stage number (1..4 in study order, 0 = none), steps at stage events
+TIMINGS = "pipeline/timings"              # Scalars, one series per pipeline step (names static), ms
 STATUS = "pipeline/status"                # TextLog when the pipeline's status line changes
 
 # Events: one entity per family; each row carries TextLog + AnyValues(kind, seq, actor, record_json).

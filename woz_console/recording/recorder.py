@@ -126,6 +126,7 @@ class SessionRecorder:
         self._last_frame: tuple[int, float] | None = None
         self._stage_index = 0
         self._last_status = ""
+        self._timing_keys: tuple[str, ...] | None = None
         self._closed = False
 
         # Not LOW_LATENCY (8 ms ticks): that makes a chunk of nearly every log call, and the .rrd
@@ -267,13 +268,13 @@ class SessionRecorder:
                       rr.TextLog(_event_text(d), level=_event_level(kind)),
                       rr.AnyValues(kind=kind, seq=record.seq, actor=record.actor,
                                    record_json=json.dumps(d, default=_json_default)))
-        if kind == "stage.started":
+        if kind in ("stage.started", "stage.ended"):
             stage = str(d["data"].get("stage_id", ""))
-            self._stage_index = (STUDY_STAGES.index(stage) + 1) if stage in STUDY_STAGES else 5
+            new = 0 if kind == "stage.ended" else (STUDY_STAGES.index(stage) + 1 if stage in STUDY_STAGES else 5)
+            # old then new value at the same instant: a step in the time series, no per-frame rows
             self._rec.log(E.STAGE_INDEX, rr.Scalars(float(self._stage_index)))
-        elif kind == "stage.ended":
-            self._stage_index = 0
-            self._rec.log(E.STAGE_INDEX, rr.Scalars(0.0))
+            self._rec.log(E.STAGE_INDEX, rr.Scalars(float(new)))
+            self._stage_index = new
         self._rec.flush()  # on disk before we return (~0.2 ms): a crash loses no event
 
     def _log_pose_detected(self, pose: StaticPose, frame: RGBDFrame) -> None:
@@ -337,7 +338,6 @@ class SessionRecorder:
             rec.log(E.DEPTH, rr.EncodedDepthImage(encode_depth_png(frame.depth_m, cfg.png_compression),
                                                   media_type="image/png", meter=1000.0))
             self.depth_logged += 1
-        rec.log(E.STAGE_INDEX, rr.Scalars(float(self._stage_index)))
         if result is None:
             return
         self._log_analysis(frame, result, pose_check)
@@ -379,8 +379,13 @@ class SessionRecorder:
             rec.log(E.LEVEL, rr.Scalars(float(E.LEVEL_VALUE[pose.accessibility.level])))
             if pose.accessibility.finer is not None:
                 rec.log(E.FINER, rr.Scalars(float(pose.accessibility.finer)))
-        for step, ms in result.timings_ms.items():
-            rec.log(f"{E.TIMINGS}/{step}", rr.Scalars(float(ms)))
+        if result.timings_ms:
+            # one entity for all steps: each entity costs a chunk per flush (memory, see __init__)
+            if self._timing_keys is None:
+                self._timing_keys = tuple(sorted(result.timings_ms))
+                rec.log(E.TIMINGS, rr.SeriesLines(names=list(self._timing_keys)), static=True)
+            rec.log(E.TIMINGS, rr.Scalars([float(result.timings_ms.get(k, float("nan")))
+                                           for k in self._timing_keys]))
         if result.status != self._last_status:
             self._last_status = result.status
             rec.log(E.STATUS, rr.TextLog(result.status or "(ok)", level="INFO"))
