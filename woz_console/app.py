@@ -93,6 +93,7 @@ class ConsoleApp:
         self._recorder_unsub: Callable[[], None] | None = None
         self._session: dict[str, Any] = {}
         self._session_note = ""
+        self._source_error = ""
         self._threads: list[threading.Thread] = []
         self._frames: queue.Queue = queue.Queue(maxsize=2)  # source -> pipeline, bounded (no backlog)
         self.bus = EventBus()
@@ -307,8 +308,11 @@ class ConsoleApp:
                 lt.times.append(time.time())
         with self._lock:
             self._source_ended = True
+            error = self._source_error
         if not self._stop.is_set():
-            self.bus.publish(SensorStatus(state="lost", detail="source ended"), actor="system")
+            self.bus.publish(SensorStatus(state="lost", detail=error or "source ended"), actor="system")
+            if error and self.gui is not None:
+                self.gui.notify_all("Video source failed", error)
 
     def _publish_result_events(self, result: FrameResult) -> None:
         if result.init_state != self._last_init_state:

@@ -198,8 +198,8 @@ def test_malformed_stage_script_readable_error(tmp_path, browser):
     bad.mkdir()
     (bad / "intro.toml").write_text('[stage]\nid = "intro"\ntitle = "Intro"\norder = 1\n[[behaviours]]\nid = "x"\n'
                                     'label = "X"\nduration_s = "long"\n')
-    app = ConsoleApp(AppConfig(port=free_port(), stage_scripts=bad, sessions_dir=tmp_path / "s", speak=False),
-                     source=MovingSquareSource())
+    app = ConsoleApp(AppConfig(port=free_port(), stage_scripts=bad, sessions_dir=tmp_path / "s", speak=False,
+                               gui_fps=15.0), source=MovingSquareSource(fps=15.0), pipeline=ScriptedPipeline())
     try:
         assert "intro.toml" in app.stage_error
         app.start()

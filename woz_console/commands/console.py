@@ -27,19 +27,28 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot-port", type=int, default=8765, help="port of the external robot adapter")
     parser.add_argument("--operator", default="", help="operator name (recorded in the session metadata)")
     parser.add_argument("--intrinsics", type=Path, default=None, help="camera intrinsics JSON/TOML override")
+    parser.add_argument("--feed-fps", type=float, default=30.0,
+                        help="cap on the feed rate sent to browsers (lower it for a slow operator PC: viser's "
+                             "client queues what it cannot draw)")
     parser.add_argument("--no-speech", action="store_true", help="simulated robot stays silent (no espeak-ng)")
     parser.add_argument("--stamp-frames", action="store_true", help=argparse.SUPPRESS)  # benchmark only
 
 
 def run(args: argparse.Namespace) -> int:
+    import logging
+
     from woz_console.app import AppConfig, ConsoleApp
 
+    logging.getLogger("websockets").setLevel(logging.WARNING)  # one line per connection is noise here
+
+    if not 1.0 <= args.feed_fps <= 60.0:
+        raise InputError(f"--feed-fps {args.feed_fps}: expected 1-60")
     if not 0 < args.port < 65536:
         raise InputError(f"--port {args.port}: expected 1-65535")
     config = AppConfig(source=args.source, host=args.host, port=args.port, fast=args.fast, loop=args.loop,
                        sessions_dir=args.sessions_dir, stage_scripts=args.stage_scripts, robot=args.robot,
                        robot_port=args.robot_port, operator=args.operator, intrinsics=args.intrinsics,
-                       stamp_frames=args.stamp_frames, speak=not args.no_speech)
+                       stamp_frames=args.stamp_frames, speak=not args.no_speech, gui_fps=args.feed_fps)
     app = ConsoleApp(config)
     app.install_signal_handlers()
     try:
