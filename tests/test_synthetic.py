@@ -246,3 +246,10 @@ def test_intrinsics_override_renders_at_that_camera():
     ratio = (f.ground_truth.labels > 0).sum() / (full.ground_truth.labels > 0).sum()
     assert 0.2 < ratio < 0.3
     assert f.ground_truth.finer == full.ground_truth.finer
+
+
+def test_mirror_key_swaps_the_active_arm():
+    gt = open_synthetic("hold_reach_toward_robot?seed=7&mirror=1", realtime=False).read_frame(0).ground_truth
+    assert (gt.arm_left, gt.arm_right) == ("T", "N")
+    with pytest.raises(SourceError, match="only applies"):
+        parse_spec("study?mirror=1")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -39,9 +40,15 @@ EXPECTED_ARMS: dict[str, tuple[str, str]] = {
 }
 
 
+def _norm(v) -> float:
+    """Length of a 3-vector (np.linalg.norm is slow for single small vectors)."""
+    v = np.asarray(v, dtype=np.float64)
+    return math.sqrt(float(v @ v))
+
+
 def _unit(v) -> np.ndarray:
     v = np.asarray(v, dtype=np.float64)
-    return v / (np.linalg.norm(v) + 1e-12)
+    return v / (_norm(v) + 1e-12)
 
 
 @dataclass(frozen=True, eq=False)
@@ -75,12 +82,12 @@ def two_bone_ik(shoulder: np.ndarray, target: np.ndarray, l1: float, l2: float,
                 pole: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Elbow and wrist positions reaching ``target`` (clamped to reach), elbow towards ``pole``."""
     d_vec = target - shoulder
-    d = float(np.clip(np.linalg.norm(d_vec), abs(l1 - l2) + 1e-3, l1 + l2 - 1e-4))
+    d = float(np.clip(_norm(d_vec), abs(l1 - l2) + 1e-3, l1 + l2 - 1e-4))
     axis = _unit(d_vec)
     cos_a = (l1 * l1 + d * d - l2 * l2) / (2 * l1 * d)
     sin_a = np.sqrt(max(0.0, 1 - cos_a * cos_a))
     perp = pole - (pole @ axis) * axis
-    perp = _unit(perp if np.linalg.norm(perp) > 1e-6 else np.cross(axis, [1.0, 0, 0]))
+    perp = _unit(perp if _norm(perp) > 1e-6 else np.cross(axis, [1.0, 0, 0]))
     elbow = shoulder + l1 * (cos_a * axis + sin_a * perp)
     wrist = elbow + l2 * _unit(shoulder + d * axis - elbow)
     return elbow, wrist

@@ -8,6 +8,7 @@ on the image's right (docs/conventions.md).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -20,6 +21,12 @@ from kinect_io.synthetic.raycast import Primitive
 
 # Material ids (index into a person's albedo table, see render.py).
 SKIN, HAIR, SHIRT, TROUSERS, SHOES, EYE, LIPS = range(7)
+
+
+def _norm(v) -> float:
+    """Length of a 3-vector (np.linalg.norm is slow for single small vectors)."""
+    v = np.asarray(v, dtype=np.float64)
+    return math.sqrt(float(v @ v))
 
 
 @dataclass(frozen=True)
@@ -71,14 +78,14 @@ class Placement:
     def base_frame(self) -> np.ndarray:
         """R_world_person0 (columns right, forward, up) facing the camera horizontally."""
         f = np.array([self.camera_xy_m[0] - self.x_m, self.camera_xy_m[1] - self.y_m, 0.0])
-        f /= np.linalg.norm(f)
+        f /= _norm(f)
         u = np.array([0.0, 0.0, 1.0])
         return np.stack([_cross(f, u), f, u], axis=1)
 
 
 def rot(axis: np.ndarray, deg: float) -> np.ndarray:
     """Rotation matrix about a unit axis (Rodrigues)."""
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    a = np.asarray(axis, float) / _norm(axis)
     t = np.radians(deg)
     K = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
     return np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
@@ -90,11 +97,11 @@ def _cross(a, b) -> np.ndarray:
 
 
 def _frame_along(z_dir: np.ndarray, x_hint: np.ndarray) -> np.ndarray:
-    z = z_dir / np.linalg.norm(z_dir)
+    z = z_dir / _norm(z_dir)
     x = x_hint - (x_hint @ z) * z
-    if np.linalg.norm(x) < 1e-6:
+    if _norm(x) < 1e-6:
         x = _cross(z, [0.0, 0.0, 1.0]) if abs(z[2]) < 0.9 else _cross(z, [1.0, 0, 0])
-    x /= np.linalg.norm(x)
+    x /= _norm(x)
     return np.stack([x, _cross(z, x), z], axis=1)
 
 
@@ -103,7 +110,7 @@ def _capsule(p0, p1, rx, ry, label, mat_lo, *, x_hint=(1.0, 0, 0), cap=None, mat
     """Scaled capsule from p0 to p1 (cap = cap height, default = the smaller radius)."""
     p0, p1 = np.asarray(p0, float), np.asarray(p1, float)
     axis = p1 - p0
-    length = float(np.linalg.norm(axis))
+    length = float(_norm(axis))
     R = _frame_along(axis, np.asarray(x_hint, float))
     cz = min(rx, ry) if cap is None else cap
     half = max(length / 2.0 - cz, 0.0) / cz
@@ -237,7 +244,7 @@ def build_body(person: Person, pose: Pose, place: Placement, *, owner: int = 0) 
                               x_hint=R_upper[:, 1], owner=owner))
         # Hand: flat capsule, its breadth across the forearm's "palm" direction.
         breadth_hint = _cross(hand_d, R_upper[:, 0] * s)
-        if np.linalg.norm(breadth_hint) < 1e-3:
+        if _norm(breadth_hint) < 1e-3:
             breadth_hint = R_upper[:, 1]
         prims.append(_capsule(wri, hand_end, S.hand_half_breadth_m, S.hand_half_thickness_m, la_lab,
                               SKIN, x_hint=breadth_hint, cap=S.hand_half_thickness_m * 1.6,

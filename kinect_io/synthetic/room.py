@@ -126,7 +126,7 @@ def make_room(rng: np.random.Generator) -> Room:
     return Room(back, hw, float(rng.uniform(2.6, 3.0)), wall, floor, tuple(boxes), tuple(posters), light)
 
 
-def render_room(room: Room, cam: Camera, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+def render_room(room: Room, cam: Camera) -> tuple[np.ndarray, np.ndarray]:
     """Full-frame (true depth z (H, W) float32, shaded RGB (H, W, 3) float32 0-1) of the room."""
     intr = cam.intrinsics
     u = (np.arange(intr.width) - intr.cx) / intr.fx

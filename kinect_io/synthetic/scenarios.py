@@ -9,6 +9,7 @@ from urllib.parse import parse_qsl
 
 import numpy as np
 
+from kinect_io.body import PartLabel
 from kinect_io.errors import SourceError
 from kinect_io.frames import CameraIntrinsics
 from kinect_io.synthetic.anthropometry import BodyShape
@@ -17,7 +18,6 @@ from kinect_io.synthetic.arms import ARM_CONFIGS
 from kinect_io.synthetic.kinematics import Person, Placement, Pose, build_body
 from kinect_io.synthetic.room import Camera, make_room
 from kinect_io.synthetic.timeline import Actor, Scenario, Segment
-from kinect_io.body import PartLabel
 
 
 @dataclass(frozen=True)
@@ -197,14 +197,14 @@ def build_hold(config: str) -> Callable:
     def build(seed: int, params: dict, intr: CameraIntrinsics) -> Scenario:
         rng, person, cam, room, place, phase = _setup(seed, params, intr)
         dur = float(params.get("duration_s", 6.0))
-        pose = sample_pose(rng, person, config, distance_m=place.y_m)
-        if params.get("facing", 1):
-            # test scenarios: face the robot upright unless the configuration leans
-            pose = Pose(0.5, 0.5, 15.0 if config == "hands_behind_leaning_forward" else 0.0, 0.0,
-                        config, pose.mirror, 1.0)
+        # test scenarios: facing the robot (T/T) and upright unless the configuration leans
+        mirror = bool(params.get("mirror", 0))
+        lean = 15.0 if config == "hands_behind_leaning_forward" else 0.0
+        pose = Pose(0.5, 0.5, lean, 0.0, config, mirror, 1.0)
         seg = Segment(0.0, dur, "hold", pose, None, place, None, 0, config)
         return Scenario(f"hold_{config}", seed, cam, room, (Actor(person, (seg,), 0, phase),), dur)
-    build.__doc__ = f"Hold the {config!r} arm configuration (facing the robot, upright)."
+    build.__doc__ = (f"Hold the {config!r} arm configuration facing the robot, upright; the right arm "
+                     "is the active one unless mirror=1.")
     return build
 
 
@@ -319,10 +319,11 @@ KEYS: dict[str, tuple[type, tuple[str, ...] | None, str]] = {
     "stature_m": (float, None, "stature 1.50-1.95 m"),
     "poses": (int, ("study", "eval"), "number of held poses"),
     "per_person": (int, ("eval",), "held poses per evaluation person"),
+    "mirror": (int, tuple(f"hold_{c}" for c in ARM_CONFIGS), "1 = the left arm does the asymmetric action"),
 }
 
 _RANGES = {"distance_m": (1.0, 3.5), "skin": (0, N_SKIN_TONES - 1), "stature_m": (1.5, 1.95),
-           "poses": (1, 10000), "per_person": (1, 100), "duration_s": (1.0 / 30, 1e7)}
+           "poses": (1, 10000), "per_person": (1, 100), "duration_s": (1.0 / 30, 1e7), "mirror": (0, 1)}
 
 
 def parse_spec(arg: str | None) -> tuple[str, dict]:

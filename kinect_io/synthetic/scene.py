@@ -113,7 +113,7 @@ class SceneRenderer:
         shade = (self.cfg.ambient * (0.75 + 0.25 * fill) + self.cfg.diffuse * lam) * finite
         # Soften the shading across primitive junctions (bodies have no creases where two
         # capsules meet): normalised blur of the shade over ~2 cm on the body.
-        zmed = float(np.median(z[finite])) if finite.any() else 2.0
+        zmed = float(z.sum() / max(int(finite.sum()), 1)) if finite.any() else 2.0  # mean depth
         k = int(max(1.0, 0.02 * self.intr.fx / zmed)) * 2 + 1
         mask = finite.astype(np.float32)
         num = cv2.stackBlur(shade.astype(np.float32), (k, k))
@@ -290,7 +290,7 @@ def _background(scenario: Scenario, render: RenderConfig, kinect: KinectDepthCon
             return _BACKGROUNDS[key]
     intr = cam.intrinsics
     rng = np.random.default_rng([scenario.seed, 7])
-    bg_z, bg_rgb = render_room(room, cam, rng)
+    bg_z, bg_rgb = render_room(room, cam)
     H, W = bg_z.shape
     # Colour-camera gain / white balance for this session.
     wb = rng.uniform([0.94, 0.96, 0.92], [1.06, 1.03, 1.08]).astype(np.float32)

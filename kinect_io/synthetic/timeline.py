@@ -147,15 +147,14 @@ class Scenario:
             tc = t_s - cycle * self.duration_s
         out = []
         for actor in self.actors:
+            # the segment containing tc; past the end the last segment holds
             seg_i = next((i for i, s in enumerate(actor.segments) if s.t0_s <= tc < s.t1_s),
                          len(actor.segments) - 1)
             seg = actor.segments[seg_i]
             person = seg.person or actor.person
-            if seg.kind == "absent" or not (seg.t0_s <= tc < seg.t1_s or seg_i == len(actor.segments) - 1):
-                continue
             if seg.kind == "absent":
                 continue
-            w = (tc - seg.t0_s) / max(seg.t1_s - seg.t0_s, 1e-9)
+            w = min((tc - seg.t0_s) / max(seg.t1_s - seg.t0_s, 1e-9), 1.0)
             sway = self._sway(actor, t_s)
             hold_id = None
             if seg.kind == "hold":
