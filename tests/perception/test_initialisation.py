@@ -61,7 +61,7 @@ def test_vertical_fallbacks_without_a_floor():
     assert source == "camera_y" and tuple(up) == (0.0, -1.0, 0.0)
 
 
-@pytest.mark.parametrize("arms,reason", [("crossed", "arms not hanging"), ("hand_on_head", "no face"),
+@pytest.mark.parametrize("arms,reason", [("crossed", "arms not hanging"), ("hand_on_head", "arms not hanging"),
                                          ("behind", "arms not hanging")])
 def test_other_poses_are_not_the_start_pose(arms, reason):
     frame, fg = _init(arms=arms, dist_m=2.4)

@@ -11,10 +11,11 @@ import numpy as np
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, FloorConfig,
                                                         ForegroundConfig, SegmentationConfig)
+from woz_console.perception.skin import skin_map
 from woz_console.perception.types import Box, Foreground
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class FloorPlane:
     """A fitted floor: unit up vector in camera coordinates and the camera's height above it.
 
@@ -27,6 +28,7 @@ class FloorPlane:
     # Forward extent of the supporting points (m): a floor seen only as a thin far strip fixes
     # the floor's height there but hardly its tilt, so it should not define the vertical.
     depth_spread_m: float = 0.0
+    support_cam_m: np.ndarray | None = None  # (N, 3) the supporting floor points, camera frame
 
     def as_tuple(self) -> tuple[float, float, float, float]:
         return (*self.up_cam, self.camera_height_m)
@@ -119,7 +121,7 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
         normal, height = nn, hh
     inl = pts[np.abs(pts @ normal + height) < tol]
     spread = float(np.percentile(inl[:, 2], 95) - np.percentile(inl[:, 2], 5)) if inl.shape[0] else 0.0
-    return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread)
+    return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread, inl[::max(1, len(inl) // 500)])
 
 
 def _rays(shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> tuple[np.ndarray, np.ndarray]:
@@ -254,9 +256,14 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         s = stats[k]
         comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
                                 int(s[2]), int(s[3])))
+    # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
+    # the size and relief of a person has none. Chai & Ngan map on the downsampled image.
+    skin_ds = skin_map(frame.rgb[::ds, ::ds], config=config.skin)
     people = []
     for c in comps:
         ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
+        if ok and not _has_skin(c, labels, skin_ds, config, intr, ds):
+            ok = False
         if ok:
             people.append(c)
     if not people:
@@ -299,6 +306,14 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
                           f"{len(people)} people in range (nearest at {depths[0]:.2f} m): no single person facing the robot",
                           depths[0], len(people), floor_t, boxes)
     return Foreground(full, True, "", depths[0], 1, floor_t, boxes)
+
+
+def _has_skin(comp: _Component, labels: np.ndarray, skin_ds: np.ndarray, config: SegmentationConfig,
+              intr: CameraIntrinsics, ds: int) -> bool:
+    crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
+    n = int((crop & skin_ds[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w]).sum())
+    need = config.table_i.noise_area_m2 * intr.fx * intr.fy / (ds * ds * comp.depth_m ** 2)
+    return n >= need
 
 
 def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg: ForegroundConfig,

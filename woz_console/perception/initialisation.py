@@ -98,10 +98,15 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         # The floor under the person: where the vertical through the person's centroid meets
         # the floor plane (the plane may be tilted against up_cam when only a far strip of
         # floor is visible and the vertical came from the body axis).
-        n_f = np.asarray(floor.up_cam)
-        c = pts.mean(axis=0)
-        t = (n_f @ c + floor.camera_height_m) / max(1e-6, float(n_f @ up))
-        floor_h = float(up @ c - t)
+        if source != "floor" and floor.support_cam_m is not None and len(floor.support_cam_m):
+            # A thin strip of floor: its points' own heights along up_cam (the strip's tilt is
+            # unreliable, its height is not).
+            floor_h = float(np.median(floor.support_cam_m @ up))
+        else:
+            n_f = np.asarray(floor.up_cam)
+            c = pts.mean(axis=0)
+            t = (n_f @ c + floor.camera_height_m) / max(1e-6, float(n_f @ up))
+            floor_h = float(up @ c - t)
     else:
         if ys[-1] >= H_img - 1 - cfg.bottom_margin_px:
             return InitFailure("feet out of view and no floor visible: cannot measure stature")
@@ -113,16 +118,21 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     skin = detect_skin(frame, foreground, config=config)
     regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
                                     fallback_depth_m=foreground.person_depth_m)
-    heads = [r for r in regions.regions if r.case == "head"]
-    arms = [r for r in regions.regions if r.case == "lower_arm"]
-    if not heads:
-        return InitFailure("no face visible: stand facing the robot")
-
     def height_of(r: SkinRegion) -> float:
         b = r.box
         ys_, xs_ = np.nonzero(r.mask[b.y0:b.y1, b.x0:b.x1])
         p = frame.intrinsics.backproject(xs_.mean() + b.x0, ys_.mean() + b.y0, r.depth_m)
         return float(p @ up)
+
+    # The face: Case 1, or -- arms hanging free, so nothing touches it -- a Case 3b region at
+    # the top no bigger than N_CAmax (a long bare neck, a shirt collar of skin colour).
+    ta = config.table_i
+    heads = [r for r in regions.regions if r.case == "head"
+             or (r.case == "two_touching" and head_top - height_of(r) <= cfg.head_max_below_top_m
+                 and r.n_pixels * r.depth_m ** 2 / (frame.intrinsics.fx * frame.intrinsics.fy) <= ta.crossed_area_max_m2)]
+    arms = [r for r in regions.regions if r.case == "lower_arm"]
+    if not heads:
+        return InitFailure("no face visible: stand facing the robot")
 
     head = max(heads, key=lambda r: height_of(r))
     if head_top - height_of(head) > cfg.head_max_below_top_m:

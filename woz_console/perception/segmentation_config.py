@@ -111,15 +111,15 @@ class FloorConfig:
     grid_step_px: int = 6
     iterations: int = 120
     inlier_tol_m: float = 0.03  # ~2 x axial noise at 3 m
-    min_inliers: int = 150
+    min_inliers: int = 60
     # The floor's normal is within max_tilt_deg of camera -y: a robot-mounted Kinect is pitched
     # or rolled by a few degrees (a robot mounts it level; its tilt motor reaches +-27 deg but a
     # camera tilted that far no longer sees a person whole at 1-3.5 m).
     max_tilt_deg: float = 15.0
     # At most this fraction of the candidate points may lie more than below_margin_m below the
-    # floor (4 x the axial noise at 4 m; Kinect noise puts ~0.1 % of floor points that low).
-    max_below_fraction: float = 0.005
-    below_margin_m: float = 0.12
+    # floor (~5 x the axial noise at 4 m; Kinect noise and edge pixels put ~0.5 % that low).
+    max_below_fraction: float = 0.01
+    below_margin_m: float = 0.15
     # The floor defines the vertical only if its supporting points span >= this in depth
     # (a thin far strip pins the height there but leaves the tilt to +-5 deg or worse).
     min_spread_for_vertical_m: float = 0.6
@@ -188,10 +188,10 @@ class TableIConfig:
     # eq. (2): head outline (Ramanujan) 0.41-0.82 m, x 0.90 smooth / x 1.30 ragged (hair, ears).
     head_perimeter_min_m: float = round(_P_SMOOTH * _ellipse_perimeter_m(_H.low, _A.low), 3)
     head_perimeter_max_m: float = round(_P_RAGGED_HEAD * _ellipse_perimeter_m(_H.high, _A.high), 3)
-    # eq. (3): the most elongated head region is a narrow face on a long neck, b/l = 0.40
-    # (0.12 m face breadth over 0.30 m chin-to-hairline plus neck); a hanging lower arm has
+    # eq. (3): the most elongated head region is a narrow face on a long neck, b/l = 0.37
+    # (0.12 m face breadth over 0.32 m chin-to-hairline plus neck); a hanging lower arm has
     # b/l < 0.25 (e > 0.97).
-    head_eccentricity_max: float = round(math.sqrt(1 - 0.40**2), 3)
+    head_eccentricity_max: float = round(math.sqrt(1 - 0.37**2), 3)
     # eq. (5): lower arm outline 2 (l + b) over 0.29-1.40 m (x 0.90 smooth / x 1.10: the PCL
     # frame's bare forearms measure P = 1.06 x 2 (l + b)); P_LAmin < P_Hmin and P_LAmax > P_Hmax
     # as the paper requires.

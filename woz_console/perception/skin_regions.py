@@ -83,6 +83,16 @@ def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: f
     return "head"
 
 
+def _fill_holes(mask: np.ndarray) -> np.ndarray:
+    """The region with its holes filled: eyes, mouth, highlights and glasses inside a face (or
+    a watch on a wrist) are part of the body part; P_i is the outer perimeter."""
+    m = np.pad(mask.astype(np.uint8), 1)
+    contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    filled = np.zeros_like(m)
+    cv2.drawContours(filled, contours, -1, 1, thickness=cv2.FILLED)
+    return filled[1:-1, 1:-1] > 0
+
+
 def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
     d = depth_crop[mask_crop]
     d = d[d > 0]
@@ -119,7 +129,7 @@ def classify_skin_regions(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics
         bx, by, bw, bh, area = (int(v) for v in stats[k])
         if area < min_px:
             continue
-        sub = labels[by:by + bh, bx:bx + bw] == k
+        sub = _fill_holes(labels[by:by + bh, bx:bx + bw] == k)
         z = _region_depth(dcrop[by:by + bh, bx:bx + bw], sub, fallback_depth_m)
         n_px, perim, ecc = region_shape(sub)
         case = table_i_case(n_px, perim, ecc, z, intrinsics, config.table_i)
