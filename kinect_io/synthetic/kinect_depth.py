@@ -45,7 +45,7 @@ class KinectDepthConfig:
     edge_jump_rel: float = 0.06         # a depth jump > 6 % between neighbours is an edge
     edge_drop_p: float = 0.55
     hole_rate: float = 0.0002            # fraction of pixels starting a hole seed per frame
-    dark_material_drop_p: float = 0.006
+    dark_material_drop_p: float = 0.002
     left_border_px: int = 8
 
 
