@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
-import numpy as np
-
 from kinect_io.synthetic.arms import interpolate_arm
 from kinect_io.synthetic.kinematics import Person, Placement, Pose
 from kinect_io.synthetic.room import Camera, Room
