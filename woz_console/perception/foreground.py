@@ -269,7 +269,9 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     if not people:
         # A person split by a depth edge (e.g. forearms across the waist): try the union of
         # each large component with its depth-compatible neighbours once.
-        for c in sorted(comps, key=lambda c: -c.n_px)[:6]:
+        # Nearest first: the paper's person is the nearest large component.
+        sizable = [c for c in comps if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
+        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
             members = _attached(c, comps, labels, cfg, ds, intr)
             merged = _union_component(c, members, labels)
             ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
