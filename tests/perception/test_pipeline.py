@@ -110,3 +110,25 @@ def test_real_pcl_frame_reports_no_single_person():
         results = [Pipeline().process(f) for f in source]
     assert results and all(r.static_pose is None for r in results)
     assert "no single person" in results[0].status
+
+
+def test_oracle_pipeline_on_synthetic_frames():
+    # The synthetic scene's first person: the start pose (a 6 s hold), a transition, a pose.
+    synthetic = pytest.importorskip("kinect_io.synthetic", reason="synthetic scene not in this build")
+    ev = synthetic.evaluation_scenarios(seed=3, n_poses=1, per_person=1)
+    source = ev.open()
+    first = ev.holds[0]
+    pipe = Pipeline(ORACLE)
+    poses = []
+    end_index = int((ev.holds[1].t_end_s if len(ev.holds) > 1 else first.t_end_s) * source.nominal_fps)
+    for i in range(0, end_index, 3):  # 10 fps is plenty for the timing and keeps the test fast
+        frame = source.read_frame(i)
+        r = pipe.process(frame)
+        if r.new_static_pose is not None:
+            poses.append((r.new_static_pose, frame.ground_truth.held, frame.ground_truth.hold_id))
+    assert poses, "no static pose found"
+    assert all(held for _, held, _ in poses), "a static pose was reported during a transition"
+    pose, _, hold_id = poses[0]
+    assert hold_id == first.hold_id
+    assert pose.t_start <= first.t_start_s + 0.5 and pose.t_detected >= pose.t_start + 4.0
+    assert (pose.accessibility.level, pose.accessibility.finer) == (first.level, first.finer)
