@@ -49,17 +49,39 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
     elif foreground.floor_plane is not None:
         n = foreground.floor_plane
         floor = FloorPlane((n[0], n[1], n[2]), n[3], 0, 0.0)
-    if floor is not None and floor.depth_spread_m >= config.floor.min_spread_for_vertical_m:
-        return np.asarray(floor.up_cam, float), "floor", floor
     pts = points_cam_m if points_cam_m is not None else person_points(frame, foreground.mask)
+    axis = None
     if pts.shape[0] > 50:
         c = pts - pts.mean(axis=0)
         _, _, vt = np.linalg.svd(c[:: max(1, len(c) // 4000)], full_matrices=False)
-        axis = vt[0] if vt[0][1] < 0 else -vt[0]
-        tilt = math.degrees(math.acos(min(1.0, -axis[1])))
-        if tilt <= config.initialisation.body_axis_max_tilt_deg:
-            return axis / np.linalg.norm(axis), "init_pose", floor
+        a = vt[0] if vt[0][1] < 0 else -vt[0]
+        if math.degrees(math.acos(min(1.0, -a[1]))) <= config.initialisation.body_axis_max_tilt_deg:
+            axis = a / np.linalg.norm(a)
+    if floor is not None and floor.depth_spread_m >= config.floor.min_spread_for_vertical_m:
+        n = np.asarray(floor.up_cam, float)
+        # The person stands upright in the start pose: a floor normal far from the body axis
+        # is a mis-fit (few floor points, or another horizontal surface).
+        if axis is None or math.degrees(math.acos(min(1.0, float(n @ axis)))) <= config.initialisation.floor_axis_max_deg:
+            return n, "floor", floor
+    if axis is not None:
+        return axis, "init_pose", floor
     return np.array([0.0, -1.0, 0.0]), "camera_y", floor
+
+
+def _lowest_surface_height(frame: RGBDFrame, person: np.ndarray, up: np.ndarray,
+                           config: SegmentationConfig) -> float:
+    """Median height of the background points within 5 cm of their 3rd height percentile."""
+    h, w = frame.depth_m.shape
+    v0 = int(h * (1.0 - config.floor.rows_fraction))
+    step = max(1, config.floor.grid_step_px // 2)
+    sub = frame.depth_m[v0::step, ::step]
+    vv, uu = np.mgrid[v0:h:step, 0:w:step]
+    ok = (sub > 0) & ~person[v0::step, ::step]
+    if ok.sum() < 20:
+        return float("nan")
+    hts = frame.intrinsics.backproject(uu[ok], vv[ok], sub[ok]) @ up
+    p3 = float(np.percentile(hts, 3))
+    return float(np.median(hts[hts < p3 + 0.05]))
 
 
 def _region_axis_tilt_deg(r: SkinRegion) -> float:
@@ -98,10 +120,10 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         # The floor under the person: where the vertical through the person's centroid meets
         # the floor plane (the plane may be tilted against up_cam when only a far strip of
         # floor is visible and the vertical came from the body axis).
-        if source != "floor" and floor.support_cam_m is not None and len(floor.support_cam_m):
-            # A thin strip of floor: its points' own heights along up_cam (the strip's tilt is
-            # unreliable, its height is not).
-            floor_h = float(np.median(floor.support_cam_m @ up))
+        if source != "floor":
+            # A thin strip of floor: its tilt is unreliable. The floor is the lowest surface in
+            # view: the heights (along up_cam) of the background's lowest points.
+            floor_h = _lowest_surface_height(frame, foreground.mask, up, config)
         else:
             n_f = np.asarray(floor.up_cam)
             c = pts.mean(axis=0)
@@ -112,7 +134,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
             return InitFailure("feet out of view and no floor visible: cannot measure stature")
         floor_h = float(np.percentile(heights, cfg.lowest_point_percentile))
     stature = head_top - floor_h
-    if not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
+    if not np.isfinite(stature) or not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
         return InitFailure(f"measured stature {stature:.2f} m is implausible (not standing upright?)")
     # Start pose: a face (Table I Case 1) at the top, a hanging lower arm (Case 2) either side.
     skin = detect_skin(frame, foreground, config=config)
