@@ -79,6 +79,7 @@ def test_reinitialise_request_forgets_the_pose():
     pipe.request_reinitialise()
     r = pipe.process(frames[45])
     assert r.static_pose is None and r.held_s == 0.0
+    assert r.ended_static_pose is not None and r.ended_static_pose.t_end == frames[45].t_s
 
 
 def test_oracle_without_ground_truth_says_so():

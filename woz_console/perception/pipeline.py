@@ -17,7 +17,7 @@ from typing import Any, Mapping
 import cv2
 import numpy as np
 
-from kinect_io.body import MODEL_PARTS, PART_LABELS, PartLabel
+from kinect_io.body import PART_LABELS, PartLabel
 from kinect_io.errors import InputError
 from kinect_io.frames import RGBDFrame
 from woz_console.perception import static_pose as sp
@@ -32,9 +32,6 @@ from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, StaticPose)
-
-PART_NAMES: tuple[str, ...] = tuple(PART_LABELS)  # MODEL_PARTS + "lower_body"
-
 
 @dataclass(frozen=True)
 class PipelineSettings:
@@ -141,8 +138,6 @@ class Pipeline:
         self._reinit_requests += 1
 
     def _reset(self) -> None:
-        self._init_tracker = None
-        self._init_state: Any = None
         self._initialisation: Initialisation | None = None
         self._static_state = sp.StaticTrackerState()
         self._arm_memory = ArmMemory()
@@ -150,7 +145,7 @@ class Pipeline:
         self._current: StaticPose | None = None
         self._next_pose_id = getattr(self, "_next_pose_id", 0)
         self._init_tracker = InitialisationTracker(self._seg_config)
-        self._init_state = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
+        self._init_state: Any = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
 
     @property
     def current_static_pose(self) -> StaticPose | None:
@@ -158,8 +153,11 @@ class Pipeline:
 
     # -- the per-frame work -------------------------------------------------------------------
     def process(self, frame: RGBDFrame) -> FrameResult:
+        interrupted = None
         if self._reinit_requests != self._reinit_handled:
             self._reinit_handled = self._reinit_requests
+            if self._current is not None:  # a held pose ends when the operator re-initialises
+                interrupted = dataclasses.replace(self._current, t_end=frame.t_s)
             self._reset()
         timings: dict[str, float] = {}
         t_all = cv2.getTickCount()
@@ -174,7 +172,7 @@ class Pipeline:
             self._remember_arms(frame, parts)
         timings["static_ms"] = _ms(t0)
 
-        new_pose = ended = None
+        new_pose, ended = None, interrupted
         if upd.ended and self._current is not None:
             ended = dataclasses.replace(self._current, t_end=upd.t_end)
             self._current = None
