@@ -128,6 +128,12 @@ class ConsoleApp:
         if self._recording is None:
             self._session_note = "recorder not available in this build"
 
+        # --- skeleton baseline beside the pipeline (issue 7), off until the operator ticks it ---
+        self.skeleton: Any = None
+        found_sk = _optional("woz_console.skeleton.live", "LiveSkeleton")
+        if found_sk is not None:
+            self.skeleton = found_sk[0](on_result=self._on_skeleton_result)
+
         self.gui: Any = None
         self.url = ""
 
@@ -192,7 +198,7 @@ class ConsoleApp:
         self.gui = ConsoleGui(self, stage_views(self.stages), config=GuiConfig(
             host=self.config.host, port=self.config.port, stamp_frames=self.config.stamp_frames,
             send_buffer_bytes=self.config.send_buffer_bytes),
-            stage_error=self.stage_error, device_panel=device_panel)
+            stage_error=self.stage_error, device_panel=device_panel, skeleton_available=self.skeleton is not None)
         if self.runner is not None:
             self.runner.start()
         for target, name in ((self._source_loop, "source"), (self._pipeline_loop, "pipeline"),
@@ -231,6 +237,8 @@ class ConsoleApp:
             t.join(timeout=3.0)
         if self._recorder is not None:
             self.stop_session(actor="system", reason="shutdown")
+        if self.skeleton is not None:
+            self.skeleton.close()
         if self.runner is not None:
             self.runner.close()
         elif self.robot is not None and hasattr(self.robot, "close"):
@@ -296,6 +304,8 @@ class ConsoleApp:
             ms = (time.perf_counter() - t0) * 1000.0
             if result is not None:
                 self._publish_result_events(result)
+            if self.skeleton is not None:
+                self.skeleton.submit(frame, result)
             with self._lock:
                 recorder = self._recorder
             if recorder is not None:
@@ -411,7 +421,8 @@ class ConsoleApp:
             source_kind=getattr(self.source, "kind", ""), source_description=getattr(self.source, "description", ""),
             source_fps=fps, pipeline_available=self.pipeline is not None, pipeline_note=self.pipeline_note,
             runner=runner_view(self.runner, self.robot_note), session=session, stages=self._stage_views(),
-            stage_error=self.stage_error, robot_pose=robot_pose, **view_kwargs)
+            stage_error=self.stage_error, robot_pose=robot_pose,
+            skeleton=self.skeleton.view() if self.skeleton is not None else None, **view_kwargs)
 
     def _stage_views(self) -> tuple:
         if not hasattr(self, "_stage_views_cache"):
@@ -464,6 +475,20 @@ class ConsoleApp:
 
     def record_outcome(self, outcome: str, stage_id: str, *, actor: str = "operator") -> None:
         self._check(self._need_runner().record_outcome(outcome, stage_id))
+
+    def set_skeleton(self, on: bool) -> str:
+        """Switch the skeleton baseline; returns "" or why it cannot run."""
+        if self.skeleton is None:
+            return "the skeleton baseline is not available in this build"
+        return self.skeleton.set_enabled(on)
+
+    def _on_skeleton_result(self, frame: Any, result: Any, pose_id: int | None) -> None:
+        recorder = self.recorder
+        if recorder is not None and hasattr(recorder, "log_skeleton"):
+            try:
+                recorder.log_skeleton(frame, result, pose_id)
+            except Exception:  # noqa: BLE001 - the comparison must never break the session recording
+                log.exception("recording the skeleton baseline failed")
 
     def add_note(self, text: str, *, actor: str = "operator") -> None:
         self.bus.publish(OperatorNote(text=text), actor="operator")

@@ -215,3 +215,16 @@ def test_malformed_stage_script_readable_error(tmp_path, browser):
             page.close()
     finally:
         app.stop()
+
+
+def test_skeleton_toggle_is_operator_only(console, operator_page):
+    if console.skeleton is None:
+        pytest.skip("skeleton baseline module not in this build")
+    box = console.gui._skeleton_box
+    assert box is not None
+    # The operator ticks it: the app is asked (it may refuse with a reason if the model is absent).
+    operator_page.get_by_text("Skeleton baseline (BlazePose)").click()
+    _wait(lambda: console.skeleton.enabled or console.skeleton.view().error, what="skeleton toggle handled")
+    if console.skeleton.enabled:
+        console.set_skeleton(False)
+        box.value = False

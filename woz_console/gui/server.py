@@ -41,7 +41,8 @@ class ConsoleGui:
     """Owns the ViserServer. ``push(view)`` is called by the composition root's GUI thread."""
 
     def __init__(self, controller: Controller, stages: Sequence[StageView], *, config: GuiConfig = GuiConfig(),
-                 stage_error: str = "", device_panel: Callable[[Any], Any] | None = None) -> None:
+                 stage_error: str = "", device_panel: Callable[..., Any] | None = None,
+                 skeleton_available: bool = False) -> None:
         self._config = config
         self._controller = controller
         self._stages = tuple(stages)
@@ -72,6 +73,14 @@ class ConsoleGui:
             self._depth = gui.add_image(blank, label="Depth (near = red, person outlined)", format="jpeg",
                                         jpeg_quality=config.feed.jpeg_quality, order=3)
             self._status = StatusPanel(gui, order=4)
+            self._skeleton_box = None
+            if skeleton_available:
+                # Shared element; only the operator's ticks count (checked server-side, reverted otherwise).
+                self._skeleton_box = gui.add_checkbox("Skeleton baseline (BlazePose)", False, order=2.5,
+                                                      hint="Runs the skeleton comparison beside the paper's "
+                                                           "pipeline (costs CPU)")
+                self._skeleton_box.on_update(self._on_skeleton_toggle)
+                self._skeleton_line = gui.add_html("", order=2.6)
         if device_panel is not None:
             with self._feed_panel.add_tab("Kinect", viser.Icon.DEVICE_COMPUTER_CAMERA):
                 try:
@@ -121,6 +130,32 @@ class ConsoleGui:
         with self._lock:
             self._operator_panels.pop(client.client_id, None)
 
+    def _set_box(self, value: bool) -> None:
+        # A server-side set may fire on_update again: don't treat our own correction as a click.
+        self._sk_setting = True
+        try:
+            self._skeleton_box.value = value
+        finally:
+            self._sk_setting = False
+
+    def _on_skeleton_toggle(self, event: Any) -> None:
+        if getattr(self, "_sk_setting", False) or event.client_id is None:
+            return
+        box = self._skeleton_box
+        want = bool(box.value)
+        if not self._roles.is_operator(event.client_id):
+            if event.client is not None:
+                event.client.add_notification("Read-only", "Only the operator switches the skeleton baseline.",
+                                              color="yellow", auto_close_seconds=4.0)
+            self._set_box(not want)
+            return
+        reason = self._controller.set_skeleton(want)  # type: ignore[attr-defined]
+        if reason:
+            self._set_box(False)
+            if event.client is not None:
+                event.client.add_notification("Skeleton baseline unavailable", reason[:300], color="orange",
+                                              auto_close_seconds=8.0)
+
     def client_counts(self) -> tuple[int, int]:
         return self._roles.counts()
 
@@ -140,6 +175,10 @@ class ConsoleGui:
         self._last_frame_index = frame.index
         boxes = result.parts.boxes if (result is not None and result.parts is not None) else None
         color = feeds_mod.draw_part_boxes(frame.rgb, boxes, self._config.feed)
+        skeleton = view.skeleton
+        if skeleton is not None and getattr(skeleton, "enabled", False) and skeleton.latest is not None:
+            from woz_console.skeleton.overlay import draw_skeleton
+            color = draw_skeleton(color, skeleton.latest, frame.intrinsics)
         if self._config.stamp_frames:
             color = feeds_mod.stamp_index(color, frame.index)
         fg = result.foreground.mask if (result is not None and result.foreground.found) else None
@@ -176,6 +215,12 @@ class ConsoleGui:
         if self._last_pose is not None:
             self.person.set_model(self._last_pose.pose_id, self._last_pose.model.parts)
         n_clients, n_obs = self._roles.counts()
+        if self._skeleton_box is not None:
+            from woz_console.skeleton.overlay import skeleton_html
+            line = skeleton_html(view.skeleton, self._last_pose)
+            if line != getattr(self, "_skeleton_last", None):
+                self._skeleton_last = line
+                self._skeleton_line.content = f"<div style='padding:0 10px'>{line}</div>"
         self._now.update(view)
         self._access.update(view, self._last_pose)
         self._status.update(view, n_clients=n_clients, n_observers=n_obs)

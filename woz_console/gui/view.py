@@ -105,6 +105,7 @@ class ConsoleView:
     stage_error: str = ""
     robot_pose: Any = None  # the robot backend's pose (drawn by scene3d when it knows how)
     cues: tuple[str, ...] = ()
+    skeleton: Any = None  # woz_console.skeleton.live.SkeletonView when the baseline is available
 
 
 def _hotkey(key: Any) -> str | None:
