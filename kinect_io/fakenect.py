@@ -69,8 +69,8 @@ from kinect_io.registration import (
 from kinect_io.source import FrameSource
 from kinect_io.tum import (
     MAX_ASSOCIATION_DT_S,
+    PairedRecording,
     UnreadableFrame,
-    associate_nearest,
     find_intrinsics_file,
     load_intrinsics,
 )
@@ -233,7 +233,7 @@ def _load_calibration(directory: Path, calibration: DepthCalibration | str | Pat
     return DepthCalibration()
 
 
-class FakenectSource(FrameSource):
+class FakenectSource(PairedRecording):
     """Plays a fakenect dump as registered RGBDFrames (see the module docstring).
 
     Args:
@@ -269,38 +269,7 @@ class FakenectSource(FrameSource):
         self._accel_entries = [e for e in entries if e.kind == "a"]
         self.skipped_duplicates = dup_c + dup_d
         self.skipped_unreadable = 0
-        pairs = associate_nearest([e.t_s for e in color], [e.t_s for e in depth], max_dt_s)
-        self.skipped_unmatched = len(color) - len(pairs)
-        if self.skipped_unmatched:
-            log.warning("%s: %d of %d colour frames have no depth within %.0f ms; skipped",
-                        self.directory, self.skipped_unmatched, len(color), max_dt_s * 1000)
-        self._pairs = [(color[i], depth[j]) for i, j in pairs]
-        if not self._pairs:
-            raise SourceError(f"{self.directory}: no colour frame has a depth frame within "
-                              f"{max_dt_s * 1000:.0f} ms ({len(color)} colour, {len(depth)} depth)")
-
-    @property
-    def skipped(self) -> int:
-        return self.skipped_unmatched + self.skipped_duplicates + self.skipped_unreadable
-
-    def __len__(self) -> int:
-        return len(self._pairs)
-
-    @property
-    def timestamps_s(self) -> list[float]:
-        return [c.t_s for c, _ in self._pairs]
-
-    @property
-    def nominal_fps(self) -> float:
-        t = np.asarray(self.timestamps_s)
-        if t.size < 2:
-            return 30.0
-        period = float(np.median(np.diff(t)))
-        return 1.0 / period if period > 0 else 30.0
-
-    @property
-    def intrinsics(self) -> CameraIntrinsics:
-        return self._intrinsics
+        self._pair(color, depth, max_dt_s)
 
     @property
     def accel_samples(self) -> list[AccelSample]:
@@ -333,18 +302,6 @@ class FakenectSource(FrameSource):
         depth_m = register_depth_to_color(raw_to_meters(raw, self.calibration.disparity),
                                           self.calibration, self._intrinsics)
         return RGBDFrame(rgb, depth_m, self._pairs[i][0].t_s, i, self._intrinsics)
-
-    def _frames(self) -> Iterator[RGBDFrame]:
-        index = 0
-        for i in range(len(self._pairs)):
-            try:
-                frame = self.read_frame(i)
-            except UnreadableFrame as exc:
-                self.skipped_unreadable += 1
-                log.warning("%s; frame skipped", exc)
-                continue
-            yield RGBDFrame(frame.rgb, frame.depth_m, frame.t_s, index, frame.intrinsics)
-            index += 1
 
 
 class FakenectWriter:

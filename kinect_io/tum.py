@@ -210,40 +210,21 @@ def read_depth_png(path: Path, intrinsics: CameraIntrinsics) -> np.ndarray:
     return img.astype(np.float32) / np.float32(DEPTH_SCALE)
 
 
-class TumSource(FrameSource):
-    """Plays a TUM RGB-D directory (see the module docstring for the layout and error cases).
+class PairedRecording(FrameSource):
+    """A recording of colour and depth files paired by nearest timestamp (TUM and fakenect).
 
-    Args:
-        arg: the recording directory.
-        realtime: pace frames by their timestamps (False = as fast as possible).
-        loop: start again at the end (timestamps and indices keep increasing).
-        intrinsics: override; else DIR/intrinsics.json|.toml; else Kinect v1 defaults.
-        max_dt_s: maximum colour/depth time difference for a match.
+    Subclasses call `_pair` once from __init__ and implement `read_frame(i)`; a frame whose file
+    is unreadable is skipped, logged and counted, and delivered indices stay consecutive.
     """
 
     kind = "file"
+    directory: Path
+    _intrinsics: CameraIntrinsics
+    skipped_duplicates = 0
+    skipped_unreadable = 0
+    skipped_unmatched = 0
 
-    def __init__(self, arg: str | Path, *, realtime: bool = True, loop: bool = False,
-                 intrinsics: CameraIntrinsics | None = None,
-                 max_dt_s: float = MAX_ASSOCIATION_DT_S) -> None:
-        super().__init__(realtime=realtime, loop=loop)
-        if not str(arg).strip():
-            raise SourceError("tum: needs a directory, e.g. tum:/data/rgbd_dataset_freiburg1_xyz")
-        self.directory = Path(arg).expanduser()
-        if not self.directory.is_dir():
-            what = "no such directory" if not self.directory.exists() else "not a directory"
-            raise SourceError(f"{self.directory}: {what} (expected a TUM RGB-D recording)")
-        if not (self.directory / "rgb.txt").exists() and not (self.directory / "depth.txt").exists():
-            raise SourceError(f"{self.directory}: not a TUM recording (no rgb.txt / depth.txt)")
-        self.description = f"tum:{self.directory}"
-        if intrinsics is None:
-            found = find_intrinsics_file(self.directory)
-            intrinsics = load_intrinsics(found) if found else KINECT_V1_INTRINSICS
-        self._intrinsics = intrinsics
-        color, dup_c = read_index(self.directory / "rgb.txt")
-        depth, dup_d = read_index(self.directory / "depth.txt")
-        self.skipped_duplicates = dup_c + dup_d
-        self.skipped_unreadable = 0
+    def _pair(self, color: Sequence, depth: Sequence, max_dt_s: float) -> None:
         pairs = associate_nearest([e.t_s for e in color], [e.t_s for e in depth], max_dt_s)
         self.skipped_unmatched = len(color) - len(pairs)
         if self.skipped_unmatched:
@@ -278,12 +259,8 @@ class TumSource(FrameSource):
     def intrinsics(self) -> CameraIntrinsics:
         return self._intrinsics
 
-    def read_frame(self, i: int) -> RGBDFrame:
-        """Frame ``i`` (0-based) of one pass; raises UnreadableFrame for a missing/corrupt file."""
-        color, depth = self._pairs[i]
-        rgb = read_color(color.path, self._intrinsics)
-        depth_m = read_depth_png(depth.path, self._intrinsics)
-        return RGBDFrame(rgb, depth_m, color.t_s, i, self._intrinsics)
+    def read_frame(self, i: int) -> RGBDFrame:  # pragma: no cover - abstract
+        raise NotImplementedError
 
     def _frames(self) -> Iterator[RGBDFrame]:
         index = 0
@@ -297,6 +274,48 @@ class TumSource(FrameSource):
             # indices count delivered frames, so they stay consecutive across skips
             yield RGBDFrame(frame.rgb, frame.depth_m, frame.t_s, index, frame.intrinsics)
             index += 1
+
+
+class TumSource(PairedRecording):
+    """Plays a TUM RGB-D directory (see the module docstring for the layout and error cases).
+
+    Args:
+        arg: the recording directory.
+        realtime: pace frames by their timestamps (False = as fast as possible).
+        loop: start again at the end (timestamps and indices keep increasing).
+        intrinsics: override; else DIR/intrinsics.json|.toml; else Kinect v1 defaults.
+        max_dt_s: maximum colour/depth time difference for a match.
+    """
+
+    def __init__(self, arg: str | Path, *, realtime: bool = True, loop: bool = False,
+                 intrinsics: CameraIntrinsics | None = None,
+                 max_dt_s: float = MAX_ASSOCIATION_DT_S) -> None:
+        super().__init__(realtime=realtime, loop=loop)
+        if not str(arg).strip():
+            raise SourceError("tum: needs a directory, e.g. tum:/data/rgbd_dataset_freiburg1_xyz")
+        self.directory = Path(arg).expanduser()
+        if not self.directory.is_dir():
+            what = "no such directory" if not self.directory.exists() else "not a directory"
+            raise SourceError(f"{self.directory}: {what} (expected a TUM RGB-D recording)")
+        if not (self.directory / "rgb.txt").exists() and not (self.directory / "depth.txt").exists():
+            raise SourceError(f"{self.directory}: not a TUM recording (no rgb.txt / depth.txt)")
+        self.description = f"tum:{self.directory}"
+        if intrinsics is None:
+            found = find_intrinsics_file(self.directory)
+            intrinsics = load_intrinsics(found) if found else KINECT_V1_INTRINSICS
+        self._intrinsics = intrinsics
+        color, dup_c = read_index(self.directory / "rgb.txt")
+        depth, dup_d = read_index(self.directory / "depth.txt")
+        self.skipped_duplicates = dup_c + dup_d
+        self.skipped_unreadable = 0
+        self._pair(color, depth, max_dt_s)
+
+    def read_frame(self, i: int) -> RGBDFrame:
+        """Frame ``i`` (0-based) of one pass; raises UnreadableFrame for a missing/corrupt file."""
+        color, depth = self._pairs[i]
+        rgb = read_color(color.path, self._intrinsics)
+        depth_m = read_depth_png(depth.path, self._intrinsics)
+        return RGBDFrame(rgb, depth_m, color.t_s, i, self._intrinsics)
 
 
 # Fast lossless PNG for a 30 fps recorder: zlib level 1 with the SUB filter only encodes

@@ -126,7 +126,12 @@ def test_stall_without_unplug_is_sensor_lost():
             time.sleep(0.02)
         assert lost and "no frames" in lost[0]
         # the reconnect re-runs the start sequence, so this simulated camera streams again
-        assert len(_take(src, 2)) == 2 and hw.depth_streaming
+        # (frames already queued before the stall may come first: wait for the restart itself)
+        frames = _take(src, 2)
+        deadline = time.monotonic() + 10
+        while not hw.depth_streaming and time.monotonic() < deadline:
+            frames += _take(src, 1)
+        assert len(frames) >= 2 and hw.depth_streaming
     finally:
         src.close()
 
