@@ -41,8 +41,13 @@ class Scene:
         yc, zc = c * y - s * z, s * y + c * z
         return (self.intr.cx + lateral_m * self.intr.fx / zc, self.intr.cy + yc * self.intr.fy / zc)
 
-    def _paint(self, mask: np.ndarray, z: float | np.ndarray, rgb, label: int) -> None:
+    def _paint(self, mask: np.ndarray, z: float | np.ndarray, rgb, label: int, world: bool = True) -> None:
         zz = np.broadcast_to(np.asarray(z, np.float32), mask.shape)
+        if world and self.pitch != 0.0:
+            # z is the distance ahead (world); the camera pitched down sees it at camera depth
+            # z / (cos p - r sin p) along the row's ray r = (v - cy) / fy.
+            r = ((np.arange(mask.shape[0], dtype=np.float32) - self.intr.cy) / self.intr.fy)[:, None]
+            zz = zz / (np.cos(self.pitch) - r * np.sin(self.pitch)).astype(np.float32)
         win = mask & (zz < self.zbuf)
         self.zbuf[win] = zz[win]
         self.depth[win] = zz[win]
@@ -59,9 +64,9 @@ class Scene:
             t = np.where(den > 1e-6, self.cam_h / den, np.inf)  # camera z of the floor point
         forward = t * (c - r * s)
         floor = np.isfinite(t) & (forward < wall_m)
-        self._paint(floor, np.where(floor, t, 0).astype(np.float32), FLOOR_RGB, PartLabel.BACKGROUND)
+        self._paint(floor, np.where(floor, t, 0).astype(np.float32), FLOOR_RGB, PartLabel.BACKGROUND, world=False)
         wall_z = (wall_m / np.maximum(c - r * s, 1e-6)).astype(np.float32)
-        self._paint(~floor, wall_z, WALL_RGB, PartLabel.BACKGROUND)
+        self._paint(~floor, wall_z, WALL_RGB, PartLabel.BACKGROUND, world=False)
 
     def _rounded(self, m: np.ndarray, dist: float, round_m: float) -> np.ndarray:
         """Depth of a part bulging towards the camera by round_m across its width (a cylinder)."""

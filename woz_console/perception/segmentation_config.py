@@ -158,9 +158,10 @@ class InitialisationConfig:
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
-    # The floor's normal and the standing person's principal axis agree to ~1-2 deg (sway,
-    # asymmetric arms); more than this and the floor fit is not trusted for the vertical.
-    floor_axis_max_deg: float = 3.0
+    # The floor's normal and the standing person's principal axis (of the visible front
+    # surface: chest, belly and a forward head tilt it by a few degrees) agree to within this;
+    # beyond it the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg.
+    floor_axis_max_deg: float = 5.0
 
 
 @dataclass(frozen=True)
