@@ -289,7 +289,10 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         members = [m for m in _attached(c, comps, labels, cfg, ds, intr) if m.label not in taken]
         labs = [c.label] + [m.label for m in members if m.label not in person_labels]
         taken.update(labs)
-        crops.append(_refine_full(labels, labs, depth, z, ds, cfg, floor, intr))
+        group = [c] + [m for m in members if m.label in labs]
+        bbox = (min(g.y0 for g in group), min(g.x0 for g in group),
+                max(g.y0 + g.h for g in group), max(g.x0 + g.w for g in group))
+        crops.append(_refine_full(labels, labs, depth, z, ds, cfg, floor, intr, bbox))
     full = np.zeros((H, W), bool)
     boxes, depths = [], []
     for keep, (fy0, fx0) in crops:
@@ -362,17 +365,18 @@ def _union_component(seed: _Component, members: list[_Component], labels: np.nda
 
 def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: np.ndarray, ds: int,
                  cfg: ForegroundConfig, floor: FloorPlane | None,
-                 intr: CameraIntrinsics) -> tuple[np.ndarray, tuple[int, int]]:
+                 intr: CameraIntrinsics,
+                 bbox: tuple[int, int, int, int] | None = None) -> tuple[np.ndarray, tuple[int, int]]:
     """Upsample a downsampled component mask; keep full-res pixels at the component's depth.
 
     Returns the full-resolution mask of the component's bounding box and the box's (y0, x0).
     """
     H, W = depth.shape
-    sel = np.isin(labels, labs)
-    x, y, w, h = cv2.boundingRect(sel.astype(np.uint8))
-    y0, y1 = max(0, y - 1), min(labels.shape[0], y + h + 1)
-    x0, x1 = max(0, x - 1), min(labels.shape[1], x + w + 1)
-    msk = sel[y0:y1, x0:x1]
+    if bbox is None:
+        bbox = (0, 0, labels.shape[0], labels.shape[1])
+    y0, x0 = max(0, bbox[0] - 1), max(0, bbox[1] - 1)
+    y1, x1 = min(labels.shape[0], bbox[2] + 1), min(labels.shape[1], bbox[3] + 1)
+    msk = np.isin(labels[y0:y1, x0:x1], labs)
     if ds == 1:
         return msk.copy(), (y0, x0)
     sub = cv2.dilate(msk.astype(np.uint8), np.ones((3, 3), np.uint8))
