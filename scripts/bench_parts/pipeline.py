@@ -23,17 +23,16 @@ DESCRIPTION = "segmentation + static-pose tracking per frame; ellipsoid fit + cl
 FRAME_PERIOD_MS = 1000.0 / 30.0
 
 
-def _frames(n: int):
-    from kinect_io.synthetic import evaluation_scenarios
+def _frames(spec: str, n: int) -> list:
+    from kinect_io.source import open_source
 
-    ev = evaluation_scenarios(seed=5, n_poses=6, per_person=3)
-    source = ev.open(realtime=False)
     frames = []
-    for frame in source:
-        frames.append(frame)
-        if len(frames) >= n:
-            break
-    return frames, np.array(ev.scenario.camera.up_cam)
+    with open_source(spec, realtime=False) as source:
+        for frame in source:
+            frames.append(frame)
+            if len(frames) >= n:
+                break
+    return frames
 
 
 def _cpu_ms(fn, *a, **kw):
@@ -57,7 +56,9 @@ def run(args) -> dict:
     from woz_console.perception.segmentation_config import SegmentationConfig
 
     n = 90 if getattr(args, "quick", False) else 300
-    frames, up = _frames(n)
+    # The default synthetic scene (starts with the start pose, so the initialisation and the full
+    # segmentation run), then held poses of a fresh evaluation set for the fit.
+    frames = _frames("synthetic", n)
     cfg = SegmentationConfig()
     tracker = InitialisationTracker(cfg)
     init_state = tracker.initial_state()
@@ -83,18 +84,25 @@ def run(args) -> dict:
         model, points = fit_model_on_frame(frame, frame.ground_truth.labels, up_cam=up)
         return accessibility(nisa_features(model, up_cam=up, upper_trunk_points_cam=points["upper_trunk"]))
 
+    from kinect_io.synthetic import evaluation_scenarios
+
     reps = 5 if getattr(args, "quick", False) else 20
-    held = [f for f in frames if f.ground_truth is not None and f.ground_truth.held][::10][:reps] or frames[:reps]
+    ev = evaluation_scenarios(seed=5, n_poses=reps, per_person=5)
+    up = np.array(ev.scenario.camera.up_cam)
+    source = ev.open()
+    held = [source.read_frame(int(round((h.t_start_s + h.t_end_s) / 2 * source.nominal_fps))) for h in ev.holds][:reps]
     fit_cpu, fit_wall = [], []
     for frame in held:
         _, cpu, wall = _cpu_ms(fit_classify, frame)
         fit_cpu.append(cpu)
         fit_wall.append(wall)
-    seg_median = float(np.median(seg_cpu)) if seg_cpu else float("nan")
+    if not seg_cpu:
+        raise RuntimeError("no frame was fully segmented (the initialisation never completed)")
+    seg_median = float(np.median(seg_cpu))
     return {
         "segment_ms_median": round(seg_median, 2),
-        "segment_ms_p90": round(float(np.percentile(seg_cpu, 90)), 2) if seg_cpu else float("nan"),
-        "segment_wall_ms_median": round(float(np.median(seg_wall)), 2) if seg_wall else float("nan"),
+        "segment_ms_p90": round(float(np.percentile(seg_cpu, 90)), 2),
+        "segment_wall_ms_median": round(float(np.median(seg_wall)), 2),
         "segment_frames": len(seg_cpu),
         "fit_classify_ms_median": round(float(np.median(fit_cpu)), 2),
         "fit_classify_ms_p90": round(float(np.percentile(fit_cpu, 90)), 2),
