@@ -125,61 +125,44 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         lab[lower] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
-    rest = (fg & (lab == 0)).astype(np.uint8)
-    n_lab, comp, stats, cents = cv2.connectedComponentsWithStats(rest, connectivity=8)
+    # Everything remaining below the hips is the lower body (legs); above the hips only the
+    # upper arms remain. (Splitting at the hip height first keeps a hanging upper arm that
+    # touches the thigh's side from joining the legs' region.)
+    low = fg & (lab == 0) & finite & (hts < hip)
+    lab[low] = PartLabel.LOWER_BODY
+    rest = fg & (lab == 0)
+    n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.astype(np.uint8), connectivity=8)
     if n_lab > 1:
         z = max(0.5, float(np.nanmedian(np.where(fg & finite, frame.depth_m[box.y0:box.y1, box.x0:box.x1], np.nan))))
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
-        comp_h = np.full(n_lab, np.nan)
-        comp_l = np.full(n_lab, np.nan)
-        # Per-component mean height / lateral (NaN-free pixels only).
         flat = comp.ravel()
         okf = finite.ravel() & (flat > 0)
         cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
         sh = np.bincount(flat[okf], weights=hts.ravel()[okf], minlength=n_lab)
         sl = np.bincount(flat[okf], weights=latc.ravel()[okf], minlength=n_lab)
         has = cnt > 0
-        comp_h[has] = sh[has] / cnt[has]
-        comp_l[has] = sl[has] / cnt[has]
+        comp_h = np.where(has, sh / np.maximum(cnt, 1), np.nan)
+        comp_l = np.where(has, sl / np.maximum(cnt, 1), np.nan)
         areas = stats[:, cv2.CC_STAT_AREA]
-        cand = [k for k in range(1, n_lab) if areas[k] >= min_px and has[k]]
-        lower_body: list[int] = []
-        # Everything remaining below the hips is the lower body (legs); above the hips only the
-        # upper arms remain. (Splitting at the hip height first keeps a hanging upper arm that
-        # touches the thigh's side from joining the legs' region.)
-        low = rest.astype(bool) & finite & (hts < hip)
-        if low.any():
-            lab[low] = PartLabel.LOWER_BODY
-            rest2 = (fg & (lab == 0)).astype(np.uint8)
-            n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest2, connectivity=8)
-            flat = comp.ravel()
-            okf = finite.ravel() & (flat > 0)
-            cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
-            sh = np.bincount(flat[okf], weights=hts.ravel()[okf], minlength=n_lab)
-            sl = np.bincount(flat[okf], weights=latc.ravel()[okf], minlength=n_lab)
-            has = cnt > 0
-            comp_h = np.full(n_lab, np.nan)
-            comp_l = np.full(n_lab, np.nan)
-            comp_h[has] = sh[has] / cnt[has]
-            comp_l[has] = sl[has] / cnt[has]
-            areas = stats[:, cv2.CC_STAT_AREA]
-            cand = [k for k in range(1, n_lab) if areas[k] >= min_px and has[k]]
-        elif cand:
-            # Paper: "the largest remaining region that has the lowest centroid".
-            big = max(areas[k] for k in cand)
-            lower_body = [min((k for k in cand if areas[k] >= 0.5 * big), key=lambda k: comp_h[k])]
-            if comp_h[lower_body[0]] > waist:
-                lower_body = []  # legs out of view: what remains is upper arms
-        if lower_body:
-            lab[np.isin(comp, lower_body)] = PartLabel.LOWER_BODY
-        arms = [k for k in cand if k not in lower_body]
-        if arms and mid_u is not None:
-            left = [k for k in arms if comp_l[k] > mid_u]
-            right = [k for k in arms if comp_l[k] <= mid_u]
-            # The upper arms are the remaining region(s) on each side (the largest first).
-            for ks, part in ((left, PartLabel.LEFT_UPPER_ARM), (right, PartLabel.RIGHT_UPPER_ARM)):
-                if ks:
-                    lab[np.isin(comp, ks)] = part
+        cand_mask = (areas >= min_px) & has
+        cand_mask[0] = False
+        lut = np.zeros(n_lab, np.uint8)
+        if not low.any() and cand_mask.any():
+            # No data below the hips (legs hidden): the paper's rule, the largest remaining
+            # region that has the lowest centroid -- unless it is above the waist (then the
+            # legs are out of view and what remains is upper arms).
+            big = areas[cand_mask].max()
+            pool = np.nonzero(cand_mask & (areas >= 0.5 * big))[0]
+            k = int(pool[np.argmin(comp_h[pool])])
+            if comp_h[k] <= waist:
+                lut[k] = PartLabel.LOWER_BODY
+                cand_mask[k] = False
+        if mid_u is not None:
+            # The upper arms: the remaining region(s) on each side of the upper trunk's midline.
+            lut[cand_mask & (comp_l > mid_u)] = PartLabel.LEFT_UPPER_ARM
+            lut[cand_mask & (comp_l <= mid_u)] = PartLabel.RIGHT_UPPER_ARM
+        sel = rest & (lut[comp] > 0)
+        lab[sel] = lut[comp[sel]]
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
     gaps = fg & (lab == 0)
