@@ -109,6 +109,7 @@ def run(args) -> dict:
     rss_after_1min = None
     checkpoint = min(1800, n_total // 2)  # memory after the first minute (half a quick run)
     call_ms: list[float] = []
+    rss_per_min: list[float] = []
     rec = SessionRecorder(tmp / "long.rrd", meta=meta, intrinsics=frames[0].intrinsics)
     t_start = time.perf_counter()
     for k in range(n_total):
@@ -122,6 +123,8 @@ def run(args) -> dict:
             rec.log_event(stamp(CueMark(cue=f"cue {k}"), t_source_s=f.t_s, seq=k, actor="operator"))
         if k == checkpoint:
             rss_after_1min = _rss_mb()
+        if k % 1800 == 0:
+            rss_per_min.append(_rss_mb())
     rss_end = _rss_mb()
     rec.close()
     wall = time.perf_counter() - t_start
@@ -153,6 +156,10 @@ def run(args) -> dict:
         "recording_log_frame_call_p99_ms": round(float(np.percentile(call_ms, 99)), 3),
         "recording_rss_growth_after_checkpoint_mb": round(rss_end - (rss_after_1min or rss0), 1),
         "recording_rss_total_growth_mb": round(rss_end - rss0, 1),
+        "recording_rss_mb_each_minute": [round(v - rss0) for v in rss_per_min],
+        "recording_rss_growth_last_half_mb_per_min": round(
+            (rss_per_min[-1] - rss_per_min[len(rss_per_min) // 2]) / max(1, len(rss_per_min) - 1 - len(rss_per_min) // 2), 1)
+        if len(rss_per_min) >= 3 else None,
         "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "recording_realtime_10s_dropped_frames": rt.frames_dropped,
     }
