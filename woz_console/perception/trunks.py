@@ -49,7 +49,8 @@ def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
 
 
 def _median(values: np.ndarray) -> float | None:
-    v = values[np.isfinite(values)]
+    v = values[:: max(1, values.size // 4000)]  # a 4000-sample median is exact enough
+    v = v[np.isfinite(v)]
     return float(np.median(v)) if v.size else None
 
 
@@ -87,7 +88,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     shoulder = None
     if head.any():
         hh = hts[head]
-        hh = hh[np.isfinite(hh)]
+        hh = hh[np.isfinite(hh)][:: max(1, hh.size // 3000)]
         if hh.size:
             shoulder = float(np.percentile(hh, 2.0))
     if shoulder is None:
@@ -110,6 +111,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     # Head: its skin plus data above the shoulders within the head's lateral extent (hair).
     if head.any():
         hl = latc[head & finite]
+        hl = hl[:: max(1, hl.size // 3000)]
         if hl.size:
             lo, hi = np.percentile(hl, [2, 98])
             above = body & finite & (hts > shoulder) & (latc >= lo - 0.04) & (latc <= hi + 0.04)
@@ -133,7 +135,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     rest = fg & (lab == 0)
     n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.astype(np.uint8), connectivity=8)
     if n_lab > 1:
-        z = max(0.5, float(np.nanmedian(np.where(fg & finite, frame.depth_m[box.y0:box.y1, box.x0:box.x1], np.nan))))
+        zs = frame.depth_m[box.y0:box.y1, box.x0:box.x1][fg & finite]
+        z = max(0.5, float(np.median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         flat = comp.ravel()
         okf = finite.ravel() & (flat > 0)
