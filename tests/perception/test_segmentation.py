@@ -173,3 +173,22 @@ def _table(seeds=(0, 1, 2), dists=(1.0, 2.0, 3.0)):
 
 if __name__ == "__main__":
     _table()
+
+
+def test_config_loads_from_toml_and_rejects_mistakes(tmp_path):
+    from kinect_io.errors import InputError
+    good = tmp_path / "seg.toml"
+    good.write_text("[segmentation.skin]\ncb_min = 80\n[segmentation.table_i]\nhead_area_max_m2 = 0.05\n")
+    cfg = SegmentationConfig.from_toml(good)
+    assert cfg.skin.cb_min == 80 and cfg.table_i.head_area_max_m2 == 0.05
+    assert cfg.foreground == SegmentationConfig().foreground  # untouched sections keep defaults
+    assert cfg.to_dict()["skin"]["cb_min"] == 80
+    for text, needle in [("[skin]\ncb_mni = 80\n", "cb_mni"), ("[skins]\n", "[skins]"),
+                         ("[skin]\ncb_min = 'x'\n", "cb_min"), ("[skin\n", "not valid TOML")]:
+        bad = tmp_path / "bad.toml"
+        bad.write_text(text)
+        with pytest.raises(InputError, match=None) as exc:
+            SegmentationConfig.from_toml(bad)
+        assert needle in str(exc.value) and str(bad) in str(exc.value)
+    with pytest.raises(InputError):
+        SegmentationConfig.from_toml(tmp_path / "missing.toml")
