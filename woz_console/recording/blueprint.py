@@ -29,6 +29,6 @@ def build_blueprint() -> rrb.Blueprint:
             rrb.Vertical(colour, depth, row_shares=[3, 2]),
             rrb.Vertical(model, level, finer, row_shares=[3, 2, 2]),
             events,
-            column_shares=[3, 3, 2]),
+            column_shares=[3, 3, 3]),
         rrb.TimePanel(timeline=E.TL_SOURCE),
         collapse_panels=False)
