@@ -119,3 +119,15 @@ def test_no_person_never_holds():
     seq = [(i / FPS, None) for i in range(200)]
     detected, ended = _run(seq)
     assert detected == [] and ended == []
+
+
+def test_a_flickering_speck_of_a_part_does_not_break_the_hold():
+    # a hand peeking out from behind the back: a 6 x 8 px box that comes and goes every other frame
+    seq = []
+    for i in range(int(5 * FPS)):
+        boxes = _boxes(drop=("left_lower_arm",))
+        if i % 2:
+            boxes["left_lower_arm"] = Box(390, 260, 396, 268)
+        seq.append((i / FPS, boxes))
+    detected, _ = _run(seq)
+    assert len(detected) == 1 and detected[0].t_start == 0.0

@@ -23,6 +23,10 @@ class StaticPoseConfig:
     # continues (single-frame segmentation dropouts); one more frame and the hold broke at the
     # first of them. At 30 fps one frame is 33 ms, far below any real movement between poses.
     max_glitch_frames: int = 1
+    # Ours: a part whose box is smaller than this share of the image in both width and height
+    # counts as absent: its box cannot be tracked at the 2.5 % tolerance anyway, and a hand
+    # peeking out from behind the back for a few pixels would otherwise flicker in and out.
+    min_part_box: float = 0.025
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
 

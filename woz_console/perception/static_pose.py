@@ -8,7 +8,8 @@ words it, is deliberate: at 30 fps a slow transition moves far less than 2.5 % p
 would otherwise count as a hold (a phantom pose).
 
 Rules for parts that come and go (ours; the paper is silent):
-- a part missing in both the reference and the frame is consistent;
+- a part missing in both the reference and the frame is consistent; a part whose box is below
+  ``min_part_box`` of the image in both dimensions counts as missing (a peeking hand);
 - a part appearing or disappearing is a change, like leaving the tolerance;
 - a change must persist for more than ``max_glitch_frames`` consecutive frames to break the
   hold (single-frame segmentation dropouts are forgiven); the hold then ended at the first
@@ -68,8 +69,12 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
         if box is None:
             out[name] = None
             continue
+        w_n, h_n = box.width / width, box.height / height
+        if w_n < config.min_part_box and h_n < config.min_part_box:
+            out[name] = None  # too small to track at the tolerance: counts as absent
+            continue
         cx, cy = box.centroid_px
-        out[name] = (cx / width, cy / height, box.width / width, box.height / height)
+        out[name] = (cx / width, cy / height, w_n, h_n)
     return out
 
 
