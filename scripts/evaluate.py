@@ -40,6 +40,10 @@ IOU_PARTS = ("head", "upper_trunk", "lower_trunk", "left_lower_arm", "right_lowe
              "left_upper_arm", "right_upper_arm")
 BANDS = ((1.0, 1.5), (1.5, 2.0), (2.0, 2.5), (2.5, 3.0), (3.0, 3.6))
 LEVELS = ("I", "II", "III", "IV", "UNKNOWN")
+# Issue 7: arm configurations with a hand or forearm in front of / touching the body (where the
+# paper's Kinect skeleton failed, III-B-1).
+HAND_IN_FRONT = ("crossed_front", "hand_to_chin_on_other_arm", "hand_on_head_other_behind",
+                 "grasp_other_elbow", "hands_clasped_front")
 
 
 def _cohen_kappa(truth: list[str], predicted: list[str], categories=LEVELS) -> float:
@@ -83,6 +87,16 @@ def run(args: argparse.Namespace) -> dict:
     methods = [MethodRun("oracle", Pipeline(PipelineConfig(pipeline=PipelineSettings(segmentation="oracle"))))]
     if not args.oracle_only:
         methods.insert(0, MethodRun("paper", Pipeline(PipelineConfig())))
+    # Issue 7: the skeleton baseline reads the same static poses, on the same frames, as each
+    # pipeline row (rows skeleton@paper, skeleton@oracle).
+    skeletons = {}
+    if "skeleton" in getattr(args, "method_set", ()):
+        from woz_console.skeleton import SkeletonBaseline
+        from woz_console.skeleton.compare import SkeletonAtStaticPoses
+
+        baseline = SkeletonBaseline()
+        skeletons = {m.name: (SkeletonAtStaticPoses(baseline), MethodRun(f"skeleton@{m.name}", m.pipeline))
+                     for m in methods}
     source = ev.open(realtime=False)
     total = len(source)
     t0 = time.monotonic()
@@ -97,6 +111,8 @@ def run(args: argparse.Namespace) -> dict:
                 m.poses.append([r.new_static_pose, gt.hold_id if gt.held else None, gt.held])
             if r.ended_static_pose is not None:
                 _set_end(m, r.ended_static_pose)
+            if m.name in skeletons:
+                skeletons[m.name][0].step(frame, r, gt.hold_id if gt.held else None, gt.held)
             if m.name == "paper" and r.parts is not None and k % args.iou_every == 0:
                 for name in IOU_PARTS:
                     lab = int(PART_LABELS[name])
@@ -113,9 +129,13 @@ def run(args: argparse.Namespace) -> dict:
         last = m.pipeline.finish()
         if last is not None:
             _set_end(m, last)
+        if m.name in skeletons:
+            skeletons[m.name][0].end(last)
+    for follower, run_ in skeletons.values():
+        run_.poses = follower.poses
     sys.stderr.write("\n")
     return {"spec": ev.spec, "n_frames": total, "holds": holds,
-            "results": {m.name: _score(m, holds) for m in methods}}
+            "results": {m.name: _score(m, holds) for m in methods + [r for _, r in skeletons.values()]}}
 
 
 def _set_end(m: MethodRun, ended) -> None:
@@ -197,7 +217,9 @@ def print_report(res: dict) -> None:
     print(f"{'method':<22}{'level':>8}{'finer':>8}{'kappa':>8}{'found':>8}{'phantom':>9}{'dup':>5}{'holds':>7}")
     for name, r in res["results"].items():
         a = r["all"]
-        label = "ellipsoid (paper seg)" if name == "paper" else "ellipsoid (oracle seg)"
+        label = {"paper": "ellipsoid (paper seg)", "oracle": "ellipsoid (oracle seg)",
+                 "skeleton@paper": "skeleton @paper poses",
+                 "skeleton@oracle": "skeleton @oracle poses"}.get(name, name)
         print(f"{label:<22}{_fmt(a['level_pct']):>8}{_fmt(a['finer_pct']):>8}{_fmt(a['kappa'], False):>8}"
               f"{_fmt(a['found_pct']):>8}{r['phantoms']:>9}{r['duplicates']:>5}{a['n_holds']:>7}")
     for name, r in res["results"].items():
@@ -211,6 +233,15 @@ def print_report(res: dict) -> None:
         for b, a in r["arms"].items():
             print(f"   {b:<30} level {_fmt(a['level_pct'])} finer {_fmt(a['finer_pct'])} "
                   f"found {_fmt(a['found_pct'])}  n={a['n_holds']}")
+        front = [r["arms"][a] for a in HAND_IN_FRONT if a in r["arms"]]
+        if front:  # issue 7: hands in front of / touching the body, together (over the holds found)
+            n = sum(a["n_holds"] for a in front)
+            got = [(a, a["found_pct"] * a["n_holds"] / 100.0) for a in front if a["level_pct"] == a["level_pct"]]
+            k = sum(w for _, w in got)
+            lv = sum(a["level_pct"] * w for a, w in got) / k if k else float("nan")
+            fi = sum(a["finer_pct"] * w for a, w in got) / k if k else float("nan")
+            print(f"[{name}] hand in front of / touching the body ({len(front)} configurations): "
+                  f"level {_fmt(lv)} finer {_fmt(fi)}  n={n}")
         if "iou" in r:
             print(f"[{name}] segmentation IoU: " + ", ".join(f"{k} {v:.2f}" for k, v in r["iou"].items()))
             for b, d in r["iou_bands"].items():
@@ -228,16 +259,27 @@ def main() -> int:
     parser.add_argument("--poses", type=int, default=30, help="held poses (besides each person's init pose)")
     parser.add_argument("--per-person", type=int, default=5, help="poses per synthetic person")
     parser.add_argument("--quick", action="store_true", help="a small set (10 poses) for a smoke run")
-    parser.add_argument("--methods", default="ellipsoid", help="comma-separated: ellipsoid (skeleton: issue 7)")
+    parser.add_argument("--methods", default="ellipsoid", help="comma-separated: ellipsoid, skeleton (BlazePose baseline, issue 7)")
     parser.add_argument("--oracle-only", action="store_true", help="only the ground-truth-segmentation row")
     parser.add_argument("--iou-every", type=int, default=3, help="IoU on every N-th frame")
     parser.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
     args = parser.parse_args()
     methods = {m.strip() for m in args.methods.split(",") if m.strip()}
-    unknown = methods - {"ellipsoid"}
+    unknown = methods - {"ellipsoid", "skeleton"}
     if unknown:
-        print(f"evaluate.py: unknown method(s) {', '.join(sorted(unknown))}; available: ellipsoid", file=sys.stderr)
+        print(f"evaluate.py: unknown method(s) {', '.join(sorted(unknown))}; available: ellipsoid, skeleton",
+              file=sys.stderr)
         return 2
+    args.method_set = methods
+    if "skeleton" in methods:  # issue 7: needs the optional extra and the fetched model
+        args.oracle_only = False
+        try:
+            from woz_console.skeleton import BlazePoseLandmarker
+
+            BlazePoseLandmarker()
+        except Exception as exc:  # noqa: BLE001 - InputError naming what to install
+            print(f"evaluate.py: skeleton: {exc}", file=sys.stderr)
+            return 2
     if args.quick:
         args.poses, args.iou_every = min(args.poses, 10), max(args.iou_every, 5)
     try:
