@@ -150,3 +150,18 @@ def test_jsonl_is_plain_json_lines(session):
     path = session[0]
     lines = events_path_for(path).read_text().splitlines()
     assert all(json.loads(line)["v"] == 1 for line in lines)
+
+
+def test_skeleton_baseline_logged_beside_ours(tmp_path):
+    rec = SessionRecorder(tmp_path / "sk.rrd", meta=F.meta(), intrinsics=F.INTR)
+    joints = {"head": np.array([0.0, -0.5, 2.0]), "neck": np.array([0.0, -0.3, 2.0]), "bad": np.array([np.nan, 0, 1])}
+    for i in range(2):
+        frame = F.make_frame(i)
+        rec.log_frame(frame, None)
+        rec.log_skeleton(frame, joints, [("head", "neck"), ("neck", "bad")], "II", 5, pose_id=1 if i else None)
+    rec.log_skeleton(F.make_frame(2), {}, [], "UNKNOWN", None, reason="no person")
+    rec.close()
+    rows = read_recording(tmp_path / "sk.rrd").entity_rows
+    assert rows[E.SKELETON_2D] == 3 and rows[E.SKELETON_JOINTS] == 3  # 2 skeletons + 1 Clear
+    assert rows[E.SKELETON_LEVEL] == 2 and rows[E.SKELETON_FINER] == 2 and rows[E.SKELETON_POSES] == 1
+    assert rows[E.SKELETON_STATUS] == 1

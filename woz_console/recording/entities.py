@@ -40,6 +40,14 @@ STAGE_INDEX = "nisa/stage"                # Scalars: stage number (1..4 in study
 TIMINGS = "pipeline/timings"              # Scalars, one series per pipeline step (names static), ms
 STATUS = "pipeline/status"                # TextLog when the pipeline's status line changes
 
+# The skeleton baseline (issue 7), logged beside ours by SessionRecorder.log_skeleton.
+SKELETON_2D = "world/camera/skeleton"     # Points2D joints + LineStrips2D bones, image px
+SKELETON_JOINTS = "world/skeleton"        # Points3D joints + LineStrips3D bones, camera frame m
+SKELETON_LEVEL = "skeleton/level"         # Scalars 1..4 when the skeleton's level is known
+SKELETON_FINER = "skeleton/finer"         # Scalars 1..12
+SKELETON_POSES = "skeleton/poses"         # TextLog + AnyValues: the skeleton's level at one of our static poses
+SKELETON_STATUS = "skeleton/status"       # TextLog: why the skeleton's level is UNKNOWN
+
 # Events: one entity per family; each row carries TextLog + AnyValues(kind, seq, actor, record_json).
 EVENTS = "events"
 EVENT_FAMILIES = ("operator", "stage", "robot", "session", "pose", "pipeline", "sensor")

@@ -13,6 +13,7 @@ import uuid
 from dataclasses import asdict, dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -197,6 +198,46 @@ class SessionRecorder:
             self._events.append(record)
             self._log_event_rrd(record)
             self.events_logged += 1
+
+    def log_skeleton(self, frame: RGBDFrame, joints_cam_m: Mapping[str, np.ndarray],
+                     bones: Sequence[tuple[str, str]], level: str, finer: int | None, *,
+                     pose_id: int | None = None, reason: str = "") -> None:
+        """Log the skeleton baseline for ``frame`` (paper III-C comparison): joints (camera
+        frame, metres) in 3D and projected, its level/finer (only when known), and — with
+        ``pose_id`` — its level at one of our static poses. Small; logged on the caller's thread."""
+        if self._closed:
+            return
+        with self._event_lock:
+            rec = self._rec
+            rec.reset_time()
+            rec.set_time(E.TL_FRAME, sequence=int(frame.index))
+            rec.set_time(E.TL_SOURCE, duration=float(frame.t_s))
+            rec.set_time(E.TL_WALL, timestamp=time.time())
+            names = [n for n, p in joints_cam_m.items() if p is not None and np.all(np.isfinite(p)) and p[2] > 0]
+            if names:
+                xyz = np.array([joints_cam_m[n] for n in names], np.float64).reshape(-1, 3)
+                uv = frame.intrinsics.project(xyz)
+                pos = {n: i for i, n in enumerate(names)}
+                segs = [(pos[a], pos[b]) for a, b in bones if a in pos and b in pos]
+                color = [[255, 200, 0]]
+                rec.log(E.SKELETON_2D, rr.Points2D(uv.astype(np.float32), labels=names, colors=color, radii=3.0),
+                        rr.LineStrips2D([uv[[i, j]].astype(np.float32) for i, j in segs], colors=color))
+                rec.log(E.SKELETON_JOINTS, rr.Points3D(xyz.astype(np.float32), labels=names, colors=color, radii=0.02),
+                        rr.LineStrips3D([xyz[[i, j]].astype(np.float32) for i, j in segs], colors=color))
+            else:
+                rec.log(E.SKELETON_2D, rr.Clear(recursive=False))
+                rec.log(E.SKELETON_JOINTS, rr.Clear(recursive=False))
+            if level in E.LEVEL_VALUE:
+                rec.log(E.SKELETON_LEVEL, rr.Scalars(float(E.LEVEL_VALUE[level])))
+                if finer is not None:
+                    rec.log(E.SKELETON_FINER, rr.Scalars(float(finer)))
+            elif reason:
+                rec.log(E.SKELETON_STATUS, rr.TextLog(f"skeleton level {level}: {reason}", level="INFO"))
+            if pose_id is not None:
+                rec.log(E.SKELETON_POSES, rr.TextLog(f"skeleton at static pose {pose_id}: level {level} finer {finer}"),
+                        rr.AnyValues(pose_id=int(pose_id), level=str(level), finer=-1 if finer is None else int(finer),
+                                     reason=reason))
+                rec.flush()
 
     def close(self) -> None:
         """Finish the recording: drain the frame queue, write a summary and the file footer."""
