@@ -486,7 +486,11 @@ class ConsoleApp:
         recorder = self.recorder
         if recorder is not None and hasattr(recorder, "log_skeleton"):
             try:
-                recorder.log_skeleton(frame, result, pose_id)
+                # SessionRecorder.log_skeleton takes plain joints / bones / level (no skeleton import).
+                from woz_console.skeleton.overlay import BONES
+                sk, acc = result.skeleton, result.accessibility
+                recorder.log_skeleton(frame, dict(sk.joints) if sk is not None else {}, BONES, acc.level, acc.finer,
+                                      pose_id=pose_id, reason=acc.reason)
             except Exception:  # noqa: BLE001 - the comparison must never break the session recording
                 log.exception("recording the skeleton baseline failed")
 
