@@ -30,3 +30,28 @@ def test_skeleton_joints_and_level_are_recorded(tmp_path):
     assert rows.get(E.SKELETON_LEVEL, 0) == 3 and rows.get(E.SKELETON_FINER, 0) == 3  # UNKNOWN: no scalar
     assert rows.get(E.SKELETON_POSES, 0) == 1
     assert back.clean_close
+
+
+def test_console_hands_the_recorder_plain_joints_and_level():
+    import threading
+
+    from woz_console.app import ConsoleApp
+    from woz_console.perception.types import Accessibility
+    from woz_console.skeleton.baseline import SkeletonResult
+    from woz_console.skeleton.joints import Skeleton
+
+    calls = []
+
+    class FakeRecorder:
+        def log_skeleton(self, *args, **kwargs):
+            calls.append((args, kwargs))
+
+    app = ConsoleApp.__new__(ConsoleApp)  # only the recorder hook, no source / GUI
+    app._lock, app._recorder = threading.RLock(), FakeRecorder()
+    sk = Skeleton(0.1, 3, {"head": np.array([0.0, -0.5, 2.0])})
+    result = SkeletonResult(0.1, 3, sk, None, None, None, Accessibility("III", 8))
+    frame = F.make_frame(3)
+    app._on_skeleton_result(frame, result, 5)
+    [(args, kwargs)] = calls
+    assert args[0] is frame and set(args[1]) == {"head"} and args[2] == BONES and args[3:] == ("III", 8)
+    assert kwargs == {"pose_id": 5, "reason": ""}
