@@ -131,3 +131,15 @@ def test_a_flickering_speck_of_a_part_does_not_break_the_hold():
         seq.append((i / FPS, boxes))
     detected, _ = _run(seq)
     assert len(detected) == 1 and detected[0].t_start == 0.0
+
+
+def test_a_sliver_of_upper_arm_beside_the_trunk_does_not_break_the_hold():
+    # 8 x 22 px of an upper arm (1.5 % of the upper trunk's box) shows for a second, then hides
+    seq = []
+    for i in range(int(5 * FPS)):
+        boxes = _boxes()
+        if 30 <= i < 60:
+            boxes["left_upper_arm"] = Box(372, 150, 380, 172)
+        seq.append((i / FPS, boxes))
+    detected, _ = _run(seq)
+    assert len(detected) == 1 and detected[0].t_start == 0.0

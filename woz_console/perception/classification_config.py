@@ -23,10 +23,13 @@ class StaticPoseConfig:
     # continues (single-frame segmentation dropouts); one more frame and the hold broke at the
     # first of them. At 30 fps one frame is 33 ms, far below any real movement between poses.
     max_glitch_frames: int = 1
-    # Ours: a part whose box is smaller than this share of the image in both width and height
-    # counts as absent: its box cannot be tracked at the 2.5 % tolerance anyway, and a hand
-    # peeking out from behind the back for a few pixels would otherwise flicker in and out.
+    # Ours: a part whose box is smaller than this share of the image in both width and height,
+    # or smaller in area than min_part_area_of_trunk x the upper trunk's box, counts as absent:
+    # such a sliver (a hand peeking out from behind the back, an upper arm showing a few pixels
+    # beside a turned trunk) flickers in and out with sway and would break real holds. A whole
+    # lower arm is 11-19 % of the upper trunk's box area at any distance, a peeking hand or sliver 1-6 %.
     min_part_box: float = 0.025
+    min_part_area_of_trunk: float = 0.08
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
 

@@ -8,8 +8,9 @@ words it, is deliberate: at 30 fps a slow transition moves far less than 2.5 % p
 would otherwise count as a hold (a phantom pose).
 
 Rules for parts that come and go (ours; the paper is silent):
-- a part missing in both the reference and the frame is consistent; a part whose box is below
-  ``min_part_box`` of the image in both dimensions counts as missing (a peeking hand);
+- a part missing in both the reference and the frame is consistent; a sliver of a part (box
+  below ``min_part_box`` of the image in both dimensions, or below ``min_part_area_of_trunk``
+  of the upper trunk's box area) counts as missing (a peeking hand or upper arm);
 - a part appearing or disappearing is a change, like leaving the tolerance;
 - a change must persist for more than ``max_glitch_frames`` consecutive frames to break the
   hold (single-frame segmentation dropouts are forgiven); the hold then ended at the first
@@ -64,13 +65,15 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
     if any(boxes.get(name) is None for name in config.required_parts):
         return None
     width, height = image_size
+    trunk = boxes.get("upper_trunk")
+    min_area_px = config.min_part_area_of_trunk * trunk.width * trunk.height if trunk is not None else 0.0
     out: dict[str, PartMeasure | None] = {}
     for name, box in boxes.items():
         if box is None:
             out[name] = None
             continue
         w_n, h_n = box.width / width, box.height / height
-        if w_n < config.min_part_box and h_n < config.min_part_box:
+        if (w_n < config.min_part_box and h_n < config.min_part_box) or box.width * box.height < min_area_px:
             out[name] = None  # too small to track at the tolerance: counts as absent
             continue
         cx, cy = box.centroid_px
