@@ -6,7 +6,7 @@ import statistics
 import time
 
 NAME = "skeleton"
-DESCRIPTION = ("skeleton baseline per frame (crop + BlazePose full, 1 thread + lift + NISA features) "
+DESCRIPTION = ("skeleton baseline per frame (crop + 2 BlazePose-full inferences, 1 thread + lift + NISA features) "
                "vs our segmentation (segment_body_parts) on the same synthetic frames")
 
 FRAME_PERIOD_MS = 1000.0 / 30.0
@@ -41,6 +41,7 @@ def run(args) -> dict:
     init = init if isinstance(init, Initialisation) else None
     up = init.up_cam if init is not None else None
     ours: list[float] = []
+    single: list[float] = []
     skel: dict[str, list[float]] = {k: [] for k in ("inference_ms", "lift_ms", "features_ms", "total_ms")}
     for frame in frames[1:]:
         t0 = time.perf_counter()
@@ -48,6 +49,11 @@ def run(args) -> dict:
         segment_body_parts(frame, initialisation=init, foreground=fg)
         ours.append((time.perf_counter() - t0) * 1000.0)  # foreground + steps 2-6, as the pipeline's segment_ms
         res = baseline.process(frame, fg, up_cam=up)
+        crop = baseline.landmarker.square_crop(fg.mask) if fg.found else None
+        if crop is not None:  # one inference alone (the default runs two: foreground crop + tracking ROI)
+            t0 = time.perf_counter()
+            baseline.landmarker.landmarks(frame.rgb, crop)
+            single.append((time.perf_counter() - t0) * 1000.0)
         for key in skel:
             if key in res.timings_ms:
                 skel[key].append(res.timings_ms[key])
@@ -59,5 +65,7 @@ def run(args) -> dict:
     out["our_segment_ms_median_same_frames"] = round(seg, 2)
     out["skeleton_ratio_to_our_segmentation"] = round(med["total_ms"] / seg, 2)
     out["our_segmentation_initialised"] = init is not None
+    if single:
+        out["skeleton_one_inference_ms_median"] = round(statistics.median(single), 2)
     out["skeleton_frames"] = len(skel["total_ms"])
     return out
