@@ -137,17 +137,27 @@ SEGMENTS: Mapping[str, tuple[str, ...]] = {
 }
 
 
+# Half-width of each segment's body part (m), so a segment's box covers the part's pixels as the
+# paper's part boxes do (a box around two joints alone is a line): ANSUR II-rounded radii of the
+# head (~0.08), trunk (half its depth ~0.12 seen edge-on, less across), upper arm / forearm.
+SEGMENT_HALF_WIDTH_M: Mapping[str, float] = {
+    "head": 0.08, "upper_trunk": 0.05, "lower_trunk": 0.05, "left_upper_arm": 0.045, "right_upper_arm": 0.045,
+    "left_lower_arm": 0.04, "right_lower_arm": 0.04}
+
+
 def segment_boxes(sk: Skeleton, intrinsics: CameraIntrinsics = CameraIntrinsics()) -> dict[str, Box | None]:
-    """Pixel boxes of the skeleton's segments (the joints projected); None where a joint is missing."""
+    """Pixel boxes of the skeleton's segments (joints projected, grown by the part's half-width); None where a joint is missing."""
     boxes: dict[str, Box | None] = {}
     for name, joints in SEGMENTS.items():
         pts = [sk.get(j) for j in joints]
         if any(p is None or p[2] <= 0 for p in pts):
             boxes[name] = None
             continue
-        uv = intrinsics.project(np.array(pts, float))
-        x0, y0 = np.floor(uv.min(0)).astype(int)
-        x1, y1 = np.ceil(uv.max(0)).astype(int) + 1
+        pts_a = np.array(pts, float)
+        uv = intrinsics.project(pts_a)
+        grow = SEGMENT_HALF_WIDTH_M[name] * intrinsics.fx / float(pts_a[:, 2].mean())
+        x0, y0 = np.floor(uv.min(0) - grow).astype(int)
+        x1, y1 = np.ceil(uv.max(0) + grow).astype(int) + 1
         boxes[name] = Box(int(x0), int(y0), int(x1), int(y1))
     return boxes
 
