@@ -10,6 +10,7 @@ from woz_console.skeleton.blazepose import BlazePoseConfig as BlazePoseConfig
 from woz_console.skeleton.blazepose import BlazePoseLandmarker as BlazePoseLandmarker
 from woz_console.skeleton.blazepose import Landmarks2D as Landmarks2D
 from woz_console.skeleton.blazepose import lift_to_skeleton as lift_to_skeleton
+from woz_console.skeleton.compare import SkeletonAtStaticPoses as SkeletonAtStaticPoses
 from woz_console.skeleton.features import SkeletonFeatureConfig as SkeletonFeatureConfig
 from woz_console.skeleton.features import classify_skeleton as classify_skeleton
 from woz_console.skeleton.features import skeleton_features as skeleton_features
