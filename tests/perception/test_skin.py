@@ -57,3 +57,22 @@ def test_isolated_skin_pixels_are_removed():
     skin = detect_skin(frame, fg, config=CFG)
     assert not skin[100, 100]
     assert skin[200:230, 300:320].mean() > 0.95
+
+
+def test_face_skin_model_drops_a_red_shirt_inside_the_chai_ngan_box_keeps_the_arm():
+    from woz_console.perception.skin import face_skin_model, within_skin_model
+
+    rng = np.random.default_rng(3)
+    cfg = SkinConfig()
+    # Face: skin chroma (Cr 142, Cb 118) with a little noise; shading changes Y, not chroma.
+    face = np.stack([rng.integers(110, 170, 400), rng.normal(142, 3, 400), rng.normal(118, 2.5, 400)], 1)
+    face_rgb = cv2.cvtColor(np.clip(face, 0, 255).astype(np.uint8)[None], cv2.COLOR_YCrCb2RGB)
+    model = face_skin_model(face_rgb, np.ones(face_rgb.shape[:2], bool), config=cfg)
+    assert model and abs(model[0] - 142) < 2 and abs(model[1] - 118) < 2
+    arm = _rgb_from_ycrcb(90, 146, 117)  # the forearm, darker (shaded) but the same chroma
+    shirt = _rgb_from_ycrcb(60, 168, 113)  # a shaded red shirt: inside Chai & Ngan (Cr <= 173)
+    assert skin_map(shirt, config=cfg)[0, 0] and skin_map(arm, config=cfg)[0, 0]
+    assert within_skin_model(arm, model, config=cfg)[0, 0]
+    assert not within_skin_model(shirt, model, config=cfg)[0, 0]
+    # Too few face pixels: no model (Chai & Ngan alone).
+    assert face_skin_model(face_rgb, np.zeros(face_rgb.shape[:2], bool), config=cfg) == ()

@@ -11,7 +11,7 @@ from kinect_io.frames import RGBDFrame
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.foreground import FloorPlane, fit_floor_plane
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
-from woz_console.perception.skin import detect_skin
+from woz_console.perception.skin import detect_skin, face_skin_model
 from woz_console.perception.skin_regions import classify_skin_regions
 from woz_console.perception.types import Foreground, Initialisation, SkinRegion
 
@@ -137,9 +137,6 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     if not np.isfinite(stature) or not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
         return InitFailure(f"measured stature {stature:.2f} m is implausible (not standing upright?)")
     # Start pose: a face (Table I Case 1) at the top, a hanging lower arm (Case 2) either side.
-    skin = detect_skin(frame, foreground, config=config)
-    regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
-                                    fallback_depth_m=foreground.person_depth_m)
     def height_of(r: SkinRegion) -> float:
         b = r.box
         ys_, xs_ = np.nonzero(r.mask[b.y0:b.y1, b.x0:b.x1])
@@ -149,9 +146,29 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     # The face: Case 1, or -- arms hanging free, so nothing touches it -- a Case 3b region at
     # the top no bigger than N_CAmax (a long bare neck, a shirt collar of skin colour).
     ta = config.table_i
-    heads = [r for r in regions.regions if r.case == "head"
-             or (r.case == "two_touching" and head_top - height_of(r) <= cfg.head_max_below_top_m
-                 and r.n_pixels * r.depth_m ** 2 / (frame.intrinsics.fx * frame.intrinsics.fy) <= ta.crossed_area_max_m2)]
+
+    def faces(regions) -> list[SkinRegion]:
+        return [r for r in regions.regions if r.case == "head"
+                or (r.case == "two_touching" and head_top - height_of(r) <= cfg.head_max_below_top_m
+                    and r.n_pixels * r.depth_m ** 2 / (frame.intrinsics.fx * frame.intrinsics.fy) <= ta.crossed_area_max_m2)]
+
+    def skin_regions(model: tuple[float, ...]):
+        skin = detect_skin(frame, foreground, config=config, model=model)
+        return classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
+                                     fallback_depth_m=foreground.person_depth_m)
+
+    regions = skin_regions(())
+    heads = faces(regions)
+    model: tuple[float, ...] = ()
+    if heads:
+        # The person's own skin chroma from the face (SkinConfig.face_model_*): a shirt whose
+        # shading dips into the Chai & Ngan box no longer joins the arms or the face.
+        top = max(heads, key=lambda r: height_of(r))
+        if head_top - height_of(top) <= cfg.head_max_below_top_m:
+            model = face_skin_model(frame.rgb, top.mask, config=config.skin)
+        if model:
+            regions = skin_regions(model)
+            heads = faces(regions)
     arms = [r for r in regions.regions if r.case == "lower_arm"]
     if not heads:
         return InitFailure("no face visible: stand facing the robot")
@@ -177,6 +194,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         t_s=float(frame.t_s),
         person_depth_m=float(foreground.person_depth_m),
         vertical_source=source,
+        skin_crcb=model,
     )
 
 

@@ -68,7 +68,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     fg = foreground if foreground is not None else extract_foreground(frame, config=config, background=background)
     if not fg.found:
         return _empty((H, W), (fg.reason or "no person",))
-    skin = detect_skin(frame, fg, config=config)
+    model = initialisation.skin_crcb if initialisation is not None else ()
+    skin = detect_skin(frame, fg, config=config, model=model)
     regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
                                     fallback_depth_m=fg.person_depth_m)
     notes = [f"{_CASE_NAMES[r.case]} ({r.case}) at {r.box.centroid_px[0]:.0f},{r.box.centroid_px[1]:.0f}"

@@ -174,6 +174,15 @@ class SkinConfig:
     cr_max: int = 173
     open_px: int = 3  # light clean-up: 3x3 opening removes isolated pixels
     close_px: int = 3  # 3x3 closing fills pinholes left by specular highlights
+    # Person-adapted skin (ours; the face-colour model of e.g. Chai & Ngan's own follow-ups and
+    # most hand trackers): a pixel must also lie within face_model_sigmas (Mahalanobis) of the
+    # face's (Cr, Cb) measured at initialisation. Chroma of one person's skin varies little
+    # across the body under one light; a red or pink shirt whose shading dips into the fixed
+    # Chai & Ngan box (Cr up to 173) lies well outside it. The spread gets a floor
+    # (face_model_floor counts per channel) so a small, evenly lit face does not make it brittle.
+    face_model_sigmas: float = 3.0
+    face_model_floor: float = 4.0
+    face_model_min_px: int = 40
 
 
 @dataclass(frozen=True)

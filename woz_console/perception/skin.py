@@ -30,11 +30,39 @@ def _clean(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
     return m > 0
 
 
+def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfig) -> tuple[float, ...]:
+    """The person's skin chroma from their face pixels: (mean Cr, mean Cb, inverse covariance a, b, c).
+
+    face_mask: (H, W) bool skin pixels of the face (Table I Case 1). Returns () when too few.
+    """
+    ys, xs = np.nonzero(face_mask)
+    if ys.size < config.face_model_min_px:
+        return ()
+    ycrcb = cv2.cvtColor(np.ascontiguousarray(rgb[ys.min():ys.max() + 1, xs.min():xs.max() + 1]),
+                         cv2.COLOR_RGB2YCrCb)
+    p = ycrcb[ys - ys.min(), xs - xs.min()][:, 1:].astype(np.float64)
+    mu = np.median(p, axis=0)  # median: robust to eyes, lips, hair at the face's rim
+    cov = np.cov(p.T) + np.eye(2) * config.face_model_floor ** 2
+    inv = np.linalg.inv(cov)
+    return (float(mu[0]), float(mu[1]), float(inv[0, 0]), float(inv[0, 1]), float(inv[1, 1]))
+
+
+def within_skin_model(rgb: np.ndarray, model: tuple[float, ...], *, config: SkinConfig) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chroma."""
+    ycrcb = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb)
+    dr = ycrcb[..., 1].astype(np.float32) - model[0]
+    db = ycrcb[..., 2].astype(np.float32) - model[1]
+    m2 = model[2] * dr * dr + 2.0 * model[3] * dr * db + model[4] * db * db
+    return m2 <= config.face_model_sigmas ** 2
+
+
 def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
-                config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG, box: Box | None = None) -> np.ndarray:
+                config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG, box: Box | None = None,
+                model: tuple[float, ...] = ()) -> np.ndarray:
     """Skin pixels of the person: Chai & Ngan map AND foreground, lightly cleaned.
 
-    Works on the foreground's bounding box only (or ``box`` when given).
+    Works on the foreground's bounding box only (or ``box`` when given). ``model``: the person's
+    face chroma (face_skin_model, Initialisation.skin_crcb); pixels must then also match it.
     Returns (H, W) bool.
     """
     H, W = frame.depth_m.shape
@@ -47,5 +75,7 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
         box = Box(x, y, x + w, y + h)
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
     skin = skin_map(frame.rgb[sl], config=config.skin) & fg[sl]
+    if model:
+        skin &= within_skin_model(frame.rgb[sl], model, config=config.skin)
     out[sl] = _clean(skin, config.skin) & fg[sl]
     return out

@@ -82,6 +82,9 @@ class Initialisation:
     t_s: float
     person_depth_m: float
     vertical_source: str  # "floor" | "accelerometer" | "init_pose" | "camera_y"
+    # The person's own skin chroma, measured on the face at initialisation (skin.face_skin_model):
+    # (mean Cr, mean Cb, inverse covariance [[a, b], [b, c]] as a, b, c); () = Chai & Ngan only.
+    skin_crcb: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, eq=False)

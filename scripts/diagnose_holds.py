@@ -1,0 +1,146 @@
+#!/usr/bin/env python3
+"""Why holds are missed with the paper segmentation: init timeline, per-part box jitter, what broke each hold.
+
+Runs the "paper" pipeline on the same evaluation set as scripts/evaluate.py and prints, per hold:
+the initialisation phases seen during it (and how many init phase changes: re-init churn), the
+frames with no segmentation, and per part the largest deviation of its normalised box (centroid
+x/y, width, height) from the hold-start reference against the static-pose tolerance (2.5 %),
+plus how often the part appeared/disappeared. Then it replays the static-pose tracker (II-E)
+over the hold and names the part(s) that broke each run before 4 s was reached.
+
+    python scripts/diagnose_holds.py [--seed 101] [--poses 10] [--per-person 5] [--hold ID ...]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections import Counter, defaultdict
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from woz_console.perception import static_pose as sp  # noqa: E402
+from woz_console.perception.pipeline import Pipeline, PipelineConfig  # noqa: E402
+
+
+def _part_changes(ref: dict, cur: dict, tol: float) -> list[str]:
+    out = []
+    for name in sorted(set(ref) | set(cur)):
+        a, b = ref.get(name), cur.get(name)
+        if a is None and b is None:
+            continue
+        if a is None or b is None:
+            out.append(f"{name}:{'appeared' if a is None else 'vanished'}")
+            continue
+        d = max(abs(x - y) for x, y in zip(a, b))
+        if d > tol:
+            out.append(f"{name}:{d * 100:.1f}%")
+    return out
+
+
+def _replay(frames: list[dict], cfg) -> tuple[float, list[tuple[float, list[str]]]]:
+    """Static-pose tracker over one hold's frames -> (longest run s, [(t, parts that broke a run)])."""
+    ref, t_ref, glitch, breaks, best = None, None, 0, [], 0.0
+    for f in frames:
+        cur = f["measure"]
+        if cur is None:
+            if ref is not None:
+                breaks.append((f["t"], ["no segmentation/required part"]))
+            ref, glitch = None, 0
+            continue
+        if ref is None:
+            ref, t_ref, glitch = cur, f["t"], 0
+            continue
+        changes = _part_changes(ref, cur, cfg.tolerance)
+        if not changes:
+            glitch = 0
+            best = max(best, f["t"] - t_ref)
+            continue
+        glitch += 1
+        if glitch > cfg.max_glitch_frames:
+            breaks.append((f["t"], changes))
+            ref, t_ref, glitch = cur, f["t"], 0
+    return best, breaks
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=101)
+    parser.add_argument("--poses", type=int, default=10)
+    parser.add_argument("--per-person", type=int, default=5)
+    parser.add_argument("--hold", type=int, nargs="*", help="only these hold ids (default: all)")
+    parser.add_argument("--max-breaks", type=int, default=4, help="breaks listed per hold")
+    args = parser.parse_args()
+    import cv2
+
+    cv2.setNumThreads(1)
+    from kinect_io.synthetic import evaluation_scenarios
+
+    ev = evaluation_scenarios(seed=args.seed, n_poses=args.poses, per_person=args.per_person)
+    holds = {h.hold_id: h for h in ev.holds}
+    pipe = Pipeline(PipelineConfig())
+    cfg = pipe.config.static_pose
+    per_hold: dict[int, list[dict]] = defaultdict(list)
+    found: set[int] = set()
+    init_changes: list[tuple[float, str, str]] = []
+    last_phase = None
+    source = ev.open(realtime=False)
+    for k, frame in enumerate(source):
+        gt = frame.ground_truth
+        r = pipe.process(frame)
+        h, w = frame.depth_m.shape
+        if r.init_state != last_phase:
+            init_changes.append((frame.t_s, str(r.init_state), r.status))
+            last_phase = r.init_state
+        if r.new_static_pose is not None and gt.held:
+            found.add(gt.hold_id)
+        if gt.held and gt.hold_id is not None:
+            boxes = r.parts.boxes if r.parts is not None else None
+            per_hold[gt.hold_id].append({"t": frame.t_s, "phase": r.init_state, "status": r.status,
+                                         "measure": sp.measure_boxes(boxes, (w, h), config=cfg)})
+        if k % 100 == 0:
+            sys.stderr.write(f"\rdiagnose: frame {k + 1}/{len(source)}")
+    sys.stderr.write("\n")
+    print(f"init phase changes: {len(init_changes)}")
+    for t, ph, st in init_changes[:60]:
+        print(f"  t={t:7.2f} {ph:8s} {st[:90]}")
+    for hid in sorted(per_hold):
+        if args.hold and hid not in args.hold:
+            continue
+        h, frames = holds[hid], per_hold[hid]
+        phases = Counter(f["phase"] for f in frames)
+        reasons = Counter(f["status"] for f in frames if f["measure"] is None)
+        best, breaks = _replay(frames, cfg)
+        mark = "FOUND" if hid in found else "MISSED"
+        print(f"\nhold {hid} {h.pose_name}/{h.arm_config} at {h.distance_m:.1f} m, "
+              f"{h.t_end_s - h.t_start_s:.1f} s: {mark}; longest run {best:.1f} s; phases {dict(phases)}")
+        for why, n in reasons.most_common(3):
+            print(f"  no parts x{n}: {why[:100]}")
+        # per-part jitter against the hold's first segmented frame (after 0.5 s settling)
+        seg = [f for f in frames if f["measure"] is not None and f["t"] >= h.t_start_s + 0.5]
+        if seg:
+            ref = seg[0]["measure"]
+            names = sorted(set().union(*(f["measure"].keys() for f in seg)))
+            for name in names:
+                vals = [f["measure"].get(name) for f in seg]
+                present = [v for v in vals if v is not None]
+                flips = sum(1 for a, b in zip(vals, vals[1:]) if (a is None) != (b is None))
+                if ref.get(name) is None or not present:
+                    dev = float("nan")
+                else:
+                    dev = max(max(abs(x - y) for x, y in zip(ref[name], v)) for v in present)
+                flag = " <-- over" if (dev == dev and dev > cfg.tolerance) or flips else ""
+                print(f"  {name:16s} present {len(present):3d}/{len(vals):3d} flips {flips:2d} "
+                      f"max dev {dev * 100:5.1f}%{flag}")
+        for t, ch in breaks[:args.max_breaks]:
+            print(f"  break t={t:7.2f}: {', '.join(ch)}")
+        if len(breaks) > args.max_breaks:
+            print(f"  ... {len(breaks) - args.max_breaks} more breaks")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
