@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from conftest import MovingSquareSource, ScriptedPipeline, free_port, screenshot
+from console_support import MovingSquareSource, ScriptedPipeline, free_port, screenshot
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(120)]
 

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from conftest import free_port
+from console_support import free_port
 
 pytestmark = pytest.mark.timeout(120)
 
