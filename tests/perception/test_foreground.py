@@ -78,3 +78,19 @@ def test_no_floor_in_view_is_a_failure_value():
     depth = np.zeros((480, 640), np.float32)
     fit = fit_floor_plane(depth, sc.intr, config=CFG.floor)
     assert not fit and "too few" in fit.reason
+
+
+def test_a_floor_seen_only_far_behind_does_not_judge_a_nearer_persons_height():
+    # A floor fitted on a strip 3.0-3.6 m out has an uncertain tilt; extrapolated to a person at
+    # 1.8 m it puts their head too low. The person-top test then must not use it (it did, and
+    # the person vanished for whole holds).
+    import dataclasses
+
+    frame, _ = person_frame(dist_m=1.8)
+    a = math.radians(22.0)
+    n = np.array([0.0, -math.cos(a), math.sin(a)])
+    support = np.array([[x, 1.4, z] for x in (-1.0, 0.0, 1.0) for z in (3.0, 3.3, 3.6)])
+    floor = FloorPlane(tuple(n), float(-(n @ support[4])), 100, 0.6, support)
+    assert extract_foreground(frame, config=CFG, floor=floor).found
+    always = dataclasses.replace(CFG, foreground=dataclasses.replace(CFG.foreground, floor_top_extrapolation_m=10.0))
+    assert not extract_foreground(frame, config=always, floor=floor).found

@@ -117,3 +117,23 @@ def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():
     assert st.phase == "lost" and again is init
     st, gone = tr.update(st, fr, empty, 1.2 + CFG.initialisation.lost_s + 0.5)
     assert st.phase == "waiting" and gone is None
+
+
+def test_tracker_hold_survives_a_one_frame_dropout_but_not_a_long_one():
+    # A single frame without a usable start pose (foreground glitch) must not restart the hold
+    # (that churn kept a person from ever initialising); a longer gap does restart it.
+    tr = InitialisationTracker(CFG)
+    gap = CFG.initialisation.hold_gap_s
+    st = tr.initial_state()
+    (t0, fr, fg), = _frames([(0.0, dict(arms="sides"))])
+    st, _ = tr.update(st, fr, fg, 0.0)
+    assert st.phase == "holding"
+    empty = Foreground(np.zeros_like(fg.mask), False, "nobody in range")
+    st, _ = tr.update(st, fr, empty, 0.1)
+    assert st.phase == "holding" and st.hold_start_t_s == 0.0
+    st, init = tr.update(st, fr, fg, CFG.initialisation.hold_s + 0.05)
+    assert st.phase == "done" and init is not None
+    st = tr.initial_state()
+    st, _ = tr.update(st, fr, fg, 0.0)
+    st, _ = tr.update(st, fr, empty, gap + 0.1)
+    assert st.phase == "waiting"

@@ -106,7 +106,12 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     if counts.max() < config.min_inliers:
         return FloorFailure(f"no floor plane (best has {int(counts.max())} supporting points)")
     # (A table top is no floor: the floor's points lie below it, so the check above rejects it.)
-    best = int(np.argmax(counts))
+    # A floor seen only in the last rows is a near-degenerate set (its points lie close to one
+    # curve in y-z): planes tilted by 15 deg fit it as well as the true one and the noise picks
+    # the winner. Among the hypotheses the data cannot tell apart (within near_best_fraction of
+    # the most inliers) take the one nearest level: the robot mounts its Kinect near level.
+    near = counts >= config.near_best_fraction * counts.max()
+    best = int(np.argmax(np.where(near, cos_tilt[good], -2.0)))
     normal, height = n[best], float(d[best])
     for _ in range(2):  # least-squares refinement on the inliers of the current plane
         inl = pts[np.abs(pts @ normal + height) < tol]
@@ -199,7 +204,9 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     res = np.abs(c @ normal)
     # axial noise and the disparity quantisation's own spread (uniform: step / sqrt(12))
     sigma = math.hypot(0.0012 + 0.0019 * (z - 0.4) ** 2, z * z / (8.0 * cfg.ir_focal_px * cfg.baseline_m) / math.sqrt(12))
-    if floor is not None and floor.depth_spread_m >= cfg.floor_spread_for_top_m:
+    seen_here = (floor is not None and floor.support_cam_m is not None and len(floor.support_cam_m)
+                 and float(np.percentile(floor.support_cam_m[:, 2], 5)) <= z + cfg.floor_top_extrapolation_m)
+    if seen_here and floor.depth_spread_m >= cfg.floor_spread_for_top_m:
         # A standing (or seated) person's head is >= person_min_top_m above the floor.
         top_h = float(np.percentile(pts @ np.asarray(floor.up_cam), 99)) + floor.camera_height_m
         if top_h < cfg.person_min_top_m:

@@ -251,14 +251,20 @@ class InitialisationTracker:
                            last_seen_t_s=t_s, reason=""), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
         if not det:
+            # One frame's dropout (a foreground or skin glitch) does not undo a hold in progress:
+            # the hold survives gaps up to hold_gap_s (re-init churn otherwise, see
+            # scripts/diagnose_holds.py).
+            if (state.phase == "holding" and state.last_seen_t_s is not None
+                    and t_s - state.last_seen_t_s <= cfg.hold_gap_s):
+                return replace(state, reason=f"start pose seen: hold still ({det.reason})"), None
             return InitTrackerState(reason=det.reason), None
         if state.phase != "holding" or state.ref is None or not self._same_hold(state.ref, det):
             return InitTrackerState(phase="holding", hold_start_t_s=t_s, ref=det, statures_m=(det.stature_m,),
-                                    reason="start pose seen: hold still"), None
+                                    last_seen_t_s=t_s, reason="start pose seen: hold still"), None
         statures = state.statures_m + (det.stature_m,)
         start = state.hold_start_t_s if state.hold_start_t_s is not None else t_s
         if t_s - start < cfg.hold_s:
-            return replace(state, statures_m=statures, reason="start pose seen: hold still"), None
+            return replace(state, statures_m=statures, last_seen_t_s=t_s, reason="start pose seen: hold still"), None
         stature = float(np.median(statures))
         floor_h = det.head_top_height_m - det.stature_m
         init = replace(det, stature_m=stature, head_top_height_m=floor_h + stature,

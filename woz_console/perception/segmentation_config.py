@@ -82,6 +82,10 @@ class ForegroundConfig:
     # chairs are lower.
     person_min_top_m: float = 1.2
     floor_spread_for_top_m: float = 0.6  # only with a floor whose tilt is known (FloorConfig)
+    # ... and only where the floor was seen: a plane fitted on a strip 2.7-3.6 m out, tilted by a
+    # few degrees within its fit's ambiguity, is off by tens of cm extrapolated to a person at
+    # 1.5 m. The component must be at most this much nearer than the floor's nearest support.
+    floor_top_extrapolation_m: float = 0.5
     border_margin_px: int = 16
     feet_cut_min_m: float = 0.10
     feet_cut_max_depth_m: float = 2.6
@@ -123,6 +127,9 @@ class FloorConfig:
     # The floor defines the vertical only if its supporting points span >= this in depth
     # (a thin far strip pins the height there but leaves the tilt to +-5 deg or worse).
     min_spread_for_vertical_m: float = 0.6
+    # RANSAC hypotheses with at least this share of the best inlier count explain the data
+    # equally well (inlier counts jitter by a few % with the sensor noise); the levellest wins.
+    near_best_fraction: float = 0.9
     min_camera_height_m: float = 0.4  # the floor is at least this far below the camera
     max_camera_height_m: float = 2.5
     seed: int = 0
@@ -148,6 +155,9 @@ class InitialisationConfig:
     hold_s: float = 1.0
     hold_motion_m: float = 0.08
     hold_depth_m: float = 0.15
+    # A hold in progress survives frames without a usable start pose for up to this long (a
+    # foreground dropout or a skin region flickering at the noise threshold; ours).
+    hold_gap_s: float = 0.4
     # A new person: the foreground's depth jumps by more than new_person_depth_m, or its
     # lateral position by more than new_person_lateral_m, between consecutive frames
     # (faster than walking: 1.5 m/s over a 33 ms frame is 0.05 m), or it is lost longer than
