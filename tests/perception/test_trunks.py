@@ -70,3 +70,19 @@ def test_body_geometry_heights_and_lateral():
     # A pixel at the principal point row has height 0 (camera height) and lateral 0 at cx.
     assert abs(geo.heights_m[240, 320]) < 0.01
     assert geo.lateral_m[300, 340] > 0 > geo.lateral_m[300, 300]  # on the trunk
+
+
+def test_lower_body_is_the_legs_not_hand_rims_or_specks():
+    # Thin non-skin rims of hands hanging below the hips and specks made the lower body's box
+    # jump between frames (static poses never held); only the legs' bulk counts.
+    from woz_console.perception.segmentation_config import TrunkConfig
+    from woz_console.perception.trunks import _legs
+
+    low = np.zeros((120, 200), bool)
+    low[40:120, 70:130] = True  # the legs
+    low[30:110, 40:42] = True  # a 2 px rim beside a hanging hand
+    low[10:13, 180:183] = True  # a speck
+    legs = _legs(low, TrunkConfig())
+    ys, xs = np.nonzero(legs)
+    assert xs.min() == 70 and xs.max() == 129 and ys.min() == 40
+    assert not _legs(np.zeros_like(low), TrunkConfig()).any()

@@ -294,6 +294,12 @@ class TrunkConfig:
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
     fill_gap_px: int = 2
+    # The lower body is the legs' connected data below the hips after an opening of this many
+    # pixels: the 1-3 px non-skin rims of hands hanging below the hips, and specks, are not
+    # legs -- included, they made the box's width jump by several % between frames and broke
+    # every static pose (II-E). Fragments under lower_body_min_fraction of the largest go too.
+    lower_body_open_px: int = 5
+    lower_body_min_fraction: float = 0.2
     downsample: int = 1
 
 

@@ -54,6 +54,22 @@ def _median(values: np.ndarray) -> float | None:
     return float(np.median(v)) if v.size else None
 
 
+def _legs(low: np.ndarray, cfg) -> np.ndarray:
+    """The legs within the below-the-hips mask: opened, then its large connected components."""
+    if not low.any():
+        return low
+    k = max(1, int(cfg.lower_body_open_px))
+    opened = cv2.morphologyEx(low.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else low.astype(np.uint8)
+    n, comp, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    if n <= 1:
+        return np.zeros_like(low)
+    areas = stats[:, cv2.CC_STAT_AREA].copy()
+    areas[0] = 0
+    keep = areas >= cfg.lower_body_min_fraction * areas.max()
+    keep[0] = False
+    return keep[comp] & low
+
+
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
                    initialisation: Initialisation, *,
                    config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
@@ -131,8 +147,10 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     # upper arms remain. (Splitting at the hip height first keeps a hanging upper arm that
     # touches the thigh's side from joining the legs' region.)
     low = fg & (lab == 0) & finite & (hts < hip)
-    lab[low] = PartLabel.LOWER_BODY
-    rest = fg & (lab == 0)
+    legs = _legs(low, cfg)
+    lab[legs] = PartLabel.LOWER_BODY
+    dropped = low & ~legs  # below the hips but not legs: left unlabelled (not an upper arm either)
+    rest = fg & (lab == 0) & ~dropped
     n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.astype(np.uint8), connectivity=8)
     if n_lab > 1:
         zs = frame.depth_m[box.y0:box.y1, box.x0:box.x1][fg & finite]
@@ -168,7 +186,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         lab[sel] = lut[comp[sel]]
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
-    gaps = fg & (lab == 0)
+    gaps = fg & (lab == 0) & ~dropped
     if gaps.any() and (lab > 0).any():
         k = int(2 * cfg.fill_gap_px + 1)
         grown = cv2.dilate(lab, np.ones((k, k), np.uint8))  # the largest label id nearby: fine for slivers
