@@ -112,3 +112,22 @@ def test_case_4_applies_the_delaunay_split_twice():
     assert _iou(sep.head, truth[0]) > 0.8
     assert _iou(sep.right_lower_arm, truth[1]) > 0.8  # image left = person's right
     assert _iou(sep.left_lower_arm, truth[2]) > 0.8
+
+
+def test_far_crossed_forearms_classed_as_one_lower_arm_are_split_across_the_midline():
+    # At 3.3 m two crossed forearms are no bigger than one bare forearm (Table I says Case 2);
+    # lying across the body with no other lower arm in view they are Case 3a.
+    m = np.zeros((240, 320), np.uint8)
+    cv2.line(m, (130, 130), (190, 118), 1, 8)
+    cv2.line(m, (130, 118), (190, 130), 1, 8)
+    m = m > 0
+    region = SkinRegion(m, int(m.sum()), 0.0, 0.9, 3.3, Box(120, 110, 200, 140), "lower_arm")
+    sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=160.0, depth_m=3.3, intrinsics=K, config=CFG)
+    assert sep.left_lower_arm is not None and sep.right_lower_arm is not None
+    assert any("crossed" in n for n in sep.notes)
+    # A forearm hanging at one side (not across the midline) stays one lower arm.
+    h = np.zeros((240, 320), bool)
+    h[100:180, 100:110] = True
+    region = SkinRegion(h, int(h.sum()), 0.0, 0.99, 3.3, Box(100, 100, 110, 180), "lower_arm")
+    sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=160.0, depth_m=3.3, intrinsics=K, config=CFG)
+    assert sep.right_lower_arm is not None and sep.left_lower_arm is None

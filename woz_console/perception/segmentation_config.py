@@ -278,6 +278,13 @@ class SeparationConfig:
     notch_span_px: int = 9
     min_neck_concavity: float = 0.6
     cut_thickness_px: int = 2
+    # Far away, two crossed forearms (0.2-0.4 m visible each) are no bigger than one bare
+    # forearm, so Table I alone calls them Case 2. A lone lower-arm region lying across the body
+    # -- wider than tall and reaching at least crossed_straddle_m past the midline on both
+    # sides -- with no other lower arm in view is taken as Case 3a (ours; a forearm hanging
+    # at the side never crosses the midline, and a hand on the other elbow leaves that arm's
+    # lower arm in view).
+    crossed_straddle_m: float = 0.10
 
 
 @dataclass(frozen=True)

@@ -269,6 +269,15 @@ def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None
     return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
 
 
+def _lies_across(mask: np.ndarray, midline_x_px: float, reach_px: float) -> bool:
+    """Wider than tall and reaching reach_px past the midline on both sides (crossed forearms)."""
+    ys, xs = _nonzero(mask)
+    if xs.size == 0:
+        return False
+    width, height = xs.max() - xs.min() + 1, ys.max() - ys.min() + 1
+    return bool(width > height and xs.min() <= midline_x_px - reach_px and xs.max() >= midline_x_px + reach_px)
+
+
 def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: float,
                      intrinsics: CameraIntrinsics,
                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
@@ -356,6 +365,10 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             pieces = split_3b(extra, 1)
             arms += [(p, False) for p in pieces]
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
+    if len(arms) == 1 and not arms[0][1] and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m):
+        a, b = split_major_axis(arms[0][0])
+        arms = [(a, True), (b, True)]
+        notes.append("lone lower-arm region across the body: crossed arms, Case 3a split along the major axis")
     if len(arms) > 2:
         arms.sort(key=lambda t: -int(t[0].sum()))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
