@@ -72,6 +72,7 @@ def main() -> int:
     parser.add_argument("--poses", type=int, default=10)
     parser.add_argument("--per-person", type=int, default=5)
     parser.add_argument("--hold", type=int, nargs="*", help="only these hold ids (default: all)")
+    parser.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     parser.add_argument("--max-breaks", type=int, default=4, help="breaks listed per hold")
     args = parser.parse_args()
     import cv2
@@ -101,6 +102,8 @@ def main() -> int:
             boxes = r.parts.boxes if r.parts is not None else None
             per_hold[gt.hold_id].append({"t": frame.t_s, "phase": r.init_state, "status": r.status,
                                          "measure": sp.measure_boxes(boxes, (w, h), config=cfg)})
+        if args.max_frames and k + 1 >= args.max_frames:
+            break
         if k % 100 == 0:
             sys.stderr.write(f"\rdiagnose: frame {k + 1}/{len(source)}")
     sys.stderr.write("\n")

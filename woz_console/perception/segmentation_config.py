@@ -296,8 +296,11 @@ class TrunkConfig:
     # (~ +20 %); lower trunk half hip breadth 0.191 H / 2 (Drillis & Contini via Winter).
     upper_trunk_half_width_ratio: float = round(anth.CHEST_BREADTH_RATIO / 2 * 1.2, 4)
     lower_trunk_half_width_ratio: float = round(anth.HIP_BREADTH_RATIO / 2 * 1.15, 4)
-    # Remaining fragments smaller than this (m^2) are not upper arms (a 5 x 10 cm strip).
-    min_part_area_m2: float = 0.005
+    # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
+    # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
+    # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
+    # static poses (scripts/diagnose_holds.py); a visible upper arm is far above this one.
+    min_part_area_m2: float = 0.012
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
     fill_gap_px: int = 2
