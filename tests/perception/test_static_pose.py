@@ -143,3 +143,18 @@ def test_a_sliver_of_upper_arm_beside_the_trunk_does_not_break_the_hold():
         seq.append((i / FPS, boxes))
     detected, _ = _run(seq)
     assert len(detected) == 1 and detected[0].t_start == 0.0
+
+
+def test_lower_body_box_is_not_tracked():
+    # The legs' box is cut by the image edge and the floor and changes while the person holds
+    # still; only the seven model parts decide whether the pose is the same (paper II-E/II-F).
+    seq = []
+    for i in range(int(4.5 * FPS)):
+        boxes = _boxes()
+        widen = 40 if i >= 2 * FPS else 0  # the legs' box grows ~6 % of the image width at 2 s
+        boxes["lower_body"] = Box(280, 290, 360 + widen, 480)
+        seq.append((10.0 + i / FPS, boxes))
+    assert len(_run(seq)[0]) == 1
+    # tracked when configured: then the same change breaks the hold and nothing is static
+    tracked = StaticPoseConfig(tracked_parts=StaticPoseConfig().tracked_parts + ("lower_body",))
+    assert _run(seq, tracked)[0] == []

@@ -6,6 +6,7 @@ import dataclasses
 from dataclasses import dataclass
 from typing import Any, Mapping, TypeVar
 
+from kinect_io.body import MODEL_PARTS
 from kinect_io.errors import InputError
 
 C = TypeVar("C")
@@ -32,6 +33,10 @@ class StaticPoseConfig:
     min_part_area_of_trunk: float = 0.08
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
+    # Paper II-E tracks the boxes of the body parts the model is built from (II-F: the seven
+    # upper-body parts). The lower body (legs) is segmented only to be removed (II-D-2); its box
+    # is cut by the image edge and the floor and jitters past 2.5 % while the person holds still.
+    tracked_parts: tuple[str, ...] = MODEL_PARTS
 
 
 @dataclass(frozen=True)

@@ -69,6 +69,8 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
     min_area_px = config.min_part_area_of_trunk * trunk.width * trunk.height if trunk is not None else 0.0
     out: dict[str, PartMeasure | None] = {}
     for name, box in boxes.items():
+        if name not in config.tracked_parts:
+            continue
         if box is None:
             out[name] = None
             continue
