@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import dataclasses
+import tomllib
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Mapping, TypeVar
 
 from kinect_io.body import MODEL_PARTS
@@ -62,6 +64,17 @@ class ClassificationConfig:
     # visible surface (+ this), within this many seconds before the pose was detected.
     behind_depth_m: float = 0.0
     last_seen_max_s: float = 10.0
+
+
+def read_toml_config(path: str | Path, what: str) -> dict[str, Any]:
+    """A TOML config file as a dict; InputError naming the file for unreadable or invalid TOML."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read {what} ({exc.strerror or exc})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"{path}: not valid TOML ({exc})") from None
 
 
 def config_from_mapping(cls: type[C], data: Mapping[str, Any] | None, *, origin: str) -> C:

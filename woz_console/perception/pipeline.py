@@ -9,7 +9,6 @@ steps 7-9 alone, scripts/evaluate.py).
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
@@ -22,7 +21,7 @@ from kinect_io.errors import InputError
 from kinect_io.frames import RGBDFrame
 from woz_console.perception import static_pose as sp
 from woz_console.perception.accessibility import accessibility
-from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig,
+from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig, read_toml_config,
                                                           config_from_mapping)
 from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
 from woz_console.perception.foreground import extract_foreground
@@ -81,13 +80,7 @@ class PipelineConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "PipelineConfig":
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as exc:
-            raise InputError(f"{path}: cannot read pipeline config ({exc.strerror or exc})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{path}: not valid TOML ({exc})") from None
+        data = read_toml_config(path, "pipeline config")
         return cls.from_dict(data, origin=str(path))
 
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field, fields, is_dataclass, replace
 from pathlib import Path
 
 from kinect_io.errors import InputError
+from woz_console.perception.classification_config import read_toml_config
 from woz_console.perception import anthropometry as anth
 
 
@@ -352,13 +352,7 @@ class SegmentationConfig:
 
     @classmethod
     def from_toml(cls, path: str | Path) -> "SegmentationConfig":
-        path = Path(path)
-        try:
-            data = tomllib.loads(path.read_text())
-        except OSError as exc:
-            raise InputError(f"{path}: cannot read segmentation config ({exc.strerror})") from None
-        except tomllib.TOMLDecodeError as exc:
-            raise InputError(f"{path}: not valid TOML ({exc})") from None
+        data = read_toml_config(path, "segmentation config")
         if "segmentation" in data and isinstance(data["segmentation"], dict):
             data = data["segmentation"]
         return cls.from_dict(data, origin=str(path))
