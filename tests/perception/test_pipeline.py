@@ -133,3 +133,22 @@ def test_oracle_pipeline_on_synthetic_frames():
     assert hold_id == first.hold_id
     assert pose.t_start <= first.t_start_s + 0.5 and pose.t_detected >= pose.t_start + 4.0
     assert (pose.accessibility.level, pose.accessibility.finer) == (first.level, first.finer)
+
+
+def test_start_pose_held_5_s_is_a_static_pose_from_its_start():
+    # The static-pose clock runs while the start pose is still being confirmed (II-C/II-E), so a
+    # start pose held a little over 4 s is a static pose whose hold began at the first frame.
+    from kinect_io import open_source
+
+    pipeline = Pipeline(PipelineConfig())
+    poses, phases = [], []
+    with open_source("synthetic:init?seed=0&duration_s=5", realtime=False) as src:
+        for f in src:
+            result = pipeline.process(f)
+            phases.append(result.init_state)
+            if result.new_static_pose is not None:
+                poses.append(result.new_static_pose)
+    assert "holding" in phases and phases[-1] == "done"
+    assert len(poses) == 1
+    assert poses[0].t_start < 0.5 and 4.0 <= poses[0].t_detected < 4.6
+    assert poses[0].accessibility.known

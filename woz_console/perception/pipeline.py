@@ -132,6 +132,7 @@ class Pipeline:
 
     def _reset(self) -> None:
         self._initialisation: Initialisation | None = None
+        self._segment_init: Initialisation | None = None  # confirmed, or the held start pose's first measurement
         self._static_state = sp.StaticTrackerState()
         self._arm_memory = ArmMemory()
         self._prior_model: EllipsoidModel | None = None
@@ -169,9 +170,10 @@ class Pipeline:
         if upd.ended and self._current is not None:
             ended = dataclasses.replace(self._current, t_end=upd.t_end)
             self._current = None
-        if upd.detected and parts is not None and init is not None:
+        fit_init = init if init is not None else self._segment_init
+        if upd.detected and parts is not None and fit_init is not None:
             t0 = cv2.getTickCount()
-            new_pose = self._static_pose(frame, parts, init, upd)
+            new_pose = self._static_pose(frame, parts, fit_init, upd)
             timings["fit_classify_ms"] = _ms(t0)
             self._current = new_pose
         if status == "":
@@ -228,11 +230,18 @@ class Pipeline:
         timings["initialisation_ms"] = _ms(t1)
         if not fg.found:
             return fg, self._initialisation, init_phase, None, f"no single person: {fg.reason}"
-        if self._initialisation is None:
+        # While the start pose is being held but not yet confirmed, segment with that hold's first
+        # measurement, so the static-pose clock runs from the hold's start: a start pose held
+        # for 5 s is then a static pose too (II-C/II-E), not 1 s short of one.
+        segment_init = self._initialisation
+        if segment_init is None and init_phase == "holding":
+            segment_init = getattr(self._init_state, "ref", None)
+        self._segment_init = segment_init
+        if segment_init is None:
             reason = getattr(self._init_state, "reason", "") or "waiting for the start pose"
             return fg, None, init_phase, None, reason
         t2 = cv2.getTickCount()
-        parts = segment_body_parts(frame, initialisation=self._initialisation, config=self._seg_config,
+        parts = segment_body_parts(frame, initialisation=segment_init, config=self._seg_config,
                                    foreground=fg)
         timings["parts_ms"] = _ms(t2)
         timings["segment_ms"] = _ms(t0)
