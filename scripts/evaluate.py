@@ -35,29 +35,21 @@ import numpy as np  # noqa: E402
 
 from kinect_io.body import PART_LABELS  # noqa: E402
 from woz_console.perception.pipeline import Pipeline, PipelineConfig, PipelineSettings  # noqa: E402
+from woz_console.recording.agreement import cohens_kappa  # noqa: E402
 
 IOU_PARTS = ("head", "upper_trunk", "lower_trunk", "left_lower_arm", "right_lower_arm",
              "left_upper_arm", "right_upper_arm")
 BANDS = ((1.0, 1.5), (1.5, 2.0), (2.0, 2.5), (2.5, 3.0), (3.0, 3.6))
-LEVELS = ("I", "II", "III", "IV", "UNKNOWN")
 # Issue 7: arm configurations with a hand or forearm in front of / touching the body (where the
 # paper's Kinect skeleton failed, III-B-1).
 HAND_IN_FRONT = ("crossed_front", "hand_to_chin_on_other_arm", "hand_on_head_other_behind",
                  "grasp_other_elbow", "hands_clasped_front")
 
 
-def _cohen_kappa(truth: list[str], predicted: list[str], categories=LEVELS) -> float:
-    """Cohen's kappa of two raters over the same items (to dedupe with woz_console.recording later)."""
-    n = len(truth)
-    if n == 0:
-        return float("nan")
-    idx = {c: i for i, c in enumerate(categories)}
-    m = np.zeros((len(categories), len(categories)))
-    for a, b in zip(truth, predicted):
-        m[idx[a], idx[b]] += 1
-    po = np.trace(m) / n
-    pe = float((m.sum(0) * m.sum(1)).sum()) / (n * n)
-    return 1.0 if pe >= 1.0 else float((po - pe) / (1.0 - pe))
+def _kappa(truth: list[str], predicted: list[str]) -> float:
+    """Cohen's kappa (the recorder's agreement code; NaN where it is undefined, e.g. one class only)."""
+    k = cohens_kappa(truth, predicted).kappa
+    return float("nan") if k is None else k
 
 
 @dataclass
@@ -169,7 +161,7 @@ def _score(m: MethodRun, holds: dict) -> dict:
         return {"n_holds": len(sel), "found_pct": 100.0 * len(got) / len(sel) if sel else float("nan"),
                 "level_pct": 100.0 * float(np.mean([a == b for a, b in zip(lv_t, lv_p)])) if got else float("nan"),
                 "finer_pct": 100.0 * float(np.mean(fin)) if got else float("nan"),
-                "kappa": _cohen_kappa(lv_t, lv_p) if got else float("nan"), "features_pct": feats}
+                "kappa": _kappa(lv_t, lv_p) if got else float("nan"), "features_pct": feats}
 
     out = {"all": agg(scorable), "phantoms": phantoms, "duplicates": duplicates,
            "bands": {b: agg(h for h in scorable if _band(h.distance_m) == b) for b in sorted({_band(h.distance_m) for h in scorable})},
