@@ -9,14 +9,15 @@ import numpy as np
 from kinect_io.frames import CameraIntrinsics
 from kinect_io.synthetic.kinematics import build_body
 from kinect_io.synthetic.timeline import Scenario
-from kinect_io.synthetic.truth import nisa_truth
+from kinect_io.synthetic.truth import NisaTruth, nisa_truth
 
 
 @dataclass(frozen=True)
-class HoldTruth:
+class HoldTruth(NisaTruth):
     """One held pose of a scenario and its true NISA classes (from the geometry, no sway).
 
-    t_start_s / t_end_s: the hold's interval on the source clock (the frames' t_s) of the
+    The NisaTruth fields (classes, level, finer, yaws, lean angles, margins) plus where the
+    hold is: t_start_s / t_end_s, its interval on the source clock (the frames' t_s) of the
     scenario's first pass.
     """
 
@@ -29,19 +30,6 @@ class HoldTruth:
     skin_tone_index: int
     person_seed: int
     stature_m: float
-    upper_trunk: str
-    lower_trunk: str
-    lean: str
-    arm_left: str
-    arm_right: str
-    arms: str
-    level: str
-    finer: int
-    upper_trunk_yaw_deg: float
-    lower_trunk_yaw_deg: float
-    lean_pitch_deg: float
-    lean_roll_deg: float
-    margins: dict
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -60,11 +48,10 @@ def hold_truths(scenario: Scenario) -> list[HoldTruth]:
         nt = nisa_truth(body, cam.position_m, person.shape.chest_half_depth_m)
         hip = body.joints["hip_centre"]
         out.append(HoldTruth(
-            seg.hold_id, round(seg.t0_s, 6), round(seg.t1_s, 6), seg.name, seg.pose_a.arm_config,
-            float(np.hypot(hip[0], hip[1])), person.appearance.skin_tone_index, person.seed,
-            person.shape.stature_m, nt.upper_trunk, nt.lower_trunk, nt.lean, nt.arm_left,
-            nt.arm_right, nt.arms, nt.level, nt.finer, nt.upper_trunk_yaw_deg,
-            nt.lower_trunk_yaw_deg, nt.lean_pitch_deg, nt.lean_roll_deg, nt.margins))
+            **asdict(nt), hold_id=seg.hold_id, t_start_s=round(seg.t0_s, 6), t_end_s=round(seg.t1_s, 6),
+            pose_name=seg.name, arm_config=seg.pose_a.arm_config, distance_m=float(np.hypot(hip[0], hip[1])),
+            skin_tone_index=person.appearance.skin_tone_index, person_seed=person.seed,
+            stature_m=person.shape.stature_m))
     return out
 
 
