@@ -53,7 +53,6 @@ import re
 import struct
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Iterator
 
 import numpy as np
 
@@ -66,7 +65,6 @@ from kinect_io.registration import (
     register_depth_to_color,
     unregister_depth_from_color,
 )
-from kinect_io.source import FrameSource
 from kinect_io.tum import (
     MAX_ASSOCIATION_DT_S,
     PairedRecording,
@@ -250,13 +248,7 @@ class FakenectSource(PairedRecording):
                  calibration: DepthCalibration | str | Path | None = None,
                  max_dt_s: float = MAX_ASSOCIATION_DT_S) -> None:
         super().__init__(realtime=realtime, loop=loop)
-        if not str(arg).strip():
-            raise SourceError("fakenect: needs a directory, e.g. fakenect:/data/dump1")
-        self.directory = Path(arg).expanduser()
-        if not self.directory.is_dir():
-            what = "no such directory" if not self.directory.exists() else "not a directory"
-            raise SourceError(f"{self.directory}: {what} (expected a fakenect dump)")
-        self.description = f"fakenect:{self.directory}"
+        self._open_directory(arg, scheme="fakenect", example="/data/dump1", expected="a fakenect dump")
         self.calibration = _load_calibration(self.directory, calibration)
         if intrinsics is None:
             found = find_intrinsics_file(self.directory)

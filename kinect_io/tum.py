@@ -224,6 +224,16 @@ class PairedRecording(FrameSource):
     skipped_unreadable = 0
     skipped_unmatched = 0
 
+    def _open_directory(self, arg: str | Path, *, scheme: str, example: str, expected: str) -> None:
+        """Set ``directory`` and ``description`` from the spec's argument; SourceError if it is no directory."""
+        if not str(arg).strip():
+            raise SourceError(f"{scheme}: needs a directory, e.g. {scheme}:{example}")
+        self.directory = Path(arg).expanduser()
+        if not self.directory.is_dir():
+            what = "no such directory" if not self.directory.exists() else "not a directory"
+            raise SourceError(f"{self.directory}: {what} (expected {expected})")
+        self.description = f"{scheme}:{self.directory}"
+
     def _pair(self, color: Sequence, depth: Sequence, max_dt_s: float) -> None:
         pairs = associate_nearest([e.t_s for e in color], [e.t_s for e in depth], max_dt_s)
         self.skipped_unmatched = len(color) - len(pairs)
@@ -291,15 +301,10 @@ class TumSource(PairedRecording):
                  intrinsics: CameraIntrinsics | None = None,
                  max_dt_s: float = MAX_ASSOCIATION_DT_S) -> None:
         super().__init__(realtime=realtime, loop=loop)
-        if not str(arg).strip():
-            raise SourceError("tum: needs a directory, e.g. tum:/data/rgbd_dataset_freiburg1_xyz")
-        self.directory = Path(arg).expanduser()
-        if not self.directory.is_dir():
-            what = "no such directory" if not self.directory.exists() else "not a directory"
-            raise SourceError(f"{self.directory}: {what} (expected a TUM RGB-D recording)")
+        self._open_directory(arg, scheme="tum", example="/data/rgbd_dataset_freiburg1_xyz",
+                             expected="a TUM RGB-D recording")
         if not (self.directory / "rgb.txt").exists() and not (self.directory / "depth.txt").exists():
             raise SourceError(f"{self.directory}: not a TUM recording (no rgb.txt / depth.txt)")
-        self.description = f"tum:{self.directory}"
         if intrinsics is None:
             found = find_intrinsics_file(self.directory)
             intrinsics = load_intrinsics(found) if found else KINECT_V1_INTRINSICS
