@@ -5,7 +5,6 @@ from __future__ import annotations
 import statistics
 import time
 
-import numpy as np
 
 NAME = "kinect_stream"
 DESCRIPTION = "Kinect USB stream: reassemble 404 packets, decode and register one depth+colour pair"

@@ -77,8 +77,8 @@ class OperatorPanel:
 
         # --- stages in study order ---
         if stage_error:
-            gui.add_html(f"<div style='color:#e03131;font-size:13px;padding:0 8px' data-testid='stage-error-op'>"
-                         f"Stage scripts not loaded — behaviours unavailable.</div>", order=9)
+            gui.add_html("<div style='color:#e03131;font-size:13px;padding:0 8px' data-testid='stage-error-op'>"
+                         "Stage scripts not loaded — behaviours unavailable.</div>", order=9)
         tabs = gui.add_tab_group(order=10) if self._stages else None
         for stage in self._stages:
             assert tabs is not None
