@@ -111,16 +111,30 @@ class EllipsoidConfig:
     correct_noise: bool = True
     depth_ratio: Mapping[str, float] = field(default_factory=lambda: dict(DEPTH_RATIO))
     depth_ratio_range: tuple[float, float] = DEPTH_RATIO_RANGE
+    # Parts whose cross-section is horizontal (the trunks stand on the vertical): with up_cam
+    # given, their depth ratio is taken against the breadth across the vertical, not the
+    # smaller lateral extent (for the short, wide lower trunk that is its height: a fallback
+    # depth of 0.78 x its half-height put its centre ~5 cm too near, leaning every pose back).
+    vertical_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
+    # Per-part plausible depth/breadth range (else depth_ratio_range). Trunks: ANSUR II
+    # (Gordon et al. 2014) chest depth / chest breadth 5th-95th percentile ~ 0.65-0.95, waist
+    # depth / waist breadth ~ 0.6-1.0; measured ratios beyond come from arms or mixed pixels
+    # behind the trunk's sides, and are replaced by depth_ratio.
+    depth_ratio_ranges: Mapping[str, tuple[float, float]] = field(
+        default_factory=lambda: {"upper_trunk": (0.5, 1.0), "lower_trunk": (0.5, 1.05)})
 
 
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
-                  config: EllipsoidConfig = EllipsoidConfig()) -> Ellipsoid | FitFailure:
+                  config: EllipsoidConfig = EllipsoidConfig(),
+                  up_cam: np.ndarray | None = None) -> Ellipsoid | FitFailure:
     """Fit one part's visible-surface points with the iterative moment method.
 
     Args:
         points_cam_m: (N, 3) points in the camera frame, metres, one per pixel of the part.
         noise_var_m2: variance of the depth noise along the line of sight (m^2).
         part: the part's name (selects the anthropometric depth ratio).
+        up_cam: the vertical; for config.vertical_parts the depth ratio is checked against
+            the breadth across it (without it, against the smaller lateral extent).
     Returns:
         The ellipsoid (axes ordered by decreasing radius, R right-handed) or a FitFailure.
     """
@@ -133,7 +147,7 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
     for _ in range(config.max_iterations):
         if keep.sum() < config.min_points:
             break
-        result = _moment_fit(pts[keep], noise_var_m2, part, config)
+        result = _moment_fit(pts[keep], noise_var_m2, part, config, up_cam)
         if isinstance(result, FitFailure):
             return result
         center, Q = result
@@ -173,8 +187,8 @@ def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, floa
     return kappa, mu_w, var_w
 
 
-def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str,
-                config: EllipsoidConfig) -> tuple[np.ndarray, np.ndarray] | FitFailure:
+def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: EllipsoidConfig,
+                up_cam: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
     # A pixel covers an area ~ z^2 of the surface's projection: weighting by z^2 makes the
     # perspective samples uniform over the projected disc, as the cap moments assume.
     weights = pts[:, 2] ** 2
@@ -191,12 +205,19 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str,
     explained = float(Cpv @ np.linalg.inv(Cpp) @ Cpv)
     noise = noise_var_m2 if config.correct_noise else 0.0
     resid = Cvv - explained - noise  # depth variance not explained by the lateral position
-    lo, hi = config.depth_ratio_range
+    lo, hi = config.depth_ratio_ranges.get(part, config.depth_ratio_range)
     shape = config.shapes.get(part, "ellipsoid")
+    breadth_var = float(lat_eig[0])
+    if up_cam is not None and part in config.vertical_parts:
+        # the breadth across the vertical, in the view plane
+        u = W[:, :2].T @ np.asarray(up_cam, float)
+        if np.linalg.norm(u) > 1e-3:
+            across = np.array([-u[1], u[0]]) / np.linalg.norm(u)
+            breadth_var = float(across @ Cpp @ across)
     h = 0.0
     for _ in range(4):  # perspective: the cap ends at h = d / distance in front of the centre
         kappa, mu_w, var_w = _cap_moments(h, shape)
-        r_lat_min = float(np.sqrt(lat_eig[0] / kappa))
+        r_lat_min = float(np.sqrt(breadth_var / kappa))
         depth2 = resid / var_w
         if not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
             depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2  # anthropometric fallback
@@ -325,9 +346,9 @@ def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray)
 
 
 def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, *,
-              config: EllipsoidConfig = EllipsoidConfig()
+              config: EllipsoidConfig = EllipsoidConfig(), up_cam: np.ndarray | None = None
               ) -> tuple[dict[str, Ellipsoid | FitFailure], dict[str, np.ndarray]]:
-    """Fit every model part of a label image (no estimation of missing ones).
+    """Fit every model part of a label image (no estimation of missing ones); up_cam: see fit_ellipsoid.
 
     Returns (part -> Ellipsoid or FitFailure, part -> the (N, 3) points it was fitted to).
     """
@@ -341,7 +362,7 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         if config.correct_noise and len(pts):
             # from the part's own pixels (filled ones are interpolated, noise free)
             noise = depth_noise_var(depth_m, labels == label)
-        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config)
+        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
         points[name] = pts
     return fits, points
 

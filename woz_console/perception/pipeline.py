@@ -309,7 +309,7 @@ def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarr
                        previous: EllipsoidModel | None = None,
                        config: EllipsoidConfig = EllipsoidConfig()) -> tuple[EllipsoidModel, dict[str, np.ndarray]]:
     """Fit the seven parts of one labelled frame; returns the model and each part's fitted points."""
-    fits, points = fit_parts(frame.depth_m, labels, frame.intrinsics, config=config)
+    fits, points = fit_parts(frame.depth_m, labels, frame.intrinsics, config=config, up_cam=up_cam)
     return build_model(fits, up_cam=up_cam, previous=previous), points
 
 

@@ -291,11 +291,28 @@ class SeparationConfig:
 class TrunkConfig:
     """Paper II-D-2, trunks, upper arms and lower body."""
 
-    # Lateral half-width of the trunks about the body midline, as a fraction of stature:
-    # upper trunk half chest breadth 0.174 H / 2 widened by the chest's depth when turned
-    # (~ +20 %); lower trunk half hip breadth 0.191 H / 2 (Drillis & Contini via Winter).
-    upper_trunk_half_width_ratio: float = round(anth.CHEST_BREADTH_RATIO / 2 * 1.2, 4)
+    # Lateral half-width of the trunks about the trunk's midline, as a fraction of stature:
+    # upper trunk half chest breadth 0.174 H / 2 (Drillis & Contini via Winter) plus 5 % for
+    # heavier builds. Turning does not widen it: a turned elliptic section (depth < breadth)
+    # projects narrower, sqrt(b^2 cos^2 + d^2 sin^2) <= b. (Session 1 widened it by 20 %: the
+    # hanging upper arms, which touch the chest's sides, were swallowed into the upper trunk,
+    # unevenly -- start pose measured yaw 9.7 deg, lean back 9 deg.) Lower trunk half hip
+    # breadth 0.191 H / 2 + 15 %.
+    upper_trunk_half_width_ratio: float = round(anth.CHEST_BREADTH_RATIO / 2 * 1.05, 4)
     lower_trunk_half_width_ratio: float = round(anth.HIP_BREADTH_RATIO / 2 * 1.15, 4)
+    # The trunk's midline is the line from the lower trunk's centre up to the neck (the head
+    # skin's lowest neck_fraction of height): a lean or an arm beside the chest does not move
+    # it, unlike the median of the band (which an upper arm pulls sideways).
+    neck_fraction: float = 0.35
+    # Points in front of the upper trunk's front surface are not trunk (arms across or in
+    # front of the chest: nisa_definitions.md): the surface is a robust quadratic fit of depth
+    # over (lateral, height); a pixel nearer than front_min_m + front_noise_sigmas x the
+    # Kinect v1 depth noise sigma(z) = 1.5e-3 z^2 m (Khoshelham & Elberink 2012, Sensors 12)
+    # goes to the upper arms. An upper arm lying on the chest stands ~ its diameter (0.054 H
+    # ~ 0.09 m, ANSUR biceps girth) in front; the chest's own curvature off a quadratic < 2 cm.
+    front_min_m: float = 0.035
+    front_noise_sigmas: float = 2.0
+    front_fit_iterations: int = 5
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke

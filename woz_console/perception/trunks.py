@@ -70,6 +70,67 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     return keep[comp] & low
 
 
+def _neck_lateral(head: np.ndarray, hts: np.ndarray, latc: np.ndarray, finite: np.ndarray,
+                  fraction: float) -> float | None:
+    """Lateral position of the neck: median lateral of the head skin's lowest `fraction` of height."""
+    sel = head & finite
+    if np.count_nonzero(sel) < 20:
+        return None
+    h, lat = hts[sel], latc[sel]
+    lo, hi = np.percentile(h, [2.0, 98.0])
+    neck = h <= lo + fraction * (hi - lo)
+    return float(np.median(lat[neck])) if np.count_nonzero(neck) >= 10 else None
+
+
+def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_lat: float | None,
+                   h_neck: float, fallback: float) -> np.ndarray | float:
+    """The trunk's midline lateral position at each pixel's height: lower trunk centre -> neck."""
+    if mid_low is None or neck_lat is None or h_neck - h_low < 0.05:
+        return fallback
+    s = (hts - h_low) / (h_neck - h_low)
+    return np.where(np.isfinite(s), mid_low + s * (neck_lat - mid_low), fallback)
+
+
+def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, depth: np.ndarray,
+                         cfg) -> np.ndarray:
+    """Pixels of `trunk` nearer than the trunk's own front surface (arms across the chest).
+
+    The surface: depth as a quadratic in (lateral, height), fitted by least squares and refitted
+    on the points not in front of it (arm points only ever lie in front, so the trimming is
+    one-sided). Returns the (crop) mask of the pixels in front by more than the threshold.
+    """
+    out = np.zeros_like(trunk)
+    ys, xs = np.nonzero(trunk)
+    z = depth[ys, xs].astype(np.float64)
+    ok = z > 0
+    if ok.sum() < 60:
+        return out
+    ys, xs, z = ys[ok], xs[ok], z[ok]
+    a = latc[ys, xs].astype(np.float64)
+    b = hts[ys, xs].astype(np.float64)
+    a0, b0 = a.mean(), b.mean()
+    a, b = a - a0, b - b0
+    A = np.stack([np.ones_like(a), a, b, a * a, b * b, a * b], axis=1)
+    zc = float(np.median(z))
+    thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
+    step = max(1, len(z) // 3000)  # a lattice subsample is plenty for six coefficients
+    keep = np.zeros(len(z), bool)
+    keep[::step] = True
+    sub = keep.copy()
+    for _ in range(cfg.front_fit_iterations):
+        if keep.sum() < 30:
+            return out
+        coef, *_ = np.linalg.lstsq(A[keep], z[keep], rcond=None)
+        resid = z - A @ coef
+        new_keep = sub & (resid >= -thr)
+        if np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+    front = resid < -thr
+    out[ys[front], xs[front]] = True
+    return out
+
+
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
                    initialisation: Initialisation, *,
                    config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
@@ -124,6 +185,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         mid_u = mid_l
     if mid_l is None:
         mid_l = mid_u
+    neck_lat = _neck_lateral(head, hts, latc, finite, cfg.neck_fraction)
     # Head: its skin plus data above the shoulders within the head's lateral extent (hair).
     if head.any():
         hl = latc[head & finite]
@@ -137,7 +199,9 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     lab[la_l] = PartLabel.LEFT_LOWER_ARM
     lab[la_r] = PartLabel.RIGHT_LOWER_ARM
     if mid_u is not None:
-        upper = band_u & ~head & (np.abs(latc - mid_u) <= cfg.upper_trunk_half_width_ratio * stature)
+        midline = _trunk_midline(hts, mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
+        upper = band_u & ~head & (np.abs(latc - midline) <= cfg.upper_trunk_half_width_ratio * stature)
+        upper &= ~_in_front_of_surface(upper, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
         lab[upper] = PartLabel.UPPER_TRUNK
         lower = band_l & (np.abs(latc - mid_l) <= cfg.lower_trunk_half_width_ratio * stature)
         lab[lower] = PartLabel.LOWER_TRUNK
