@@ -1,10 +1,16 @@
-"""The composition root: source thread -> pipeline thread -> console GUI + recorder; bus -> recorder + GUI; runner -> robot."""
+"""The composition root: source thread -> (newest frame) GUI feed + pipeline thread -> recorder; bus -> recorder + GUI; runner -> robot.
+
+The feed the operator sees never waits for the analysis: the source thread publishes every
+frame for the GUI at once, and the pipeline takes the newest frame whenever it is free. Frames
+it skips are counted and still go to the recorder (colour/depth, no analysis); the boxes drawn
+on a frame come from the newest analysis and the feed line says how far behind that is. The
+stale-feed E-stop keys on the source, not on the analysis.
+"""
 
 from __future__ import annotations
 
 import importlib
 import logging
-import queue
 import signal
 import threading
 import time
@@ -48,6 +54,11 @@ class AppConfig:
     stamp_frames: bool = False  # benchmark: frame index painted into the colour feed
     speak: bool = True  # simulated robot speaks through espeak-ng when installed
     send_buffer_bytes: int = 256 * 1024  # per-client websocket send buffer (see gui.observer.limit_send_buffer)
+    # Source frames waiting for the pipeline (it analyses the newest, records the rest). When a
+    # slow analysis lets more pile up, the oldest go to the recorder straight from the source
+    # thread: 8 frames (0.27 s, ~17 MB) bound the memory. A non-realtime source (--fast) waits
+    # instead, so every file frame is analysed.
+    pending_frames: int = 8
 
 
 def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
@@ -66,12 +77,21 @@ def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
 
 @dataclass
 class _Latest:
-    frame: RGBDFrame | None = None
-    result: FrameResult | None = None
+    frame: RGBDFrame | None = None  # newest source frame
     frame_wall_s: float | None = None
     frames_seen: int = 0
+    times: deque = field(default_factory=lambda: deque(maxlen=60))  # source frame arrivals
+    result: FrameResult | None = None  # newest analysis (of an older or the same frame)
+    result_wall_s: float | None = None
+    frames_analysed: int = 0
+    frames_skipped: int = 0
     pipeline_ms: float | None = None
-    times: deque = field(default_factory=lambda: deque(maxlen=60))
+    analysis_times: deque = field(default_factory=lambda: deque(maxlen=30))
+
+
+def _rate(times: Any) -> float:
+    t = list(times)
+    return (len(t) - 1) / (t[-1] - t[0]) if len(t) > 1 and t[-1] > t[0] else 0.0
 
 
 class ConsoleApp:
@@ -95,7 +115,10 @@ class ConsoleApp:
         self._session_note = ""
         self._source_error = ""
         self._threads: list[threading.Thread] = []
-        self._frames: queue.Queue = queue.Queue(maxsize=2)  # source -> pipeline, bounded (no backlog)
+        self._pending: deque = deque()  # (frame, t_wall) for the pipeline; guarded by _lock
+        self._pending_cv = threading.Condition(self._lock)
+        self._source_done = False
+        self._gui_wake = threading.Event()  # a new source frame, a new analysis or a page ack
         self.bus = EventBus()
         self.events: deque[EventRecord] = deque(maxlen=500)  # recent events (tests, diagnostics)
         self.bus.subscribe(self.events.append)
@@ -199,6 +222,7 @@ class ConsoleApp:
             host=self.config.host, port=self.config.port, stamp_frames=self.config.stamp_frames,
             send_buffer_bytes=self.config.send_buffer_bytes),
             stage_error=self.stage_error, device_panel=device_panel, skeleton_available=self.skeleton is not None)
+        self.gui.on_ack = self._gui_wake.set
         if self.runner is not None:
             self.runner.start()
         for target, name in ((self._source_loop, "source"), (self._pipeline_loop, "pipeline"),
@@ -248,21 +272,32 @@ class ConsoleApp:
 
     # ------------------------------------------------------------------ threads
     def _source_loop(self) -> None:
-        """Read frames into a short queue (the synthetic renderer and the pipeline then use both cores)."""
-        _END = None
+        """Publish every frame for the GUI at once and hand it to the pipeline (newest wins)."""
+        wait_for_pipeline = not getattr(self.source, "realtime", True)
         try:
             for frame in self.source:
                 if self._stop.is_set():
                     break
                 t_wall = time.time()
-                # Blocking put: every frame is analysed; a slow pipeline paces a file or synthetic
-                # source (a device source buffers/drops in its own reader).
-                while not self._stop.is_set():
-                    try:
-                        self._frames.put((frame, t_wall), timeout=0.2)
-                        break
-                    except queue.Full:
-                        continue
+                self.bus.set_source_time(frame.t_s)
+                evicted = None
+                with self._pending_cv:
+                    if wait_for_pipeline:  # --fast file replay: analyse every frame, the file can wait
+                        while len(self._pending) >= self.config.pending_frames and not self._stop.is_set():
+                            self._pending_cv.wait(timeout=0.2)
+                    lt = self._latest
+                    lt.frame, lt.frame_wall_s = frame, t_wall
+                    lt.frames_seen += 1
+                    lt.times.append(t_wall)
+                    self._pending.append((frame, t_wall))
+                    if len(self._pending) > self.config.pending_frames:
+                        evicted = self._pending.popleft()
+                        if self.pipeline is not None:
+                            lt.frames_skipped += 1
+                    self._pending_cv.notify_all()
+                self._gui_wake.set()
+                if evicted is not None:
+                    self._record(evicted[0], None)
         except SourceError as exc:
             log.error("source: %s", exc)
             with self._lock:
@@ -270,30 +305,35 @@ class ConsoleApp:
         except Exception:  # noqa: BLE001
             log.exception("source thread failed")
         finally:
-            while True:
-                try:
-                    self._frames.put(_END, timeout=0.2)
-                    break
-                except queue.Full:
-                    if self._stop.is_set():
-                        break
+            with self._pending_cv:
+                self._source_done = True
+                self._pending_cv.notify_all()
+
+    def _record(self, frame: RGBDFrame, result: FrameResult | None) -> None:
+        recorder = self.recorder
+        if recorder is not None:
+            recorder.log_frame(frame, result)
 
     def _pipeline_loop(self) -> None:
-        """Run the pipeline on every frame, record it, and publish the newest (frame, result) for the GUI."""
+        """Analyse the newest waiting frame, record it and the ones skipped, publish the result for the GUI."""
         while True:
-            try:
-                item = self._frames.get(timeout=0.2)
-            except queue.Empty:
-                if self._stop.is_set():
+            with self._pending_cv:
+                while not self._pending and not self._source_done and not self._stop.is_set():
+                    self._pending_cv.wait(timeout=0.2)
+                if self._stop.is_set() or (not self._pending and self._source_done):
                     break
-                continue
-            if item is None:
-                break
-            frame, t_wall = item
-            self.bus.set_source_time(frame.t_s)
+                batch = list(self._pending)
+                self._pending.clear()
+                self._pending_cv.notify_all()  # a waiting --fast source may go on
+            *older, (frame, t_wall) = batch
+            pipeline = self.pipeline
+            for f, _ in older:  # not analysed, still recorded (colour/depth)
+                self._record(f, None)
+            if pipeline is not None and older:
+                with self._lock:
+                    self._latest.frames_skipped += len(older)
             result = None
             t0 = time.perf_counter()
-            pipeline = self.pipeline
             if pipeline is not None:
                 try:
                     result = pipeline.process(frame)
@@ -306,16 +346,15 @@ class ConsoleApp:
                 self._publish_result_events(result)
             if self.skeleton is not None:
                 self.skeleton.submit(frame, result)
-            with self._lock:
-                recorder = self._recorder
-            if recorder is not None:
-                recorder.log_frame(frame, result)
-            with self._lock:
-                lt = self._latest
-                lt.frame, lt.result, lt.frame_wall_s = frame, result, t_wall
-                lt.frames_seen += 1
-                lt.pipeline_ms = ms if result is not None else None
-                lt.times.append(time.time())
+            self._record(frame, result)
+            if result is not None:
+                with self._lock:
+                    lt = self._latest
+                    lt.result, lt.result_wall_s = result, t_wall
+                    lt.frames_analysed += 1
+                    lt.pipeline_ms = ms
+                    lt.analysis_times.append(time.time())
+                self._gui_wake.set()
         with self._lock:
             self._source_ended = True
             error = self._source_error
@@ -345,23 +384,34 @@ class ConsoleApp:
                     level=p.accessibility.level, finer=p.accessibility.finer, stage_id=stage, t_wall_s=time.time()))
 
     def _gui_loop(self) -> None:
-        """Push the newest frame at up to gui_fps; panels at panels_hz; stale-feed watchdog."""
+        """Push each new source frame as it comes (at most ~gui_fps), the robot at gui_fps, panels
+        at panels_hz; stale-feed watchdog. Woken by the source, the pipeline and page acks."""
         period = 1.0 / self.config.gui_fps
+        feed_min_s = 0.75 * period  # frames arrive with jitter: do not drop one that is a little early
         panel_period = 1.0 / self.config.panels_hz
-        t_panels = 0.0
+        next_robot = next_panels = 0.0
+        last_feed = -1.0
         while not self._stop.is_set():
-            t0 = time.monotonic()
+            now = time.monotonic()
             try:
                 self._watchdog()
-                view = self.snapshot()
-                self.gui.push_frame(view)
-                self.gui.push_robot(view)
-                if t0 - t_panels >= panel_period:
-                    t_panels = t0
-                    self.gui.push_panels(view)
+                if self._gui_wake.is_set() and now - last_feed >= feed_min_s:
+                    self._gui_wake.clear()
+                    if self.gui.push_frame(self.feed_view()):
+                        last_feed = now
+                if now >= next_robot:
+                    next_robot = now + period
+                    self.gui.push_robot(self._robot_view())
+                if now >= next_panels:
+                    next_panels = now + panel_period
+                    self.gui.push_panels(self.snapshot())
             except Exception:  # noqa: BLE001 - the GUI loop must survive a bad frame or a closing client
                 log.exception("GUI update failed")
-            self._stop.wait(max(0.0, period - (time.monotonic() - t0)))
+            deadline = min(next_robot, next_panels)
+            if self._gui_wake.is_set():  # a frame is waiting for the rate cap: sleep until it may go
+                self._stop.wait(max(0.0, min(deadline, last_feed + feed_min_s) - time.monotonic()))
+            else:
+                self._gui_wake.wait(max(0.0, deadline - time.monotonic()))
 
     def _watchdog(self) -> None:
         with self._lock:
@@ -393,12 +443,37 @@ class ConsoleApp:
         stage = self.runner.current_stage
         return stage.id if stage is not None else ""
 
+    def _analysis_kwargs(self) -> dict[str, Any]:
+        lt = self._latest  # caller holds _lock
+        return dict(frame=lt.frame, result=lt.result, frame_wall_s=lt.frame_wall_s, frames_seen=lt.frames_seen,
+                    result_wall_s=lt.result_wall_s, frames_analysed=lt.frames_analysed,
+                    frames_skipped=lt.frames_skipped, analysis_fps=_rate(lt.analysis_times),
+                    pipeline_ms=lt.pipeline_ms)
+
+    def feed_view(self) -> Any:
+        """What the feed push needs (cheap: taken for every frame)."""
+        from woz_console.gui.view import ConsoleView
+        with self._lock:
+            kwargs = self._analysis_kwargs()
+        return ConsoleView(pipeline_available=self.pipeline is not None,
+                           skeleton=self.skeleton.view() if self.skeleton is not None else None, **kwargs)
+
+    def _robot_view(self) -> Any:
+        from woz_console.gui.view import ConsoleView, RunnerView
+        robot_pose = None
+        if self.robot is not None and hasattr(self.robot, "pose"):
+            try:
+                robot_pose = self.robot.pose()
+            except Exception:  # noqa: BLE001
+                log.debug("robot pose failed", exc_info=True)
+        estop = bool(self.runner.snapshot().estop) if self.runner is not None else False
+        return ConsoleView(robot_pose=robot_pose, runner=RunnerView(estop=estop))
+
     def snapshot(self) -> Any:
         from woz_console.gui.view import ConsoleView, SessionView, runner_view
         with self._lock:
             lt = self._latest
-            times = list(lt.times)
-            fps = (len(times) - 1) / (times[-1] - times[0]) if len(times) > 1 and times[-1] > times[0] else 0.0
+            fps = _rate(lt.times)
             rec = self._recorder
             s = dict(self._session)
             session = SessionView(
@@ -407,10 +482,8 @@ class ConsoleApp:
                 recording_path=str(rec.path) if rec is not None else "",
                 recording_bytes=int(rec.size_bytes) if rec is not None else 0,
                 recording_available=self._recording is not None, note=self._session_note)
-            view_kwargs = dict(frame=lt.frame, result=lt.result, frame_wall_s=lt.frame_wall_s,
-                               frames_seen=lt.frames_seen, pipeline_ms=lt.pipeline_ms,
-                               static_history=tuple(self._history), sensor_state=self._sensor_state,
-                               source_ended=self._source_ended)
+            view_kwargs = dict(static_history=tuple(self._history), sensor_state=self._sensor_state,
+                               source_ended=self._source_ended, **self._analysis_kwargs())
         robot_pose = None
         if self.robot is not None and hasattr(self.robot, "pose"):
             try:

@@ -70,6 +70,15 @@ def colorize_depth(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
     return rgb
 
 
+def encode_jpeg(rgb: np.ndarray, quality: int) -> bytes:
+    """(H, W, 3) uint8 RGB -> JPEG bytes (what viser's image element would make of it)."""
+    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR),
+                           [int(cv2.IMWRITE_JPEG_QUALITY), int(quality)])
+    if not ok:
+        raise ValueError("JPEG encoding failed")
+    return buf.tobytes()
+
+
 # --- frame stamp: the benchmark reads the frame index back out of the displayed JPEG ---
 STAMP_BITS = 20
 STAMP_CELL_PX = 8  # one bit = an 8x8 block, robust to JPEG at q75

@@ -12,6 +12,7 @@ import viser
 
 from woz_console.gui import feeds as feeds_mod
 from woz_console.gui.accessibility_panel import AccessibilityPanel
+from woz_console.gui.feed_flow import AckServer, FlowConfig, FlowWindow, agent_html, new_token, now_s
 from woz_console.gui.observer import (OBSERVER_WS_PATH, Roles, add_observer_banner, limit_send_buffer,
                                       websocket_path)
 from woz_console.gui.operator_panel import Controller, OperatorConfig, OperatorPanel
@@ -35,6 +36,22 @@ class GuiConfig:
     stamp_frames: bool = False  # paint the frame index into the colour feed (benchmark only)
     send_buffer_bytes: int = 256 * 1024  # ~3 feed frames in flight per client (0 = kernel default)
     points_every_s: float = 0.2  # the live point cloud is refreshed at 5 Hz (the model on static poses)
+    flow: FlowConfig = FlowConfig()  # per-client feed flow control (gui.feed_flow)
+
+
+@dataclass
+class _FeedClient:
+    """One browser's own feed images and its flow window (guarded by ConsoleGui._lock)."""
+
+    client: Any
+    color: Any
+    depth: Any
+    token: str
+    flow: FlowWindow
+    last_index: int | None = None
+    last_color: bytes | None = None
+    last_depth: bytes | None = None
+    agent_conns: int = 0
 
 
 class ConsoleGui:
@@ -55,6 +72,16 @@ class ConsoleGui:
         self._t_points = 0.0
         self._t_info = 0.0
         self._push_times: list[float] = []
+        self._feeds: dict[int, _FeedClient] = {}
+        self._feed_by_token: dict[str, _FeedClient] = {}
+        self._encoded: tuple[int, int, bytes, bytes] | None = None  # (frame index, result index, colour, depth)
+        self.on_ack: Callable[[], None] | None = None  # the composition root's "push now" wake-up
+        self._ack_server: AckServer | None = None
+        if config.flow.enabled:
+            try:
+                self._ack_server = AckServer(config.host, self._on_ack, self._on_agent_gone)
+            except OSError as exc:  # no flow control rather than no console
+                log.error("feed acknowledgement socket could not open (%s): feeds without flow control", exc)
 
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.port = self.server.get_port()
@@ -65,13 +92,12 @@ class ConsoleGui:
 
         # Left: the live feeds and status, in a docked panel.
         self._feed_panel = gui.add_panel()
-        with self._feed_panel.add_tab("Live", viser.Icon.VIDEO):
-            blank = feeds_mod.colorize_depth(_blank_depth(), config.feed)
-            self._color = gui.add_image(blank, label="Colour + body parts", format="jpeg",
-                                        jpeg_quality=config.feed.jpeg_quality, order=1)
+        self._blank = feeds_mod.colorize_depth(_blank_depth(), config.feed)
+        self._live_tab = self._feed_panel.add_tab("Live", viser.Icon.VIDEO)
+        with self._live_tab:
+            # The two feed images are per client (added on connect, orders 1 and 3): each browser
+            # gets frames at the pace it loads them (gui.feed_flow).
             self._feed_info = gui.add_html(_feed_info_html(None, None, 0.0), order=2)
-            self._depth = gui.add_image(blank, label="Depth (near = red, person outlined)", format="jpeg",
-                                        jpeg_quality=config.feed.jpeg_quality, order=3)
             self._status = StatusPanel(gui, order=4)
             self._skeleton_box = None
             if skeleton_available:
@@ -110,6 +136,7 @@ class ConsoleGui:
         wants_observer = websocket_path(self.server, client) == OBSERVER_WS_PATH
         if self._config.send_buffer_bytes:
             limit_send_buffer(self.server, client, self._config.send_buffer_bytes)
+        self._add_feeds(client)
         role = self._roles.assign(client.client_id, wants_observer=wants_observer)
         log.info("client %d connected as %s", client.client_id, role)
         client.gui.set_panel_label("woz-console — operator" if role == "operator"
@@ -129,6 +156,65 @@ class ConsoleGui:
         self._roles.release(client.client_id)
         with self._lock:
             self._operator_panels.pop(client.client_id, None)
+            feed = self._feeds.pop(client.client_id, None)
+            if feed is not None:
+                self._feed_by_token.pop(feed.token, None)
+
+    # --- per-client feeds and their flow control ---
+    def _add_feeds(self, client: viser.ClientHandle) -> None:
+        cfg = self._config
+        q = cfg.feed.jpeg_quality
+        with self._live_tab:  # client elements inside the shared tab (viser allows that nesting)
+            color = client.gui.add_image(self._blank, label="Colour + body parts", format="jpeg",
+                                         jpeg_quality=q, order=1)
+            depth = client.gui.add_image(self._blank, label="Depth (near = red, person outlined)", format="jpeg",
+                                         jpeg_quality=q, order=3)
+            token = new_token()
+            if self._ack_server is not None:
+                client.gui.add_html(agent_html(token, self._ack_server.port), order=99)
+        flow = FlowWindow(cfg.flow if self._ack_server is not None else FlowConfig(enabled=False),
+                          t_connect_s=now_s())
+        feed = _FeedClient(client=client, color=color, depth=depth, token=token, flow=flow)
+        with self._lock:
+            self._feeds[client.client_id] = feed
+            self._feed_by_token[token] = feed
+        self._wake()
+
+    def _on_ack(self, token: str, count: int, hello: bool) -> None:
+        with self._lock:
+            feed = self._feed_by_token.get(token)
+            if feed is None:
+                return
+            if hello:
+                log.info("feed agent of client %d connected (count %d)", feed.client.client_id, count)
+                feed.agent_conns += 1
+                feed.flow.agent_hello()
+            feed.flow.acked(count, now_s())
+        self._wake()
+
+    def _on_agent_gone(self, token: str) -> None:
+        with self._lock:
+            feed = self._feed_by_token.get(token)
+            if feed is None:
+                return
+            feed.agent_conns -= 1
+            if feed.agent_conns <= 0:
+                feed.agent_conns = 0
+                feed.flow.agent_gone()
+
+    def _wake(self) -> None:
+        cb = self.on_ack
+        if cb is not None:
+            cb()
+
+    def feed_stats(self) -> dict[int, dict[str, Any]]:
+        """Per client: flow mode, frames sent / acknowledged / written off, in flight, delivery (ms)."""
+        now = now_s()
+        with self._lock:
+            return {cid: {"mode": f.flow.mode(now), "sent": f.flow.frames_sent, "acked": f.flow.frames_acked,
+                          "written_off": f.flow.frames_written_off, "in_flight": f.flow.in_flight,
+                          "delivery_ms_median": f.flow.delivery_ms_median()}
+                    for cid, f in self._feeds.items()}
 
     def _set_box(self, value: bool) -> None:
         # A server-side set may fire on_update again: don't treat our own correction as a click.
@@ -167,12 +253,13 @@ class ConsoleGui:
             client.add_notification(title, body, color=color, auto_close_seconds=10.0)  # type: ignore[arg-type]
 
     # --- per-frame push ---
-    def push_frame(self, view: ConsoleView) -> bool:
-        """Push the newest frame's feeds (if new). Returns True if a frame was sent."""
+    def _encode(self, view: ConsoleView) -> tuple[int, bytes, bytes]:
+        """The newest source frame with the newest analysis drawn on it, as two JPEGs (once per frame)."""
         frame, result = view.frame, view.result
-        if frame is None or frame.index == self._last_frame_index:
-            return False
-        self._last_frame_index = frame.index
+        assert frame is not None
+        r_index = result.index if result is not None else -1
+        if self._encoded is not None and self._encoded[:2] == (frame.index, r_index):
+            return self._encoded[0], self._encoded[2], self._encoded[3]
         boxes = result.parts.boxes if (result is not None and result.parts is not None) else None
         color = feeds_mod.draw_part_boxes(frame.rgb, boxes, self._config.feed)
         skeleton = view.skeleton
@@ -181,27 +268,74 @@ class ConsoleGui:
             color = draw_skeleton(color, skeleton.latest, frame.intrinsics)
         if self._config.stamp_frames:
             color = feeds_mod.stamp_index(color, frame.index)
+        # The person outline comes from the analysed frame; it is drawn on the newest depth only
+        # when the sizes agree (they always do for one source).
         fg = result.foreground.mask if (result is not None and result.foreground.found) else None
+        if fg is not None and fg.shape != frame.depth_m.shape:
+            fg = None
         depth = feeds_mod.colorize_depth(frame.depth_m, self._config.feed, fg)
-        # One atomic batch so colour and depth of the same frame arrive together.
-        with self.server.atomic():
-            self._color.image = color
-            self._depth.image = depth
-        now = time.time()
-        self._push_times.append(now)
+        q = self._config.feed.jpeg_quality
+        self._encoded = (frame.index, r_index, feeds_mod.encode_jpeg(color, q), feeds_mod.encode_jpeg(depth, q))
+        return self._encoded[0], self._encoded[2], self._encoded[3]
+
+    def push_frame(self, view: ConsoleView) -> bool:
+        """Send the newest frame to every client that can take it now. True if any client got it.
+
+        A client whose page has not loaded the previous frames yet is skipped, not queued: the
+        next call sends it the then-newest frame (gui.feed_flow)."""
+        frame, result = view.frame, view.result
+        if frame is None:
+            return False
+        now = now_s()
+        with self._lock:
+            ready = [f for f in self._feeds.values() if f.last_index != frame.index and f.flow.can_send(now)]
+        if not ready:
+            return False
+        index, color_jpeg, depth_jpeg = self._encode(view)
+        for feed in ready:
+            n_images = int(color_jpeg != feed.last_color) + int(depth_jpeg != feed.last_depth)
+            try:
+                with feed.client.atomic():  # colour and depth of one frame arrive together
+                    if color_jpeg != feed.last_color:
+                        _set_jpeg(feed.color, color_jpeg)
+                    if depth_jpeg != feed.last_depth:
+                        _set_jpeg(feed.depth, depth_jpeg)
+                feed.client.flush()  # no 1/60 s window wait: the flow window already paces it
+            except Exception:  # noqa: BLE001 - a client that just closed
+                log.debug("feed push to client %d failed", feed.client.client_id, exc_info=True)
+                continue
+            with self._lock:
+                feed.last_index, feed.last_color, feed.last_depth = index, color_jpeg, depth_jpeg
+                feed.flow.sent(now, n_images)
+        wall = time.time()
+        self._push_times.append(wall)
         if len(self._push_times) > 60:
             del self._push_times[:-60]
-        age_ms = (now - view.frame_wall_s) * 1000.0 if view.frame_wall_s else None
+        age_ms = (wall - view.frame_wall_s) * 1000.0 if view.frame_wall_s else None
         fps = ((len(self._push_times) - 1) / (self._push_times[-1] - self._push_times[0])
                if len(self._push_times) > 1 and self._push_times[-1] > self._push_times[0] else 0.0)
         # The frame line goes out at ~5 Hz: one message per frame more would cost the browser as much as a feed.
-        if now - self._t_info >= 0.2:
-            self._t_info = now
-            self._feed_info.content = _feed_info_html(frame.index, age_ms, fps, t_s=frame.t_s)
-        if result is not None and now - self._t_points >= self._config.points_every_s and len(result.points_cam_m):
-            self._t_points = now
+        if wall - self._t_info >= 0.2:
+            self._t_info = wall
+            self._feed_info.content = _feed_info_html(frame.index, age_ms, fps, t_s=frame.t_s,
+                                                      analysis=_analysis_line(view), flow=self._flow_line(now))
+        if result is not None and wall - self._t_points >= self._config.points_every_s and len(result.points_cam_m):
+            self._t_points = wall
             self.person.set_points(result.points_cam_m, result.points_part)
         return True
+
+    def _flow_line(self, now: float) -> str:
+        with self._lock:
+            feeds = list(self._feeds.values())
+            modes = [f.flow.mode(now) for f in feeds]
+            delivery = [d for d in (f.flow.delivery_ms_median() for f in feeds) if d is not None]
+        if not feeds:
+            return ""
+        if "unthrottled" in modes:
+            return "no flow control for a page (its agent did not connect)"
+        if delivery:
+            return f"page load {max(delivery):.0f} ms"
+        return ""
 
     def push_robot(self, view: ConsoleView) -> None:
         """Animate the robot (called every GUI tick; redraws only when its pose time moved)."""
@@ -230,6 +364,8 @@ class ConsoleGui:
             panel.update(view)
 
     def stop(self) -> None:
+        if self._ack_server is not None:
+            self._ack_server.stop()
         device = getattr(self, "_device", None)
         if device is not None and hasattr(device, "close"):
             device.close()
@@ -241,10 +377,34 @@ def _blank_depth():
     return np.zeros((480, 640), np.float32)
 
 
-def _feed_info_html(index: int | None, age_ms: float | None, fps: float, *, t_s: float | None = None) -> str:
+def _set_jpeg(handle: Any, data: bytes) -> None:
+    """Give a viser image element already-encoded JPEG bytes (its ``_data`` prop, viser 1.1.1):
+    one encode per frame however many clients watch."""
+    handle._data = data  # noqa: SLF001 - pinned viser prop (GuiImageProps._data)
+
+
+def _analysis_line(view: ConsoleView) -> str:
+    """Which frame the boxes come from: the analysis may be behind the shown frame."""
+    if not view.pipeline_available:
+        return ""
+    if view.result is None or view.frame is None:
+        return "analysis: waiting"
+    behind = view.frame.index - view.result.index
+    age = ""
+    if view.result_wall_s is not None and view.frame_wall_s is not None:
+        age = f", {max(0.0, view.frame_wall_s - view.result_wall_s) * 1000.0:.0f} ms"
+    skipped = f" · skipped {view.frames_skipped}" if view.frames_skipped else ""
+    return (f"boxes from #{view.result.index} ({behind} frame{'s' if behind != 1 else ''} behind{age})"
+            f" · analysis {view.analysis_fps:.1f} fps{skipped}")
+
+
+def _feed_info_html(index: int | None, age_ms: float | None, fps: float, *, t_s: float | None = None,
+                    analysis: str = "", flow: str = "") -> str:
     if index is None:
         return "<div style='font-size:12px;color:#868e96;padding:0 10px' data-testid='feed-info'>waiting for frames…</div>"
     age = f"{age_ms:.0f} ms" if age_ms is not None else "?"
     color = "#e03131" if (age_ms or 0) > 1000 else "#868e96"
+    second = " · ".join(x for x in (analysis, flow) if x)
+    second_html = f"<br><span data-testid='analysis-info'>{second}</span>" if second else ""
     return (f"<div style='font-size:12px;color:{color};padding:0 10px' data-testid='feed-info'>frame #{index}"
-            f" · t = {t_s:.2f} s · age {age} · display {fps:.1f} fps</div>")
+            f" · t = {t_s:.2f} s · age {age} · display {fps:.1f} fps{second_html}</div>")

@@ -43,7 +43,10 @@ def status_html(view: ConsoleView, *, n_clients: int, n_observers: int) -> str:
                          f" · {view.frames_seen} frames"))
     if view.pipeline_available:
         ms = f"{view.pipeline_ms:.1f} ms/frame" if view.pipeline_ms is not None else "—"
-        rows.append(("Pipeline", f"{_dot('#2f9e44')} running · {ms}"))
+        # The feed stays live when the analysis falls behind: say how much it keeps up.
+        skipped = (f" · <span data-testid='frames-skipped'>{view.frames_skipped} frames not analysed</span>"
+                   if view.frames_skipped else "")
+        rows.append(("Pipeline", f"{_dot('#2f9e44')} running · {ms} · {view.analysis_fps:.1f} fps{skipped}"))
     else:
         rows.append(("Pipeline", f"{_dot('#e8590c')} {html.escape(view.pipeline_note)}"))
     result = view.result

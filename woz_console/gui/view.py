@@ -86,10 +86,14 @@ class SessionView:
 class ConsoleView:
     """One snapshot of everything the console displays (taken under the app's lock)."""
 
-    frame: RGBDFrame | None = None
-    result: FrameResult | None = None
+    frame: RGBDFrame | None = None  # the newest SOURCE frame (the feed stays live)
+    result: FrameResult | None = None  # the newest analysis; result.index may be older than frame.index
     frame_wall_s: float | None = None  # when the frame left the source (time.time())
-    frames_seen: int = 0
+    frames_seen: int = 0  # source frames
+    result_wall_s: float | None = None  # when the analysed frame left the source
+    frames_analysed: int = 0
+    frames_skipped: int = 0  # source frames the pipeline did not analyse (it was busy; they are still recorded)
+    analysis_fps: float = 0.0
     source_kind: str = ""
     source_description: str = ""
     source_fps: float = 0.0

@@ -1,0 +1,224 @@
+"""Feed flow control: the page acknowledges every feed image it has loaded; a client gets a new frame only while few are unacknowledged.
+
+Why: viser sends a client every update it is given, and its web client applies them in order
+on the page's main thread. When that thread is slower than the feed (software WebGL, a loaded
+machine), the frames queue inside the browser — the socket never fills, so no server-side
+check can see it — and the displayed frame falls seconds behind (scripts/bench.py --only
+console measured a median of 19.6 s at load average 10). The cure is end-to-end flow control:
+
+- A small page agent (AGENT_JS, run once per page from the client's own HTML element, see
+  agent_html) counts the feed images that finished loading in the document and sends the
+  running count to an acknowledgement socket (AckServer, a plain WebSocket on the console's
+  host, ephemeral port; only counts travel on it).
+- Per client, FlowWindow lets at most ``max_in_flight`` frames be sent but not yet loaded.
+  A frame the page cannot take yet is not queued anywhere: the next push sends the then-newest
+  frame. So a slow page shows fewer frames, never older ones.
+- Written off after ``ack_timeout_s``: loads that never happen (the Live tab is not shown, so
+  its images are unmounted) must not stall the feed for good.
+- A page whose agent never connects (say a future viser sanitises HTML) is fed without flow
+  control after ``agent_grace_s`` — viser's own behaviour — and the feed line says so.
+
+The acknowledgement channel is separate from viser's websocket because viser 1.1.1 offers no
+client-to-server message a page can send per frame: GUI updates from the page go through a
+50 ms throttle that keeps only the newest message (client/src/WebsocketUtils.ts).
+"""
+
+from __future__ import annotations
+
+import html
+import logging
+import secrets
+import threading
+import time
+from collections import deque
+from dataclasses import dataclass
+from typing import Callable
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class FlowConfig:
+    """Flow-control settings (measured with scripts/bench.py --only console)."""
+
+    enabled: bool = True
+    # Two frames in flight keep 30 fps when one round trip (push, decode, load, ack) takes up to
+    # ~66 ms, while bounding what can wait in the page to two frames.
+    max_in_flight: int = 2
+    ack_timeout_s: float = 0.5
+    agent_grace_s: float = 10.0
+
+
+class FlowWindow:
+    """One client's unacknowledged frames. Not thread-safe: the caller holds a lock.
+
+    ``sent(now, n_images)`` records a frame of ``n_images`` changed images (the page loads
+    one <img> per changed image); ``acked(count, now)`` takes the page's running count of
+    loaded images. Extra loads (an expanded image loads twice) are ignored.
+    """
+
+    def __init__(self, config: FlowConfig = FlowConfig(), *, t_connect_s: float) -> None:
+        self.config = config
+        self.t_connect_s = t_connect_s
+        self.agent_connected = False
+        self.agent_ever = False
+        self._outstanding: deque[list[float]] = deque()  # [t_sent_s, images still to load]
+        self._last_count = 0
+        self.frames_sent = 0
+        self.frames_acked = 0
+        self.frames_written_off = 0
+        self.t_last_ack_s: float | None = None
+        self.delivery_s: deque[float] = deque(maxlen=60)  # push -> page loaded, per frame
+
+    @property
+    def in_flight(self) -> int:
+        return len(self._outstanding)
+
+    def mode(self, now_s: float) -> str:
+        """"flow" (acknowledged), "starting" (agent not connected yet) or "unthrottled"."""
+        if not self.config.enabled:
+            return "unthrottled"
+        if self.agent_connected:
+            return "flow"
+        if not self.agent_ever and now_s - self.t_connect_s < self.config.agent_grace_s:
+            return "starting"
+        return "unthrottled"
+
+    def _expire(self, now_s: float) -> None:
+        while self._outstanding and now_s - self._outstanding[0][0] > self.config.ack_timeout_s:
+            self._outstanding.popleft()
+            self.frames_written_off += 1
+
+    def can_send(self, now_s: float) -> bool:
+        mode = self.mode(now_s)
+        if mode == "unthrottled":
+            return True
+        self._expire(now_s)
+        # Before the agent connects, one frame at a time (paced by the timeout): a page that is
+        # still loading is not flooded, and a page without agent still sees the feed.
+        limit = self.config.max_in_flight if mode == "flow" else 1
+        return len(self._outstanding) < limit
+
+    def sent(self, now_s: float, n_images: int) -> None:
+        self.frames_sent += 1
+        if n_images > 0 and self.mode(now_s) != "unthrottled":
+            self._outstanding.append([now_s, float(n_images)])
+
+    def acked(self, count: int, now_s: float) -> None:
+        delta = count - self._last_count
+        self._last_count = count
+        if delta <= 0:
+            return
+        self.t_last_ack_s = now_s
+        while delta > 0 and self._outstanding:
+            head = self._outstanding[0]
+            take = min(delta, head[1])
+            head[1] -= take
+            delta -= take
+            if head[1] <= 0:
+                self._outstanding.popleft()
+                self.frames_acked += 1
+                self.delivery_s.append(now_s - head[0])
+
+    def agent_hello(self) -> None:
+        """The page agent (re)connected; its count starts again at 0."""
+        self.agent_connected = True
+        self.agent_ever = True
+        self._last_count = 0
+        self._outstanding.clear()
+
+    def agent_gone(self) -> None:
+        self.agent_connected = False
+        self._outstanding.clear()
+
+    def delivery_ms_median(self) -> float | None:
+        if not self.delivery_s:
+            return None
+        values = sorted(self.delivery_s)
+        return 1000.0 * values[len(values) // 2]
+
+
+class AckServer:
+    """The acknowledgement socket: a WebSocket server on ``host`` (ephemeral port) that reads
+    "<token> <count>" lines from page agents. ``on_ack(token, count, hello)`` runs on the
+    connection's thread; ``on_gone(token)`` when the page's socket closes."""
+
+    def __init__(self, host: str, on_ack: Callable[[str, int, bool], None],
+                 on_gone: Callable[[str], None]) -> None:
+        from websockets.sync.server import serve  # viser's own dependency
+
+        self._on_ack, self._on_gone = on_ack, on_gone
+        self._server = serve(self._handle, host, 0, compression=None, max_size=256)
+        self.port = int(self._server.socket.getsockname()[1])
+        self._thread = threading.Thread(target=self._server.serve_forever, name="feed-ack", daemon=True)
+        self._thread.start()
+
+    def _handle(self, ws) -> None:  # noqa: ANN001 - websockets.sync.server.ServerConnection
+        tokens: set[str] = set()
+        try:
+            for message in ws:
+                token, _, count = str(message).partition(" ")
+                try:
+                    n = int(count)
+                except ValueError:
+                    continue
+                hello = token not in tokens
+                tokens.add(token)
+                self._on_ack(token, n, hello)
+        except Exception:  # noqa: BLE001 - a page closing mid-message is normal
+            log.debug("feed ack connection ended", exc_info=True)
+        finally:
+            for token in tokens:
+                self._on_gone(token)
+
+    def stop(self) -> None:
+        self._server.shutdown()
+        self._thread.join(timeout=3.0)
+
+
+def new_token() -> str:
+    return secrets.token_hex(8)
+
+
+# The page agent. Runs in the page (from agent_html's <img onerror>) with `el` = that <img>.
+# Idempotent: a viser reconnect re-creates the element with a new token; the one load
+# listener stays, the count restarts and a new acknowledgement socket opens.
+AGENT_JS = r"""
+const a = window.__wozFeedAgent || (window.__wozFeedAgent = {count: 0, ws: null, listening: false});
+a.token = el.dataset.token; a.port = el.dataset.port; a.count = 0;
+const send = () => { if (a.ws && a.ws.readyState === 1) a.ws.send(a.token + ' ' + a.count); };
+const open = () => {
+  if (a.ws) { a.ws.onclose = null; try { a.ws.close(); } catch (e) {} }
+  const host = location.hostname.includes(':') ? '[' + location.hostname + ']' : location.hostname;
+  const ws = new WebSocket('ws://' + host + ':' + a.port + '/');
+  a.ws = ws;
+  ws.onopen = send;
+  ws.onclose = () => { if (a.ws === ws) setTimeout(open, 1000); };
+};
+if (!a.listening) {
+  a.listening = true;
+  // Load events do not bubble; a capturing listener on the document sees every <img> load.
+  document.addEventListener('load', (ev) => {
+    const t = ev.target;
+    if (!(t instanceof HTMLImageElement) || !t.src.startsWith('blob:') || t.closest('[role=dialog]')) return;
+    a.count++;
+    send();
+  }, true);
+}
+open();
+"""
+
+
+def agent_html(token: str, port: int) -> str:
+    """The per-client HTML element that starts the agent. viser 1.1.1 renders add_html content
+    as innerHTML (client/src/components/Html.tsx): a <script> there would not run, an inline
+    handler does; the agent's source sits in an inert <script type="text/plain"> beside it."""
+    src_id = f"woz-feed-agent-{token}"
+    return (f"<script type='text/plain' id='{src_id}'>{AGENT_JS}</script>"
+            f"<img src='data:,' alt='' style='display:none' data-testid='feed-agent' data-token='{html.escape(token)}'"
+            f" data-port='{int(port)}' onerror=\"new Function('el', document.getElementById('{src_id}')"
+            f".textContent)(this)\">")
+
+
+def now_s() -> float:
+    return time.monotonic()
