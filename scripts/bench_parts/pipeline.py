@@ -48,7 +48,7 @@ def run(args) -> dict:
     cv2.setNumThreads(1)
     from woz_console.perception import static_pose as sp
     from woz_console.perception.accessibility import accessibility
-    from woz_console.perception.foreground import extract_foreground
+    from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
     from woz_console.perception.initialisation import InitialisationTracker
     from woz_console.perception.nisa_features import nisa_features
     from woz_console.perception.pipeline import fit_model_on_frame
@@ -63,18 +63,24 @@ def run(args) -> dict:
     tracker = InitialisationTracker(cfg)
     init_state = tracker.initial_state()
     static_state = sp.StaticTrackerState()
+    floor_track = FloorTrack()
 
-    def per_frame(frame, init_state, static_state):
-        fg = extract_foreground(frame, config=cfg)
+    def per_frame(frame, init_state, static_state, floor_track):
+        # as Pipeline._segment: the floor plane is carried across frames (track_floor refits it
+        # once a second, or at once when it no longer explains the depth); those refits are
+        # in the times below (about one frame in 30: in segment_ms_mean, not the median).
+        floor_track = track_floor(floor_track, frame, config=cfg.floor)
+        fg = extract_foreground(frame, config=cfg, floor=floor_track.fit)
         init_state, init = tracker.update(init_state, frame, fg, frame.t_s)
         parts = segment_body_parts(frame, initialisation=init, config=cfg, foreground=fg) if fg.found else None
         static_state, _ = sp.update(static_state, parts.boxes if parts is not None else None, frame.t_s,
                                     image_size=(frame.depth_m.shape[1], frame.depth_m.shape[0]))
-        return init_state, static_state, init
+        return init_state, static_state, floor_track, init
 
     seg_cpu, seg_wall = [], []
     for frame in frames:
-        (init_state, static_state, init), cpu, wall = _cpu_ms(per_frame, frame, init_state, static_state)
+        (init_state, static_state, floor_track, init), cpu, wall = _cpu_ms(per_frame, frame, init_state,
+                                                                             static_state, floor_track)
         if init is not None:  # full segmentation (trunks need the initialisation)
             seg_cpu.append(cpu)
             seg_wall.append(wall)
@@ -102,8 +108,10 @@ def run(args) -> dict:
     return {
         "segment_ms_median": round(seg_median, 2),
         "segment_ms_p90": round(float(np.percentile(seg_cpu, 90)), 2),
+        "segment_ms_mean": round(float(np.mean(seg_cpu)), 2),
         "segment_wall_ms_median": round(float(np.median(seg_wall)), 2),
         "segment_frames": len(seg_cpu),
+        "floor_refits": floor_track.n_fits,
         "fit_classify_ms_median": round(float(np.median(fit_cpu)), 2),
         "fit_classify_ms_p90": round(float(np.percentile(fit_cpu, 90)), 2),
         "fit_classify_wall_ms_median": round(float(np.median(fit_wall)), 2),

@@ -94,3 +94,59 @@ def test_a_floor_seen_only_far_behind_does_not_judge_a_nearer_persons_height():
     assert extract_foreground(frame, config=CFG, floor=floor).found
     always = dataclasses.replace(CFG, foreground=dataclasses.replace(CFG.foreground, floor_top_extrapolation_m=10.0))
     assert not extract_foreground(frame, config=always, floor=floor).found
+
+
+def test_percentile_and_median_match_numpy():
+    from woz_console.perception.foreground import median, percentile
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 10, 501):
+        for dtype in (np.float32, np.float64):
+            x = rng.normal(2.0, 0.5, n).astype(dtype)
+            for q in (0, 5, 37.5, 50, 90, 95, 99, 100):
+                assert percentile(x, q) == pytest.approx(float(np.percentile(x, q)), rel=1e-6, abs=1e-7), (n, q)
+            assert median(x) == pytest.approx(float(np.median(x)), rel=1e-6, abs=1e-7)
+
+
+def test_track_floor_keeps_the_plane_while_it_fits_and_refits_when_the_camera_moves():
+    import dataclasses
+
+    from woz_console.perception.foreground import FloorTrack, track_floor
+
+    cfg = CFG.floor
+    f0, _ = person_frame(dist_m=2.5, cam_height_m=1.15, noise_m=0.002, t_s=0.0)
+    tr = track_floor(FloorTrack(), f0, config=cfg)
+    assert tr.n_fits == 1 and tr.plane is not None
+    # The same scene a moment later (fresh noise): the cached plane still explains it.
+    f1, _ = person_frame(dist_m=2.5, cam_height_m=1.15, noise_m=0.002, t_s=0.3)
+    tr1 = track_floor(tr, f1, config=cfg)
+    assert tr1 is tr
+    # The robot re-pitched its camera by 4 deg: refitted in that very frame, to the new vertical.
+    f2, _ = person_frame(dist_m=2.5, cam_height_m=1.15, pitch_deg=4.0, noise_m=0.002, t_s=0.4)
+    tr2 = track_floor(tr1, f2, config=cfg)
+    assert tr2.n_fits == 2
+    p = math.radians(4.0)
+    up_true = np.array([0.0, -math.cos(p), -math.sin(p)])
+    assert math.degrees(math.acos(float(np.clip(np.dot(tr2.plane.up_cam, up_true), -1, 1)))) < 1.0
+    # A static camera still gets a fresh fit on the schedule, and when the clock goes back.
+    late = dataclasses.replace(f2, t_s=0.45 + cfg.refit_after_s)
+    assert track_floor(tr2, late, config=cfg).n_fits == 3
+    back = dataclasses.replace(f2, t_s=0.1)
+    assert track_floor(tr2, back, config=cfg).n_fits == 3
+    # A failed fit is carried too (no refit every frame), and tells extract_foreground "no floor".
+    empty = dataclasses.replace(f0, depth_m=np.zeros_like(f0.depth_m))
+    tf = track_floor(FloorTrack(), empty, config=cfg)
+    assert tf.plane is None and track_floor(tf, dataclasses.replace(empty, t_s=0.5), config=cfg) is tf
+    fg = extract_foreground(f0, config=CFG, floor=tf.fit)
+    assert fg.floor_plane is None
+
+
+def test_a_person_on_part_of_the_floor_does_not_force_a_refit():
+    from woz_console.perception.foreground import FloorTrack, track_floor
+
+    sc = Scene(cam_height_m=1.2)
+    sc.room()
+    tr = track_floor(FloorTrack(), sc.frame(t_s=0.0, noise_m=0.002), config=CFG.floor)
+    assert tr.plane is not None
+    frame, _ = person_frame(dist_m=2.0, noise_m=0.002, t_s=0.2)  # walks in, feet on the floor
+    assert track_floor(tr, frame, config=CFG.floor) is tr

@@ -76,3 +76,19 @@ def test_face_skin_model_drops_a_red_shirt_inside_the_chai_ngan_box_keeps_the_ar
     assert not within_skin_model(shirt, model, config=cfg)[0, 0]
     # Too few face pixels: no model (Chai & Ngan alone).
     assert face_skin_model(face_rgb, np.zeros(face_rgb.shape[:2], bool), config=cfg) == ()
+
+
+def test_detect_skin_with_the_face_model_keeps_matching_skin_and_drops_the_rest():
+    from woz_console.perception.skin import face_skin_model
+
+    frame, _ = person_frame(dist_m=2.0)
+    fg = extract_foreground(frame, config=CFG)
+    plain = detect_skin(frame, fg, config=CFG)
+    assert plain.any()
+    own = face_skin_model(frame.rgb, plain, config=CFG.skin)  # the person's own skin chroma
+    with_own = detect_skin(frame, fg, config=CFG, model=own)
+    assert not (with_own & ~plain).any()  # the model only removes pixels
+    assert with_own.sum() > 0.9 * plain.sum()
+    # A model of some other chroma (Cr 160, Cb 90, tight): nothing of this person matches it.
+    other = (160.0, 90.0, 1.0, 0.0, 1.0)
+    assert not detect_skin(frame, fg, config=CFG, model=other).any()

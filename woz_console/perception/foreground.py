@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import cv2
 import numpy as np
@@ -33,6 +34,13 @@ class FloorPlane:
     def as_tuple(self) -> tuple[float, float, float, float]:
         return (*self.up_cam, self.camera_height_m)
 
+    @cached_property
+    def support_near_z_m(self) -> float:
+        """5th percentile of the supporting points' depth (where the floor was seen from); inf if none."""
+        if self.support_cam_m is None or not len(self.support_cam_m):
+            return math.inf
+        return percentile(self.support_cam_m[:, 2], 5)
+
 
 @dataclass(frozen=True)
 class FloorFailure:
@@ -42,11 +50,38 @@ class FloorFailure:
         return False
 
 
+def percentile(x: np.ndarray, q: float) -> float:
+    """np.percentile(x, q) (linear interpolation, same result) by a partial sort: several times
+    faster on the small and mid-sized arrays of this module (np.percentile's overhead dominates)."""
+    x = np.ravel(x)
+    n = x.size
+    pos = q / 100.0 * (n - 1)
+    lo = int(math.floor(pos))
+    hi = min(lo + 1, n - 1)
+    part = np.partition(x, (lo, hi)) if hi != lo else np.partition(x, lo)
+    a, b = float(part[lo]), float(part[hi])
+    t = pos - lo
+    # numpy's _lerp: from the nearer end, so t = 0 and t = 1 give the end values exactly
+    return b - (b - a) * (1.0 - t) if t >= 0.5 else a + (b - a) * t
+
+
+def median(x: np.ndarray) -> float:
+    """np.median(x) by a partial sort (same result)."""
+    return percentile(x, 50.0)
+
+
 def kinect_edge_threshold_m(z_m: np.ndarray, cfg: ForegroundConfig) -> np.ndarray:
     """Largest depth step between neighbours on one surface (see ForegroundConfig.edge_sigmas)."""
-    sigma = 0.0012 + 0.0019 * (z_m - 0.4) ** 2
-    step = z_m * z_m / (8.0 * cfg.ir_focal_px * cfg.baseline_m)
-    return np.maximum(cfg.edge_min_m, cfg.edge_sigmas * (sigma + step))
+    z = np.asarray(z_m)
+    sigma = z - 0.4
+    np.square(sigma, out=sigma)
+    sigma *= 0.0019
+    sigma += 0.0012
+    step = np.square(z)
+    step /= 8.0 * cfg.ir_focal_px * cfg.baseline_m
+    step += sigma
+    step *= cfg.edge_sigmas
+    return np.maximum(step, cfg.edge_min_m, out=step)
 
 
 def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config: FloorConfig,
@@ -125,8 +160,66 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
             break  # refinement must stay a small correction of the chosen hypothesis
         normal, height = nn, hh
     inl = pts[np.abs(pts @ normal + height) < tol]
-    spread = float(np.percentile(inl[:, 2], 95) - np.percentile(inl[:, 2], 5)) if inl.shape[0] else 0.0
+    spread = percentile(inl[:, 2], 95) - percentile(inl[:, 2], 5) if inl.shape[0] else 0.0
     return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread, inl[::max(1, len(inl) // 500)])
+
+
+@dataclass(frozen=True, eq=False)
+class FloorTrack:
+    """The floor plane carried from frame to frame (track_floor): the last fit and when it was made."""
+
+    fit: "FloorPlane | FloorFailure | None" = None  # None: nothing fitted yet
+    t_fit_s: float = -math.inf
+    shape: tuple[int, int] = (0, 0)
+    intrinsics: CameraIntrinsics | None = None
+    n_fits: int = 0  # fits made so far (how often the cached plane was refused or expired)
+
+    @property
+    def plane(self) -> "FloorPlane | None":
+        return self.fit if isinstance(self.fit, FloorPlane) else None
+
+
+def track_floor(track: FloorTrack, frame: RGBDFrame, *, config: FloorConfig) -> FloorTrack:
+    """The floor for this frame: the previous fit while it still holds, else a new fit.
+
+    The robot's Kinect does not move against the floor while a session runs (it is bolted to
+    the robot, which stands still facing the person), so refitting the plane every frame
+    (RANSAC, ~3 ms) only re-draws sensor noise. The previous plane is kept while (a) it is
+    younger than config.refit_after_s of source time and (b) it still explains the depth where
+    it was seen: at least config.recheck_min_fraction of its supporting pixels that have a
+    reading now lie within inlier_tol_m of it. A moved or re-pitched camera sees the floor at
+    other depths at those pixels (a 1 deg pitch change moves a floor point 4 m out by ~7 cm
+    off the plane), so the plane is refitted in that same frame; a person standing on part of
+    the supporting floor leaves the rest to vouch for it. A failed fit is retried on the same
+    schedule. The frame size or intrinsics changing, or the clock going backwards (a
+    recording restarted), also refit.
+    """
+    depth, intr = frame.depth_m, frame.intrinsics
+    fresh = (track.fit is not None and track.shape == depth.shape and track.intrinsics == intr
+             and 0.0 <= frame.t_s - track.t_fit_s < config.refit_after_s)
+    if fresh and (track.plane is None or _plane_still_fits(track.plane, depth, intr, config)):
+        return track
+    fit = fit_floor_plane(depth, intr, config=config)
+    return FloorTrack(fit, float(frame.t_s), depth.shape, intr, track.n_fits + 1)
+
+
+def _plane_still_fits(plane: FloorPlane, depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> bool:
+    """Does this frame's depth at the plane's own supporting pixels still lie on it?"""
+    sup = plane.support_cam_m
+    if sup is None or not len(sup):
+        return True  # nothing to check against (a plane given from elsewhere): keep until it expires
+    H, W = depth_m.shape
+    u = np.rint(intr.fx * sup[:, 0] / sup[:, 2] + intr.cx).astype(np.intp)
+    v = np.rint(intr.fy * sup[:, 1] / sup[:, 2] + intr.cy).astype(np.intp)
+    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+    u, v = u[ok], v[ok]
+    d = depth_m[v, u].astype(np.float64)
+    seen = d > 0
+    if int(seen.sum()) < max(3, config.min_inliers // 2):
+        return False  # the floor's pixels lost their readings: look again
+    pts = intr.backproject(u[seen], v[seen], d[seen])
+    on = np.abs(pts @ np.asarray(plane.up_cam) + plane.camera_height_m) < config.inlier_tol_m
+    return float(on.mean()) >= config.recheck_min_fraction
 
 
 def _rays(shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> tuple[np.ndarray, np.ndarray]:
@@ -204,14 +297,13 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     res = np.abs(c @ normal)
     # axial noise and the disparity quantisation's own spread (uniform: step / sqrt(12))
     sigma = math.hypot(0.0012 + 0.0019 * (z - 0.4) ** 2, z * z / (8.0 * cfg.ir_focal_px * cfg.baseline_m) / math.sqrt(12))
-    seen_here = (floor is not None and floor.support_cam_m is not None and len(floor.support_cam_m)
-                 and float(np.percentile(floor.support_cam_m[:, 2], 5)) <= z + cfg.floor_top_extrapolation_m)
+    seen_here = floor is not None and floor.support_near_z_m <= z + cfg.floor_top_extrapolation_m
     if seen_here and floor.depth_spread_m >= cfg.floor_spread_for_top_m:
         # A standing (or seated) person's head is >= person_min_top_m above the floor.
-        top_h = float(np.percentile(pts @ np.asarray(floor.up_cam), 99)) + floor.camera_height_m
+        top_h = percentile(pts @ np.asarray(floor.up_cam), 99) + floor.camera_height_m
         if top_h < cfg.person_min_top_m:
             return False, f"top only {top_h:.2f} m above the floor"
-    p90 = float(np.percentile(res, 90))
+    p90 = percentile(res, 90)
     if p90 < max(cfg.flat_min_m, cfg.flat_sigmas * sigma):
         return False, f"flat (furniture or a wall): 90 % within {p90 * 100:.1f} cm of a plane"
     return True, ""
@@ -219,7 +311,7 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
 
 def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
                        background: np.ndarray | None = None,
-                       floor: FloorPlane | None = None) -> Foreground:
+                       floor: "FloorPlane | FloorFailure | None" = None) -> Foreground:
     """Paper II-C: the nearest large connected depth component that looks like a person.
 
     Args:
@@ -227,7 +319,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         config: thresholds (SegmentationConfig.foreground / .floor).
         background: optional (H, W) float32 empty-scene depth in metres (0 = unknown); pixels
             not clearly in front of it are background.
-        floor: a known floor plane (else one is fitted in this frame; fitting failing is fine).
+        floor: a known floor plane (e.g. track_floor's), or a FloorFailure for "no floor known"
+            (none is fitted then); None: one is fitted in this frame (fitting failing is fine).
     Returns:
         Foreground. found is False with a reason for nobody / several people; then ``mask``
         holds every person-like component (so skin can still be inspected) or nothing.
@@ -238,8 +331,9 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     depth = frame.depth_m
     H, W = depth.shape
     if floor is None:
-        fitted = fit_floor_plane(depth, intr, config=config.floor)
-        floor = fitted if isinstance(fitted, FloorPlane) else None
+        floor = fit_floor_plane(depth, intr, config=config.floor)
+    if not isinstance(floor, FloorPlane):
+        floor = None
     z = np.ascontiguousarray(depth[::ds, ::ds])
     valid = (z > cfg.min_depth_m) & (z < cfg.max_depth_m)
     if background is not None:
@@ -253,7 +347,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     free = _edge_free(z, valid, cfg)
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
     counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
-    zsum = np.bincount(labels.ravel(), weights=np.where(free, z, 0).ravel(), minlength=n_lab)
+    # (label 0 collects every non-free pixel; only the components' sums are used)
+    zsum = np.bincount(labels.ravel(), weights=z.ravel(), minlength=n_lab)
     floor_t = floor.as_tuple() if floor is not None else None
     comps = []
     min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
@@ -264,12 +359,13 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
                                 int(s[2]), int(s[3])))
     # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
-    # the size and relief of a person has none. Chai & Ngan map on the downsampled image.
-    skin_ds = skin_map(frame.rgb[::ds, ::ds], config=config.skin)
+    # the size and relief of a person has none. Chai & Ngan map on the downsampled image, only
+    # inside the candidates that pass the depth tests (a pixel-wise map: same result).
+    rgb_ds = frame.rgb[::ds, ::ds]
     people = []
     for c in comps:
         ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
-        if ok and not _has_skin(c, labels, skin_ds, config, intr, ds):
+        if ok and not _has_skin(c, labels, rgb_ds, config, intr, ds):
             ok = False
         if ok:
             people.append(c)
@@ -308,8 +404,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         x, y, w, h = cv2.boundingRect(keep.astype(np.uint8))
         boxes.append(Box(fx0 + x, fy0 + y, fx0 + x + w, fy0 + y + h))
         d = depth[fy0:fy0 + keep.shape[0], fx0:fx0 + keep.shape[1]][keep]
-        d = d[d > 0]
-        depths.append(float(np.median(d)) if d.size else 0.0)
+        d = d[d > 0]  # (keep holds enclosed no-reading pixels too)
+        depths.append(median(d) if d.size else 0.0)
     order = np.argsort(depths)
     boxes = tuple(boxes[i] for i in order)
     depths = [depths[i] for i in order]
@@ -320,10 +416,11 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     return Foreground(full, True, "", depths[0], 1, floor_t, boxes)
 
 
-def _has_skin(comp: _Component, labels: np.ndarray, skin_ds: np.ndarray, config: SegmentationConfig,
+def _has_skin(comp: _Component, labels: np.ndarray, rgb_ds: np.ndarray, config: SegmentationConfig,
               intr: CameraIntrinsics, ds: int) -> bool:
-    crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
-    n = int((crop & skin_ds[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w]).sum())
+    sl = (slice(comp.y0, comp.y0 + comp.h), slice(comp.x0, comp.x0 + comp.w))
+    crop = labels[sl] == comp.label
+    n = int(np.count_nonzero(crop & skin_map(rgb_ds[sl], config=config.skin)))
     need = config.table_i.noise_area_m2 * intr.fx * intr.fy / (ds * ds * comp.depth_m ** 2)
     return n >= need
 
@@ -343,6 +440,9 @@ def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg
     members: set[int] = set()
     frontier = {seed.label}
     kernel = np.ones((2 * g + 1, 2 * g + 1), np.uint8)
+    n_lab = int(max(by_label, default=seed.label)) + 1
+    candidate = np.zeros(max(n_lab, seed.label + 1), bool)
+    candidate[list(ok_labels)] = True
     for _ in range(rounds):
         if not frontier:
             break
@@ -352,11 +452,23 @@ def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg
         y1 = min(labels.shape[0], max(c.y0 + c.h for c in group) + g)
         x1 = min(labels.shape[1], max(c.x0 + c.w for c in group) + g)
         crop = labels[y0:y1, x0:x1]
-        grown = cv2.dilate(np.isin(crop, list(frontier)).astype(np.uint8), kernel)
-        near = set(np.unique(crop[grown > 0]).tolist()) & ok_labels
+        grown = cv2.dilate(_label_mask(crop, frontier).view(np.uint8), kernel)
+        hit = crop[grown > 0]
+        hit = hit[hit < candidate.size]
+        near = set(np.unique(hit[candidate[hit]]).tolist())
         frontier = near - members
         members |= frontier
     return [by_label[k] for k in members]
+
+
+def _label_mask(labels: np.ndarray, labs) -> np.ndarray:
+    """np.isin(labels, labs) through a lookup table (labels are small non-negative ints)."""
+    labs = [int(k) for k in labs]
+    if len(labs) == 1:
+        return labels == labs[0]
+    lut = np.zeros(max(int(labels.max(initial=0)), max(labs, default=0)) + 1, bool)
+    lut[labs] = True
+    return lut[labels]
 
 
 def _union_component(seed: _Component, members: list[_Component], labels: np.ndarray) -> tuple[_Component, np.ndarray]:
@@ -383,7 +495,7 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
         bbox = (0, 0, labels.shape[0], labels.shape[1])
     y0, x0 = max(0, bbox[0] - 1), max(0, bbox[1] - 1)
     y1, x1 = min(labels.shape[0], bbox[2] + 1), min(labels.shape[1], bbox[3] + 1)
-    msk = np.isin(labels[y0:y1, x0:x1], labs)
+    msk = _label_mask(labels[y0:y1, x0:x1], labs)
     if ds == 1:
         return msk.copy(), (y0, x0)
     sub = cv2.dilate(msk.astype(np.uint8), np.ones((3, 3), np.uint8))

@@ -133,6 +133,16 @@ class FloorConfig:
     min_camera_height_m: float = 0.4  # the floor is at least this far below the camera
     max_camera_height_m: float = 2.5
     seed: int = 0
+    # Carrying the plane across frames (foreground.track_floor): the robot's Kinect is fixed
+    # while a session runs, so a fit is kept for refit_after_s of source time (a fresh fit a
+    # second catches a slow change at ~0.1 ms a frame amortised), and refused at once when
+    # fewer than recheck_min_fraction of its supporting pixels with a reading still lie within
+    # inlier_tol_m of it (measured on the default and evaluation synthetic scenes, 1-25 frames
+    # after the fit: 0.92-1.0 of them with a static camera; <= 0.05 after a 1 deg re-pitch,
+    # <= 0.21 after a 5 cm height change; a 1 deg roll keeps 0.55-0.85 and waits for the
+    # schedule). A person on the supporting floor covers pixels: a refit when over half.
+    refit_after_s: float = 1.0
+    recheck_min_fraction: float = 0.5
 
 
 @dataclass(frozen=True)
@@ -172,6 +182,13 @@ class InitialisationConfig:
     # surface: chest, belly and a forward head tilt it by a few degrees) agree to within this;
     # beyond it the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg.
     floor_axis_max_deg: float = 5.0
+    # When the skin map shows no face by itself (a shirt in the skin range joins it to the
+    # body), the face's chroma is seeded from the skin pixels between face_band_m below the top
+    # of the head -- hairline (~ 0.05 m below the crown) to the chin of the shortest adults
+    # (0.130 H = 0.19 m at H = 1.45 m; Drillis & Contini) -- within face_half_width_m of the
+    # head's centre line (half the bizygomatic breadth, 0.125-0.15 m; ANSUR II).
+    face_band_m: tuple[float, float] = (0.05, 0.19)
+    face_half_width_m: float = 0.065
 
 
 @dataclass(frozen=True)

@@ -10,15 +10,20 @@ from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONF
 from woz_console.perception.types import Box, Foreground
 
 
-def skin_map(rgb: np.ndarray, *, config: SkinConfig) -> np.ndarray:
-    """(H, W, 3) uint8 RGB -> (H, W) bool: Cb in [cb_min, cb_max] and Cr in [cr_min, cr_max].
+def _ycrcb(rgb: np.ndarray) -> np.ndarray:
+    # OpenCV's COLOR_RGB2YCrCb gives the channels in Y, Cr, Cb order (not Y, Cb, Cr).
+    return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb)
 
-    OpenCV's COLOR_RGB2YCrCb gives the channels in Y, Cr, Cb order (not Y, Cb, Cr).
-    """
-    ycrcb = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb)
+
+def _chai_ngan(ycrcb: np.ndarray, config: SkinConfig) -> np.ndarray:
     lo = np.array([0, config.cr_min, config.cb_min], np.uint8)
     hi = np.array([255, config.cr_max, config.cb_max], np.uint8)
     return cv2.inRange(ycrcb, lo, hi) > 0
+
+
+def skin_map(rgb: np.ndarray, *, config: SkinConfig) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (H, W) bool: Cb in [cb_min, cb_max] and Cr in [cr_min, cr_max]."""
+    return _chai_ngan(_ycrcb(rgb), config)
 
 
 def _clean(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
@@ -49,7 +54,10 @@ def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfi
 
 def within_skin_model(rgb: np.ndarray, model: tuple[float, ...], *, config: SkinConfig) -> np.ndarray:
     """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chroma."""
-    ycrcb = cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb)
+    return _within_model(_ycrcb(rgb), model, config)
+
+
+def _within_model(ycrcb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
     dr = ycrcb[..., 1].astype(np.float32) - model[0]
     db = ycrcb[..., 2].astype(np.float32) - model[1]
     m2 = model[2] * dr * dr + 2.0 * model[3] * dr * db + model[4] * db * db
@@ -74,8 +82,10 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
             return out
         box = Box(x, y, x + w, y + h)
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
-    skin = skin_map(frame.rgb[sl], config=config.skin) & fg[sl]
+    ycrcb = _ycrcb(frame.rgb[sl])  # converted once for both tests
+    skin = _chai_ngan(ycrcb, config.skin) & fg[sl]
     if model:
-        skin &= within_skin_model(frame.rgb[sl], model, config=config.skin)
+        ys, xs = np.nonzero(skin)  # the face model only where the fixed map said skin
+        skin[ys, xs] = _within_model(ycrcb[ys, xs], model, config.skin)
     out[sl] = _clean(skin, config.skin) & fg[sl]
     return out
