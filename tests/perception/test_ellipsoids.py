@@ -118,3 +118,50 @@ def test_model_estimates_occluded_parts_from_adjoining_ones():
     # the estimated left lower arm hangs below the fitted left upper arm
     assert model.parts["left_lower_arm"].estimated
     assert model.parts["left_lower_arm"].center_m[1] > lua.center_m[1] + 0.1
+
+
+@pytest.mark.parametrize("z", [1.5, 3.0])
+def test_short_wide_lower_trunk_fallback_depth_is_against_its_breadth(z):
+    # The lower trunk (waist -> hips) is shorter than it is broad: when its measured depth is
+    # not trusted (here: forced), the anthropometric depth must scale its breadth, not its
+    # half-height -- else its centre sits several cm too near and every pose leans back.
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+
+    rng = np.random.default_rng(int(z * 10))
+    # cylinder axis (column 0) vertical with half-height 0.07; breadth 0.155 across, depth 0.12
+    R = np.stack([np.array([0, -1.0, 0]), np.array([1.0, 0, 0]), np.array([0, 0, 1.0])], 1)
+    e = Ellipsoid(np.array([0.02, 0.3, z]), np.array([0.07, 0.155, 0.12]), R)
+    depth, lab = render([(3, e, "cylinder")])
+    depth = kinect_noise(depth, rng)
+    pts, mask = part_points(depth, lab, 3, INTR, max_points=2500)
+    forced = EllipsoidConfig(depth_ratio_ranges={"lower_trunk": (9.0, 0.0)})  # always the fallback
+    up = np.array([0.0, -1.0, 0.0])
+    f = fit_ellipsoid(pts, noise_var_m2=depth_noise_var(depth, mask), part="lower_trunk", config=forced, up_cam=up)
+    assert isinstance(f, Ellipsoid)
+    # depth ratio 0.78 x breadth 0.155 = 0.121 (true 0.12): the centre within 1.5 cm
+    assert abs(f.center_m[2] - e.center_m[2]) < 0.015
+    g = fit_ellipsoid(pts, noise_var_m2=depth_noise_var(depth, mask), part="lower_trunk", config=forced)
+    assert e.center_m[2] - g.center_m[2] > 0.03  # without the vertical: against the half-height
+
+
+def test_trunk_depth_beyond_anthropometry_is_replaced():
+    # A depth extent beyond the trunk's anthropometric range (an arm or a mixed-pixel rim behind
+    # one side) is not measured: the yaw then rests on the depth/lateral correlation. With the
+    # session-1 range (0.4-2.5 x breadth) the slab below flipped the thin axis (yaw ~83 deg).
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+    from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
+
+    up = np.array([0.0, -1.0, 0.0])
+    rng = np.random.default_rng(3)
+    e = trunk((0.0, 0.1, 2.0), 20.0)
+    depth, lab = render([(2, e, "cylinder")])
+    pts, _ = part_points(kinect_noise(depth, rng), lab, 2, INTR, max_points=2500)
+    side = pts[pts[:, 0] > np.percentile(pts[:, 0], 85)] + np.array([0.0, 0.0, 0.12])
+    bad = np.vstack([pts, side])
+    yaws = []
+    for cfg in (EllipsoidConfig(), EllipsoidConfig(depth_ratio_ranges={})):
+        f = fit_ellipsoid(bad, part="upper_trunk", config=cfg, up_cam=up)
+        n, _ = facing_normal(f, up)
+        yaws.append(trunk_yaw_deg(n, f.center_m, up))
+    assert abs(yaws[0] - 20.0) < 5.0
+    assert abs(yaws[1] - 20.0) > 30.0  # guard: the slab does break an unconstrained fit

@@ -86,3 +86,69 @@ def test_lower_body_is_the_legs_not_hand_rims_or_specks():
     ys, xs = np.nonzero(legs)
     assert xs.min() == 70 and xs.max() == 129 and ys.min() == 40
     assert not _legs(np.zeros_like(low), TrunkConfig()).any()
+
+
+def test_points_in_front_of_the_chest_surface_are_not_trunk():
+    # A curved chest (turned 25 deg: depth slopes across it) with a forearm-thick bar lying
+    # 8 cm in front of it: the bar is flagged, the chest is not (the fit trims one side only).
+    from woz_console.perception.segmentation_config import TrunkConfig
+    from woz_console.perception.trunks import _in_front_of_surface
+
+    lat = np.linspace(-0.16, 0.16, 120)[None, :] * np.ones((150, 1))
+    hts = np.linspace(0.45, 0.0, 150)[:, None] * np.ones((1, 120))
+    chest = 2.0 + 0.12 * (1.0 - np.sqrt(np.clip(1.0 - (lat / 0.17) ** 2, 0.0, 1.0))) + np.tan(np.radians(25)) * lat
+    rng = np.random.default_rng(5)
+    depth = chest + rng.normal(0.0, 0.004, chest.shape)
+    bar = (np.abs(hts - 0.18 - 0.5 * lat) < 0.04) & (lat > -0.12)
+    depth[bar] = chest[bar] - 0.08
+    trunk = np.ones(lat.shape, bool)
+    front = _in_front_of_surface(trunk, hts.astype(np.float32), lat.astype(np.float32),
+                                 depth.astype(np.float32), TrunkConfig())
+    assert front[bar].mean() > 0.95
+    assert front[~bar].mean() < 0.01
+    # no bar: nothing is in front of a smooth turned chest
+    clean = _in_front_of_surface(trunk, hts.astype(np.float32), lat.astype(np.float32),
+                                 (chest + rng.normal(0.0, 0.004, chest.shape)).astype(np.float32), TrunkConfig())
+    assert clean.mean() < 0.005
+
+
+@pytest.fixture(scope="module")
+def synthetic_person():
+    # A seeded synthetic person (another body model than the constructed one): start pose at
+    # 1.9 m, then arms crossed in front at 1.6 m.
+    from kinect_io.synthetic import evaluation_scenarios
+
+    ev = evaluation_scenarios(seed=2, n_poses=1, per_person=1)
+    src = ev.open(realtime=False)
+    start = src.read_frame(int(2.0 * ev.scenario.fps))
+    crossed = src.read_frame(int(11.5 * ev.scenario.fps))
+    init = detect_initialisation(start, extract_foreground(start, config=CFG), config=CFG)
+    assert init, init
+    return init, start, crossed
+
+
+def _segment(frame, init):
+    from woz_console.perception.segmentation import segment_body_parts
+
+    return segment_body_parts(frame, initialisation=init, config=CFG).labels
+
+
+def test_hanging_upper_arms_are_not_swallowed_by_the_upper_trunk(synthetic_person):
+    # Session 1 widened the upper trunk by 20 % "for turning" and took its midline from the
+    # band's median: the hanging upper arms joined the trunk unevenly (start pose yaw ~10 deg).
+    init, start, _ = synthetic_person
+    labels, gt = _segment(start, init), start.ground_truth.labels
+    assert _iou(labels == PartLabel.UPPER_TRUNK, gt == PartLabel.UPPER_TRUNK) > 0.9
+    for part in (PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM):
+        assert _iou(labels == part, gt == part) > 0.7, part.name
+    arms = np.isin(gt, [PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM])
+    assert (labels[arms] == PartLabel.UPPER_TRUNK).mean() < 0.1
+
+
+def test_arms_crossed_in_front_are_mostly_not_upper_trunk(synthetic_person):
+    init, _, crossed = synthetic_person
+    assert crossed.ground_truth.arm_config == "crossed_front"
+    labels, gt = _segment(crossed, init), crossed.ground_truth.labels
+    arms = np.isin(gt, [PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM])
+    assert (labels[arms] == PartLabel.UPPER_TRUNK).mean() < 0.5  # session 1: 0.69
+    assert _iou(labels == PartLabel.UPPER_TRUNK, gt == PartLabel.UPPER_TRUNK) > 0.7

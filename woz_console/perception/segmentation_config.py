@@ -182,13 +182,6 @@ class InitialisationConfig:
     # surface: chest, belly and a forward head tilt it by a few degrees) agree to within this;
     # beyond it the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg.
     floor_axis_max_deg: float = 5.0
-    # When the skin map shows no face by itself (a shirt in the skin range joins it to the
-    # body), the face's chroma is seeded from the skin pixels between face_band_m below the top
-    # of the head -- hairline (~ 0.05 m below the crown) to the chin of the shortest adults
-    # (0.130 H = 0.19 m at H = 1.45 m; Drillis & Contini) -- within face_half_width_m of the
-    # head's centre line (half the bizygomatic breadth, 0.125-0.15 m; ANSUR II).
-    face_band_m: tuple[float, float] = (0.05, 0.19)
-    face_half_width_m: float = 0.065
 
 
 @dataclass(frozen=True)
@@ -302,6 +295,14 @@ class SeparationConfig:
     # at the side never crosses the midline, and a hand on the other elbow leaves that arm's
     # lower arm in view).
     crossed_straddle_m: float = 0.10
+    # Case 3a refined (separation.split_crossed, ours): each forearm is a straight strip of
+    # 2 x crossed_strip_half_width_m, the mid forearm breadth (0.07-0.08 m, anthropometry
+    # LOWER_ARM_SKIN_BREADTH_M); strip directions searched every crossed_angle_step_deg (PCA
+    # refines the line after). A remainder below crossed_min_rest_fraction of the region is
+    # not a second forearm (then the paper's major-axis cut is kept).
+    crossed_strip_half_width_m: float = 0.04
+    crossed_angle_step_deg: float = 3.0
+    crossed_min_rest_fraction: float = 0.2
 
 
 @dataclass(frozen=True)
