@@ -119,6 +119,7 @@ class ConsoleApp:
         self._pending_cv = threading.Condition(self._lock)
         self._source_done = False
         self._gui_wake = threading.Event()  # a new source frame, a new analysis or a page ack
+        self._analyse_every_frame = False  # set from the source in start(): a non-realtime replay waits
         self.bus = EventBus()
         self.events: deque[EventRecord] = deque(maxlen=500)  # recent events (tests, diagnostics)
         self.bus.subscribe(self.events.append)
@@ -223,6 +224,7 @@ class ConsoleApp:
             send_buffer_bytes=self.config.send_buffer_bytes),
             stage_error=self.stage_error, device_panel=device_panel, skeleton_available=self.skeleton is not None)
         self.gui.on_ack = self._gui_wake.set
+        self._analyse_every_frame = not getattr(self.source, "realtime", True)
         if self.runner is not None:
             self.runner.start()
         for target, name in ((self._source_loop, "source"), (self._pipeline_loop, "pipeline"),
@@ -273,7 +275,7 @@ class ConsoleApp:
     # ------------------------------------------------------------------ threads
     def _source_loop(self) -> None:
         """Publish every frame for the GUI at once and hand it to the pipeline (newest wins)."""
-        wait_for_pipeline = not getattr(self.source, "realtime", True)
+        wait_for_pipeline = self._analyse_every_frame
         try:
             for frame in self.source:
                 if self._stop.is_set():
@@ -322,8 +324,11 @@ class ConsoleApp:
                     self._pending_cv.wait(timeout=0.2)
                 if self._stop.is_set() or (not self._pending and self._source_done):
                     break
-                batch = list(self._pending)
-                self._pending.clear()
+                if self._analyse_every_frame:  # --fast replay: in order, one by one
+                    batch = [self._pending.popleft()]
+                else:  # live: the newest; the older ones are only recorded
+                    batch = list(self._pending)
+                    self._pending.clear()
                 self._pending_cv.notify_all()  # a waiting --fast source may go on
             *older, (frame, t_wall) = batch
             pipeline = self.pipeline

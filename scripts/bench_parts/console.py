@@ -1,4 +1,9 @@
-"""Console delivery measured in the real browser: feed fps and frame->browser latency (frame index stamped in the JPEG)."""
+"""Console delivery measured in the real browser: feed fps and frame->browser latency (frame index stamped in the JPEG).
+
+Two set-ups: transport only (a cheap moving picture, no analysis: what the feed path itself
+costs), and live (the synthetic default through the paper's pipeline, as `woz-console` runs it:
+the feed must stay live when the analysis falls behind — analysis fps and skipped frames).
+"""
 
 from __future__ import annotations
 
@@ -14,7 +19,8 @@ from typing import Iterator
 import numpy as np
 
 NAME = "console"
-DESCRIPTION = "console feed fps and frame->browser latency in headless Chromium (640x480 JPEG, target >= 25 fps, <= 100 ms)"
+DESCRIPTION = ("console feed fps and frame->browser latency in headless Chromium (640x480 JPEG, target >= 25 fps, "
+               "<= 100 ms), transport only and live with the real pipeline")
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
@@ -88,18 +94,44 @@ def _stamped_source(sent: dict[int, float], fps: float, lock: threading.Lock):
     return Source(realtime=True)
 
 
-def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float) -> dict:
+class _TimedSource:
+    """Wraps a real source (the synthetic default): notes when each frame left it."""
+
+    def __init__(self, inner, sent: dict[int, float], lock: threading.Lock) -> None:
+        self._inner, self._sent, self._lock = inner, sent, lock
+        for name in ("kind", "description", "intrinsics", "nominal_fps", "realtime"):
+            setattr(self, name, getattr(inner, name))
+
+    def __iter__(self):
+        for frame in self._inner:
+            with self._lock:
+                self._sent[frame.index] = time.time()
+            yield frame
+
+    def close(self) -> None:
+        self._inner.close()
+
+
+def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, live: bool = False) -> dict:
     from playwright.sync_api import sync_playwright
 
     from woz_console.app import AppConfig, ConsoleApp
 
     sent: dict[int, float] = {}
     lock = threading.Lock()
+    if live:
+        from kinect_io.source import open_source
+        source = _TimedSource(open_source("synthetic"), sent, lock)
+    else:
+        source = _stamped_source(sent, 30.0, lock)
     app = ConsoleApp(AppConfig(port=_free_port(), sessions_dir=Path(tempfile.mkdtemp()), stamp_frames=True,
-                               speak=False, send_buffer_bytes=send_buffer_bytes),
-                     source=_stamped_source(sent, 30.0, lock))
-    app.pipeline = None  # transport only: the pipeline's own cost is in the perception benchmarks
-    app.pipeline_note = "benchmark: transport only"
+                               speak=False, send_buffer_bytes=send_buffer_bytes), source=source)
+    if not live:
+        app.pipeline = None  # transport only: the pipeline's own cost is in the perception benchmarks
+        app.pipeline_note = "benchmark: transport only"
+    elif app.pipeline is None:
+        app.stop()
+        return {"console_live_skipped": app.pipeline_note}
     url = app.start()
     if dpr is not None:
         url += f"?fixedDpr={dpr}"
@@ -125,9 +157,12 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float) ->
                     catch_up_s = time.time() - t_ready
                     break
             page.evaluate("() => { window.__seen = []; }")
+            v0, t0 = app.snapshot(), time.monotonic()
             time.sleep(duration_s)
             seen = page.evaluate("() => window.__seen")
             loads = page.evaluate("() => window.__loads")
+            v1, t1 = app.snapshot(), time.monotonic()
+            flow = list(app.gui.feed_stats().values())
             ctx.close()
     finally:
         app.stop()
@@ -140,7 +175,7 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float) ->
                 "console_error": "no stamped frames reached the page"}
     span_s = (seen[-1][1] - seen[0][1]) / 1000.0
     source_frames = max(sent_copy) - min(indices) + 1 if indices else 0
-    return {
+    out = {
         "console_catch_up_s": None if catch_up_s is None else round(catch_up_s, 1),
         "console_browser_fps": round((len(indices) - 1) / span_s, 1) if span_s > 0 else 0.0,
         "console_latency_ms_median": round(statistics.median(lat_ms), 1),
@@ -150,7 +185,18 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float) ->
         "console_frames_skipped_pct": round(100.0 * (1 - len(indices) / max(source_frames, 1)), 1),
         "console_targets": "fps >= 25, median latency <= 100 ms",
         "console_load_average_1min": round(os.getloadavg()[0], 1),  # the browser shares the machine
+        "console_flow_mode": flow[0]["mode"] if flow else "no client",
+        "console_source_fps": round((v1.frames_seen - v0.frames_seen) / (t1 - t0), 1),
     }
+    if live:
+        analysed = v1.frames_analysed - v0.frames_analysed
+        skipped = v1.frames_skipped - v0.frames_skipped
+        out.update({
+            "console_analysis_fps": round(analysed / (t1 - t0), 1),
+            "console_frames_not_analysed_pct": round(100.0 * skipped / max(analysed + skipped, 1), 1),
+            "console_pipeline_ms_last": None if v1.pipeline_ms is None else round(v1.pipeline_ms, 1),
+        })
+    return out
 
 
 def run(args) -> dict:
@@ -163,4 +209,8 @@ def run(args) -> dict:
     low = _measure(send_buffer_bytes=256 * 1024, dpr=0.25, duration_s=duration_s)
     out.update({f"{k}_dpr025": v for k, v in low.items()
                 if k.startswith(("console_browser_fps", "console_latency", "console_catch_up"))})
+    # Live: `woz-console` on the synthetic default with the paper's pipeline (full-resolution 3D view).
+    live = _measure(send_buffer_bytes=256 * 1024, dpr=None, duration_s=duration_s, live=True)
+    out.update({k.replace("console_", "console_live_", 1): v for k, v in live.items()
+                if not k.startswith(("console_targets", "console_img_loads"))})
     return out

@@ -82,6 +82,18 @@ def test_page_loads_and_feed_updates(console, operator_page):
     _wait(lambda: "live" in page.get_by_test_id("status").inner_text(), what="feed status 'live'")
 
 
+def test_feed_is_flow_controlled_by_the_page(console, operator_page):
+    """The page agent acknowledges loaded feed images; the feed line names the analysed frame."""
+    page = operator_page
+    assert page.get_by_test_id("feed-agent").count() == 1, "the agent element is in the page"
+    stats = _wait(lambda: next((s for s in console.gui.feed_stats().values()
+                                if s["mode"] == "flow" and s["acked"] >= 5), None),
+                  what="the page acknowledging feed images")
+    assert stats["in_flight"] <= 2
+    assert page.evaluate("() => window.__wozFeedAgent.count") >= 5
+    _wait(lambda: "boxes from #" in page.get_by_test_id("analysis-info").inner_text(), what="analysis age shown")
+
+
 def test_level_and_features_show(console, operator_page):
     page = operator_page
     _wait(lambda: page.get_by_test_id("level").inner_text().strip() == "III", what="level III on the page")
@@ -165,6 +177,9 @@ def test_observer_cannot_trigger(console, operator_page, browser):
         assert not console.runner.snapshot().estop
         assert not any(r.event.kind in ("behaviour.triggered", "estop") for r in list(console.events)[n:])
         _wait(lambda: "1 observer" in operator_page.get_by_test_id("status").inner_text(), what="client count")
+        # The observer's page is flow-controlled on its own (its own feed elements and agent).
+        _wait(lambda: sum(1 for s in console.gui.feed_stats().values() if s["mode"] == "flow" and s["acked"]) >= 2,
+              what="both pages acknowledging their feeds")
         _shot(page, "console_observer.png")
     finally:
         page.close()

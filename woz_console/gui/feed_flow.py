@@ -13,8 +13,8 @@ console measured a median of 19.6 s at load average 10). The cure is end-to-end 
 - Per client, FlowWindow lets at most ``max_in_flight`` frames be sent but not yet loaded.
   A frame the page cannot take yet is not queued anywhere: the next push sends the then-newest
   frame. So a slow page shows fewer frames, never older ones.
-- Written off after ``ack_timeout_s``: loads that never happen (the Live tab is not shown, so
-  its images are unmounted) must not stall the feed for good.
+- A frame whose load is never reported is written off after ``ack_timeout_s`` (a safety net;
+  a hidden Live tab needs none, see FlowConfig).
 - A page whose agent never connects (say a future viser sanitises HTML) is fed without flow
   control after ``agent_grace_s`` — viser's own behaviour — and the feed line says so.
 
@@ -45,8 +45,12 @@ class FlowConfig:
     # Two frames in flight keep 30 fps when one round trip (push, decode, load, ack) takes up to
     # ~66 ms, while bounding what can wait in the page to two frames.
     max_in_flight: int = 2
-    ack_timeout_s: float = 0.5
-    agent_grace_s: float = 10.0
+    # Only a safety net: a frame the page never loads (a lost load) is written off after this.
+    # Images the page does not show (the Live tab is closed: unmounted) need none: remounting
+    # them loads the newest data, which acknowledges what is outstanding. A short timeout is
+    # harmful: the written-off frames are not lost but queued in a busy page, shown late.
+    ack_timeout_s: float = 5.0
+    agent_grace_s: float = 30.0  # a page loads in 20 s on a loaded 2-core machine
 
 
 class FlowWindow:
@@ -62,6 +66,7 @@ class FlowWindow:
         self.t_connect_s = t_connect_s
         self.agent_connected = False
         self.agent_ever = False
+        self._t_waiting_since_s = t_connect_s
         self._outstanding: deque[list[float]] = deque()  # [t_sent_s, images still to load]
         self._last_count = 0
         self.frames_sent = 0
@@ -75,12 +80,13 @@ class FlowWindow:
         return len(self._outstanding)
 
     def mode(self, now_s: float) -> str:
-        """"flow" (acknowledged), "starting" (agent not connected yet) or "unthrottled"."""
+        """"flow" (acknowledged), "starting" (agent not connected yet, or reconnecting) or "unthrottled"."""
         if not self.config.enabled:
             return "unthrottled"
         if self.agent_connected:
             return "flow"
-        if not self.agent_ever and now_s - self.t_connect_s < self.config.agent_grace_s:
+        # Not (yet, or no longer) connected: wait for it a while, then feed like viser would.
+        if now_s - self._t_waiting_since_s < self.config.agent_grace_s:
             return "starting"
         return "unthrottled"
 
@@ -93,11 +99,12 @@ class FlowWindow:
         mode = self.mode(now_s)
         if mode == "unthrottled":
             return True
+        if mode == "starting":
+            # One frame until the agent connects: a page that is still loading (20 s on a loaded
+            # machine) would otherwise collect every frame sent meanwhile and show them late.
+            return not self._outstanding
         self._expire(now_s)
-        # Before the agent connects, one frame at a time (paced by the timeout): a page that is
-        # still loading is not flooded, and a page without agent still sees the feed.
-        limit = self.config.max_in_flight if mode == "flow" else 1
-        return len(self._outstanding) < limit
+        return len(self._outstanding) < self.config.max_in_flight
 
     def sent(self, now_s: float, n_images: int) -> None:
         self.frames_sent += 1
@@ -127,8 +134,9 @@ class FlowWindow:
         self._last_count = 0
         self._outstanding.clear()
 
-    def agent_gone(self) -> None:
+    def agent_gone(self, now_s: float) -> None:
         self.agent_connected = False
+        self._t_waiting_since_s = now_s
         self._outstanding.clear()
 
     def delivery_ms_median(self) -> float | None:

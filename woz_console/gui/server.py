@@ -200,7 +200,7 @@ class ConsoleGui:
             feed.agent_conns -= 1
             if feed.agent_conns <= 0:
                 feed.agent_conns = 0
-                feed.flow.agent_gone()
+                feed.flow.agent_gone(now_s())
 
     def _wake(self) -> None:
         cb = self.on_ack
@@ -334,7 +334,7 @@ class ConsoleGui:
         if "unthrottled" in modes:
             return "no flow control for a page (its agent did not connect)"
         if delivery:
-            return f"page load {max(delivery):.0f} ms"
+            return f"to the page in {max(delivery):.0f} ms"
         return ""
 
     def push_robot(self, view: ConsoleView) -> None:
