@@ -42,27 +42,17 @@ def _part_changes(ref: dict, cur: dict, tol: float) -> list[str]:
 
 
 def _replay(frames: list[dict], cfg) -> tuple[float, list[tuple[float, list[str]]]]:
-    """Static-pose tracker over one hold's frames -> (longest run s, [(t, parts that broke a run)])."""
-    ref, t_ref, glitch, breaks, best = None, None, 0, [], 0.0
+    """The pipeline's own static-pose tracker (II-E) over one hold's frames ->
+    (longest run s, [(t, parts that broke a run)])."""
+    state, breaks, best = sp.StaticTrackerState(), [], 0.0
     for f in frames:
-        cur = f["measure"]
-        if cur is None:
-            if ref is not None:
-                breaks.append((f["t"], ["no segmentation/required part"]))
-            ref, glitch = None, 0
-            continue
-        if ref is None:
-            ref, t_ref, glitch = cur, f["t"], 0
-            continue
-        changes = _part_changes(ref, cur, cfg.tolerance)
-        if not changes:
-            glitch = 0
-            best = max(best, f["t"] - t_ref)
-            continue
-        glitch += 1
-        if glitch > cfg.max_glitch_frames:
-            breaks.append((f["t"], changes))
-            ref, t_ref, glitch = cur, f["t"], 0
+        before = state
+        state, upd = sp.update(state, f["boxes"], f["t"], image_size=f["size"], config=cfg)
+        best = max(best, upd.held_s)
+        if before.reference is not None and state.t_start != before.t_start:
+            cur = f["measure"]
+            why = ["no segmentation/required part"] if cur is None else _part_changes(before.reference, cur, cfg.tolerance)
+            breaks.append((f["t"], why))
     return best, breaks
 
 
@@ -101,7 +91,8 @@ def main() -> int:
         if gt.held and gt.hold_id is not None:
             boxes = r.parts.boxes if r.parts is not None else None
             per_hold[gt.hold_id].append({"t": frame.t_s, "phase": r.init_state, "status": r.status,
-                                         "measure": sp.measure_boxes(boxes, (w, h), config=cfg)})
+                                         "measure": sp.measure_boxes(boxes, (w, h), config=cfg),
+                                         "boxes": boxes, "size": (w, h)})
         if args.max_frames and k + 1 >= args.max_frames:
             break
         if k % 100 == 0:

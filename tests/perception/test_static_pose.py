@@ -81,10 +81,11 @@ def test_a_jump_ends_the_pose():
     assert abs(ended[0].t_end - (5.0 + 1 / FPS)) < 1e-9
 
 
-def test_single_frame_dropout_is_forgiven_but_a_real_disappearance_is_not():
+def test_short_dropout_is_forgiven_but_a_real_disappearance_is_not():
+    # A 0.1 s dropout (3 frames, under max_glitch_s = 0.2 s) does not break the hold.
     seq = _hold(0.0, 2.0)
-    seq.append((2.0 + 1 / FPS, _boxes(drop=("left_lower_arm",))))
-    seq += _hold(2.0 + 2 / FPS, 3.0)
+    seq += [(2.0 + k / FPS, _boxes(drop=("left_lower_arm",))) for k in (1, 2, 3)]
+    seq += _hold(2.0 + 4 / FPS, 3.0)
     detected, ended = _run(seq)
     assert len(detected) == 1 and detected[0].t_start == 0.0
 
@@ -158,3 +159,31 @@ def test_lower_body_box_is_not_tracked():
     # tracked when configured: then the same change breaks the hold and nothing is static
     tracked = StaticPoseConfig(tracked_parts=StaticPoseConfig().tracked_parts + ("lower_body",))
     assert _run(seq, tracked)[0] == []
+
+
+def test_a_dropout_longer_than_max_glitch_s_breaks_the_hold_at_its_first_frame():
+    # 0.3 s without the left lower arm (> 0.2 s), then back: the hold broke when the arm went.
+    seq = _hold(0.0, 4.5)
+    seq += [(4.5 + k / FPS, _boxes(drop=("left_lower_arm",))) for k in range(1, 10)]
+    seq += _hold(4.5 + 10 / FPS, 1.0)
+    detected, ended = _run(seq)
+    assert len(detected) == 1 and abs(ended[0].t_end - (4.5 + 1 / FPS)) < 1e-9
+    # the same 0.3 s at 5 fps is 2 frames: the rule is source time, not frames
+    seq5 = [(i * 0.2, _boxes()) for i in range(23)] + [(4.6, _boxes(drop=("left_lower_arm",))),
+                                                       (4.8, _boxes(drop=("left_lower_arm",)))]
+    seq5 += [(5.0 + i * 0.2, _boxes()) for i in range(5)]
+    detected, ended = _run(seq5)
+    assert len(detected) == 1 and ended[0].t_end == 4.6
+
+
+def test_a_hold_that_begins_while_settling_is_kept():
+    # The last 0.3 s of a movement drifts 14 px (0.4 px per frame would never break a frame-to-
+    # frame check), then the pose is held still for 5 s at dx=14: the settled pose is 14 px
+    # (2.2 % of 640) from the hold's first frame, and sway of +-3 px around it would push a
+    # first-frame reference past 2.5 %. Against the hold's mean it stays well inside.
+    rng = np.random.default_rng(5)
+    seq = [(k / FPS, _boxes(dx=int(round(k * 14 / 9)))) for k in range(10)]
+    seq += [((10 + i) / FPS, _boxes(dx=14 + int(rng.integers(-3, 4)))) for i in range(int(5 * FPS))]
+    detected, ended = _run(seq)
+    assert len(detected) == 1 and detected[0].t_start == 0.0 and len(ended) == 1
+    assert ended[0].t_end == seq[-1][0]

@@ -22,10 +22,13 @@ class StaticPoseConfig:
     tolerance: float = 0.025
     # Paper II-A: static poses "are held for at least four seconds" (source-clock seconds).
     hold_s: float = 4.0
-    # Ours: a part may be missing / out of tolerance for this many consecutive frames and the hold
-    # continues (single-frame segmentation dropouts); one more frame and the hold broke at the
-    # first of them. At 30 fps one frame is 33 ms, far below any real movement between poses.
-    max_glitch_frames: int = 1
+    # Ours: a part may be missing / out of tolerance for up to this long (source seconds) and the
+    # hold continues (segmentation dropouts and split flips of a few frames); longer, and the
+    # hold broke at the first differing frame (so t_end is exact either way). A deliberate
+    # change of posture moves a limb for several tenths of a second (arm movements between
+    # postures last 0.5-1 s: Flash & Hogan 1985, J. Neurosci. 5(7)), so a change that reverts
+    # within 0.2 s is noise, not a new pose.
+    max_glitch_s: float = 0.2
     # Ours: a part whose box is smaller than this share of the image in both width and height,
     # or smaller in area than min_part_area_of_trunk x the upper trunk's box, counts as absent:
     # such a sliver (a hand peeking out from behind the back, an upper arm showing a few pixels

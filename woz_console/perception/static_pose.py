@@ -1,20 +1,24 @@
 """Paper II-E: static-pose identification from the body parts' bounding boxes, timed on the source clock.
 
 Every part's bounding box (centroid and size, each normalised by the image width/height) is
-compared with the *reference*: the measurement of the frame the current hold began on. The pose
-is the same while every part stays within the tolerance (2.5 %); held for 4 s of source time it
-is a static pose. Comparing with the hold's first frame, not the previous frame as the paper
-words it, is deliberate: at 30 fps a slow transition moves far less than 2.5 % per frame and
-would otherwise count as a hold (a phantom pose).
+compared with the *reference*: the mean measurement of the frames of the current hold so far
+(the paper's "previous consecutive set of images"). The pose is the same while every part
+stays within the tolerance (2.5 %) of it; held for 4 s of source time it is a static pose.
+Comparing with the set, not with the single previous frame, is deliberate: at 30 fps a slow
+transition moves far less than 2.5 % per frame and would otherwise count as a hold (a phantom
+pose). Comparing with the set's mean rather than its first frame is deliberate too: a hold
+often begins while the limbs are still settling (the last 1-2 % of the movement), and a first
+frame from that tail would leave the settled pose near the tolerance for the whole hold.
 
 Rules for parts that come and go (ours; the paper is silent):
 - a part missing in both the reference and the frame is consistent; a sliver of a part (box
   below ``min_part_box`` of the image in both dimensions, or below ``min_part_area_of_trunk``
   of the upper trunk's box area) counts as missing (a peeking hand or upper arm);
 - a part appearing or disappearing is a change, like leaving the tolerance;
-- a change must persist for more than ``max_glitch_frames`` consecutive frames to break the
-  hold (single-frame segmentation dropouts are forgiven); the hold then ended at the first
-  frame of that run (``t_end``), and a new hold starts at the current frame.
+- a change must persist for more than ``max_glitch_s`` of source time to break the hold
+  (segmentation dropouts of a few frames are forgiven, and do not enter the reference); the
+  hold then ended at the first frame of that run (``t_end``), and a new hold starts at the
+  current frame.
 
 The paper segmented every 10th frame to save time; here segmentation is fast enough for every
 frame (scripts/bench.py), which gives t_start / t_end to one frame period instead of ten, and
@@ -37,11 +41,12 @@ PartMeasure = tuple[float, float, float, float]
 class StaticTrackerState:
     """Where the current hold stands. Frozen: `update` returns a new state."""
 
-    reference: Mapping[str, PartMeasure | None] | None = None  # measurement at the hold's start
+    reference: Mapping[str, PartMeasure | None] | None = None  # mean measurement of the hold's frames
+    n_frames: int = 0  # frames in that mean
     t_start: float | None = None
     t_detected: float | None = None  # set once the hold has lasted hold_s
     glitch_frames: int = 0  # consecutive frames that differ from the reference
-    glitch_t: float | None = None  # time of the first of them
+    glitch_t: float | None = None  # time of the first of them (source clock)
     last_t: float | None = None
 
 
@@ -118,16 +123,18 @@ def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_
     assert state.t_start is not None
     if current is not None and same_pose(state.reference, current, config.tolerance):
         held = t_s - state.t_start
+        reference, n = _add_to_mean(state.reference, state.n_frames, current)
         if state.t_detected is None and held >= config.hold_s:
-            new = replace(state, t_detected=t_s, glitch_frames=0, glitch_t=None, last_t=t_s)
+            new = replace(state, reference=reference, n_frames=n, t_detected=t_s, glitch_frames=0,
+                          glitch_t=None, last_t=t_s)
             return new, StaticUpdate(held_s=held, detected=True, t_start=state.t_start, t_detected=t_s)
-        return (replace(state, glitch_frames=0, glitch_t=None, last_t=t_s),
+        return (replace(state, reference=reference, n_frames=n, glitch_frames=0, glitch_t=None, last_t=t_s),
                 StaticUpdate(held_s=held, t_start=state.t_start, t_detected=state.t_detected))
 
     # This frame differs from the reference.
     glitch_t = state.glitch_t if state.glitch_frames else t_s
     glitches = state.glitch_frames + 1
-    if glitches <= config.max_glitch_frames:
+    if t_s - glitch_t <= config.max_glitch_s:
         return (replace(state, glitch_frames=glitches, glitch_t=glitch_t, last_t=t_s),
                 StaticUpdate(held_s=t_s - state.t_start, t_start=state.t_start, t_detected=state.t_detected))
     # The change persisted: the hold ended at the first differing frame.
@@ -147,4 +154,20 @@ def finish(state: StaticTrackerState) -> tuple[StaticTrackerState, StaticUpdate]
 
 
 def _start(current: Mapping[str, PartMeasure | None], t_s: float) -> StaticTrackerState:
-    return StaticTrackerState(reference=dict(current), t_start=t_s, last_t=t_s)
+    return StaticTrackerState(reference=dict(current), n_frames=1, t_start=t_s, last_t=t_s)
+
+
+def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
+                 current: Mapping[str, PartMeasure | None]) -> tuple[dict[str, PartMeasure | None], int]:
+    """The running mean of the hold's measurements with one more (consistent) frame.
+
+    Only frames judged the same pose are added, so presence per part matches the reference.
+    """
+    out: dict[str, PartMeasure | None] = {}
+    for name in set(reference) | set(current):
+        a, b = reference.get(name), current.get(name)
+        if a is None or b is None:
+            out[name] = None
+            continue
+        out[name] = tuple((x * n + y) / (n + 1) for x, y in zip(a, b))  # type: ignore[assignment]
+    return out, n + 1
