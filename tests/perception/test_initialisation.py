@@ -137,3 +137,24 @@ def test_tracker_hold_survives_a_one_frame_dropout_but_not_a_long_one():
     st, _ = tr.update(st, fr, fg, 0.0)
     st, _ = tr.update(st, fr, empty, gap + 0.1)
     assert st.phase == "waiting"
+
+
+@pytest.mark.parametrize("seed", [2, 3])
+def test_chest_half_breadth_is_measured_in_the_start_pose(seed):
+    # Seeded synthetic people (girth varies between them): the chest's half-breadth from the
+    # start pose's silhouette minus a hanging upper arm, against the true upper trunk's extent.
+    from kinect_io.body import PartLabel
+    from kinect_io.synthetic import evaluation_scenarios
+    from woz_console.perception.trunks import body_geometry
+    from woz_console.perception.types import Box
+
+    ev = evaluation_scenarios(seed=seed, n_poses=1, per_person=1)
+    frame = ev.open(realtime=False).read_frame(int(2.0 * ev.scenario.fps))
+    init = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    assert init, init
+    h, w = frame.depth_m.shape
+    lat = body_geometry(frame, Box(0, 0, w, h), init.up_cam).lateral_m
+    trunk = (frame.ground_truth.labels == PartLabel.UPPER_TRUNK) & np.isfinite(lat)
+    true_half = float(np.percentile(np.abs(lat[trunk] - np.median(lat[trunk])), 98))
+    assert init.chest_half_breadth_m is not None
+    assert abs(init.chest_half_breadth_m - true_half) < 0.015

@@ -92,6 +92,36 @@ def _region_axis_tilt_deg(r: SkinRegion) -> float:
     return abs(90.0 - abs(math.degrees(theta)))  # 0 = vertical major axis
 
 
+def _chest_half_breadth(frame: RGBDFrame, foreground: Foreground, heights: np.ndarray, floor_h: float,
+                        stature: float, head: SkinRegion, config: SegmentationConfig) -> float | None:
+    """The upper trunk's half-breadth in the start pose: silhouette at chest height minus an upper arm.
+
+    The arms hang at the sides, touching the chest: the person's half-width at chest height
+    (about the head's centre line, each side) is the chest's half-breadth plus one upper-arm
+    diameter. None when the band has too little data or the result is implausible.
+    """
+    cfg = config.initialisation
+    mask = foreground.mask & (frame.depth_m > 0)
+    vs, us = np.nonzero(mask)
+    if len(vs) != len(heights):
+        return None
+    band = np.abs(heights - (floor_h + cfg.chest_band_ratio * stature)) <= cfg.chest_band_half_m
+    if band.sum() < 20:
+        return None
+    z = frame.depth_m[vs[band], us[band]]
+    lateral_m = (us[band] - frame.intrinsics.cx) * z / frame.intrinsics.fx
+    hb = head.box
+    hy, hx = np.nonzero(head.mask[hb.y0:hb.y1, hb.x0:hb.x1])
+    mid = (float(np.median(hx)) + hb.x0 - frame.intrinsics.cx) * head.depth_m / frame.intrinsics.fx
+    left, right = lateral_m[lateral_m > mid] - mid, mid - lateral_m[lateral_m < mid]
+    if left.size < 10 or right.size < 10:
+        return None
+    half = 0.5 * (float(np.percentile(left, 99)) + float(np.percentile(right, 99)))
+    chest = half - cfg.upper_arm_diameter_ratio * stature
+    lo, hi = cfg.chest_half_breadth_ratio_range
+    return chest if lo * stature <= chest <= hi * stature else None
+
+
 def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
                           config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> Initialisation | InitFailure:
     """One frame: is this the start pose (standing facing the robot, arms hanging)? Measure the person if so.
@@ -184,7 +214,9 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     right = [r for r in hanging if r.box.centroid_px[0] < head_x]
     if not left or not right:
         return InitFailure("arms not hanging at the sides (need a bare lower arm either side)")
+    chest = _chest_half_breadth(frame, foreground, heights, floor_h, stature, head, config)
     return Initialisation(
+        chest_half_breadth_m=chest,
         stature_m=stature,
         head_top_height_m=head_top,
         shoulder_height_m=shoulder_h,

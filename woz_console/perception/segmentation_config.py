@@ -133,6 +133,15 @@ class FloorConfig:
     min_camera_height_m: float = 0.4  # the floor is at least this far below the camera
     max_camera_height_m: float = 2.5
     seed: int = 0
+    # Least-squares refinement on the chosen hypothesis's inliers (re-selected each round):
+    # up to this many rounds, each turning the plane by at most refine_max_deg. Two rounds of
+    # at most 3 deg left the levellest-in-camera choice's bias in: on 90 synthetic frames
+    # (default scene + evaluation seeds 7, 23, 42; cameras pitched up 2-7 deg, the floor often
+    # only a strip 4 m out) up_cam was off by median 3.05 deg (45 frames > 3 deg); with 6
+    # rounds of <= 8 deg, median 0.55 deg, p90 2.3 deg, 6 frames > 3 deg, camera height p90
+    # error 0.33 -> 0.16 m (more rounds or larger steps change nothing; it converges).
+    refine_iterations: int = 6
+    refine_max_deg: float = 8.0
     # Carrying the plane across frames (foreground.track_floor): the robot's Kinect is fixed
     # while a session runs, so a fit is kept for refit_after_s of source time (a fresh fit a
     # second catches a slow change at ~0.1 ms a frame amortised), and refused at once when
@@ -182,6 +191,16 @@ class InitialisationConfig:
     # surface: chest, belly and a forward head tilt it by a few degrees) agree to within this;
     # beyond it the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg.
     floor_axis_max_deg: float = 5.0
+    # The chest's half-breadth, measured in the start pose (Initialisation.chest_half_breadth_m,
+    # the upper trunk's lateral limit in segmentation): the person's half-width in a band
+    # +-chest_band_half_m about chest height (nipple line 0.720 H, Drillis & Contini; 0.70 H
+    # keeps the band below the armpits) minus one hanging upper arm's diameter (ANSUR II
+    # biceps circumference ~ 0.30 m / 1.70 m -> 0.054 H). Outside the plausible range (half of
+    # chest breadth 0.174 H x 0.75-1.4, slim tall to heavy builds) it is not used.
+    chest_band_ratio: float = 0.70
+    chest_band_half_m: float = 0.02
+    upper_arm_diameter_ratio: float = 0.054
+    chest_half_breadth_ratio_range: tuple[float, float] = (0.065, 0.12)
 
 
 @dataclass(frozen=True)
@@ -303,6 +322,7 @@ class SeparationConfig:
     crossed_strip_half_width_m: float = 0.04
     crossed_angle_step_deg: float = 3.0
     crossed_min_rest_fraction: float = 0.2
+    crossed_refine_iterations: int = 6  # two-line k-means steps after the strip fit
 
 
 @dataclass(frozen=True)

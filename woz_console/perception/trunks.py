@@ -200,7 +200,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     lab[la_r] = PartLabel.RIGHT_LOWER_ARM
     if mid_u is not None:
         midline = _trunk_midline(hts, mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
-        upper = band_u & ~head & (np.abs(latc - midline) <= cfg.upper_trunk_half_width_ratio * stature)
+        half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
+        upper = band_u & ~head & (np.abs(latc - midline) <= half_u)
         upper &= ~_in_front_of_surface(upper, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
         lab[upper] = PartLabel.UPPER_TRUNK
         lower = band_l & (np.abs(latc - mid_l) <= cfg.lower_trunk_half_width_ratio * stature)
