@@ -131,3 +131,24 @@ def test_far_crossed_forearms_classed_as_one_lower_arm_are_split_across_the_midl
     region = SkinRegion(h, int(h.sum()), 0.0, 0.99, 3.3, Box(100, 100, 110, 180), "lower_arm")
     sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=160.0, depth_m=3.3, intrinsics=K, config=CFG)
     assert sep.right_lower_arm is not None and sep.left_lower_arm is None
+
+
+def test_case_3a_forearms_crossing_at_an_angle_are_split_into_whole_strips():
+    # Two forearms crossing at ~30 deg (an X): the paper's major-axis cut halves both; the
+    # strip split returns each forearm whole. 2.0 m: a 0.075 m forearm is ~20 px wide.
+    m, truth = _draw([("line", ((60, 100), (260, 150), 18)), ("line", ((60, 150), (260, 100), 18))])
+    truth = [truth[0] | truth[1] & False, truth[1]]  # the later strip is in front where they cross
+    from woz_console.perception.separation import split_crossed
+    px_per_m = K.fx / 2.0
+    a, b = split_crossed(m, px_per_m, config=CFG.separation)
+    assert not (a & b).any() and ((a | b) == m).all()
+    for t in truth:
+        assert _best_match((a, b), t) > 0.8
+    # ... which the major axis does not do (the test can fail).
+    a0, b0 = split_major_axis(m)
+    assert max(_best_match((a0, b0), t) for t in truth) < 0.7
+    # Two forearms stacked in parallel come out as the two strips, as with the major axis.
+    s, strips = _draw([("line", ((60, 100), (260, 104), 18)), ("line", ((60, 120), (260, 124), 18))])
+    a, b = split_crossed(s, px_per_m, config=CFG.separation)
+    for t in strips:
+        assert _best_match((a, b), t) > 0.85

@@ -53,6 +53,119 @@ def split_major_axis(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
+def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
+               angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The straight strip (2 x half_width_px wide) holding most of the points: a Hough transform
+    with the strip's width as the accumulator bin, deterministic. Returns (centre point, unit
+    direction, inlier mask), the line refined by PCA on the strip's points."""
+    nx, ny = -np.sin(angles), np.cos(angles)  # normals of lines at each angle
+    d = xs[None, :] * nx[:, None] + ys[None, :] * ny[:, None]  # (angles, points)
+    lo = np.floor(d.min()).astype(int)
+    bins = (d - lo).astype(int)
+    n_bins = int(bins.max()) + 1
+    w = max(1, int(round(2 * half_width_px)))
+    hist = np.zeros((len(angles), n_bins + w), np.int64)
+    np.add.at(hist, (np.repeat(np.arange(len(angles)), d.shape[1]), bins.ravel()), 1)
+    csum = np.cumsum(hist, axis=1)
+    win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
+    k, b = np.unravel_index(int(np.argmax(win)), win.shape)
+    inl = (bins[k] > b) & (bins[k] <= b + w)
+    c, u = _pca_line(xs[inl], ys[inl])
+    # Re-select the strip about the refined line (the Hough angle step is coarse).
+    dist = np.abs((xs - c[0]) * -u[1] + (ys - c[1]) * u[0])
+    return c, u, dist <= half_width_px
+
+
+def _pca_line(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and unit major-axis direction of a point set."""
+    c = np.array([xs.mean(), ys.mean()])
+    evals, evecs = np.linalg.eigh(np.cov(np.stack([xs - c[0], ys - c[1]])))
+    return c, evecs[:, int(np.argmax(evals))]
+
+
+def _line_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    return np.abs((xs - c[0]) * -u[1] + (ys - c[1]) * u[0])
+
+
+def _two_lines(xs: np.ndarray, ys: np.ndarray, lines: list, iterations: int):
+    """Two-line k-means from a start: each pixel to the nearer line, each line refitted (PCA) to
+    its pixels. Returns (lines, pixels of line one, mean squared distance to the nearer line)."""
+    one = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
+    for _ in range(iterations):
+        if min(one.sum(), (~one).sum()) < 10:
+            break
+        lines = [_pca_line(xs[one], ys[one]), _pca_line(xs[~one], ys[~one])]
+        new = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
+        if (new == one).all():
+            break
+        one = new
+    if min(one.sum(), (~one).sum()) < 10:
+        return lines, one, float("inf")
+    d = np.minimum(_line_distance(xs, ys, *lines[0]), _line_distance(xs, ys, *lines[1]))
+    return lines, one, float((d * d).mean())
+
+
+def _segment_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray,
+                      t0: float, t1: float) -> np.ndarray:
+    """Distance of each point to the segment c + t u, t in [t0, t1]."""
+    t = np.clip((xs - c[0]) * u[0] + (ys - c[1]) * u[1], t0, t1)
+    return np.hypot(xs - (c[0] + t * u[0]), ys - (c[1] + t * u[1]))
+
+
+def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """Case 3(a), refined: the two forearms as the two straight strips that cover the region.
+
+    The paper cuts along the ellipse's major axis, which is right when the forearms lie
+    stacked in parallel but cuts both in two when they cross at an angle (the elbows at the
+    region's two ends, each hand tucked at the other side). Ours: forearm one = the straight
+    strip of a forearm's width holding most of the region (a Hough transform on the region's
+    pixels, strip width from anthropometry projected at the depth), forearm two = the same on
+    the rest. From that start and from the paper's major-axis halves, a two-line k-means
+    settles on two forearm axes; the start whose lines fit the region better (mean squared
+    distance) wins, so forearms stacked in parallel still split as the paper does. Every
+    pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
+    is too small to be a forearm the major-axis split is kept.
+    """
+    ys, xs = _nonzero(mask)
+    hw = max(1.5, config.crossed_strip_half_width_m * px_per_m)
+    if xs.size < 20:
+        return split_major_axis(mask)
+    ox, oy = xs.mean(), ys.mean()
+    fx, fy = (xs - ox).astype(np.float64), (ys - oy).astype(np.float64)
+    angles = np.deg2rad(np.arange(0.0, 180.0, config.crossed_angle_step_deg))
+    c1, u1, in1 = _strip_fit(fx, fy, hw, angles)
+    rest = ~in1
+    if rest.sum() < config.crossed_min_rest_fraction * xs.size:
+        return split_major_axis(mask)
+    c2, u2, _ = _strip_fit(fx[rest], fy[rest], hw, angles)
+    # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
+    # where a strip of a forearm's width can also lie diagonally across both).
+    theta = 0.5 * math.atan2(2 * (fx * fy).mean(), (fx * fx).mean() - (fy * fy).mean())
+    half = fx * -math.sin(theta) + fy * math.cos(theta) >= 0
+    starts = [[(c1, u1), (c2, u2)]]
+    if min(half.sum(), (~half).sum()) >= 10:
+        starts.append([_pca_line(fx[half], fy[half]), _pca_line(fx[~half], fy[~half])])
+    best = None
+    for lines in starts:
+        lines, one, resid = _two_lines(fx, fy, lines, config.crossed_refine_iterations)
+        if best is None or resid < best[2] - 1e-9:
+            best = (lines, one, resid)
+    lines, one, _ = best
+    # Final assignment by distance to each forearm's segment (its extent along its axis), so
+    # a pixel beyond one forearm's end on its extended line goes to the other.
+    segs = []
+    for (c, u), sel in zip(lines, (one, ~one)):
+        t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
+        segs.append((c, u, float(np.percentile(t, 1)), float(np.percentile(t, 99))))
+    one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
+    a = np.zeros_like(mask, dtype=bool)
+    b = np.zeros_like(mask, dtype=bool)
+    a[ys[one], xs[one]] = True
+    b[ys[~one], xs[~one]] = True
+    return a, b
+
+
 def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
     x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
     crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
@@ -337,9 +450,9 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             arms += [(p, False) for p in pieces[1:]]
             notes.append(f"Case 3a region reaches the head: separated as 3b into {len(pieces)} parts")
         elif r.case == "crossed_arms":
-            a, b = split_major_axis(r.mask)
+            a, b = split_crossed(r.mask, px_per_m, config=cfg)
             arms += [(a, True), (b, True)]
-            notes.append("Case 3a split along the major axis")
+            notes.append("Case 3a split into two forearm strips")
         elif r.case in ("two_touching", "all_three"):
             label = "3b" if r.case == "two_touching" else "4"
             pieces = split_3b(r.mask, 1 if label == "3b" else 2)
@@ -366,9 +479,9 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             arms += [(p, False) for p in pieces]
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
     if len(arms) == 1 and not arms[0][1] and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m):
-        a, b = split_major_axis(arms[0][0])
+        a, b = split_crossed(arms[0][0], px_per_m, config=cfg)
         arms = [(a, True), (b, True)]
-        notes.append("lone lower-arm region across the body: crossed arms, Case 3a split along the major axis")
+        notes.append("lone lower-arm region across the body: crossed arms, Case 3a split into two forearm strips")
     if len(arms) > 2:
         arms.sort(key=lambda t: -int(t[0].sum()))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
@@ -376,11 +489,15 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
     sided = []
     for m, crossed in arms:
         if crossed:
-            # Crossed forearms each run from their own elbow (the outer end on their side) to
-            # a hand tucked less far out on the other side: the piece lying more to the image
-            # right is the person's left forearm.
+            # Crossed forearms (split whole by split_crossed) each run from their own elbow to
+            # a hand that holds or tucks round the other arm at the body's outer edge, while
+            # crossing draws the elbows in: each hand reaches farther out than the other
+            # forearm's elbow end, so the forearm lying more to the image right is the person's
+            # RIGHT one (it is mirrored below). Seen on every crossed / grasp-elbow hold of the
+            # synthetic sets (seeds 7, 23); the halves of the paper's major-axis cut gave no
+            # consistent answer (the session-1 rule, the reverse, was wrong on all of them).
             xs = _nonzero(m)[1]
-            ex = 0.5 * (xs.min() + xs.max())
+            ex = -(0.5 * (xs.min() + xs.max()) - midline_x_px) + midline_x_px
         else:
             ex, _ = elbow_end(m, midline_x_px, px_per_m)
         sided.append((ex - midline_x_px, m))
