@@ -24,7 +24,7 @@ from woz_console.perception.accessibility import accessibility
 from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig, read_toml_config,
                                                           config_from_mapping)
 from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
-from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
 from woz_console.perception.initialisation import InitialisationTracker, estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
@@ -139,6 +139,7 @@ class Pipeline:
         self._current: StaticPose | None = None
         self._next_pose_id = getattr(self, "_next_pose_id", 0)
         self._init_tracker = InitialisationTracker(self._seg_config)
+        self._floor_track = FloorTrack()  # the Kinect is fixed during a session: fit, then re-check
         self._init_state: Any = self._init_tracker.request_reinitialise(self._init_tracker.initial_state())
 
     @property
@@ -218,7 +219,8 @@ class Pipeline:
             parts = parts_from_labels(labels)
             timings["segment_ms"] = _ms(t0)
             return fg, self._initialisation, "done", parts, ""
-        fg = extract_foreground(frame, config=self._seg_config)
+        self._floor_track = track_floor(self._floor_track, frame, config=self._seg_config.floor)
+        fg = extract_foreground(frame, config=self._seg_config, floor=self._floor_track.fit)
         timings["foreground_ms"] = _ms(t0)
         t1 = cv2.getTickCount()
         self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
