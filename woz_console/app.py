@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import logging
+import os
 import signal
 import threading
 import time
@@ -59,6 +60,10 @@ class AppConfig:
     # thread: 8 frames (0.27 s, ~17 MB) bound the memory. A non-realtime source (--fast) waits
     # instead, so every file frame is analysed.
     pending_frames: int = 8
+    # Nice value added to the analysis thread (Linux keeps one per thread). 0 by default: at load
+    # average 13 a +10 cut the analysis from 4.5 to 1 fps and gave the feed nothing measurable
+    # (the GIL, not the scheduler, is what the threads share).
+    analysis_nice: int = 0
 
 
 def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
@@ -318,6 +323,7 @@ class ConsoleApp:
 
     def _pipeline_loop(self) -> None:
         """Analyse the newest waiting frame, record it and the ones skipped, publish the result for the GUI."""
+        _lower_thread_priority(self.config.analysis_nice)
         while True:
             with self._pending_cv:
                 while not self._pending and not self._source_done and not self._stop.is_set():
@@ -634,6 +640,17 @@ class ConsoleApp:
     def recorder(self) -> Any:
         with self._lock:
             return self._recorder
+
+
+def _lower_thread_priority(nice: int) -> None:
+    """Raise the calling thread's nice value (Linux keeps one per thread: setpriority on its TID)."""
+    if nice <= 0 or not hasattr(os, "setpriority"):
+        return
+    try:
+        tid = threading.get_native_id()
+        os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + nice))
+    except OSError as exc:  # not permitted somewhere: the analysis then competes as before
+        log.info("analysis thread priority unchanged: %s", exc)
 
 
 def _replace_end(entry: Any, pose_id: int, t_end: float | None) -> Any:

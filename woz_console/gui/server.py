@@ -35,7 +35,10 @@ class GuiConfig:
     feed_panel_width_px: int = 520
     stamp_frames: bool = False  # paint the frame index into the colour feed (benchmark only)
     send_buffer_bytes: int = 256 * 1024  # ~3 feed frames in flight per client (0 = kernel default)
-    points_every_s: float = 0.2  # the live point cloud is refreshed at 5 Hz (the model on static poses)
+    # The point cloud is redrawn on each new static pose (with the model, issue 4) and otherwise
+    # once a second: every 3D update makes the page re-render the scene, and in a GPU-less browser
+    # that render holds up the feed images (5 Hz cost the feed more than half its frames).
+    points_every_s: float = 1.0
     flow: FlowConfig = FlowConfig()  # per-client feed flow control (gui.feed_flow)
 
 
@@ -70,6 +73,7 @@ class ConsoleGui:
         self._last_pose: StaticPose | None = None
         self._last_frame_index: int | None = None
         self._t_points = 0.0
+        self._points_pose_id: int | None = None
         self._t_info = 0.0
         self._push_times: list[float] = []
         self._feeds: dict[int, _FeedClient] = {}
@@ -319,9 +323,11 @@ class ConsoleGui:
             self._t_info = wall
             self._feed_info.content = _feed_info_html(frame.index, age_ms, fps, t_s=frame.t_s,
                                                       analysis=_analysis_line(view), flow=self._flow_line(now))
-        if result is not None and wall - self._t_points >= self._config.points_every_s and len(result.points_cam_m):
-            self._t_points = wall
-            self.person.set_points(result.points_cam_m, result.points_part)
+        if result is not None and len(result.points_cam_m):
+            pose_id = result.static_pose.pose_id if result.static_pose is not None else None
+            if pose_id != self._points_pose_id or wall - self._t_points >= self._config.points_every_s:
+                self._t_points, self._points_pose_id = wall, pose_id
+                self.person.set_points(result.points_cam_m, result.points_part)
         return True
 
     def _flow_line(self, now: float) -> str:
