@@ -187,3 +187,30 @@ def test_a_hold_that_begins_while_settling_is_kept():
     detected, ended = _run(seq)
     assert len(detected) == 1 and detected[0].t_start == 0.0 and len(ended) == 1
     assert ended[0].t_end == seq[-1][0]
+
+
+def test_a_part_straddling_the_sliver_limit_does_not_break_the_hold():
+    # A peeking hand whose box is 7.5-8.5 % of the upper trunk's (the limit is 8 %), switching
+    # side of the limit every 10 frames (longer than max_glitch_s), while the pose is held.
+    trunk_area = 100 * 120
+    seq = []
+    for i in range(int(5 * FPS)):
+        boxes = _boxes(drop=("left_lower_arm",))
+        side = 31 if (i // 10) % 2 else 30  # 31 x 31 = 961 px (8.0 %), 30 x 30 = 900 px (7.5 %)
+        assert (side * side > 0.08 * trunk_area) == bool((i // 10) % 2)
+        boxes["left_lower_arm"] = Box(380, 250, 380 + side, 250 + side)
+        seq.append((i / FPS, boxes))
+    detected, _ = _run(seq)
+    assert len(detected) == 1 and detected[0].t_start == 0.0
+    # without the marginal band the same sequence never holds 4 s
+    assert _run(seq, StaticPoseConfig(marginal_band=0.0))[0] == []
+
+
+def test_a_hand_coming_out_fully_from_behind_the_back_is_a_change():
+    seq = []
+    for i in range(int(6 * FPS)):
+        boxes = _boxes(drop=("left_lower_arm",))
+        boxes["left_lower_arm"] = Box(380, 250, 410, 280) if i < 3 * FPS else Box(380, 200, 400, 280)
+        seq.append((i / FPS, boxes))
+    detected, _ = _run(seq)
+    assert detected == []

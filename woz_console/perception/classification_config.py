@@ -36,6 +36,10 @@ class StaticPoseConfig:
     # lower arm is 11-19 % of the upper trunk's box area at any distance, a peeking hand or sliver 1-6 %.
     min_part_box: float = 0.025
     min_part_area_of_trunk: float = 0.08
+    # Ours: a part within this fraction of the sliver limit either way (0.7-1.3 x) is marginal:
+    # consistent with being absent (see static_pose). The peeking hand of hands-behind-the-back
+    # at 1.4 m measured 8.0-8.3 % of the trunk's box from frame to frame, straddling the 8 % limit.
+    marginal_band: float = 0.3
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
     # Paper II-E tracks the boxes of the body parts the model is built from (II-F: the seven

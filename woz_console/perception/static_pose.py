@@ -14,7 +14,12 @@ Rules for parts that come and go (ours; the paper is silent):
 - a part missing in both the reference and the frame is consistent; a sliver of a part (box
   below ``min_part_box`` of the image in both dimensions, or below ``min_part_area_of_trunk``
   of the upper trunk's box area) counts as missing (a peeking hand or upper arm);
-- a part appearing or disappearing is a change, like leaving the tolerance;
+- a part whose size is near that limit (within ``marginal_band`` of it either way) is
+  *marginal*: a hand peeking out from behind the back while the person sways is sometimes
+  just over it and sometimes just under, with no change of pose. A marginal part is consistent
+  with its absence and with another marginal measurement; it compares normally with a fully
+  visible one (the hand coming out from behind the back is a change);
+- otherwise a part appearing or disappearing is a change, like leaving the tolerance;
 - a change must persist for more than ``max_glitch_s`` of source time to break the hold
   (segmentation dropouts of a few frames are forgiven, and do not enter the reference); the
   hold then ended at the first frame of that run (``t_end``), and a new hold starts at the
@@ -28,13 +33,26 @@ timing is by timestamps so a dropped frame or another frame rate changes nothing
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Mapping
+from typing import Mapping, NamedTuple
 
 from woz_console.perception.classification_config import StaticPoseConfig
 from woz_console.perception.types import Box
 
-# (centroid x / width, centroid y / height, box width / width, box height / height)
-PartMeasure = tuple[float, float, float, float]
+
+
+class PartMeasure(NamedTuple):
+    """One part's normalised box: centroid x / width, centroid y / height, box width / width,
+    box height / height; marginal = its size is near the sliver limit (see the module doc)."""
+
+    cx: float
+    cy: float
+    w: float
+    h: float
+    marginal: bool = False
+
+    def deviation(self, other: "PartMeasure") -> float:
+        """The largest difference of the four normalised values."""
+        return max(abs(self.cx - other.cx), abs(self.cy - other.cy), abs(self.w - other.w), abs(self.h - other.h))
 
 
 @dataclass(frozen=True)
@@ -80,26 +98,42 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
             out[name] = None
             continue
         w_n, h_n = box.width / width, box.height / height
-        if (w_n < config.min_part_box and h_n < config.min_part_box) or box.width * box.height < min_area_px:
+        # Size relative to the sliver limit: below 1 on either criterion is a sliver.
+        size = max(w_n, h_n) / config.min_part_box
+        if min_area_px > 0:
+            size = min(size, box.width * box.height / min_area_px)
+        if size < 1.0 - config.marginal_band:
             out[name] = None  # too small to track at the tolerance: counts as absent
             continue
         cx, cy = box.centroid_px
-        out[name] = (cx / width, cy / height, w_n, h_n)
+        out[name] = PartMeasure(cx / width, cy / height, w_n, h_n, marginal=size < 1.0 + config.marginal_band)
     return out
 
 
 def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str, PartMeasure | None],
               tolerance: float) -> bool:
-    """True when every part is within tolerance of the reference (missing in both = consistent)."""
+    """True when every part is within tolerance of the reference (missing in both = consistent;
+    a marginal part is consistent with absence and with another marginal one)."""
     for name in set(reference) | set(current):
-        a, b = reference.get(name), current.get(name)
+        a, b = _as_measure(reference.get(name)), _as_measure(current.get(name))
         if a is None and b is None:
             continue
         if a is None or b is None:
+            if (a or b).marginal:
+                continue
             return False
-        if any(abs(x - y) > tolerance for x, y in zip(a, b)):
+        if a.marginal and b.marginal:
+            continue
+        if a.deviation(b) > tolerance:
             return False
     return True
+
+
+def _as_measure(m) -> PartMeasure | None:
+    """A PartMeasure from a PartMeasure or a plain (cx, cy, w, h) tuple (tests, old callers)."""
+    if m is None or isinstance(m, PartMeasure):
+        return m
+    return PartMeasure(*m)
 
 
 def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_s: float, *,
@@ -165,9 +199,13 @@ def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
     """
     out: dict[str, PartMeasure | None] = {}
     for name in set(reference) | set(current):
-        a, b = reference.get(name), current.get(name)
+        a, b = _as_measure(reference.get(name)), _as_measure(current.get(name))
         if a is None or b is None:
-            out[name] = None
+            # A marginal part seen on one side only: keep what the reference had. Once it
+            # has been marginal in this hold, its absence stays consistent.
+            out[name] = a._replace(marginal=True) if a is not None else None
             continue
-        out[name] = tuple((x * n + y) / (n + 1) for x, y in zip(a, b))  # type: ignore[assignment]
+        out[name] = PartMeasure((a.cx * n + b.cx) / (n + 1), (a.cy * n + b.cy) / (n + 1),
+                                (a.w * n + b.w) / (n + 1), (a.h * n + b.h) / (n + 1),
+                                marginal=a.marginal or b.marginal)
     return out, n + 1
