@@ -150,3 +150,16 @@ def test_a_person_on_part_of_the_floor_does_not_force_a_refit():
     assert tr.plane is not None
     frame, _ = person_frame(dist_m=2.0, noise_m=0.002, t_s=0.2)  # walks in, feet on the floor
     assert track_floor(tr, frame, config=CFG.floor) is tr
+
+
+def test_a_floor_seen_only_as_a_far_strip_by_a_camera_pitched_up_keeps_its_tilt():
+    # Pitched up 6 deg, the camera sees the floor only 3.6-4.5 m out. The levellest-in-camera
+    # RANSAC choice is then ~the camera's pitch off; the least-squares rounds must remove it
+    # (they did not with 2 rounds of <= 3 deg: 3.0 deg off, camera height 0.19 m off).
+    frame, truth = person_frame(dist_m=2.0, pitch_deg=-6.0, cam_height_m=1.2, noise_m=0.002)
+    fit = fit_floor_plane(frame.depth_m, frame.intrinsics, config=CFG.floor, exclude=truth > 0)
+    assert isinstance(fit, FloorPlane), fit
+    p = math.radians(-6.0)
+    up_true = np.array([0.0, -math.cos(p), -math.sin(p)])
+    assert math.degrees(math.acos(float(np.clip(np.dot(fit.up_cam, up_true), -1, 1)))) < 1.5
+    assert abs(fit.camera_height_m - 1.2) < 0.1

@@ -34,6 +34,23 @@ class FloorPlane:
     def as_tuple(self) -> tuple[float, float, float, float]:
         return (*self.up_cam, self.camera_height_m)
 
+    def ray_dot_up(self, shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> np.ndarray:
+        """(h, w) float32 up_cam . (pixel ray with z = 1) on a grid of every ds-th pixel: a
+        point's height above the floor is z * this + camera_height_m (kept: the plane is reused
+        frame after frame, track_floor)."""
+        key = (shape, intr, ds)
+        cache = self._ray_cache
+        if key not in cache:
+            ru, rv = _rays(shape, intr, ds)
+            n = self.up_cam
+            cache.clear()
+            cache[key] = n[0] * ru + n[1] * rv + n[2]
+        return cache[key]
+
+    @cached_property
+    def _ray_cache(self) -> dict:
+        return {}
+
     @cached_property
     def support_near_z_m(self) -> float:
         """5th percentile of the supporting points' depth (where the floor was seen from); inf if none."""
@@ -148,7 +165,11 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     near = counts >= config.near_best_fraction * counts.max()
     best = int(np.argmax(np.where(near, cos_tilt[good], -2.0)))
     normal, height = n[best], float(d[best])
-    for _ in range(2):  # least-squares refinement on the inliers of the current plane
+    # ... and that choice is only a starting point: its tilt is off by the camera's own pitch
+    # when the data cannot tell (levellest in the camera frame), so least squares on its
+    # inliers, re-selected each round, walk it to the plane the floor points support (measured
+    # against the synthetic ground truth: FloorConfig.refine_iterations).
+    for _ in range(config.refine_iterations):
         inl = pts[np.abs(pts @ normal + height) < tol]
         if inl.shape[0] < config.min_inliers:
             break
@@ -156,9 +177,14 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
         _, _, vt = np.linalg.svd(inl - c, full_matrices=False)
         nn = vt[2] if vt[2][1] < 0 else -vt[2]
         hh = float(-nn @ c)
-        if not (config.min_camera_height_m <= hh <= config.max_camera_height_m) or nn @ normal < math.cos(math.radians(3.0)):
-            break  # refinement must stay a small correction of the chosen hypothesis
+        if (not (config.min_camera_height_m <= hh <= config.max_camera_height_m)
+                or nn @ normal < math.cos(math.radians(config.refine_max_deg))
+                or -nn[1] < math.cos(math.radians(config.max_tilt_deg))):
+            break  # each round a small correction; the result a floor a robot's camera can see
+        converged = float(nn @ normal) > math.cos(math.radians(0.01)) and abs(hh - height) < 1e-4
         normal, height = nn, hh
+        if converged:
+            break
     inl = pts[np.abs(pts @ normal + height) < tol]
     spread = percentile(inl[:, 2], 95) - percentile(inl[:, 2], 5) if inl.shape[0] else 0.0
     return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread, inl[::max(1, len(inl) // 500)])
@@ -340,9 +366,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         bg = background[::ds, ::ds]
         valid &= ~((bg > 0) & (z >= bg - cfg.background_tol_m))
     if floor is not None:
-        ru, rv = _rays(z.shape, intr, ds)
-        n = floor.up_cam
-        height = z * (n[0] * ru + n[1] * rv + n[2]) + floor.camera_height_m
+        height = z * floor.ray_dot_up(z.shape, intr, ds)
+        height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
     free = _edge_free(z, valid, cfg)
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
@@ -352,8 +377,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     floor_t = floor.as_tuple() if floor is not None else None
     comps = []
     min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
-    for k in range(1, n_lab):
-        if counts[k] < max(8, min_px):
+    for k in np.flatnonzero(counts >= max(8, min_px)).tolist():  # (specks: hundreds of labels)
+        if k == 0:
             continue
         s = stats[k]
         comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
@@ -502,13 +527,17 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     # Each grown pixel takes the depth of its neighbouring component pixel (max filter on a
     # mask-only depth: neighbours on one body surface differ by less than the edge step).
     zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32), np.ones((3, 3), np.uint8))
+    # (the threshold is a function of zref alone: computed on the coarse grid, then upsampled
+    # like it -- the same numbers at a quarter of the work)
+    thr_ds = kinect_edge_threshold_m(zref, cfg)
+    thr_ds *= 1.5
     up = cv2.resize(sub, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
     zup = cv2.resize(zref, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
+    thr = cv2.resize(thr_ds, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
     fy0, fx0 = y0 * ds, x0 * ds
     fy1, fx1 = min(H, fy0 + up.shape[0]), min(W, fx0 + up.shape[1])
-    up, zup = up[:fy1 - fy0, :fx1 - fx0], zup[:fy1 - fy0, :fx1 - fx0]
+    up, zup, thr = up[:fy1 - fy0, :fx1 - fx0], zup[:fy1 - fy0, :fx1 - fx0], thr[:fy1 - fy0, :fx1 - fx0]
     d = depth[fy0:fy1, fx0:fx1]
-    thr = kinect_edge_threshold_m(zup, cfg) * 1.5
     keep = (up > 0) & (d > 0) & (np.abs(d - zup) < thr)
     if floor is not None:  # the floor next to the feet is at the feet's depth: cut by height
         n = floor.up_cam
