@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import resource
-import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -12,10 +11,19 @@ from pathlib import Path
 import numpy as np
 
 NAME = "recording"
-DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 min), as fast as it "
-               "writes: MB/s at 30 fps, log_frame cost on the frame thread, RSS growth, then 10 s real time")
+DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 min, 10 s segments), as fast "
+               "as it writes: MB/s at 30 fps, log_frame cost on the frame thread, RSS per segment (flat?), "
+               "then 10 s real time")
 
 POOL_FRAMES = 450  # 15 s of distinct rendered frames, cycled (rendering 18,000 would dominate)
+SAMPLE_EVERY_FRAMES = 150  # RSS every 5 s of input
+
+# "Flat": the peak RSS of each segment (the recorder's memory at its highest, just before it
+# finishes a file) may rise by at most this much per minute, fitted over the segments after the
+# first (the first holds one-off warm-up: thread arenas, codec buffers, the frame pool). 0.5 MB/min
+# is 60 MB over a 2-hour session even if the slope were real and never levelled off — small next
+# to the console's few hundred MB — while the unsegmented recorder grew 6 MB/min (0.7 GB / 2 h).
+FLAT_MB_PER_MIN = 0.5
 
 
 def _rss_mb() -> float:
@@ -92,13 +100,31 @@ def _retime(frame, result, k: int, period_s: float, n: int):
     return f, r
 
 
+def segment_peak_slope(samples: list[tuple[float, int, float]]) -> tuple[float | None, list[float]]:
+    """Least-squares slope (MB/min) of each segment's peak RSS against the time of that peak,
+    over the segments after the first. ``samples``: (input minute, segment number, RSS MB).
+    None when fewer than 3 such segments were seen."""
+    peaks: dict[int, tuple[float, float]] = {}
+    for t_min, seg, rss in samples:
+        if seg not in peaks or rss >= peaks[seg][1]:
+            peaks[seg] = (t_min, rss)
+    pts = [peaks[s] for s in sorted(peaks)][1:]
+    if len(pts) < 3:
+        return None, [round(v, 1) for _, v in pts]
+    t = np.array([p[0] for p in pts])
+    v = np.array([p[1] for p in pts])
+    return float(np.polyfit(t, v, 1)[0]), [round(float(x), 1) for x in v]
+
+
 def run(args) -> dict:
     from woz_console.events import CueMark, SessionStarted, stamp
     from woz_console.recording.reader import read_recording
-    from woz_console.recording.recorder import SessionRecorder
+    from woz_console.recording.recorder import RecorderConfig, SessionRecorder
 
     quick = getattr(args, "quick", False)
     minutes = 1.0 if quick else 10.0
+    # the defaults (120 s segments) in a full run; a quick run needs shorter ones to see several
+    config = RecorderConfig(segment_s=10.0) if quick else RecorderConfig()
     n_total = int(minutes * 60 * 30)
     frames, results = _pool(150 if quick else POOL_FRAMES)
     n_pool = len(frames)
@@ -108,9 +134,10 @@ def run(args) -> dict:
     rss0 = _rss_mb()
     rss_after_1min = None
     checkpoint = min(1800, n_total // 2)  # memory after the first minute (half a quick run)
-    call_ms: list[float] = []
+    call_ms = np.zeros(n_total)  # preallocated: the bench's own bookkeeping must not grow
     rss_per_min: list[float] = []
-    rec = SessionRecorder(tmp / "long.rrd", meta=meta, intrinsics=frames[0].intrinsics)
+    samples: list[tuple[float, int, float]] = []
+    rec = SessionRecorder(tmp / "long.rrd", meta=meta, intrinsics=frames[0].intrinsics, config=config)
     t_start = time.perf_counter()
     for k in range(n_total):
         f, r = _retime(frames[k % n_pool], results[k % n_pool], k, period, n_pool)
@@ -118,14 +145,17 @@ def run(args) -> dict:
             time.sleep(0.001)
         t0 = time.perf_counter()
         rec.log_frame(f, r)
-        call_ms.append((time.perf_counter() - t0) * 1e3)
+        call_ms[k] = (time.perf_counter() - t0) * 1e3
         if k % 300 == 0:
             rec.log_event(stamp(CueMark(cue=f"cue {k}"), t_source_s=f.t_s, seq=k, actor="operator"))
         if k == checkpoint:
             rss_after_1min = _rss_mb()
         if k % 1800 == 0:
             rss_per_min.append(_rss_mb())
+        if k % SAMPLE_EVERY_FRAMES == SAMPLE_EVERY_FRAMES - 1:
+            samples.append((k / 1800.0, len(rec.paths), _rss_mb() - rss0))
     rss_end = _rss_mb()
+    samples.append((n_total / 1800.0, len(rec.paths), rss_end - rss0))
     rec.close()
     wall = time.perf_counter() - t_start
     size = rec.size_bytes
@@ -143,16 +173,27 @@ def run(args) -> dict:
         p.unlink()
     os.rmdir(tmp)
     seconds_of_input = n_total / 30.0
+    slope, peaks = segment_peak_slope(samples)
+    sawtooth = max((b[2] - a[2] for a, b in zip(samples, samples[1:]) if a[1] == b[1]), default=0.0)
+    if slope is None:
+        verdict = f"n/a (fewer than 4 segments: {len(rec.paths)})"
+    else:
+        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (segment peaks rise "
+                   f"{slope:.2f} MB/min, limit {FLAT_MB_PER_MIN})")
+    size_mb_s = size / 1e6 / seconds_of_input
     return {
         "recording_input_minutes": minutes,
-        "recording_mb_per_s_at_30fps": round(size / 1e6 / seconds_of_input, 2),
+        "recording_mb_per_s_at_30fps": round(size_mb_s, 2),
         "recording_budget_mb_per_s": 3.0,
+        "recording_disk_budget": "PASS" if size_mb_s <= 3.0 else "FAIL",
+        "recording_segments": len(rec.paths),
+        "recording_segment_s": config.segment_s,
         "recording_kib_per_frame": round(size / 1024 / n_total, 1),
         "recording_frames_read_back": len(back.frame_indices),
         "recording_depth_frames": len(back.depth_indices),
         "recording_static_poses": len(back.poses()),
         "recording_writer_fps": round(n_total / wall, 1),
-        "recording_log_frame_call_ms": round(statistics.median(call_ms), 3),
+        "recording_log_frame_call_ms": round(float(np.median(call_ms)), 3),
         "recording_log_frame_call_p99_ms": round(float(np.percentile(call_ms, 99)), 3),
         "recording_rss_growth_after_checkpoint_mb": round(rss_end - (rss_after_1min or rss0), 1),
         "recording_rss_total_growth_mb": round(rss_end - rss0, 1),
@@ -160,6 +201,10 @@ def run(args) -> dict:
         "recording_rss_growth_last_half_mb_per_min": round(
             (rss_per_min[-1] - rss_per_min[len(rss_per_min) // 2]) / max(1, len(rss_per_min) - 1 - len(rss_per_min) // 2), 1)
         if len(rss_per_min) >= 3 else None,
+        "recording_rss_segment_peaks_mb": peaks,
+        "recording_rss_segment_peak_slope_mb_per_min": None if slope is None else round(slope, 2),
+        "recording_rss_within_segment_rise_max_mb": round(sawtooth, 1),
+        "recording_memory_flat": verdict,
         "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "recording_realtime_10s_dropped_frames": rt.frames_dropped,
     }

@@ -24,8 +24,8 @@ CHILD = textwrap.dedent("""
     sys.path.insert(0, {here!r})
     import recording_fakes as F
     from woz_console.events import CueMark, stamp
-    from woz_console.recording.recorder import SessionRecorder
-    rec = SessionRecorder({out!r}, meta=F.meta(), intrinsics=F.INTR)
+    from woz_console.recording.recorder import RecorderConfig, SessionRecorder
+    rec = SessionRecorder({out!r}, meta=F.meta(), intrinsics=F.INTR, config=RecorderConfig(**{config!r}))
     pipe = F.FakePipeline(period=45, hold_frames=30, detect_frames=15)
     t0 = time.perf_counter()
     seq = 0
@@ -52,9 +52,11 @@ def _env() -> dict:
     return env
 
 
-def test_kill_9_loses_at_most_1s_of_frames_and_no_events(tmp_path):
+# default: one file; segment_s=1: the kill lands in the 4th segment file (3 finished before it)
+@pytest.mark.parametrize("config", [{}, {"segment_s": 1.0}], ids=["one-file", "segmented"])
+def test_kill_9_loses_at_most_1s_of_frames_and_no_events(tmp_path, config):
     out = tmp_path / "crash.rrd"
-    proc = subprocess.Popen([sys.executable, "-c", CHILD.format(here=str(HERE), out=str(out))],
+    proc = subprocess.Popen([sys.executable, "-c", CHILD.format(here=str(HERE), out=str(out), config=config)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_env())
     frames_seen = 0
     seen_lines: list[str] = []
@@ -84,6 +86,8 @@ def test_kill_9_loses_at_most_1s_of_frames_and_no_events(tmp_path):
 
     rec = read_recording(out)  # rerun's own reader on the crashed file
     assert not rec.clean_close and rec.summary is None
+    if config:
+        assert len(rec.segments) >= 3, rec.segments
     assert rec.participant_id == "P01"
     print(f"kill -9: last frame submitted {last_frame}, last on disk {max(rec.frame_indices)}, "
           f"{len(events)} events / {len(poses)} poses acknowledged")

@@ -29,9 +29,11 @@ def rerun_cli() -> list[str]:
     return [exe] if exe else [sys.executable, "-m", "rerun"]
 
 
-def web_commands(path: Path, web_port: int, grpc_port: int) -> tuple[list[str], str]:
-    """The command serving the web viewer on loopback only (rerun's defaults bind 0.0.0.0), and its URL."""
-    cmd = rerun_cli() + [str(path), "--serve-web", "--bind", "127.0.0.1",
+def web_commands(path: Path | list[Path], web_port: int, grpc_port: int) -> tuple[list[str], str]:
+    """The command serving the web viewer on loopback only (rerun's defaults bind 0.0.0.0), and its URL.
+    ``path``: the recording's file, or all its segment files (the viewer pools them into one recording)."""
+    paths = path if isinstance(path, list) else [path]
+    cmd = rerun_cli() + [str(p) for p in paths] + ["--serve-web", "--bind", "127.0.0.1",
                          "--web-viewer-port", str(web_port), "--port", str(grpc_port)]
     url = (f"http://127.0.0.1:{web_port}/?url=" + quote(f"rerun+http://localhost:{grpc_port}/proxy", safe="")
            + "&renderer=webgl")
@@ -50,8 +52,9 @@ def run(args: argparse.Namespace) -> int:
     status = "ended cleanly" if recording.clean_close else "did NOT end cleanly (crash?) — showing what was saved"
     print(f"{path}: participant {recording.participant_id!r}, {len(recording.frame_indices)} frames, "
           f"{len(recording.poses())} static poses, {len(recording.events)} events; {status}")
-    native = rerun_cli() + [str(path)]
-    web, url = web_commands(path, args.web_port, args.grpc_port)
+    files = list(recording.segments) or [path]  # a long session is several segment files
+    native = rerun_cli() + [str(p) for p in files]
+    web, url = web_commands(files, args.web_port, args.grpc_port)
     if args.web and not args.print_only:
         print(f"serving the web viewer: open {url}  (Ctrl-C to stop)", flush=True)
         try:

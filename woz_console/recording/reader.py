@@ -1,10 +1,11 @@
-"""Read a woz-console .rrd back with rerun's own reader (rerun.chunk.RrdReader): metadata, events, poses, images."""
+"""Read a woz-console recording (X.rrd and its segments X.partNNN.rrd) back with rerun's own reader (RrdReader)."""
 
 from __future__ import annotations
 
 import json
 import logging
 import os
+import re
 import shutil
 import struct
 import tempfile
@@ -88,6 +89,11 @@ class Recording:
     summary: Mapping | None
     truncated_bytes: int = 0
     notes: tuple[str, ...] = field(default_factory=tuple)
+    segments: tuple[Path, ...] = field(default_factory=tuple)
+
+    @property
+    def size_bytes(self) -> int:
+        return sum(p.stat().st_size for p in (self.segments or (self.path,)) if p.exists())
 
     @property
     def clean_close(self) -> bool:
@@ -213,6 +219,71 @@ def _copy_prefix(src, dst, n: int) -> None:
         n -= len(buf)
 
 
+# ---------------------------------------------------------------------- segments
+# A long session is several files: X.rrd (the first segment, the name everything is given) and
+# X.part002.rrd, X.part003.rrd, ... beside it, all with X.rrd's rerun recording id, so the viewer
+# pools them into one recording (rerun "logical recording") and every reader here reads them in
+# order. Why: rerun keeps each file's chunk index in memory until the file is finished, so the
+# recorder finishes a file every RecorderConfig.segment_s (docs/conventions.md, "Entity paths").
+_PART_RE = r"\.part(\d{3,})\.rrd"
+
+
+def segment_path(first: str | Path, number: int) -> Path:
+    """Segment ``number`` (1 = ``first`` itself) of the recording whose first file is ``first``."""
+    first = Path(first)
+    return first if number <= 1 else first.with_name(f"{first.stem}.part{number:03d}.rrd")
+
+
+def segment_paths(path: str | Path) -> list[Path]:
+    """``path`` and its later segments that exist, in segment order (``path`` first).
+
+    Given a later segment (``X.part002.rrd``) it starts from ``X.rrd`` all the same.
+    """
+    path = Path(path)
+    m = re.fullmatch(r"(.+)" + _PART_RE, path.name)
+    if m:
+        path = path.with_name(m.group(1) + ".rrd")
+    pattern = re.compile(re.escape(path.stem) + _PART_RE)
+    parts = []
+    if path.parent.is_dir():
+        for p in path.parent.iterdir():
+            m = pattern.fullmatch(p.name)
+            if m and int(m.group(1)) >= 2 and p.is_file():
+                parts.append((int(m.group(1)), p))
+    return [path] + [p for _, p in sorted(parts)]
+
+
+def iter_segments(path: str | Path, notes: list[str] | None = None) -> Iterator[tuple[Path, RrdReader, int]]:
+    """(segment path, reader, bytes cut off) for each segment of the recording, in order.
+
+    The first file must be readable (InputError otherwise). A later segment that is unreadable
+    (e.g. created an instant before a crash) or belongs to another recording id is skipped, with
+    a note in ``notes`` (and the log): what the other segments hold is still good.
+    """
+    paths = segment_paths(path)
+    first_id = None
+    for k, p in enumerate(paths):
+        try:
+            with open_rrd(p) as (reader, dropped):
+                ids = {r.recording_id for r in reader.recordings()}
+                if k == 0:
+                    first_id = ids
+                elif ids != first_id:
+                    _note(notes, f"{p}: skipped: recording id {sorted(ids)} is not {paths[0].name}'s {sorted(first_id or [])}")
+                    continue
+                yield p, reader, dropped
+        except InputError as exc:
+            if k == 0:
+                raise
+            _note(notes, f"skipped an unreadable segment: {exc}")
+
+
+def _note(notes: list[str] | None, text: str) -> None:
+    log.warning("%s", text)
+    if notes is not None:
+        notes.append(text)
+
+
 # ---------------------------------------------------------------------- column helpers
 def _column(batch: pa.RecordBatch, name: str) -> list | None:
     if name not in batch.schema.names:
@@ -231,8 +302,8 @@ def _first(cell):
 
 # ---------------------------------------------------------------------- the recording
 def read_recording(path: str | Path) -> Recording:
-    """Read everything but the images: metadata, events, row counts, frame times."""
-    path = Path(path)
+    """Read everything but the images, from every segment: metadata, events, row counts, frame times."""
+    path = segment_paths(path)[0]
     session: dict = {}
     summary = None
     events: list[EventRecord] = []
@@ -241,7 +312,11 @@ def read_recording(path: str | Path) -> Recording:
     frames: dict[int, float] = {}
     depth: set[int] = set()
     notes: list[str] = []
-    with open_rrd(path) as (reader, dropped):
+    segments: list[Path] = []
+    dropped_total = 0
+    for seg, reader, dropped in iter_segments(path, notes):
+        segments.append(seg)
+        dropped_total += dropped
         try:
             for chunk in reader.stream():
                 entity = chunk.entity_path.lstrip("/")
@@ -261,7 +336,8 @@ def read_recording(path: str | Path) -> Recording:
                     continue
                 batch = chunk.to_record_batch()
                 if entity == E.SESSION:
-                    session = json.loads(_first((_column(batch, "session_json") or [None])[0]) or "{}")
+                    # every segment repeats the static metadata; the first one's is the session's
+                    session = session or json.loads(_first((_column(batch, "session_json") or [None])[0]) or "{}")
                 elif entity == E.RECORDER_SUMMARY:
                     summary = json.loads(_first((_column(batch, "summary_json") or [None])[0]) or "{}")
                 else:
@@ -274,7 +350,7 @@ def read_recording(path: str | Path) -> Recording:
                         except (ValueError, KeyError, TypeError) as exc:
                             notes.append(f"skipped an unreadable event in {entity}: {exc}")
         except RuntimeError as exc:
-            notes.append(f"stopped reading early: {_short(exc)}")
+            notes.append(f"{seg.name}: stopped reading early: {_short(exc)}")
     if not session:
         raise InputError(f"{path}: a rerun file, but not a woz-console session recording (no /{E.SESSION} metadata)")
     version = session.get("meta_version")
@@ -288,12 +364,13 @@ def read_recording(path: str | Path) -> Recording:
     return Recording(path=path, session=session, intrinsics=intrinsics, events=tuple(events),
                      entity_rows=rows, timelines=frozenset(timelines), frame_indices=tuple(order),
                      frame_times_s=tuple(frames[i] for i in order), depth_indices=tuple(sorted(depth)),
-                     summary=summary, truncated_bytes=dropped, notes=tuple(notes))
+                     summary=summary, truncated_bytes=dropped_total, notes=tuple(notes),
+                     segments=tuple(segments))
 
 
 def iter_blobs(path: str | Path, entity: str, *, column: str) -> Iterator[tuple[int, float, bytes]]:
     """(frame index, source time s, encoded bytes) of every row of an image entity, file order."""
-    with open_rrd(path) as (reader, _):
+    for seg, reader, _ in iter_segments(path):
         try:
             for chunk in reader.stream().filter(content=f"/{entity}"):
                 if chunk.entity_path.lstrip("/") != entity:
@@ -310,7 +387,7 @@ def iter_blobs(path: str | Path, entity: str, *, column: str) -> Iterator[tuple[
                         continue
                     yield int(i), float(t), bytes(cell[0])
         except RuntimeError as exc:  # a damaged tail: what came before is still good
-            log.warning("%s: stopped reading %s early (%s)", path, entity, _short(exc))
+            log.warning("%s: stopped reading %s early (%s)", seg, entity, _short(exc))
 
 
 def decode_jpeg(data: bytes) -> np.ndarray:
@@ -342,7 +419,7 @@ def part_boxes(path: str | Path, wanted: Iterable[int]) -> dict[int, list[tuple[
     """Logged part boxes (label, (x0, y0, x1, y1) px) at the given frame indices."""
     want = set(int(i) for i in wanted)
     out: dict[int, list] = {}
-    with open_rrd(path) as (reader, _):
+    for _seg, reader, _ in iter_segments(path):
         for chunk in reader.stream().filter(content=f"/{E.PART_BOXES}"):
             batch = chunk.to_record_batch()
             idx = _column(batch, E.TL_FRAME)
@@ -361,4 +438,5 @@ def part_boxes(path: str | Path, wanted: Iterable[int]) -> dict[int, list[tuple[
 
 
 def file_size_mb(path: str | Path) -> float:
-    return os.path.getsize(path) / 1e6
+    """Size of the recording on disk, all segments."""
+    return sum(os.path.getsize(p) for p in segment_paths(path)) / 1e6

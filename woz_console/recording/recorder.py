@@ -27,6 +27,7 @@ from woz_console.perception.types import FrameResult, StaticPose
 from woz_console.recording import entities as E
 from woz_console.recording.blueprint import build_blueprint
 from woz_console.recording.eventlog import EventLog, events_path_for
+from woz_console.recording.reader import segment_path, segment_paths
 
 log = logging.getLogger(__name__)
 
@@ -46,9 +47,18 @@ class RecorderConfig:
     points_every_n / max_points: the downsampled person point cloud.
     queue_frames: frames waiting for the logging thread; when full, new frames are dropped
         (counted) — events never are.
-    flush_every_frames / batch_flush_tick_s: the logging thread flushes rerun every N frames
-        (and the batcher at the latest after the tick). With queue_frames they bound what a
-        kill -9 can lose: (12 + 10) frames = 0.73 s at 30 fps. Events are flushed one by one.
+    flush_interval_s / batch_flush_tick_s: the logging thread flushes rerun (blocking, to disk)
+        once this much wall time has passed since its last flush, and rerun's batcher flushes on
+        its own after the tick when frames stop coming. A kill -9 loses the frames since the last
+        flush plus those still queued: <= 0.5 s + a few frames (the crash test allows 1 s). On a
+        time budget rather than every N frames: each flush writes one chunk per entity, and
+        rerun keeps an index record (~1.3 KB) per chunk in memory until the file is finished.
+        Events and static poses are flushed one by one, before their call returns.
+    segment_s: a long session is written as several files (segments) so that index is released:
+        after this long — of source time or of wall time, whichever comes first — the current
+        file is finished (footer written) and the next one started: X.rrd, X.part002.rrd, ...,
+        one rerun recording (same recording id; reader.segment_paths). 120 s keeps the index
+        under ~3 MB at 30 fps (measured: scripts/bench.py --only recording).
     png_compression: OpenCV PNG level for depth (1 = fastest; 3+ saves ~2 % for 30 % more time).
     """
 
@@ -58,14 +68,18 @@ class RecorderConfig:
     points_every_n: int = 3
     max_points: int = 1500
     queue_frames: int = 12
-    flush_every_frames: int = 10
+    flush_interval_s: float = 0.5
     batch_flush_tick_s: float = 0.5
+    segment_s: float = 120.0
     png_compression: int = 1
 
     def __post_init__(self) -> None:
-        for name in ("depth_every_n", "labels_every_n", "points_every_n", "queue_frames", "flush_every_frames"):
+        for name in ("depth_every_n", "labels_every_n", "points_every_n", "queue_frames"):
             if int(getattr(self, name)) < 1:
                 raise InputError(f"recorder config: {name} must be >= 1")
+        for name in ("flush_interval_s", "batch_flush_tick_s", "segment_s"):
+            if not float(getattr(self, name)) > 0:
+                raise InputError(f"recorder config: {name} must be > 0 seconds")
         if not 1 <= int(self.jpeg_quality) <= 100:
             raise InputError("recorder config: jpeg_quality must be 1..100")
 
@@ -87,14 +101,17 @@ def session_path(sessions_dir: str | Path, participant_id: str, t_wall: float) -
 
 
 class SessionRecorder:
-    """Writes one session to ``path`` (.rrd) and its JSONL event log beside it.
+    """Writes one session to ``path`` (.rrd; later segments beside it) and its JSONL event log.
 
     Frames are logged on a worker thread (``log_frame`` only enqueues); events and static
     poses are written synchronously — JSONL fsynced, then rerun flushed — before the call
-    returns, so they survive a crash. Thread-safe. Use as a context manager or call close().
+    returns, so they survive a crash. Every ``config.segment_s`` the worker finishes the
+    current file and continues in the next segment (``paths``), so memory stays flat however
+    long the session. Thread-safe. Use as a context manager or call close().
 
     Args:
-        path: the .rrd file, or a folder (then ``folder/session.rrd``). Must not exist yet.
+        path: the .rrd file, or a folder (then ``folder/session.rrd``). Neither it nor any
+            segment of it may exist yet.
         meta: the session's metadata (logged as static data and as the first event).
         intrinsics: the camera's intrinsics (static Pinhole + metadata).
     """
@@ -104,8 +121,9 @@ class SessionRecorder:
         path = Path(path)
         if path.suffix != ".rrd":
             path = path / "session.rrd"
-        if path.exists():
-            raise InputError(f"{path}: already exists; choose another output (a recording is never overwritten)")
+        existing = [p for p in segment_paths(path) if p.exists()]
+        if existing:
+            raise InputError(f"{existing[0]}: already exists; choose another output (a recording is never overwritten)")
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -129,11 +147,15 @@ class SessionRecorder:
         self._last_status = ""
         self._timing_keys: tuple[str, ...] | None = None
         self._closed = False
+        self.paths: list[Path] = [path]  # the segments written so far, in order
+        self._segment_t0_wall = time.monotonic()
+        self._segment_t0_source: float | None = None
 
         # Not LOW_LATENCY (8 ms ticks): that makes a chunk of nearly every log call, and the .rrd
         # footer's manifest keeps a record per chunk in memory — ~15 KB a frame, 0.5 GB per
-        # 10 minutes (measured). Chunks of flush_every_frames rows instead, and an explicit
-        # flush after every event / static pose, so crash safety does not depend on the tick.
+        # 10 minutes (measured). Chunks of flush_interval_s of rows instead, an explicit flush
+        # after every event / static pose (crash safety does not depend on the tick), and a new
+        # segment file every segment_s so the manifest is released (_start_segment).
         self._rec = rr.RecordingStream(E.APPLICATION_ID, recording_id=self.recording_id,
                                        batcher_config=rr.ChunkBatcherConfig(
                                            flush_tick=config.batch_flush_tick_s,
@@ -150,10 +172,14 @@ class SessionRecorder:
     # ------------------------------------------------------------------ public API
     @property
     def size_bytes(self) -> int:
-        try:
-            return os.path.getsize(self.path)
-        except OSError:
-            return 0
+        """Bytes on disk so far, all segments."""
+        total = 0
+        for p in list(self.paths):
+            try:
+                total += os.path.getsize(p)
+            except OSError:
+                pass
+        return total
 
     def log_frame(self, frame: RGBDFrame, result: FrameResult | None, *, block: bool = False) -> None:
         """Record one processed frame (``result`` None = no analysis, colour/depth only).
@@ -249,7 +275,7 @@ class SessionRecorder:
         self._worker.join(timeout=30.0)
         summary = {"frames_logged": self.frames_logged, "frames_dropped": self.frames_dropped,
                    "depth_frames": self.depth_logged, "events": self.events_logged,
-                   "clean_close": True, "t_wall_end_s": time.time(),
+                   "segments": [p.name for p in self.paths], "clean_close": True, "t_wall_end_s": time.time(),
                    "duration_monotonic_s": time.monotonic() - self._t_mono_start}
         self._rec.log(E.RECORDER_SUMMARY, rr.AnyValues(summary_json=json.dumps(summary)), static=True)
         self._rec.flush()
@@ -290,7 +316,40 @@ class SessionRecorder:
         for part in (E.LEVEL, E.FINER):
             rec.log(part, rr.SeriesPoints(markers="circle", marker_sizes=4.0), static=True)
         rec.log(E.STAGE_INDEX, rr.SeriesLines(widths=1.0, colors=[[150, 150, 150]]), static=True)
+        if self._timing_keys is not None:  # a later segment: its series names too
+            rec.log(E.TIMINGS, rr.SeriesLines(names=list(self._timing_keys)), static=True)
         rec.flush()
+
+    def _start_segment(self) -> None:
+        """Finish the current file and continue the same recording in the next segment file.
+
+        ``save`` to a new path swaps rerun's file sink on the same stream: the old file gets its
+        footer and its chunk index is freed (measured: RSS drops back), the recording id, the
+        batcher and the time state carry on. Each segment repeats the static data, so one
+        segment alone still opens with the camera, colours and session metadata. Under the
+        event lock: an event is in exactly one file, and flushed there before its call returns.
+        """
+        with self._event_lock:
+            nxt = segment_path(self.path, len(self.paths) + 1)
+            if nxt.exists():  # never overwrite: keep writing the current segment instead
+                log.error("%s: already exists; the recording continues in %s", nxt, self.paths[-1])
+                self._segment_t0_wall = time.monotonic()
+                return
+            self._rec.flush()
+            self._rec.save(str(nxt), default_blueprint=build_blueprint())
+            self.paths.append(nxt)
+            self._log_static()
+            self._segment_t0_wall = time.monotonic()
+
+    def _segment_due(self, t_s: float) -> bool:
+        """A frame at source time ``t_s`` starts a new segment (after segment_s of either clock)."""
+        if self._segment_t0_source is None or t_s < self._segment_t0_source:  # first frame / clock reset
+            self._segment_t0_source = t_s
+        seg = self.config.segment_s
+        if t_s - self._segment_t0_source >= seg or time.monotonic() - self._segment_t0_wall >= seg:
+            self._segment_t0_source = t_s
+            return True
+        return False
 
     # ------------------------------------------------------------------ events and poses
     def _set_event_time(self, t_source_s: float | None, t_wall_s: float) -> None:
@@ -351,19 +410,25 @@ class SessionRecorder:
 
     # ------------------------------------------------------------------ frames (worker thread)
     def _run_worker(self) -> None:
+        last_flush = time.monotonic()
         while True:
             item = self._queue.get()
             if item is None:
                 return
             try:
+                if self._segment_due(float(item[0].t_s)):
+                    self._start_segment()
+                    last_flush = time.monotonic()
                 self._log_frame_now(*item)
                 self.frames_logged += 1
-                if self.frames_logged % self.config.flush_every_frames == 0:
+                now = time.monotonic()
+                if now - last_flush >= self.config.flush_interval_s:
                     # Backpressure + crash safety: rerun's writer buffers without limit, so a busy
-                    # CPU grows memory; a blocking flush every few frames bounds that backlog (a
+                    # CPU grows memory; a blocking flush on a time budget bounds that backlog (a
                     # slow disk then fills *our* bounded queue, which drops frames, counted) and
                     # puts those frames on disk.
                     self._rec.flush()
+                    last_flush = now
             except Exception:  # noqa: BLE001 - one bad frame must not end the recording
                 log.exception("recorder: could not log frame")
 

@@ -145,7 +145,8 @@ def build_report(recording_path: str | Path, out_dir: str | Path) -> Path:
                  ("software", s.get("software_version")),
                  ("started", time.strftime("%Y-%m-%d %H:%M:%S UTC", time.gmtime(s.get("t_wall_start_s", 0)))),
                  ("frames", f"{len(rec.frame_indices)} ({len(rec.depth_indices)} with depth)"),
-                 ("file", f"{rec.path} ({rec.path.stat().st_size / 1e6:.1f} MB)")]
+                 ("file", f"{rec.path} ({rec.size_bytes / 1e6:.1f} MB"
+                          + (f" in {len(rec.segments)} segments" if len(rec.segments) > 1 else "") + ")")]
     h.append("<table>" + "".join(f"<tr><th>{_esc(k)}</th><td class='l'>{_esc(v)}</td></tr>" for k, v in meta_rows) + "</table>")
     if not rec.clean_close:
         h.append("<p class='warn'>This recording did not end cleanly (the program was killed or crashed): "

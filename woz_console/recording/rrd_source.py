@@ -1,5 +1,7 @@
 """RrdSource (`rrd:FILE`): replay a woz-console recording's colour + depth frames through the pipeline again.
 
+FILE is the recording's first file (X.rrd); its later segments (X.part002.rrd, ...) are read too.
+
 Depth is recorded only every Nth frame (RecorderConfig.depth_every_n, 2 fps by default at 30 fps
 input) and on every static-pose check, so a replay yields exactly the frames that have depth,
 at their original source timestamps: its nominal rate is the logged depth rate, not the
@@ -17,7 +19,7 @@ from kinect_io.errors import SourceError
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 from kinect_io.source import FrameSource
 from woz_console.recording import entities as E
-from woz_console.recording.reader import _column, decode_jpeg, open_rrd, read_recording
+from woz_console.recording.reader import _column, decode_jpeg, iter_segments, read_recording
 from woz_console.recording.recorder import decode_depth_png
 
 
@@ -66,7 +68,7 @@ class RrdSource(FrameSource):
         ready: dict[int, RGBDFrame] = {}
         order = iter(self._indices)
         next_i = next(order, None)
-        with open_rrd(self.path) as (reader, _):
+        for _segment, reader, _ in iter_segments(self.path):  # a long session is several files
             for chunk in reader.stream().filter(content=[f"/{E.RGB}", f"/{E.DEPTH}"]):
                 entity = chunk.entity_path.lstrip("/")
                 batch = chunk.to_record_batch()
