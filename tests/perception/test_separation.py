@@ -152,3 +152,24 @@ def test_case_3a_forearms_crossing_at_an_angle_are_split_into_whole_strips():
     a, b = split_crossed(s, px_per_m, config=CFG.separation)
     for t in strips:
         assert _best_match((a, b), t) > 0.85
+
+
+def test_case_1_region_broader_than_any_head_is_separated_as_3b():
+    # A hand laid on the head with the forearm foreshortened (Fig. 4b at 2.6 m): face + hand in
+    # one region that can pass eqs. (1)-(3), but 0.3 m broad -- no head skin region is.
+    m, truth = _draw([("ellipse", ((160, 120), (20, 32))), ("line", ((110, 96), (150, 92), 14)),
+                      ("line", ((110, 96), (112, 130), 14))])
+    arm = truth[1] | truth[2]
+    z = 2.6
+    region = SkinRegion(m, int(m.sum()), 0.0, 0.6, z, Box(0, 0, 320, 240), "head")
+    sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=160.0, depth_m=z, intrinsics=K, config=CFG,
+                           expected_head_px=(160.0, 120.0))
+    assert any("larger than a head" in n for n in sep.notes)
+    assert _iou(sep.head, truth[0]) > 0.8
+    assert sep.right_lower_arm is not None and _iou(sep.right_lower_arm, arm) > 0.7
+    # A head alone (0.16 x 0.3 m at this depth) stays the head.
+    h, (face,) = _draw([("ellipse", ((160, 120), (16, 30)))])
+    region = SkinRegion(h, int(h.sum()), 0.0, 0.6, z, Box(0, 0, 320, 240), "head")
+    sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=160.0, depth_m=z, intrinsics=K, config=CFG,
+                           expected_head_px=(160.0, 120.0))
+    assert _iou(sep.head, face) == 1.0 and sep.left_lower_arm is None and sep.right_lower_arm is None

@@ -142,6 +142,16 @@ class FloorConfig:
     # error 0.33 -> 0.16 m (more rounds or larger steps change nothing; it converges).
     refine_iterations: int = 6
     refine_max_deg: float = 8.0
+    # ... unless the chosen plane's inliers span less than refine_min_spread_m in depth (5-95 %):
+    # a camera pitched up 5-6 deg in a room 3.5 m deep sees 0.15-0.22 m of floor; within that
+    # strip the disparity steps (3.5 cm at 3.5 m) leave the tilt to chance, and full rounds
+    # moved it from 1 deg off to 4-9 deg off (evaluation seed 3) where strips of 0.3-0.5 m
+    # came from 3-8 deg to 0.1-3 deg (seeds 7, 23, 42, 50). On such a thin strip the plane
+    # keeps the levellest hypothesis with the small correction it always had (2 rounds of
+    # <= 3 deg); its tilt is not trusted anyway (min_spread_for_vertical_m).
+    refine_min_spread_m: float = 0.3
+    thin_refine_iterations: int = 2
+    thin_refine_max_deg: float = 3.0
     # Carrying the plane across frames (foreground.track_floor): the robot's Kinect is fixed
     # while a session runs, so a fit is kept for refit_after_s of source time (a fresh fit a
     # second catches a slow change at ~0.1 ms a frame amortised), and refused at once when
@@ -323,6 +333,13 @@ class SeparationConfig:
     crossed_angle_step_deg: float = 3.0
     crossed_min_rest_fraction: float = 0.2
     crossed_refine_iterations: int = 6  # two-line k-means steps after the strip fit
+    # A Case 1 region is more than a head (a hand on the head or at the cheek, the forearm
+    # foreshortened) when its minimum-area rectangle is broader than head_max_breadth_m or
+    # longer than head_max_length_m: the largest head skin region (anthropometry
+    # HEAD_SKIN_BREADTH_M / _LENGTH_M high, 0.17 x 0.34 m) +30 % / +20 % for the ears and hair
+    # edges, a tilted neck and pixel rounding at range. Then it is separated as Case 3b (ours).
+    head_max_breadth_m: float = round(1.3 * _H.high, 3)
+    head_max_length_m: float = round(1.2 * _A.high, 3)
 
 
 @dataclass(frozen=True)

@@ -375,6 +375,16 @@ def _contains(mask: np.ndarray, point_px: tuple[float, float], px_per_m: float, 
     return bool(sub.any())
 
 
+def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig) -> bool:
+    """The region's minimum-area rectangle is broader or longer than any head skin region."""
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    pts = cv2.findNonZero(mask[y:y + h, x:x + w].astype(np.uint8))
+    if pts is None or len(pts) < 5:
+        return False
+    short, long_ = sorted(cv2.minAreaRect(pts)[1])
+    return short > cfg.head_max_breadth_m * px_per_m or long_ > cfg.head_max_length_m * px_per_m
+
+
 def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
     if expected_head_px is None:
         return False
@@ -437,7 +447,16 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
                 regs[i] = dataclasses.replace(r, case="two_touching")
                 notes.append("lower-arm region covers the head position: separated as Case 3b")
     for r in regs:
-        if r.case == "head":
+        if r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg):
+            # Table I's Case 1 bounds area, outline and elongation only; a hand laid on the head
+            # or at the cheek with the forearm foreshortened can meet all three. Wider or longer
+            # than any head skin region: separate it as Case 3b (ours).
+            pieces = split_3b(r.mask, 1)
+            pieces.sort(key=headness)
+            heads.append(pieces[0])
+            arms += [(p, False) for p in pieces[1:]]
+            notes.append(f"Case 1 region larger than a head: separated as 3b into {len(pieces)} part(s)")
+        elif r.case == "head":
             heads.append(r.mask)
         elif r.case == "lower_arm":
             arms.append((r.mask, False))
