@@ -146,3 +146,23 @@ def test_features_from_model_with_hidden_arm():
     chest = np.column_stack([np.zeros(50), np.linspace(-0.1, 0.0, 50), np.full(50, 2.0 - 0.19)])
     f3 = nisa_features(model, up_cam=UP, upper_trunk_points_cam=chest, arm_memory=mem, t_s=6.0)
     assert f3.arm_left.value == "N"  # the forearm is 20 cm in front of the centre, only 1 cm in front of this chest
+
+
+def test_hidden_forearm_is_judged_by_its_visible_surface():
+    # A forearm mostly hidden behind the other arm fits a short stub whose axis ends lie where
+    # it disappears (at the chest's front here); its visible surface, 8 cm further forward,
+    # says it is in front of the chest (T). An arm at the side stays N either way.
+    from woz_console.perception.nisa_features import lower_arm_surface_axis
+
+    front, back, radius = 0.12, 0.12, 0.025
+    stub = _forearm(0.12)
+    surface = _forearm(0.12 + 0.08 + radius, n=40)
+    extra = lower_arm_surface_axis(surface, radius, 95.0)
+    assert extra is not None and extra[0, 2] == pytest.approx(0.20, abs=1e-6)
+    assert arm_class(stub, front, back).value == "N"
+    t = arm_class(np.vstack([stub, extra]), front, back)
+    assert t.value == "T" and t.margin == pytest.approx(0.06, abs=0.01)
+    side = _forearm(0.02)
+    side_surface = _forearm(0.02 + radius, n=40)
+    assert arm_class(np.vstack([side, lower_arm_surface_axis(side_surface, radius, 95.0)]), front, back).value == "N"
+    assert lower_arm_surface_axis(np.zeros((3, 3)), radius, 95.0) is None  # too few points

@@ -66,6 +66,11 @@ class ClassificationConfig:
     # Ours: the distal share of the lower arm's axis taken as wrist + hand (forearm ~ 0.25 m and
     # hand ~ 0.19 m long, Drillis & Contini 1966 segment lengths 0.146 H / 0.108 H).
     hand_fraction: float = 0.35
+    # Ours: the forward-most stretch of a lower arm's visible surface (this percentile of its
+    # points' forward coordinate, robust to a few mixed pixels) minus its radius also counts as
+    # a point of its axis for T: a forearm mostly hidden behind the other arm fits a short stub
+    # whose axis ends lie where it disappears, not where it is.
+    arm_surface_percentile: float = 95.0
     # nisa_definitions.md: "an arm that is not visible and was last seen going behind the body
     # is A". Ours: "going behind" = last seen with its depth at or behind the upper trunk's
     # visible surface (+ this), within this many seconds before the pose was detected.

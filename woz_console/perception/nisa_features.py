@@ -251,10 +251,31 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
 
 # --- all features from the model ---------------------------------------------------------------
 
+def lower_arm_surface_axis(points_in_trunk_frame: np.ndarray, radius_m: float,
+                           percentile: float) -> np.ndarray | None:
+    """The forearm's axis at its most forward visible stretch: (1, 3) point, from its surface points.
+
+    The visible surface lies one forearm radius in front of the axis (toward the camera; in
+    the trunk frame ~ along "forward" when the trunk faces the robot). A high percentile of the
+    surface's forward coordinate minus the radius is the axis's forward-most stretch, also
+    when most of the forearm is hidden behind the other arm (its fitted ellipsoid is then a
+    short stub and its axis ends say little).
+    """
+    pts = np.asarray(points_in_trunk_frame, float).reshape(-1, 3)
+    if len(pts) < 10:
+        return None
+    fwd = pts[:, 2]
+    k = int(np.argmin(np.abs(fwd - np.percentile(fwd, percentile))))
+    p = pts[k].copy()
+    p[2] -= radius_m
+    return p[None, :]
+
+
 def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
                   upper_trunk_points_cam: np.ndarray | None = None,
                   arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
-                  config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
+                  config: ClassificationConfig = ClassificationConfig(),
+                  lower_arm_points_cam: dict[str, np.ndarray] | None = None) -> NisaFeatures:
     """The six NISA features of one static pose (docs/nisa_definitions.md).
 
     Args:
@@ -262,6 +283,9 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         upper_trunk_points_cam: (N, 3) the upper trunk's visible points (its front surface is
             measured from them; else the ellipsoid's half depth).
         arm_memory: recent sightings, for arms that are not visible (last seen going behind -> A).
+        lower_arm_points_cam: side ("left"/"right") -> (N, 3) that lower arm's visible points;
+            their most forward stretch joins the ellipsoid's axis points for T (see
+            lower_arm_surface_axis).
     """
     up = _unit(np.asarray(up_cam, float))
     ut, lt = model.parts.get("upper_trunk"), model.parts.get("lower_trunk")
@@ -293,7 +317,14 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         if lower_arm is not None and not lower_arm.estimated:
             axis_pts, hand = forearm_axis_points(lower_arm, shoulder_point(ut, side, up),
                                                  hand_fraction=config.hand_fraction)
-            arms[side] = arm_class(frame.to_trunk(axis_pts), chest_front, frame.back_m,
+            along = frame.to_trunk(axis_pts)
+            surf = (lower_arm_points_cam or {}).get(side)
+            if surf is not None and len(surf):
+                extra = lower_arm_surface_axis(frame.to_trunk(surf), float(np.min(lower_arm.radii_m[1:])),
+                                               config.arm_surface_percentile)
+                if extra is not None:
+                    along = np.vstack([along, extra])
+            arms[side] = arm_class(along, chest_front, frame.back_m,
                                    hand_points_in_trunk_frame=frame.to_trunk(hand), config=config)
         elif went_behind(getattr(arm_memory, side), t_s, config):
             last = getattr(arm_memory, side)[-1]

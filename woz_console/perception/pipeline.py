@@ -278,7 +278,8 @@ class Pipeline:
                                            previous=self._prior_model, config=self.config.ellipsoids)
         self._prior_model = _merge_prior(self._prior_model, model)
         features = nisa_features(model, up_cam=np.array(init.up_cam), upper_trunk_points_cam=points["upper_trunk"],
-                                 arm_memory=self._arm_memory, t_s=frame.t_s, config=self.config.classification)
+                                 arm_memory=self._arm_memory, t_s=frame.t_s, config=self.config.classification,
+                                 lower_arm_points_cam={s: points[f"{s}_lower_arm"] for s in ("left", "right")})
         acc = accessibility(features)
         pose = StaticPose(pose_id=self._next_pose_id, t_start=float(upd.t_start), t_detected=float(upd.t_detected),
                           t_end=None, model=model, features=features, accessibility=acc,
