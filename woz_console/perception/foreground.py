@@ -168,8 +168,13 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     # ... and that choice is only a starting point: its tilt is off by the camera's own pitch
     # when the data cannot tell (levellest in the camera frame), so least squares on its
     # inliers, re-selected each round, walk it to the plane the floor points support (measured
-    # against the synthetic ground truth: FloorConfig.refine_iterations).
-    for _ in range(config.refine_iterations):
+    # against the synthetic ground truth: FloorConfig.refine_iterations). Not on a strip too
+    # shallow to fix the tilt (FloorConfig.refine_min_spread_m): there the prior stays.
+    z_in = pts[np.abs(pts @ normal + height) < tol][:, 2]
+    thin = z_in.size == 0 or percentile(z_in, 95) - percentile(z_in, 5) < config.refine_min_spread_m
+    rounds = config.thin_refine_iterations if thin else config.refine_iterations
+    max_step_deg = config.thin_refine_max_deg if thin else config.refine_max_deg
+    for _ in range(rounds):
         inl = pts[np.abs(pts @ normal + height) < tol]
         if inl.shape[0] < config.min_inliers:
             break
@@ -178,7 +183,7 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
         nn = vt[2] if vt[2][1] < 0 else -vt[2]
         hh = float(-nn @ c)
         if (not (config.min_camera_height_m <= hh <= config.max_camera_height_m)
-                or nn @ normal < math.cos(math.radians(config.refine_max_deg))
+                or nn @ normal < math.cos(math.radians(max_step_deg))
                 or -nn[1] < math.cos(math.radians(config.max_tilt_deg))):
             break  # each round a small correction; the result a floor a robot's camera can see
         converged = float(nn @ normal) > math.cos(math.radians(0.01)) and abs(hh - height) < 1e-4
