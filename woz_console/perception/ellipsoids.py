@@ -122,6 +122,12 @@ class EllipsoidConfig:
     # behind the trunk's sides, and are replaced by depth_ratio.
     depth_ratio_ranges: Mapping[str, tuple[float, float]] = field(
         default_factory=lambda: {"upper_trunk": (0.5, 1.0), "lower_trunk": (0.5, 1.05)})
+    # Parts whose depth extent is never measured, always depth_ratio x breadth: the lower trunk
+    # is a band only 0.08 H tall (waist 0.61 H to hips 0.53 H), ~20 image rows at 3 m, where
+    # Kinect depth is quantised in ~3 cm steps; its measured depth scattered its yaw
+    # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
+    # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
+    anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
 
 
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
@@ -219,7 +225,7 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
         kappa, mu_w, var_w = _cap_moments(h, shape)
         r_lat_min = float(np.sqrt(breadth_var / kappa))
         depth2 = resid / var_w
-        if not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
+        if part in config.anthropometric_depth_parts or not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
             depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2  # anthropometric fallback
         d = float(np.sqrt(depth2))
         dist = float(np.linalg.norm(mean)) + mu_w * d
