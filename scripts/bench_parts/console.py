@@ -162,7 +162,7 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
             seen = page.evaluate("() => window.__seen")
             loads = page.evaluate("() => window.__loads")
             v1, t1 = app.snapshot(), time.monotonic()
-            flow = list(app.gui.feed_stats().values())
+            flow = list(app.gui.feed_stats().values()) if hasattr(app.gui, "feed_stats") else []
             ctx.close()
     finally:
         app.stop()
@@ -188,7 +188,7 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
         "console_flow_mode": flow[0]["mode"] if flow else "no client",
         "console_source_fps": round((v1.frames_seen - v0.frames_seen) / (t1 - t0), 1),
     }
-    if live:
+    if live and hasattr(v1, "frames_analysed"):
         analysed = v1.frames_analysed - v0.frames_analysed
         skipped = v1.frames_skipped - v0.frames_skipped
         out.update({

@@ -40,6 +40,13 @@ class GuiConfig:
     # that render holds up the feed images (5 Hz cost the feed more than half its frames).
     points_every_s: float = 1.0
     flow: FlowConfig = FlowConfig()  # per-client feed flow control (gui.feed_flow)
+    # viser's default lights cast shadows: an extra shadow-map pass per 3D render, which in a
+    # GPU-less browser is time the feed images wait for. Nothing here receives a shadow anyway.
+    shadows: bool = False
+    # viser's default image-based lighting (its "city" HDRI). In a GPU-less browser its set-up
+    # held the page ~20 s and its per-pixel cost halved the feed (A/B at load 13-16: 22-25 fps,
+    # p90 91-114 ms without; 9-18 fps, p90 120-407 ms with). A hemisphere light fills instead.
+    environment_map: bool = False
 
 
 @dataclass
@@ -129,6 +136,11 @@ class ConsoleGui:
         # Initial view: from the side, the robot's face and the participant both in sight.
         self.server.initial_camera.position = (2.6, -1.6, 2.0)
         self.server.initial_camera.look_at = (0.0, 1.0, 1.0)
+        self.server.scene.configure_default_lights(True, cast_shadow=config.shadows)
+        if not config.environment_map:
+            self.server.scene.configure_environment_map(None)
+            self.server.scene.add_light_hemisphere("/lights/fill", sky_color=(255, 255, 255),
+                                                  ground_color=(110, 110, 120), intensity=1.2)
         self.person = PersonScene(self.server.scene, config.scene)
         self.robot = RobotScene(self.server.scene)
 
