@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import importlib
 import logging
-import os
 import signal
 import threading
 import time
@@ -60,10 +59,11 @@ class AppConfig:
     # thread: 8 frames (0.27 s, ~17 MB) bound the memory. A non-realtime source (--fast) waits
     # instead, so every file frame is analysed.
     pending_frames: int = 8
-    # Nice value added to the analysis thread (Linux keeps one per thread). 0 by default: at load
-    # average 13 a +10 cut the analysis from 4.5 to 1 fps and gave the feed nothing measurable
-    # (the GIL, not the scheduler, is what the threads share).
-    analysis_nice: int = 0
+    # The paper's pipeline runs in a child process (woz_console.analysis_process: no GIL shared
+    # with the source and feed threads), niced by analysis_nice so the feed gets the CPU first.
+    # False = in a thread of this process (as an injected pipeline always is).
+    analysis_process: bool = True
+    analysis_nice: int = 10
 
 
 def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
@@ -140,9 +140,13 @@ class ConsoleApp:
             pass
         elif found is None:
             self.pipeline_note = "pipeline not available in this build: frames shown without analysis"
+        elif config.analysis_process:
+            from woz_console.analysis_process import AnalysisProcess, AnalysisProcessConfig
+            self.pipeline = AnalysisProcess(AnalysisProcessConfig(nice=config.analysis_nice))  # spawned in start()
         else:
             Pipeline, PipelineConfig = found
             self.pipeline = Pipeline(PipelineConfig())
+        self._analysis = self.pipeline  # closed in stop() even after an error dropped it
 
         # --- stages, robot, runner (engineer D1) ---
         self.stage_error = ""
@@ -232,6 +236,8 @@ class ConsoleApp:
         self._analyse_every_frame = not getattr(self.source, "realtime", True)
         if self.runner is not None:
             self.runner.start()
+        if self.pipeline is not None and hasattr(self.pipeline, "start"):
+            self.pipeline.start()  # the analysis child imports while the page loads
         for target, name in ((self._source_loop, "source"), (self._pipeline_loop, "pipeline"),
                              (self._gui_loop, "gui-push")):
             t = threading.Thread(target=target, name=name, daemon=True)
@@ -266,6 +272,9 @@ class ConsoleApp:
             log.exception("closing the source failed")
         for t in self._threads:
             t.join(timeout=3.0)
+        for analysis in {id(x): x for x in (self._analysis, self.pipeline) if x is not None}.values():
+            if hasattr(analysis, "close"):
+                analysis.close()
         if self._recorder is not None:
             self.stop_session(actor="system", reason="shutdown")
         if self.skeleton is not None:
@@ -323,7 +332,6 @@ class ConsoleApp:
 
     def _pipeline_loop(self) -> None:
         """Analyse the newest waiting frame, record it and the ones skipped, publish the result for the GUI."""
-        _lower_thread_priority(self.config.analysis_nice)
         while True:
             with self._pending_cv:
                 while not self._pending and not self._source_done and not self._stop.is_set():
@@ -640,17 +648,6 @@ class ConsoleApp:
     def recorder(self) -> Any:
         with self._lock:
             return self._recorder
-
-
-def _lower_thread_priority(nice: int) -> None:
-    """Raise the calling thread's nice value (Linux keeps one per thread: setpriority on its TID)."""
-    if nice <= 0 or not hasattr(os, "setpriority"):
-        return
-    try:
-        tid = threading.get_native_id()
-        os.setpriority(os.PRIO_PROCESS, tid, min(19, os.getpriority(os.PRIO_PROCESS, tid) + nice))
-    except OSError as exc:  # not permitted somewhere: the analysis then competes as before
-        log.info("analysis thread priority unchanged: %s", exc)
 
 
 def _replace_end(entry: Any, pose_id: int, t_end: float | None) -> Any:

@@ -1,0 +1,46 @@
+"""The pipeline in a child process gives the same answers as in-process, passes re-initialisation on, and ends cleanly."""
+
+from __future__ import annotations
+
+import pytest
+
+pytestmark = pytest.mark.timeout(180)
+
+
+def _frames(n: int):
+    from kinect_io.source import open_source
+    src = open_source("synthetic", realtime=False)
+    out = []
+    for frame in src:
+        out.append(frame)
+        if len(out) == n:
+            break
+    src.close()
+    return out
+
+
+def _summary(result):
+    boxes = result.parts.boxes if result.parts is not None else {}
+    return (result.index, result.init_state, {k: (b.x0, b.y0, b.x1, b.y1) for k, b in boxes.items() if b is not None})
+
+
+def test_child_process_matches_the_in_process_pipeline_and_closes():
+    pytest.importorskip("woz_console.perception.pipeline")
+    from woz_console.analysis_process import AnalysisError, AnalysisProcess
+    from woz_console.perception.pipeline import Pipeline, PipelineConfig
+
+    frames = _frames(12)
+    local = Pipeline(PipelineConfig())
+    child = AnalysisProcess()
+    child.start()
+    try:
+        for i, frame in enumerate(frames):
+            if i == 8:  # the operator's re-initialise reaches the child's pipeline with the next frame
+                local.request_reinitialise()
+                child.request_reinitialise()
+            assert _summary(child.process(frame)) == _summary(local.process(frame))
+    finally:
+        child.close()
+    assert not child._proc.is_alive()  # noqa: SLF001
+    with pytest.raises(AnalysisError):
+        child.process(frames[0])
