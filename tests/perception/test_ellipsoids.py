@@ -165,3 +165,47 @@ def test_trunk_depth_beyond_anthropometry_is_replaced():
         yaws.append(trunk_yaw_deg(n, f.center_m, up))
     assert abs(yaws[0] - 20.0) < 5.0
     assert abs(yaws[1] - 20.0) > 30.0  # guard: the slab does break an unconstrained fit
+
+
+def test_clip_symmetric_keeps_the_slice_symmetric_where_an_arm_hides_one_end():
+    from woz_console.perception.ellipsoids import clip_symmetric
+
+    H, W = 60, 80
+    trunk = np.zeros((H, W), bool)
+    trunk[10:50, 20:61] = True  # midline at column 40
+    arm = np.zeros((H, W), bool)
+    arm[20:30, 14:28] = True  # covers the trunk's left end on rows 20-29
+    trunk &= ~arm
+    out = clip_symmetric(trunk, arm, (0, 0), ((40.0, 0.0), (40.0, 59.0)))
+    for r in range(20, 30):
+        cols = np.nonzero(out[r])[0]
+        assert cols[0] == 28 and cols[-1] == 52  # 12 px either side of column 40
+    assert (out[10:20] == trunk[10:20]).all() and (out[30:50] == trunk[30:50]).all()
+    # an arm beside a trunk end that is already the shorter side clips nothing else
+    assert (clip_symmetric(trunk, np.zeros_like(arm), (0, 0), ((40.0, 0.0), (40.0, 59.0))) == trunk).all()
+
+
+def test_arm_across_one_side_of_the_chest_does_not_turn_the_trunk():
+    # A trunk facing the camera with an upper arm lying in front of its right side (not
+    # enclosed: the trunk's edge is hidden): its moments alone turn it; clipped symmetric about
+    # the head -> lower trunk midline they do not.
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+    from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
+
+    rng = np.random.default_rng(11)
+    z = 2.2
+    ut = trunk((0.0, 0.05, z), 0.0, radii=(0.22, 0.16, 0.12))
+    lt = trunk((0.0, 0.33, z - 0.01), 0.0, radii=(0.14, 0.155, 0.11))  # long axis listed first
+    head = Ellipsoid(np.array([0.0, -0.32, z - 0.02]), np.array([0.11, 0.08, 0.09]), np.eye(3))
+    arm = Ellipsoid(np.array([-0.14, 0.02, z - 0.16]), np.array([0.32, 0.045, 0.045]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1])
+    depth, lab = render([(2, ut, "cylinder"), (3, lt, "cylinder"), (1, head), (5, arm)])
+    depth = kinect_noise(depth, rng)
+    up = np.array([0.0, -1.0, 0.0])
+    yaws = []
+    for sym in (True, False):
+        fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(symmetric_trunks=sym), up_cam=up)
+        e = fits["upper_trunk"]
+        n, _ = facing_normal(e, up)
+        yaws.append(trunk_yaw_deg(n, e.center_m, up))
+    assert abs(yaws[0]) < 4.0  # measured 2.4 deg
+    assert abs(yaws[1]) > 10.0  # guard: the occlusion does turn the plain fit (measured 13.9 deg)

@@ -166,3 +166,22 @@ def test_hidden_forearm_is_judged_by_its_visible_surface():
     side_surface = _forearm(0.02 + radius, n=40)
     assert arm_class(np.vstack([side, lower_arm_surface_axis(side_surface, radius, 95.0)]), front, back).value == "N"
     assert lower_arm_surface_axis(np.zeros((3, 3)), radius, 95.0) is None  # too few points
+
+
+def test_trunk_frame_up_is_the_lean_axis_not_a_round_section_axis():
+    # A squat upper trunk whose frontal section is nearly round: its axis nearest the vertical
+    # may be tilted far off; the frame's up follows the given trunk axis and forward stays the
+    # horizontal facing normal.
+    from kinect_io.body import Ellipsoid
+    from woz_console.perception.nisa_features import trunk_frame
+
+    a = np.radians(35.0)
+    tilt = np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    R = tilt @ np.stack([np.array([0, -1.0, 0]), np.array([1.0, 0, 0]), np.array([0, 0, 1.0])], 1)
+    e = Ellipsoid(np.array([0.0, 0.0, 2.0]), np.array([0.18, 0.17, 0.12]), R)
+    up = np.array([0.0, -1.0, 0.0])
+    fr = trunk_frame(e, up, trunk_axis_cam=up)
+    assert np.allclose(fr.R_cam_trunk[:, 1], up)
+    assert abs(fr.R_cam_trunk[:, 2] @ up) < 1e-9  # forward horizontal
+    tilted = trunk_frame(e, up)  # the ellipsoid's own axis: tilted with it
+    assert abs(tilted.R_cam_trunk[:, 2] @ up) > 0.3

@@ -71,6 +71,9 @@ class ClassificationConfig:
     # a point of its axis for T: a forearm mostly hidden behind the other arm fits a short stub
     # whose axis ends lie where it disappears, not where it is.
     arm_surface_percentile: float = 95.0
+    # Ours: the upper trunk frame's up is the lean axis (lower -> upper trunk centre) when it is
+    # within this of the vertical (the study's leans are < 30 deg), else the vertical itself.
+    trunk_axis_max_tilt_deg: float = 45.0
     # nisa_definitions.md: "an arm that is not visible and was last seen going behind the body
     # is A". Ours: "going behind" = last seen with its depth at or behind the upper trunk's
     # visible surface (+ this), within this many seconds before the pose was detected.

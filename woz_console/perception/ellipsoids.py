@@ -128,6 +128,8 @@ class EllipsoidConfig:
     # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
     # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
     anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
+    # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
+    symmetric_trunks: bool = True
 
 
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
@@ -285,7 +287,9 @@ def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
 
 
 def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics, *,
-                max_points: int, fill_from: tuple[int, ...] = ()) -> tuple[np.ndarray, np.ndarray]:
+                max_points: int, fill_from: tuple[int, ...] = (),
+                midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Backproject a part's labelled pixels with depth: ((N, 3) points_cam_m, (H, W) bool mask used).
 
     Subsampled on a regular pixel lattice anchored to the image, which keeps the sampling
@@ -303,6 +307,8 @@ def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics:
     if fill_from:
         occluder = np.isin(labels[y:y + h, x:x + w], fill_from)
         depth, mask = fill_occlusions(depth, mask, occluder)
+        if midline_px is not None:
+            mask = clip_symmetric(mask, np.isin(labels, fill_from), (x, y), midline_px)
     n = int(np.count_nonzero(mask))
     if n > max_points:
         # a regular pixel lattice (every s-th row and column): uniform over the image and
@@ -316,6 +322,38 @@ def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics:
     full = np.zeros(labels.shape, bool)
     full[y:y + h, x:x + w] = mask
     return intrinsics.backproject(us + x, vs + y, depth[vs, us]), full
+
+
+def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[int, int],
+                   midline_px: tuple[tuple[float, float], tuple[float, float]]) -> np.ndarray:
+    """Per row, where an arm covers one end of the part, clip the other end to the same distance from its midline.
+
+    A trunk whose one side is hidden by an arm in front of it (not enclosed, so not filled)
+    shows an asymmetric slice of its surface; its moments then tilt toward the visible side
+    (a yaw of 10-20 deg from a trunk facing the robot). The trunk is symmetric about its
+    midline (a line through two (column, row) points, e.g. the head's and the lower trunk's
+    centroids): keeping the same extent on both sides keeps the slice symmetric.
+    mask: the part's crop at origin (x, y); occluder_full: (H, W) the occluding labels.
+    """
+    (c0, r0), (c1, r1) = midline_px
+    if abs(r1 - r0) < 1.0:
+        return mask
+    x, y = origin
+    out = mask.copy()
+    H, W = occluder_full.shape
+    for r in np.nonzero(mask.any(axis=1))[0]:
+        cols = np.nonzero(mask[r])[0]
+        lo, hi = int(cols[0]), int(cols[-1])
+        row = r + y
+        mid = c0 + (row - r0) * (c1 - c0) / (r1 - r0) - x
+        left_occ = lo + x - 1 >= 0 and occluder_full[row, lo + x - 1]
+        right_occ = hi + x + 1 < W and occluder_full[row, hi + x + 1]
+        dl, dr = mid - lo, hi - mid
+        if left_occ and not right_occ and 0 < dl < dr:
+            out[r, int(np.floor(mid + dl)) + 1:] = False
+        elif right_occ and not left_occ and 0 < dr < dl:
+            out[r, :max(0, int(np.ceil(mid - dr)))] = False
+    return out
 
 
 def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -360,17 +398,42 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
     """
     fits: dict[str, Ellipsoid | FitFailure] = {}
     points: dict[str, np.ndarray] = {}
+    midline = _trunk_midline_px(labels) if config.symmetric_trunks else None
     for name in MODEL_PARTS:
         label = int(PART_LABELS[name])
         pts, _ = part_points(depth_m, labels, label, intrinsics, max_points=config.max_points_per_part,
-                             fill_from=OCCLUDERS.get(name, ()))
+                             fill_from=OCCLUDERS.get(name, ()),
+                             midline_px=midline if name in config.vertical_parts else None)
         noise = 0.0
         if config.correct_noise and len(pts):
             # from the part's own pixels (filled ones are interpolated, noise free)
             noise = depth_noise_var(depth_m, labels == label)
-        fits[name] = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
+        fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
+        if midline is not None and name in config.vertical_parts:
+            # The clipped slice gives the orientation; its centre would sit too near (a slice
+            # narrower than the trunk shows less of its depth), so the centre is the full fit's.
+            full_pts, _ = part_points(depth_m, labels, label, intrinsics, max_points=config.max_points_per_part,
+                                      fill_from=OCCLUDERS.get(name, ()))
+            full = fit_ellipsoid(full_pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
+            if isinstance(full, Ellipsoid) and isinstance(fit, Ellipsoid):
+                fit = Ellipsoid(full.center_m, fit.radii_m, fit.R, fit.estimated)
+            elif isinstance(full, Ellipsoid):
+                fit = full
+            pts = full_pts
+        fits[name] = fit
         points[name] = pts
     return fits, points
+
+
+def _trunk_midline_px(labels: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]] | None:
+    """The trunk's midline in the image: (column, row) centroids of the head and the lower trunk."""
+    ends = []
+    for name in ("head", "lower_trunk"):
+        vs, us = np.nonzero(labels[::2, ::2] == int(PART_LABELS[name]))
+        if len(vs) < 10:
+            return None
+        ends.append((2.0 * float(us.mean()), 2.0 * float(vs.mean())))
+    return ends[0], ends[1]
 
 
 # --- reverse tree: estimating occluded parts (paper, Results) ---------------------------------

@@ -151,9 +151,18 @@ class TrunkFrame:
         return (np.asarray(points_cam_m, float).reshape(-1, 3) - self.origin_cam) @ self.R_cam_trunk
 
 
-def trunk_frame(upper_trunk: Ellipsoid, up_cam: np.ndarray) -> TrunkFrame:
-    """The upper trunk frame: forward = facing normal (toward the camera side), up = its vertical axis."""
-    up_axis, _, _ = vertical_axis(upper_trunk, np.asarray(up_cam, float))
+def trunk_frame(upper_trunk: Ellipsoid, up_cam: np.ndarray, trunk_axis_cam: np.ndarray | None = None) -> TrunkFrame:
+    """The upper trunk frame: forward = facing normal (toward the camera side), up = the trunk's axis.
+
+    trunk_axis_cam: the trunk's up direction (hip centre -> shoulder centre, e.g. lower -> upper
+    trunk centre); without it the ellipsoid's axis nearest the vertical. (A squat upper trunk,
+    ~0.45 m tall and ~0.35 m broad, has a nearly round section in its frontal plane: that axis
+    may be tilted tens of degrees, and "forward" with it.)
+    """
+    if trunk_axis_cam is not None and np.linalg.norm(trunk_axis_cam) > 1e-6:
+        up_axis = _unit(np.asarray(trunk_axis_cam, float))
+    else:
+        up_axis, _, _ = vertical_axis(upper_trunk, np.asarray(up_cam, float))
     n, _ = facing_normal(upper_trunk, np.asarray(up_cam, float))
     forward = _unit(n - (n @ up_axis) * up_axis)
     left = np.cross(up_axis, forward)
@@ -301,7 +310,14 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         lean = lean_from_centres(ut.center_m, lt.center_m, up, config=config)
 
     arms: dict[str, Feature] = {}
-    frame = trunk_frame(ut, up) if ut is not None and not ut.estimated else None
+    # The trunk's own up: along the lean axis when both trunks are measured (the lean's centres
+    # are the model's most robust moments), else the vertical.
+    axis = up
+    if ut is not None and lt is not None and not ut.estimated and not lt.estimated:
+        a = ut.center_m - lt.center_m
+        if np.linalg.norm(a) > 1e-6 and float(_unit(a) @ up) >= np.cos(np.radians(config.trunk_axis_max_tilt_deg)):
+            axis = _unit(a)
+    frame = trunk_frame(ut, up, axis) if ut is not None and not ut.estimated else None
     chest_front = frame.chest_front_m if frame is not None else 0.0
     if frame is not None and upper_trunk_points_cam is not None and len(upper_trunk_points_cam):
         _, r_vert, k_up = vertical_axis(ut, up)
