@@ -6,16 +6,23 @@ as a thread, 26-28 fps beside a separate process, 30 alone). In its own process,
 analysis takes the CPU that is left and skips frames (the composition root hands it only the
 newest) instead of taking it from the feed. Stands in for ``Pipeline`` in the composition root:
 ``process(frame) -> FrameResult`` (blocking, on the caller's thread), ``request_reinitialise()``,
-``close()``. Frames and results are pickled through a pipe (~2.5 MB a frame, a few ms).
+``close()``. Frames and results are pickled through a socket pair (~2.5 MB a frame, a few ms).
+The child is ``python -m woz_console.analysis_process`` (not multiprocessing's spawn, which
+re-imports the parent's main script in the child: a benchmark or test script would run again).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import logging
-import multiprocessing as mp
 import os
+import socket
+import subprocess
+import sys
 import threading
 from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from pathlib import Path
 from typing import Any
 
 log = logging.getLogger(__name__)
@@ -23,7 +30,9 @@ log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class AnalysisProcessConfig:
-    nice: int = 10  # added to the child's nice value: the feed and the browser get the CPU first
+    # Added to the child's nice value. CFS weights: nice 5 = 1/3 of a nice-0 thread, so the feed threads
+    # and the browser win when they compete; nice 10 (1/9) left the analysis at 0.3-2 fps at load 15.
+    nice: int = 5
     start_timeout_s: float = 120.0  # imports + Pipeline() on a loaded machine
 
 
@@ -51,12 +60,15 @@ class AnalysisProcess:
     def _start_locked(self) -> None:
         if self._proc is not None or self._closed:
             return
-        ctx = mp.get_context("spawn")  # not fork: the parent runs viser's threads and event loop
-        self._conn, child = ctx.Pipe()
-        self._proc = ctx.Process(target=_child_main, args=(child, self.config.nice), name="woz-analysis",
-                                 daemon=True)
-        self._proc.start()
-        child.close()
+        parent_sock, child_sock = socket.socketpair()
+        env = dict(os.environ)
+        root = str(Path(__file__).resolve().parents[1])  # the child imports this very package
+        env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+        fd = child_sock.fileno()
+        self._proc = subprocess.Popen([sys.executable, "-m", "woz_console.analysis_process", str(fd),
+                                       str(int(self.config.nice))], pass_fds=(fd,), env=env)
+        child_sock.close()
+        self._conn = Connection(parent_sock.detach())
 
     def _wait_ready_locked(self) -> None:
         if self._ready:
@@ -77,6 +89,10 @@ class AnalysisProcess:
                 self._wait_ready_locked()
                 reinit = self._reinit.is_set()
                 self._reinit.clear()
+                # The child runs the paper's segmentation, which never reads ground truth (only the
+                # "oracle" mode does), and a synthetic frame's truth holds unpicklable callables.
+                if getattr(frame, "ground_truth", None) is not None:
+                    frame = dataclasses.replace(frame, ground_truth=None)
                 self._conn.send(("frame", frame, reinit))
                 kind, payload = self._conn.recv()
             except (EOFError, OSError, BrokenPipeError) as exc:
@@ -99,10 +115,15 @@ class AnalysisProcess:
             conn.send(("stop", None, False))
         except Exception:  # noqa: BLE001 - a child that is already gone
             pass
-        proc.join(timeout=3.0)
-        if proc.is_alive():
+        try:
+            proc.wait(timeout=3.0)
+        except subprocess.TimeoutExpired:
             proc.terminate()
-            proc.join(timeout=2.0)
+            try:
+                proc.wait(timeout=2.0)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=2.0)
         try:
             conn.close()
         except Exception:  # noqa: BLE001
@@ -135,3 +156,7 @@ def _child_main(conn: Any, nice: int) -> None:
             conn.send(("result", pipeline.process(frame)))
         except Exception as exc:  # noqa: BLE001
             conn.send(("error", f"{type(exc).__name__}: {exc}"))
+
+
+if __name__ == "__main__":
+    _child_main(Connection(int(sys.argv[1])), int(sys.argv[2]))

@@ -63,7 +63,7 @@ class AppConfig:
     # with the source and feed threads), niced by analysis_nice so the feed gets the CPU first.
     # False = in a thread of this process (as an injected pipeline always is).
     analysis_process: bool = True
-    analysis_nice: int = 10
+    analysis_nice: int = 5
 
 
 def _optional(module: str, *names: str) -> tuple[Any, ...] | None:
