@@ -340,6 +340,7 @@ class SeparationConfig:
     # edges, a tilted neck and pixel rounding at range. Then it is separated as Case 3b (ours).
     head_max_breadth_m: float = round(1.3 * _H.high, 3)
     head_max_length_m: float = round(1.2 * _A.high, 3)
+    lower_arm_max_thickness_m: float = _LAB.high
 
 
 @dataclass(frozen=True)
@@ -386,6 +387,26 @@ class TrunkConfig:
 
 
 @dataclass(frozen=True)
+class FragmentConfig:
+    """Re-joining a lower arm's pieces before Table I (ours; the paper is silent).
+
+    A hanging hand meets the forearm at the wrist, the narrowest point of the arm (wrist
+    breadth ~0.034 H vs. hand breadth 0.058 H, Drillis & Contini 1966); shading, a watch strap
+    or a bracelet there leaves a skin map whose wrist comes and goes from frame to frame, and
+    the hand then flickers between part of the lower arm and a separate (noise) region: the
+    lower arm's box jumps by the hand's length (~7 % of the image height at 2 m) and no held
+    pose survives 4 s. A piece smaller than any head that lies within ``gap_m`` of the end of
+    an elongated skin region, along its major axis and at its depth, is the same limb.
+    """
+
+    enabled: bool = True
+    gap_m: float = 0.015  # a watch strap or wrist shadow: up to 1.5 cm of non-skin
+    max_depth_step_m: float = 0.10  # hand and forearm at one depth (a hand 10 cm in front is not its wrist)
+    max_axis_angle_deg: float = 35.0  # the hand continues the forearm's axis (wrist flexion aside)
+    min_eccentricity: float = 0.8  # the region it joins is elongated (a forearm, not a face)
+
+
+@dataclass(frozen=True)
 class SegmentationConfig:
     """All of segmentation steps 1-6. Load overrides with SegmentationConfig.from_toml(path)."""
 
@@ -396,6 +417,7 @@ class SegmentationConfig:
     table_i: TableIConfig = field(default_factory=TableIConfig)
     separation: SeparationConfig = field(default_factory=SeparationConfig)
     trunks: TrunkConfig = field(default_factory=TrunkConfig)
+    fragments: FragmentConfig = field(default_factory=FragmentConfig)
 
     @classmethod
     def from_dict(cls, data: dict, *, origin: str = "segmentation config") -> "SegmentationConfig":

@@ -1,0 +1,46 @@
+"""Re-joining a lower arm split at the wrist (skin_fragments): constructed masks at a known depth."""
+
+import numpy as np
+
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.segmentation_config import FragmentConfig, SegmentationConfig
+from woz_console.perception.skin_fragments import rejoin_fragments
+from woz_console.perception.skin_regions import classify_skin_regions
+
+INTR = CameraIntrinsics(fx=525.0, fy=525.0, cx=319.5, cy=239.5, width=640, height=480)
+Z = 2.0  # metres: 1.5 cm is ~4 px, a forearm 0.25 m ~ 66 px, a hand 0.19 m ~ 50 px
+
+
+def _scene(gap_px=3, hand_dx=0, hand_depth=Z):
+    skin = np.zeros((480, 640), bool)
+    depth = np.zeros((480, 640), np.float32)
+    skin[200:266, 300:312] = True  # forearm, hanging: 66 x 12 px
+    depth[200:266, 300:312] = Z
+    y0 = 266 + gap_px
+    skin[y0:y0 + 30, 302 + hand_dx:308 + hand_dx] = True  # the hand below it: 30 x 6 px (a small piece)
+    depth[y0:y0 + 30, 302 + hand_dx:308 + hand_dx] = hand_depth
+    return skin, depth
+
+
+def test_a_hand_split_off_at_the_wrist_is_joined_to_its_forearm():
+    skin, depth = _scene()
+    joined, n = rejoin_fragments(skin, depth, INTR)
+    assert n == 1 and joined[skin].all()
+    assert (joined & ~skin).sum() <= 3 * 6  # a thin bridge only
+    regions = classify_skin_regions(joined, depth, INTR)
+    big = max(regions.regions, key=lambda r: r.n_pixels)
+    assert big.box.y0 == 200 and big.box.y1 == 266 + 3 + 30  # the whole limb, hand included
+
+
+def test_pieces_too_far_beside_or_at_another_depth_stay_apart():
+    for kw in ({"gap_px": 12}, {"hand_dx": 40, "gap_px": -30}, {"hand_depth": Z - 0.3}):
+        skin, depth = _scene(**kw)
+        joined, n = rejoin_fragments(skin, depth, INTR)
+        assert n == 0 and (joined == skin).all(), kw
+
+
+def test_can_be_switched_off():
+    skin, depth = _scene()
+    cfg = SegmentationConfig(fragments=FragmentConfig(enabled=False))
+    joined, n = rejoin_fragments(skin, depth, INTR, config=cfg)
+    assert n == 0 and joined is skin

@@ -1,0 +1,127 @@
+"""Between steps 3 and 4 (ours): re-join a lower arm's pieces split at the wrist, so Table I sees one region.
+
+See FragmentConfig (segmentation_config.py) for why. Pure: a skin mask and the depth image in,
+a new skin mask out (the original pixels plus thin bridges across the gaps it closed).
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
+
+__all__ = ["rejoin_fragments"]
+
+
+def _axis(comp_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float] | None:
+    """(centroid (x, y), unit major axis, half length along it, eccentricity) of a crop mask."""
+    mo = cv2.moments(comp_mask.astype(np.uint8), binaryImage=True)
+    if mo["m00"] <= 0:
+        return None
+    n = mo["m00"]
+    c = np.array([mo["m10"] / n, mo["m01"] / n])
+    mu20, mu02, mu11 = mo["mu20"] / n, mo["mu02"] / n, mo["mu11"] / n
+    common = math.sqrt(max(0.0, ((mu20 - mu02) / 2) ** 2 + mu11 ** 2))
+    l1, l2 = (mu20 + mu02) / 2 + common, (mu20 + mu02) / 2 - common
+    ecc = math.sqrt(max(0.0, 1.0 - l2 / l1)) if l1 > 1e-12 else 0.0
+    theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)
+    # A uniform bar of length L has variance L^2 / 12 along it: half length = sqrt(3 l1).
+    return c, np.array([math.cos(theta), math.sin(theta)]), math.sqrt(3.0 * l1), ecc
+
+
+def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, *,
+                     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
+                     fallback_depth_m: float = 2.0) -> tuple[np.ndarray, int]:
+    """Bridge each small skin piece to the elongated region whose end it continues.
+
+    Args:
+        skin_mask: (H, W) bool skin map (detect_skin).
+        depth_m: (H, W) float32 metres, 0 = no reading.
+    Returns:
+        (new mask, number of pieces joined). The mask is a copy when anything was joined.
+    """
+    cfg = config.fragments
+    if not cfg.enabled:
+        return skin_mask, 0
+    x, y, w, h = cv2.boundingRect(skin_mask.astype(np.uint8))
+    if w == 0:
+        return skin_mask, 0
+    crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
+    dcrop = depth_m[y:y + h, x:x + w]
+    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
+    if n_lab < 3:
+        return skin_mask, 0
+    f2 = intrinsics.fx * intrinsics.fy
+    f = math.sqrt(f2)
+    comps = []
+    for k in range(1, n_lab):
+        bx, by, bw, bh, area = (int(v) for v in stats[k])
+        sub = lab[by:by + bh, bx:bx + bw] == k
+        d = dcrop[by:by + bh, bx:bx + bw][sub]
+        d = d[d > 0]
+        z = float(np.median(d)) if d.size else float(fallback_depth_m)
+        comps.append((k, (bx, by, bw, bh), area, max(z, 0.3), sub))
+    small = [c for c in comps if 4 <= c[2] < config.table_i.head_area_min_m2 * f2 / c[3] ** 2]
+    if not small:
+        return skin_mask, 0
+    anchors = []
+    for k, (bx, by, bw, bh), area, z, sub in comps:
+        if area < config.table_i.noise_area_m2 * f2 / z ** 2:
+            continue
+        ax = _axis(sub)
+        if ax is None or ax[3] < cfg.min_eccentricity:
+            continue
+        c, u, half, _ = ax
+        anchors.append((k, c + (bx, by), u, half, z))
+    if not anchors:
+        return skin_mask, 0
+    out_crop = crop.copy()
+    joined = 0
+    cos_max = math.cos(math.radians(cfg.max_axis_angle_deg))
+    for k, (bx, by, bw, bh), area, z, sub in small:
+        gap_px = cfg.gap_m * f / z
+        ys, xs = np.nonzero(sub)
+        centre = np.array([xs.mean() + bx, ys.mean() + by])
+        for ka, ca, u, half, za in anchors:
+            if ka == k or abs(za - z) > cfg.max_depth_step_m:
+                continue
+            v = centre - ca
+            dist = float(np.linalg.norm(v))
+            if dist < 1e-6 or abs(float(v @ u)) / dist < cos_max or abs(float(v @ u)) < 0.7 * half:
+                continue  # not beyond the anchor's end along its axis
+            # The nearest pair of pixels, searched in a window around the piece.
+            r = int(math.ceil(gap_px)) + 1
+            wx0, wy0 = max(0, bx - r), max(0, by - r)
+            wx1, wy1 = min(w, bx + bw + r), min(h, by + bh + r)
+            win = lab[wy0:wy1, wx0:wx1]
+            not_anchor = (win != ka).astype(np.uint8)
+            if not_anchor.all():
+                continue
+            dist_to_anchor = cv2.distanceTransform(not_anchor, cv2.DIST_L2, 5)
+            piece = win == k
+            dp = np.where(piece, dist_to_anchor, np.inf)
+            iy, ix = np.unravel_index(int(np.argmin(dp)), dp.shape)
+            if float(dp[iy, ix]) > gap_px + 1.0:
+                continue
+            # the anchor pixel nearest to that piece pixel
+            rr = int(math.ceil(dp[iy, ix])) + 1
+            sy0, sx0 = max(0, iy - rr), max(0, ix - rr)
+            ay, axx = np.nonzero(win[sy0:iy + rr + 1, sx0:ix + rr + 1] == ka)
+            if ay.size == 0:
+                continue
+            jj = int(np.argmin((ay + sy0 - iy) ** 2 + (axx + sx0 - ix) ** 2))
+            p0 = (int(ix + wx0), int(iy + wy0))
+            p1 = (int(axx[jj] + sx0 + wx0), int(ay[jj] + sy0 + wy0))
+            cv2.line(out_crop, p0, p1, 1, thickness=3)
+            joined += 1
+            break
+    if not joined:
+        return skin_mask, 0
+    out = skin_mask.copy()
+    # The original skin plus the bridges (3 px lines no longer than gap_m).
+    out[y:y + h, x:x + w] |= out_crop > 0
+    return out, joined
