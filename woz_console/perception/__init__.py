@@ -40,6 +40,7 @@ from woz_console.perception.separation import separate_regions as separate_regio
 from woz_console.perception.separation import split_delaunay as split_delaunay
 from woz_console.perception.separation import split_major_axis as split_major_axis
 from woz_console.perception.skin import detect_skin as detect_skin
+from woz_console.perception.skin_fragments import rejoin_fragments as rejoin_fragments
 from woz_console.perception.skin_regions import classify_skin_regions as classify_skin_regions
 from woz_console.perception.skin_regions import table_i_case as table_i_case
 from woz_console.perception.trunks import segment_trunks as segment_trunks
