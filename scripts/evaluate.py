@@ -74,7 +74,8 @@ def _band(distance_m: float) -> str:
 def run(args: argparse.Namespace) -> dict:
     from kinect_io.synthetic import evaluation_scenarios
 
-    ev = evaluation_scenarios(seed=args.seed, n_poses=args.poses, per_person=args.per_person)
+    ev = evaluation_scenarios(seed=args.seed, n_poses=args.poses, per_person=args.per_person,
+                              misreg_px=getattr(args, "misreg", 0))
     holds = {h.hold_id: h for h in ev.holds}
     methods = [MethodRun("oracle", Pipeline(PipelineConfig(pipeline=PipelineSettings(segmentation="oracle"))))]
     if not args.oracle_only:
@@ -255,6 +256,9 @@ def main() -> int:
     parser.add_argument("--oracle-only", action="store_true", help="only the ground-truth-segmentation row")
     parser.add_argument("--iou-every", type=int, default=3, help="IoU on every N-th frame")
     parser.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
+    parser.add_argument("--misreg", type=int, default=0, choices=range(0, 5), metavar="PX",
+                        help="colour shifted PX pixels right and down against depth (a Kinect's 1-2 px "
+                             "registration error): how robust the segmentation is to it")
     args = parser.parse_args()
     methods = {m.strip() for m in args.methods.split(",") if m.strip()}
     unknown = methods - {"ellipsoid", "skeleton"}

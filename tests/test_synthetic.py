@@ -76,6 +76,16 @@ def test_same_seed_same_frames_different_seed_differs():
     assert not np.array_equal(a.read_frame(61).depth_m, a.read_frame(62).depth_m)
 
 
+def test_misregistration_shifts_colour_against_depth_and_labels():
+    # misreg_px=2: the colour image moves 2 px right and down; depth and labels do not.
+    a = open_synthetic("init?seed=3", realtime=False).read_frame(10)
+    b = open_synthetic("init?seed=3&misreg_px=2", realtime=False).read_frame(10)
+    assert np.array_equal(a.depth_m, b.depth_m)
+    assert np.array_equal(a.ground_truth.labels, b.ground_truth.labels)
+    assert np.array_equal(a.rgb[10:-10, 10:-10], b.rgb[12:-8, 12:-8])
+    assert not np.array_equal(a.rgb, b.rgb)
+
+
 # --- ground truth consistency ------------------------------------------------------------------
 
 def _frame(spec, i=30):

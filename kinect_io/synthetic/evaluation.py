@@ -70,7 +70,7 @@ class EvaluationSet:
 
 
 def evaluation_scenarios(seed: int = 0, n_poses: int = 20, *, per_person: int = 4,
-                         intrinsics: CameraIntrinsics | None = None) -> EvaluationSet:
+                         intrinsics: CameraIntrinsics | None = None, misreg_px: int = 0) -> EvaluationSet:
     """The evaluation set (also `synthetic:eval?seed=N&poses=K&per_person=P`).
 
     People are fresh (seeded apart from the study and test scenarios), skin tones cycle
@@ -82,5 +82,7 @@ def evaluation_scenarios(seed: int = 0, n_poses: int = 20, *, per_person: int = 
     from kinect_io.synthetic.scenarios import build_scenario
 
     spec = f"eval?seed={seed}&poses={n_poses}&per_person={per_person}"
+    if misreg_px:  # colour-to-depth registration error (RenderConfig.colour_offset_px)
+        spec += f"&misreg_px={misreg_px}"
     scenario = build_scenario(spec, intrinsics)
     return EvaluationSet(spec, scenario, hold_truths(scenario))

@@ -320,10 +320,12 @@ KEYS: dict[str, tuple[type, tuple[str, ...] | None, str]] = {
     "poses": (int, ("study", "eval"), "number of held poses"),
     "per_person": (int, ("eval",), "held poses per evaluation person"),
     "mirror": (int, tuple(f"hold_{c}" for c in ARM_CONFIGS), "1 = the left arm does the asymmetric action"),
+    "misreg_px": (int, None, "colour shifted this many px right and down against depth (registration error, 0-4)"),
 }
 
 _RANGES = {"distance_m": (1.0, 3.5), "skin": (0, N_SKIN_TONES - 1), "stature_m": (1.5, 1.95),
-           "poses": (1, 10000), "per_person": (1, 100), "duration_s": (1.0 / 30, 1e7), "mirror": (0, 1)}
+           "poses": (1, 10000), "per_person": (1, 100), "duration_s": (1.0 / 30, 1e7), "mirror": (0, 1),
+           "misreg_px": (0, 4)}
 
 
 def parse_spec(arg: str | None) -> tuple[str, dict]:
@@ -356,4 +358,8 @@ def parse_spec(arg: str | None) -> tuple[str, dict]:
 def build_scenario(arg: str | None, intrinsics: CameraIntrinsics | None = None) -> Scenario:
     name, params = parse_spec(arg)
     seed = int(params.pop("seed", 0))
-    return SCENARIOS[name](seed, params, intrinsics or CameraIntrinsics())
+    misreg = int(params.pop("misreg_px", 0))
+    scenario = SCENARIOS[name](seed, params, intrinsics or CameraIntrinsics())
+    if misreg:
+        scenario.meta["misreg_px"] = misreg  # read by SyntheticSource's renderer (RenderConfig)
+    return scenario

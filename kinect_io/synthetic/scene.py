@@ -32,6 +32,11 @@ class RenderConfig:
     texture_amplitude: float = 0.05      # low-frequency albedo variation of skin and cloth
     background_banks: int = 4            # pre-noised background frames cycled per frame
     body_cache: int = 6                  # body renders kept (held poses re-use them)
+    # Colour-to-depth registration error (x, y) px: the colour image is shifted by it against
+    # depth and the labels (which follow the geometry). A Kinect's factory registration is
+    # off by ~1-2 px, more near the image borders (libfreenect registration; Herrera et al.
+    # 2012, "Joint depth and color camera calibration"). 0 = perfect registration.
+    colour_offset_px: tuple[int, int] = (0, 0)
 
 
 DEFAULT_RENDER = RenderConfig()
@@ -212,6 +217,9 @@ class SceneRenderer:
             gt = self._truth(states[subject[0]], lambda: get_bodies()[subject[0]], labels, len(states))
         else:
             gt = self._empty_truth(labels, len(states))
+        dx, dy = self.cfg.colour_offset_px
+        if dx or dy:
+            rgb = _shift_image(rgb, dx, dy)
         return RGBDFrame(rgb, depth, t_s, index, self.intr, gt)
 
     def _composite(self, layer: BodyLayer, rng: np.random.Generator, depth: np.ndarray,
@@ -278,6 +286,13 @@ class SceneRenderer:
 _BACKGROUNDS: OrderedDict = OrderedDict()
 _BACKGROUNDS_LOCK = threading.Lock()
 _BACKGROUNDS_MAX = 3
+
+
+def _shift_image(img: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """img moved by (dx, dy) px (right, down), the uncovered border filled from its edge."""
+    H, W = img.shape[:2]
+    m = np.float32([[1, 0, dx], [0, 1, dy]])
+    return cv2.warpAffine(img, m, (W, H), flags=cv2.INTER_NEAREST, borderMode=cv2.BORDER_REPLICATE)
 
 
 def _background(scenario: Scenario, render: RenderConfig, kinect: KinectDepthConfig) -> dict:

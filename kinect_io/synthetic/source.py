@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Iterator
 
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 from kinect_io.source import FrameSource
 from kinect_io.synthetic.scenarios import build_scenario, parse_spec
-from kinect_io.synthetic.scene import SceneRenderer
+from kinect_io.synthetic.scene import DEFAULT_RENDER, SceneRenderer
 from kinect_io.synthetic.timeline import Scenario
 
 
@@ -25,7 +26,9 @@ class SyntheticSource(FrameSource):
                  description: str = "") -> None:
         super().__init__(realtime=realtime, loop=loop)
         self.scenario = scenario
-        self.renderer = SceneRenderer(scenario)
+        misreg = int(scenario.meta.get("misreg_px", 0))
+        render = dataclasses.replace(DEFAULT_RENDER, colour_offset_px=(misreg, misreg)) if misreg else DEFAULT_RENDER
+        self.renderer = SceneRenderer(scenario, render=render)
         self.description = description or f"synthetic:{scenario.name}?seed={scenario.seed}"
         stop = scenario.meta.get("stop_after_s")
         if stop is not None:
