@@ -35,10 +35,11 @@ class GuiConfig:
     feed_panel_width_px: int = 520
     stamp_frames: bool = False  # paint the frame index into the colour feed (benchmark only)
     send_buffer_bytes: int = 256 * 1024  # ~3 feed frames in flight per client (0 = kernel default)
-    # The point cloud is redrawn on each new static pose (with the model, issue 4) and otherwise
-    # once a second: every 3D update makes the page re-render the scene, and in a GPU-less browser
-    # that render holds up the feed images (5 Hz cost the feed more than half its frames).
-    points_every_s: float = 1.0
+    # The point cloud is redrawn with the model on each new static pose (issue 4: "updated when a
+    # static pose is found"), not live: every 3D update makes the page re-render the scene, and in
+    # a GPU-less browser those renders hold up the feed images (live console at load 16: a 1 Hz
+    # cloud took the page from ~330 ms to ~2.3 s per frame). A number = also refresh every N s.
+    points_every_s: float | None = None
     flow: FlowConfig = FlowConfig()  # per-client feed flow control (gui.feed_flow)
     # viser's default lights cast shadows: an extra shadow-map pass per 3D render, which in a
     # GPU-less browser is time the feed images wait for. Nothing here receives a shadow anyway.
@@ -337,8 +338,11 @@ class ConsoleGui:
                                                       analysis=_analysis_line(view), flow=self._flow_line(now))
         if result is not None and len(result.points_cam_m):
             pose_id = result.static_pose.pose_id if result.static_pose is not None else None
-            if pose_id != self._points_pose_id or wall - self._t_points >= self._config.points_every_s:
-                self._t_points, self._points_pose_id = wall, pose_id
+            every = self._config.points_every_s
+            new_pose = pose_id is not None and pose_id != self._points_pose_id
+            if new_pose or (every is not None and wall - self._t_points >= every):
+                self._t_points = wall
+                self._points_pose_id = pose_id if pose_id is not None else self._points_pose_id
                 self.person.set_points(result.points_cam_m, result.points_part)
         return True
 
