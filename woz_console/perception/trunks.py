@@ -205,6 +205,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         upper &= ~_in_front_of_surface(upper, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
         lab[upper] = PartLabel.UPPER_TRUNK
         lower = band_l & (np.abs(latc - mid_l) <= cfg.lower_trunk_half_width_ratio * stature)
+        lower &= ~_in_front_of_surface(lower, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
         lab[lower] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
