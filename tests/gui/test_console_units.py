@@ -74,3 +74,16 @@ def test_panels_render_estop_stale_and_levels():
     assert "—" in level_html(None, held_s=0.0, static_now=False)
     strip = strip_html([StaticPoseEntry(3, 1.0, 5.0, 9.0, "II", 4, "instruction", 0.0)])
     assert "II" in strip and "instruction" in strip and "8 s" in strip
+
+
+def test_analysis_age_tag_only_when_boxes_are_older_and_jpeg_round_trip():
+    from woz_console.gui.feeds import draw_analysis_age, encode_jpeg
+    rgb = np.full((480, 640, 3), 128, np.uint8)
+    same = draw_analysis_age(rgb.copy(), 10, 0, 0.0)
+    assert (same == 128).all(), "no tag when the boxes are from the shown frame"
+    tagged = draw_analysis_age(rgb.copy(), 10, 3, 99.0)
+    corner = tagged[460:480, 0:120]
+    assert (corner == 0).any() and (corner > 200).any(), "dark tag with light text, bottom-left"
+    assert (tagged[0:400] == 128).all(), "nothing drawn elsewhere"
+    back = cv2.imdecode(np.frombuffer(encode_jpeg(tagged, 75), np.uint8), cv2.IMREAD_COLOR)[:, :, ::-1]
+    assert back.shape == rgb.shape and abs(int(back[200, 300].mean()) - 128) <= 3

@@ -70,6 +70,19 @@ def colorize_depth(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
     return rgb
 
 
+def draw_analysis_age(rgb: np.ndarray, result_index: int, behind_frames: int, age_ms: float | None) -> np.ndarray:
+    """Tag (in place) the bottom-left corner with the analysed frame when the boxes are older than
+    the picture: exact for this very image (the feed line under it is refreshed at 5 Hz only)."""
+    if behind_frames <= 0:
+        return rgb
+    tag = f"boxes: #{result_index} (-{behind_frames} fr" + (f", {age_ms:.0f} ms)" if age_ms is not None else ")")
+    (tw, th), _ = cv2.getTextSize(tag, cv2.FONT_HERSHEY_SIMPLEX, 0.45, 1)
+    h = rgb.shape[0]
+    cv2.rectangle(rgb, (0, h - th - 8), (tw + 8, h), (0, 0, 0), -1)
+    cv2.putText(rgb, tag, (4, h - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (255, 210, 80), 1, cv2.LINE_AA)
+    return rgb
+
+
 def encode_jpeg(rgb: np.ndarray, quality: int) -> bytes:
     """(H, W, 3) uint8 RGB -> JPEG bytes (what viser's image element would make of it)."""
     ok, buf = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR),

@@ -283,6 +283,11 @@ class ConsoleGui:
         if skeleton is not None and getattr(skeleton, "enabled", False) and skeleton.latest is not None:
             from woz_console.skeleton.overlay import draw_skeleton
             color = draw_skeleton(color, skeleton.latest, frame.intrinsics)
+        if result is not None:
+            age_ms = None
+            if view.result_wall_s is not None and view.frame_wall_s is not None:
+                age_ms = max(0.0, view.frame_wall_s - view.result_wall_s) * 1000.0
+            color = feeds_mod.draw_analysis_age(color, result.index, frame.index - result.index, age_ms)
         if self._config.stamp_frames:
             color = feeds_mod.stamp_index(color, frame.index)
         # The person outline comes from the analysed frame; it is drawn on the newest depth only
