@@ -18,11 +18,14 @@ DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 
 POOL_FRAMES = 450  # 15 s of distinct rendered frames, cycled (rendering 18,000 would dominate)
 SAMPLE_EVERY_FRAMES = 150  # RSS every 5 s of input
 
-# "Flat": the peak RSS of each segment (the recorder's memory at its highest, just before it
-# finishes a file) may rise by at most this much per minute, fitted over the segments after the
-# first (the first holds one-off warm-up: thread arenas, codec buffers, the frame pool). 0.5 MB/min
-# is 60 MB over a 2-hour session even if the slope were real and never levelled off — small next
-# to the console's few hundred MB — while the unsegmented recorder grew 6 MB/min (0.7 GB / 2 h).
+# "Flat": RSS, sampled every 5 s of input, may rise by at most this much per minute — the
+# least-squares slope over every sample after the first segment (the first holds one-off warm-up:
+# thread arenas, codec buffers, rerun's threads; the fit then spans whole segments, so the
+# sawtooth of finishing a file every segment_s does not tilt it). A line through all samples
+# rather than through the segments' peaks: single RSS samples jitter by several MB (allocator,
+# transient frame buffers), a fit over ~100 of them does not. 0.5 MB/min is 60 MB over a 2-hour
+# session even if the slope were real and never levelled off — small next to the console's few
+# hundred MB — while the recorder with one open file grew 6 MB/min (0.7 GB in 2 h).
 FLAT_MB_PER_MIN = 0.5
 
 
@@ -100,20 +103,19 @@ def _retime(frame, result, k: int, period_s: float, n: int):
     return f, r
 
 
-def segment_peak_slope(samples: list[tuple[float, int, float]]) -> tuple[float | None, list[float]]:
-    """Least-squares slope (MB/min) of each segment's peak RSS against the time of that peak,
-    over the segments after the first. ``samples``: (input minute, segment number, RSS MB).
-    None when fewer than 3 such segments were seen."""
-    peaks: dict[int, tuple[float, float]] = {}
-    for t_min, seg, rss in samples:
-        if seg not in peaks or rss >= peaks[seg][1]:
-            peaks[seg] = (t_min, rss)
-    pts = [peaks[s] for s in sorted(peaks)][1:]
-    if len(pts) < 3:
-        return None, [round(v, 1) for _, v in pts]
-    t = np.array([p[0] for p in pts])
-    v = np.array([p[1] for p in pts])
-    return float(np.polyfit(t, v, 1)[0]), [round(float(x), 1) for x in v]
+def steady_state_slope(samples: list[tuple[float, int, float]]) -> tuple[float | None, list[float]]:
+    """(least-squares slope in MB/min of RSS after the first segment, each segment's peak RSS).
+    ``samples``: (input minute, segment number, RSS MB). Slope None with fewer than 3 segments."""
+    peaks: dict[int, float] = {}
+    for _t, seg, rss in samples:
+        peaks[seg] = max(rss, peaks.get(seg, rss))
+    later = [(t, v) for t, seg, v in samples if seg >= 2]
+    peak_list = [round(peaks[s], 1) for s in sorted(peaks)]
+    if len(peaks) < 3 or len(later) < 4:
+        return None, peak_list
+    t = np.array([p[0] for p in later])
+    v = np.array([p[1] for p in later])
+    return float(np.polyfit(t, v, 1)[0]), peak_list
 
 
 def run(args) -> dict:
@@ -173,12 +175,12 @@ def run(args) -> dict:
         p.unlink()
     os.rmdir(tmp)
     seconds_of_input = n_total / 30.0
-    slope, peaks = segment_peak_slope(samples)
+    slope, peaks = steady_state_slope(samples)
     sawtooth = max((b[2] - a[2] for a, b in zip(samples, samples[1:]) if a[1] == b[1]), default=0.0)
     if slope is None:
-        verdict = f"n/a (fewer than 4 segments: {len(rec.paths)})"
+        verdict = f"n/a (fewer than 3 segments: {len(rec.paths)})"
     else:
-        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (segment peaks rise "
+        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (RSS after the first segment rises "
                    f"{slope:.2f} MB/min, limit {FLAT_MB_PER_MIN})")
     size_mb_s = size / 1e6 / seconds_of_input
     return {
@@ -188,6 +190,7 @@ def run(args) -> dict:
         "recording_disk_budget": "PASS" if size_mb_s <= 3.0 else "FAIL",
         "recording_segments": len(rec.paths),
         "recording_segment_s": config.segment_s,
+        "recording_segment_switch_max_ms": round(rec.segment_switch_max_ms, 1),
         "recording_kib_per_frame": round(size / 1024 / n_total, 1),
         "recording_frames_read_back": len(back.frame_indices),
         "recording_depth_frames": len(back.depth_indices),
@@ -202,7 +205,7 @@ def run(args) -> dict:
             (rss_per_min[-1] - rss_per_min[len(rss_per_min) // 2]) / max(1, len(rss_per_min) - 1 - len(rss_per_min) // 2), 1)
         if len(rss_per_min) >= 3 else None,
         "recording_rss_segment_peaks_mb": peaks,
-        "recording_rss_segment_peak_slope_mb_per_min": None if slope is None else round(slope, 2),
+        "recording_rss_slope_after_first_segment_mb_per_min": None if slope is None else round(slope, 2),
         "recording_rss_within_segment_rise_max_mb": round(sawtooth, 1),
         "recording_memory_flat": verdict,
         "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),

@@ -79,7 +79,8 @@ def test_each_segment_is_finished_and_self_contained(segmented):
         assert {E.SESSION, E.CAMERA, E.WORLD} <= set(entities), p  # opens on its own
         frames_per_segment.append(entities.get(E.RGB, 0))
     assert sum(frames_per_segment) == F.N_FRAMES
-    assert all(25 <= n <= 35 for n in frames_per_segment[:-1]), frames_per_segment  # ~1 s of frames each
+    # at most 1 s of source time each (fewer frames when 1 s of wall time came first: a slow machine)
+    assert all(1 <= n <= 31 for n in frames_per_segment), frames_per_segment
 
 
 def test_replay_report_and_coder_sheet_span_segments(segmented, fake_session, tmp_path):

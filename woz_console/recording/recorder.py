@@ -148,6 +148,7 @@ class SessionRecorder:
         self._timing_keys: tuple[str, ...] | None = None
         self._closed = False
         self.paths: list[Path] = [path]  # the segments written so far, in order
+        self.segment_switch_max_ms = 0.0  # longest finish-and-start of a segment (the worker waits)
         self._segment_t0_wall = time.monotonic()
         self._segment_t0_source: float | None = None
 
@@ -329,6 +330,7 @@ class SessionRecorder:
         segment alone still opens with the camera, colours and session metadata. Under the
         event lock: an event is in exactly one file, and flushed there before its call returns.
         """
+        t0 = time.perf_counter()
         with self._event_lock:
             nxt = segment_path(self.path, len(self.paths) + 1)
             if nxt.exists():  # never overwrite: keep writing the current segment instead
@@ -340,6 +342,7 @@ class SessionRecorder:
             self.paths.append(nxt)
             self._log_static()
             self._segment_t0_wall = time.monotonic()
+        self.segment_switch_max_ms = max(self.segment_switch_max_ms, (time.perf_counter() - t0) * 1e3)
 
     def _segment_due(self, t_s: float) -> bool:
         """A frame at source time ``t_s`` starts a new segment (after segment_s of either clock)."""
