@@ -11,6 +11,10 @@ from typing import Callable, Iterator
 from kinect_io.errors import SourceError
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 
+# Real-time playback falls behind by at most this before it re-anchors its clock (ours: a few
+# frame periods; beyond it a burst of stale frames would flood a live consumer).
+MAX_PLAYBACK_LAG_S = 0.25
+
 
 class FrameSource(ABC):
     """A stream of RGBDFrames: synthetic, a recording on disk, or the device.
@@ -82,6 +86,12 @@ class FrameSource(ABC):
                         delay = (frame.t_s - t_src0) - (now - t_wall0)
                         if delay > 0:
                             time.sleep(delay)
+                        elif delay < -MAX_PLAYBACK_LAG_S:
+                            # The consumer fell behind (or the source is slower than real time):
+                            # playback resumes its pace from here instead of bursting through
+                            # the backlog at full speed (which a live consumer would see as a
+                            # flood of stale frames). Nothing is skipped.
+                            t_wall0 = now - (frame.t_s - t_src0)
                 last_t = frame.t_s
                 count += 1
                 yield frame

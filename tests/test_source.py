@@ -97,6 +97,20 @@ def test_realtime_paces_by_timestamps(tmp_path):
     assert elapsed >= 0.8 * (4 * 0.05)  # span of the timestamps; sleeping never undershoots
 
 
+def test_realtime_after_a_stall_resumes_its_pace_instead_of_bursting(tmp_path):
+    # The consumer stalls 0.6 s on frame 2: the frames after it keep the recording's 0.05 s
+    # spacing (a burst through the backlog would deliver frames 3..9 at once); none is skipped.
+    src = TumSource(tum_dir(tmp_path / "t", n=10, dt=0.05), realtime=True)
+    seen, t_after = [], {}
+    for frame in src:
+        seen.append(frame.index)
+        t_after[len(seen) - 1] = time.monotonic()
+        if len(seen) == 3:
+            time.sleep(0.6)
+    assert seen == list(range(10))
+    assert t_after[9] - t_after[3] >= 0.8 * 6 * 0.05
+
+
 def test_fast_ignores_timestamps(tmp_path):
     # 5 frames 10 s apart: real time would take 40 s
     src = TumSource(tum_dir(tmp_path / "t", n=5, dt=10.0), realtime=False)
