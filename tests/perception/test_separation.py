@@ -143,9 +143,7 @@ def test_case_3a_forearms_crossing_at_an_angle_are_split_into_whole_strips():
     a, b = split_crossed(m, px_per_m, config=CFG.separation)
     assert not (a & b).any() and ((a | b) == m).all()
     for t in truth:
-        # > 0.75, not 1: the front piece is a forearm-wide strip (0.08 m = 21 px here), a
-        # little wider than the drawn 18 px, so it takes a fringe of the other where they cross.
-        assert _best_match((a, b), t) > 0.75
+        assert _best_match((a, b), t) > 0.8
     # ... which the major axis does not do (the test can fail).
     a0, b0 = split_major_axis(m)
     assert max(_best_match((a0, b0), t) for t in truth) < 0.7
@@ -175,14 +173,3 @@ def test_case_1_region_broader_than_any_head_is_separated_as_3b():
     sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=160.0, depth_m=z, intrinsics=K, config=CFG,
                            expected_head_px=(160.0, 120.0))
     assert _iou(sep.head, face) == 1.0 and sep.left_lower_arm is None and sep.right_lower_arm is None
-
-
-def test_case_3a_front_forearm_whole_and_the_hidden_one_seen_at_its_ends():
-    # One forearm lies in front of the other (nearly parallel, the back one's middle hidden):
-    # the longest straight line through the region is the hidden forearm's, so the front one
-    # must come out whole and the back one as its two visible ends.
-    from woz_console.perception.separation import split_crossed
-    m, (back, front) = _draw([("line", ((40, 124), (280, 100), 16)), ("line", ((70, 111), (250, 111), 18))])
-    a, b = split_crossed(m, K.fx / 2.0, config=CFG.separation)
-    assert _best_match((a, b), front) > 0.8
-    assert _best_match((a, b), back) > 0.7

@@ -328,14 +328,10 @@ class SeparationConfig:
     # 2 x crossed_strip_half_width_m, the mid forearm breadth (0.07-0.08 m, anthropometry
     # LOWER_ARM_SKIN_BREADTH_M); strip directions searched every crossed_angle_step_deg (PCA
     # refines the line after). A remainder below crossed_min_rest_fraction of the region is
-    # only the other forearm's ends (no two-line k-means from it).
+    # not a second forearm (then the paper's major-axis cut is kept).
     crossed_strip_half_width_m: float = 0.04
     crossed_angle_step_deg: float = 3.0
     crossed_min_rest_fraction: float = 0.2
-    # A rest below crossed_min_piece_fraction is a strip's ragged fringe, not a forearm.
-    crossed_min_piece_fraction: float = 0.05
-    crossed_strip_candidates: int = 3  # best strips (>= 10 deg apart) tried as the front forearm
-    crossed_straighter_margin: float = 0.25  # a later candidate partition must be 25 % straighter
     crossed_refine_iterations: int = 6  # two-line k-means steps after the strip fit
     # A Case 1 region is more than a head (a hand on the head or at the cheek, the forearm
     # foreshortened) when its minimum-area rectangle is broader than head_max_breadth_m or
@@ -344,7 +340,6 @@ class SeparationConfig:
     # edges, a tilted neck and pixel rounding at range. Then it is separated as Case 3b (ours).
     head_max_breadth_m: float = round(1.3 * _H.high, 3)
     head_max_length_m: float = round(1.2 * _A.high, 3)
-    lower_arm_max_thickness_m: float = _LAB.high
 
 
 @dataclass(frozen=True)

@@ -69,40 +69,11 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
     csum = np.cumsum(hist, axis=1)
     win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
     k, b = np.unravel_index(int(np.argmax(win)), win.shape)
-    return _strip_at(xs, ys, bins, k, b, w, half_width_px)
-
-
-def _strip_at(xs, ys, bins, k, b, w, half_width_px):
     inl = (bins[k] > b) & (bins[k] <= b + w)
     c, u = _pca_line(xs[inl], ys[inl])
     # Re-select the strip about the refined line (the Hough angle step is coarse).
     dist = np.abs((xs - c[0]) * -u[1] + (ys - c[1]) * u[0])
     return c, u, dist <= half_width_px
-
-
-def _strip_peaks(xs: np.ndarray, ys: np.ndarray, half_width_px: float, angles: np.ndarray,
-                 n: int, min_separation_deg: float) -> list[np.ndarray]:
-    """Inlier masks of the n best strips at directions at least min_separation_deg apart."""
-    nx, ny = -np.sin(angles), np.cos(angles)
-    d = xs[None, :] * nx[:, None] + ys[None, :] * ny[:, None]
-    lo = np.floor(d.min()).astype(int)
-    bins = (d - lo).astype(int)
-    w = max(1, int(round(2 * half_width_px)))
-    hist = np.zeros((len(angles), int(bins.max()) + 1 + w), np.int64)
-    np.add.at(hist, (np.repeat(np.arange(len(angles)), d.shape[1]), bins.ravel()), 1)
-    csum = np.cumsum(hist, axis=1)
-    win = csum[:, w:] - csum[:, :-w]
-    per_angle = win.max(axis=1)
-    order = np.argsort(-per_angle, kind="stable")
-    chosen: list[int] = []
-    step = np.rad2deg(angles[1] - angles[0]) if len(angles) > 1 else 180.0
-    for k in order:
-        if len(chosen) >= n:
-            break
-        sep = [min(abs(k - j), len(angles) - abs(k - j)) * step for j in chosen]
-        if all(s >= min_separation_deg for s in sep):
-            chosen.append(int(k))
-    return [_strip_at(xs, ys, bins, k, int(np.argmax(win[k])), w, half_width_px)[2] for k in chosen]
 
 
 def _pca_line(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -150,12 +121,11 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     region's two ends, each hand tucked at the other side). Ours: forearm one = the straight
     strip of a forearm's width holding most of the region (a Hough transform on the region's
     pixels, strip width from anthropometry projected at the depth), forearm two = the same on
-    the rest: one forearm in front, whole, the other seen only outside it. Also, from that
-    start and from the paper's major-axis halves, a two-line k-means settles on two forearm
-    axes (each pixel to the nearer axis segment). Of these partitions the straightest pair of
-    pieces wins (least squared distance from each piece's own axis), so forearms stacked in
-    parallel still split as the paper does. When the rest after the first strip is a mere
-    fringe (crossed_min_piece_fraction) the major-axis split is kept.
+    the rest. From that start and from the paper's major-axis halves, a two-line k-means
+    settles on two forearm axes; the start whose lines fit the region better (mean squared
+    distance) wins, so forearms stacked in parallel still split as the paper does. Every
+    pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
+    is too small to be a forearm the major-axis split is kept.
     """
     ys, xs = _nonzero(mask)
     hw = max(1.5, config.crossed_strip_half_width_m * px_per_m)
@@ -166,60 +136,34 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     angles = np.deg2rad(np.arange(0.0, 180.0, config.crossed_angle_step_deg))
     c1, u1, in1 = _strip_fit(fx, fy, hw, angles)
     rest = ~in1
-    if rest.sum() < config.crossed_min_piece_fraction * xs.size:
+    if rest.sum() < config.crossed_min_rest_fraction * xs.size:
         return split_major_axis(mask)
-    # Candidate partitions; the one whose two pieces are the straightest (least squared
-    # distance of each pixel from its own piece's axis) wins.
-    # (1) The forearm in front is whole and one of the best strips (the longest straight line
-    #     through the region may be the hidden forearm's, its middle covered by the front
-    #     one); the other shows only outside it (where it crosses out: elbow end and hand).
-    cands = [sel for sel in _strip_peaks(fx, fy, hw, angles, config.crossed_strip_candidates, 10.0)
-             if config.crossed_min_piece_fraction * xs.size <= (~sel).sum() < xs.size - 10]
-    if rest.sum() >= config.crossed_min_rest_fraction * xs.size:
-        # (2) Two-line k-means from the two strips, and (3) from the paper's major-axis
-        #     halves (forearms stacked in parallel, where a forearm-wide strip can also lie
-        #     diagonally across both).
-        c2, u2, _ = _strip_fit(fx[rest], fy[rest], hw, angles)
-        theta = 0.5 * math.atan2(2 * (fx * fy).mean(), (fx * fx).mean() - (fy * fy).mean())
-        half = fx * -math.sin(theta) + fy * math.cos(theta) >= 0
-        starts = [[(c1, u1), (c2, u2)]]
-        if min(half.sum(), (~half).sum()) >= 10:
-            starts.append([_pca_line(fx[half], fy[half]), _pca_line(fx[~half], fy[~half])])
-        for lines in starts:
-            lines, one, _ = _two_lines(fx, fy, lines, config.crossed_refine_iterations)
-            if min(one.sum(), (~one).sum()) < 10:
-                continue
-            # Each pixel to the nearer forearm's axis segment (its extent along its axis), so
-            # a pixel beyond one forearm's end on its extended line goes to the other.
-            segs = []
-            for (c, u), sel in zip(lines, (one, ~one)):
-                t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
-                segs.append((c, u, float(np.percentile(t, 1)), float(np.percentile(t, 99))))
-            cands.append(_segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1]))
-    if not cands:
-        return split_major_axis(mask)
-    # Hysteresis-free but stable: a later candidate must be clearly straighter to replace an
-    # earlier one (candidates come in a fixed order; near-ties flipped between frames).
-    one, best = cands[0], _straightness(fx, fy, cands[0])
-    for sel in cands[1:]:
-        v = _straightness(fx, fy, sel)
-        if v < (1.0 - config.crossed_straighter_margin) * best:
-            one, best = sel, v
+    c2, u2, _ = _strip_fit(fx[rest], fy[rest], hw, angles)
+    # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
+    # where a strip of a forearm's width can also lie diagonally across both).
+    theta = 0.5 * math.atan2(2 * (fx * fy).mean(), (fx * fx).mean() - (fy * fy).mean())
+    half = fx * -math.sin(theta) + fy * math.cos(theta) >= 0
+    starts = [[(c1, u1), (c2, u2)]]
+    if min(half.sum(), (~half).sum()) >= 10:
+        starts.append([_pca_line(fx[half], fy[half]), _pca_line(fx[~half], fy[~half])])
+    best = None
+    for lines in starts:
+        lines, one, resid = _two_lines(fx, fy, lines, config.crossed_refine_iterations)
+        if best is None or resid < best[2] - 1e-9:
+            best = (lines, one, resid)
+    lines, one, _ = best
+    # Final assignment by distance to each forearm's segment (its extent along its axis), so
+    # a pixel beyond one forearm's end on its extended line goes to the other.
+    segs = []
+    for (c, u), sel in zip(lines, (one, ~one)):
+        t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
+        segs.append((c, u, float(np.percentile(t, 1)), float(np.percentile(t, 99))))
+    one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
     a = np.zeros_like(mask, dtype=bool)
     b = np.zeros_like(mask, dtype=bool)
     a[ys[one], xs[one]] = True
     b[ys[~one], xs[~one]] = True
     return a, b
-
-
-def _straightness(xs: np.ndarray, ys: np.ndarray, one: np.ndarray) -> float:
-    """Mean squared distance of each pixel from its own piece's major axis (two pieces)."""
-    total = 0.0
-    for sel in (one, ~one):
-        if sel.sum() < 3:
-            return float("inf")
-        total += float(np.linalg.eigvalsh(np.cov(np.stack([xs[sel], ys[sel]])))[0]) * int(sel.sum())
-    return total / xs.size
 
 
 def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
