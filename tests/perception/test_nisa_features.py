@@ -122,6 +122,14 @@ def test_arm_memory_going_behind():
     for i in range(5):
         still = update_arm_memory(still, "right", 0.04, 10.0 + 0.1 * i)
     assert not went_behind(still.right, 11.0)  # at the side, not moving back
+    held = ArmMemory()
+    for i in range(5):  # a hand held behind the back, peeking out: not moving, but behind the body
+        held = update_arm_memory(held, "left", 0.26, 10.0 + 0.4 * i)
+    assert went_behind(held.left, 12.5)
+    side = ArmMemory()
+    for i in range(5):
+        side = update_arm_memory(side, "left", 0.10, 10.0 + 0.4 * i)
+    assert not went_behind(side.left, 12.5)  # hanging at the side (~ trunk centre depth)
 
 
 def test_features_from_model_with_hidden_arm():

@@ -78,6 +78,10 @@ class ClassificationConfig:
     # is A". Ours: "going behind" = last seen with its depth at or behind the upper trunk's
     # visible surface (+ this), within this many seconds before the pose was detected.
     behind_depth_m: float = 0.0
+    # Ours: a lower arm last seen this far behind the upper trunk's visible surface is behind
+    # the body whether or not it was seen moving: past the chest's half-depth (ANSUR II chest
+    # depth ~ 0.25 m) plus 2.5 cm; an arm hanging at the side measures ~ 0.08-0.12 m.
+    behind_body_m: float = 0.15
     last_seen_max_s: float = 10.0
 
 

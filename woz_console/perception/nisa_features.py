@@ -250,12 +250,17 @@ def update_arm_memory(memory: ArmMemory, side: str, rel_depth_m: float | None, t
 
 def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
                 config: ClassificationConfig = ClassificationConfig(), min_rise_m: float = 0.03) -> bool:
-    """True when the arm was last seen moving back past the trunk's visible surface, recently."""
+    """True when the arm was last seen moving back past the trunk's visible surface, recently.
+
+    Or last seen already behind the body (behind_body_m past the trunk's visible surface): a
+    hand held behind the back that peeks out now and then keeps refreshing the sightings
+    without moving, so the rise alone misses it.
+    """
     if not sightings or t_now - sightings[-1].t_s > config.last_seen_max_s:
         return False
     last = sightings[-1].rel_depth_m
     rise = last - min(s.rel_depth_m for s in sightings)
-    return last >= config.behind_depth_m and rise >= min_rise_m
+    return last >= config.behind_depth_m and (rise >= min_rise_m or last >= config.behind_body_m)
 
 
 # --- all features from the model ---------------------------------------------------------------
