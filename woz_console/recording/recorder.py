@@ -106,8 +106,8 @@ class SessionRecorder:
     Frames are logged on a worker thread (``log_frame`` only enqueues); events and static
     poses are written synchronously — JSONL fsynced, then rerun flushed — before the call
     returns, so they survive a crash. Every ``config.segment_s`` the worker finishes the
-    current file and continues in the next segment (``paths``), so memory stays flat however
-    long the session. Thread-safe. Use as a context manager or call close().
+    current file and continues in the next segment (``paths``), so rerun's per-file chunk
+    index does not grow with the session. Thread-safe. Use as a context manager or call close().
 
     Args:
         path: the .rrd file, or a folder (then ``folder/session.rrd``). Neither it nor any
