@@ -196,9 +196,17 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         top = max(heads, key=lambda r: height_of(r))
         if head_top - height_of(top) <= cfg.head_max_below_top_m:
             model = face_skin_model(frame.rgb, top.mask, config=config.skin)
-        if model:
-            regions = skin_regions(model)
-            heads = faces(regions)
+    if not model:
+        # No clean face at the top: a cream or pink shirt whose shading falls in the Chai &
+        # Ngan box can join the neck and face into one big region. The face is where the
+        # anthropometry puts it: the skin between the head's top and the chin (0.130 H below
+        # it, Drillis & Contini). Its chroma is the person's skin model.
+        model = face_skin_model(frame.rgb, _face_band(frame, regions.mask, up, head_top,
+                                                      anth.HEAD_TOP_TO_CHIN_RATIO * stature),
+                                config=config.skin)
+    if model:
+        regions = skin_regions(model)
+        heads = faces(regions)
     arms = [r for r in regions.regions if r.case == "lower_arm"]
     if not heads:
         return InitFailure("no face visible: stand facing the robot")
@@ -228,6 +236,23 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         vertical_source=source,
         skin_crcb=model,
     )
+
+
+def _face_band(frame: RGBDFrame, skin_mask: np.ndarray, up: np.ndarray, head_top_m: float,
+               band_m: float) -> np.ndarray:
+    """(H, W) bool: the skin pixels whose height lies within band_m below the head's top."""
+    out = np.zeros(skin_mask.shape, bool)
+    vs, us = np.nonzero(skin_mask)
+    z = frame.depth_m[vs, us]
+    ok = z > 0
+    vs, us, z = vs[ok], us[ok], z[ok]
+    if not vs.size:
+        return out
+    p = frame.intrinsics.backproject(us, vs, z)
+    h = p @ np.asarray(up, float)
+    sel = h >= head_top_m - band_m
+    out[vs[sel], us[sel]] = True
+    return out
 
 
 @dataclass(frozen=True)
