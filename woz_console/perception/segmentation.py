@@ -24,8 +24,20 @@ _CASE_NAMES = {"head": "Case 1", "lower_arm": "Case 2", "crossed_arms": "Case 3a
 
 def mask_box(mask: np.ndarray) -> Box | None:
     """Box.from_mask, but through cv2.boundingRect (much faster on full frames)."""
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8) if mask.dtype == bool else mask.astype(np.uint8))
     return Box(x, y, x + w, y + h) if w > 0 else None
+
+
+_PART_INTS = tuple((name, int(PART_LABELS[name])) for name in PART_NAMES)
+
+
+def _median_column(mask: np.ndarray) -> float:
+    """np.median(np.nonzero(mask)[1]) from the column counts (the same number)."""
+    cum = np.cumsum(np.count_nonzero(mask, axis=0))
+    n = int(cum[-1])
+    lo = int(np.searchsorted(cum, (n - 1) // 2, side="right"))
+    hi = int(np.searchsorted(cum, n // 2, side="right"))
+    return (lo + hi) / 2.0
 
 
 def boxes_from_labels(labels: np.ndarray, within: Box | None = None) -> dict[str, Box | None]:
@@ -33,8 +45,8 @@ def boxes_from_labels(labels: np.ndarray, within: Box | None = None) -> dict[str
     x0, y0 = (within.x0, within.y0) if within is not None else (0, 0)
     crop = labels[within.y0:within.y1, within.x0:within.x1] if within is not None else labels
     out: dict[str, Box | None] = {}
-    for name in PART_NAMES:
-        b = mask_box(crop == PART_LABELS[name])
+    for name, label in _PART_INTS:
+        b = mask_box(crop == label)
         out[name] = None if b is None else Box(b.x0 + x0, b.y0 + y0, b.x1 + x0, b.y1 + y0)
     return out
 
@@ -50,7 +62,7 @@ def _midline_px(fg_crop: np.ndarray, skin_crop: np.ndarray, heights: np.ndarray,
     if init is not None:
         band = body & np.isfinite(heights) & (heights > init.waist_height_m) & (heights < init.shoulder_height_m)
         if band.sum() > 20:
-            return float(np.median(np.nonzero(band)[1])) + x0
+            return _median_column(band) + x0
     cols = np.nonzero(body)[1]
     return float(np.median(cols)) + x0 if cols.size else float(x0 + fg_crop.shape[1] / 2)
 

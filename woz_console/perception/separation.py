@@ -64,8 +64,8 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
     bins = (d - lo).astype(int)
     n_bins = int(bins.max()) + 1
     w = max(1, int(round(2 * half_width_px)))
-    hist = np.zeros((len(angles), n_bins + w), np.int64)
-    np.add.at(hist, (np.repeat(np.arange(len(angles)), d.shape[1]), bins.ravel()), 1)
+    flat = (np.arange(len(angles))[:, None] * (n_bins + w) + bins).ravel()
+    hist = np.bincount(flat, minlength=len(angles) * (n_bins + w)).reshape(len(angles), n_bins + w)
     csum = np.cumsum(hist, axis=1)
     win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
     k, b = np.unravel_index(int(np.argmax(win)), win.shape)

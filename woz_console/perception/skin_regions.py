@@ -15,6 +15,9 @@ CASES = ("head", "lower_arm", "crossed_arms", "two_touching", "all_three", "nois
 MAX_NOISE_REGIONS_KEPT = 5  # noise regions are removed from the map; the largest few are reported
 
 
+_CROSS = cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3))
+
+
 def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
     """(N_i, P_i, e_i) of one region: pixel count, boundary-pixel count, moment-ellipse eccentricity.
 
@@ -25,9 +28,8 @@ def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
     n = int(m.sum())
     if n == 0:
         return 0, 0.0, 0.0
-    padded = np.pad(m, 1)
-    inner = cv2.erode(padded, cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3)))
-    perim = float(n - int(inner.sum()))
+    inner = cv2.erode(m, _CROSS, borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    perim = float(n - cv2.countNonZero(inner))
     mo = cv2.moments(m, binaryImage=True)
     mu20, mu02, mu11 = mo["mu20"] / n, mo["mu02"] / n, mo["mu11"] / n
     common = math.sqrt(max(0.0, ((mu20 - mu02) / 2) ** 2 + mu11 ** 2))
@@ -86,7 +88,7 @@ def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: f
 def _fill_holes(mask: np.ndarray) -> np.ndarray:
     """The region with its holes filled: eyes, mouth, highlights and glasses inside a face (or
     a watch on a wrist) are part of the body part; P_i is the outer perimeter."""
-    m = np.pad(mask.astype(np.uint8), 1)
+    m = cv2.copyMakeBorder(mask.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     filled = np.zeros_like(m)
     cv2.drawContours(filled, contours, -1, 1, thickness=cv2.FILLED)
