@@ -177,7 +177,9 @@ def run(args) -> dict:
     seconds_of_input = n_total / 30.0
     slope, peaks = steady_state_slope(samples)
     sawtooth = max((b[2] - a[2] for a, b in zip(samples, samples[1:]) if a[1] == b[1]), default=0.0)
-    if slope is None:
+    if quick:  # 1 min is still warm-up: the segments show, a slope would not mean anything
+        verdict = f"n/a (--quick: {len(rec.paths)} segments of {config.segment_s:.0f} s, all warm-up)"
+    elif slope is None:
         verdict = f"n/a (fewer than 3 segments: {len(rec.paths)})"
     else:
         verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (RSS after the first segment rises "
