@@ -110,22 +110,28 @@ def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, d
     b = hts[ys, xs].astype(np.float64)
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
-    A = np.stack([np.ones_like(a), a, b, a * a, b * b, a * b], axis=1)
-    zc = float(np.median(z))
+    zc = float(np.partition(z, len(z) // 2)[len(z) // 2])  # the median depth (upper middle)
     thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
     step = max(1, len(z) // 3000)  # a lattice subsample is plenty for six coefficients
-    keep = np.zeros(len(z), bool)
-    keep[::step] = True
-    sub = keep.copy()
+    sa, sb, sz = a[::step], b[::step], z[::step]
+    As = np.stack([np.ones_like(sa), sa, sb, sa * sa, sb * sb, sa * sb], axis=1)
+    keep = np.ones(len(sz), bool)
+    coef = None
     for _ in range(cfg.front_fit_iterations):
         if keep.sum() < 30:
             return out
-        coef, *_ = np.linalg.lstsq(A[keep], z[keep], rcond=None)
-        resid = z - A @ coef
-        new_keep = sub & (resid >= -thr)
+        M = As[keep]
+        try:  # the 6x6 normal equations (centred coordinates keep them well conditioned)
+            coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
+        except np.linalg.LinAlgError:
+            coef, *_ = np.linalg.lstsq(M, sz[keep], rcond=None)
+        new_keep = sz - As @ coef >= -thr
         if np.array_equal(new_keep, keep):
             break
         keep = new_keep
+    if coef is None:
+        return out
+    resid = z - (coef[0] + coef[1] * a + coef[2] * b + coef[3] * a * a + coef[4] * b * b + coef[5] * a * b)
     front = resid < -thr
     out[ys[front], xs[front]] = True
     return out
