@@ -642,6 +642,13 @@ class ConsoleApp:
         if unsub is not None:
             unsub()
         if recorder is not None:
+            # Frames still waiting for the analysis were seen during the session: record them
+            # (colour/depth) before the file is finished; the pipeline, finding no recorder
+            # now, will not record them twice.
+            with self._pending_cv:
+                waiting = [f for f, _ in self._pending]
+            for f in waiting:
+                recorder.log_frame(f, None, block=True)
             recorder.close()
 
     @property
