@@ -173,3 +173,34 @@ def test_case_1_region_broader_than_any_head_is_separated_as_3b():
     sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=160.0, depth_m=z, intrinsics=K, config=CFG,
                            expected_head_px=(160.0, 120.0))
     assert _iou(sep.head, face) == 1.0 and sep.left_lower_arm is None and sep.right_lower_arm is None
+
+
+def test_skin_coloured_knees_do_not_displace_the_lower_arms():
+    # Start pose with bare knees (or skin-coloured trousers): besides the head and the two
+    # hanging forearms (Table I Case 2), two round head-like regions low between them, larger
+    # than a forearm. The lower arms are the Case 2 regions, not the bigger knees.
+    H, W = 480, 640
+    z = 2.0
+
+    def region(x0, y0, x1, y1, case, ellipse=False):
+        m = np.zeros((H, W), bool)
+        if ellipse:
+            mm = np.zeros((H, W), np.uint8)
+            cv2.ellipse(mm, ((x0 + x1) // 2, (y0 + y1) // 2), ((x1 - x0) // 2, (y1 - y0) // 2), 0, 0, 360, 1, -1)
+            m = mm > 0
+        else:
+            m[y0:y1, x0:x1] = True
+        return SkinRegion(m, int(m.sum()), 0.0, 0.9, z, Box(x0, y0, x1, y1), case)
+
+    head = region(300, 80, 340, 150, "head", ellipse=True)
+    right_arm = region(250, 260, 262, 360, "lower_arm")
+    left_arm = region(378, 260, 390, 360, "lower_arm")
+    knee_r = region(280, 380, 318, 460, "head", ellipse=True)
+    knee_l = region(322, 380, 360, 460, "head", ellipse=True)
+    regions = SkinRegions(head.mask | right_arm.mask | left_arm.mask | knee_r.mask | knee_l.mask,
+                          (knee_r, knee_l, head, right_arm, left_arm))
+    out = separate_regions(regions, midline_x_px=320.0, depth_m=z, intrinsics=K, config=CFG,
+                           expected_head_px=(320.0, 115.0))
+    assert out.head is not None and (out.head == head.mask).all()
+    assert out.left_lower_arm is not None and (out.left_lower_arm == left_arm.mask).all()
+    assert out.right_lower_arm is not None and (out.right_lower_arm == right_arm.mask).all()

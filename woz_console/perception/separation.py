@@ -422,6 +422,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
     notes: list[str] = []
     heads: list[np.ndarray] = []
     arms: list[tuple[np.ndarray, bool]] = []  # (mask, from crossed arms)
+    doubtful: set[int] = set()  # ids of arm masks taken from head-like regions away from the head
 
     def headness(m: np.ndarray) -> float:
         return _headness(m, expected_head_px, px_per_m)
@@ -482,6 +483,10 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             pieces.sort(key=headness)
             heads.append(pieces[0])
             arms += [(p, False) for p in pieces[1:]]
+            if expected_head_px is not None and headness(pieces[0]) > 2.0:
+                # no piece of it is near the head: not a face with a hand, but two skin
+                # regions elsewhere (knees, skin-coloured cloth) -- doubtful lower arms
+                doubtful.update(id(p) for p in pieces[1:])
             notes.append(f"Case {label} split into {len(pieces)} parts")
     head = None
     if heads:
@@ -496,13 +501,17 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             # clasped) or one lower arm.
             pieces = split_3b(extra, 1)
             arms += [(p, False) for p in pieces]
+            doubtful.update(id(p) for p in pieces)
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
     if len(arms) == 1 and not arms[0][1] and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m):
         a, b = split_crossed(arms[0][0], px_per_m, config=cfg)
         arms = [(a, True), (b, True)]
         notes.append("lone lower-arm region across the body: crossed arms, Case 3a split into two forearm strips")
     if len(arms) > 2:
-        arms.sort(key=lambda t: -int(t[0].sum()))
+        # Regions Table I itself classed as lower arms (or their splits) before head-like
+        # regions away from the head: bare knees or skin-coloured trousers look like that too,
+        # and are often larger than a forearm at the same depth.
+        arms.sort(key=lambda t: (id(t[0]) in doubtful, -int(t[0].sum())))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
         arms = arms[:2]
     sided = []
