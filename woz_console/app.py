@@ -477,14 +477,19 @@ class ConsoleApp:
         return ConsoleView(pipeline_available=self.pipeline is not None,
                            skeleton=self.skeleton.view() if self.skeleton is not None else None, **kwargs)
 
+    def _robot_pose(self) -> Any:
+        """The simulated robot's current pose for the 3D view (None for other backends)."""
+        if self.robot is None or not hasattr(self.robot, "pose"):
+            return None
+        try:
+            return self.robot.pose()
+        except Exception:  # noqa: BLE001 - the view must not fail on a robot's pose
+            log.debug("robot pose failed", exc_info=True)
+            return None
+
     def _robot_view(self) -> Any:
         from woz_console.gui.view import ConsoleView, RunnerView
-        robot_pose = None
-        if self.robot is not None and hasattr(self.robot, "pose"):
-            try:
-                robot_pose = self.robot.pose()
-            except Exception:  # noqa: BLE001
-                log.debug("robot pose failed", exc_info=True)
+        robot_pose = self._robot_pose()
         estop = bool(self.runner.snapshot().estop) if self.runner is not None else False
         return ConsoleView(robot_pose=robot_pose, runner=RunnerView(estop=estop))
 
@@ -503,12 +508,7 @@ class ConsoleApp:
                 recording_available=self._recording is not None, note=self._session_note)
             view_kwargs = dict(static_history=tuple(self._history), sensor_state=self._sensor_state,
                                source_ended=self._source_ended, **self._analysis_kwargs())
-        robot_pose = None
-        if self.robot is not None and hasattr(self.robot, "pose"):
-            try:
-                robot_pose = self.robot.pose()
-            except Exception:  # noqa: BLE001
-                log.debug("robot pose failed", exc_info=True)
+        robot_pose = self._robot_pose()
         return ConsoleView(
             source_kind=getattr(self.source, "kind", ""), source_description=getattr(self.source, "description", ""),
             source_fps=fps, pipeline_available=self.pipeline is not None, pipeline_note=self.pipeline_note,

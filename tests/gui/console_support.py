@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import socket
+import time
 from pathlib import Path
 from typing import Iterator
 
@@ -46,6 +47,17 @@ class MovingSquareSource(FrameSource):
             depth[180:300, x:x + 80] = 1.8
             yield RGBDFrame(rgb, depth, i / self._fps, i, self._intr)
             i += 1
+
+
+def wait_until(predicate, timeout_s: float = 20.0, what: str = "condition", poll_s: float = 0.1):
+    """Poll predicate until it returns something true (returned), else fail naming what."""
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(poll_s)
+    raise AssertionError(f"timed out waiting for {what}")
 
 
 def free_port() -> int:

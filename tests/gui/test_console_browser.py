@@ -8,19 +8,13 @@ from pathlib import Path
 
 import pytest
 
-from console_support import MovingSquareSource, ScriptedPipeline, free_port, screenshot
+from console_support import wait_until, MovingSquareSource, ScriptedPipeline, free_port, screenshot
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(120)]
 
 
 def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.15)
-    raise AssertionError(f"timed out waiting for {what}")
+    return wait_until(predicate, timeout_s, what, poll_s=0.15)
 
 
 @pytest.fixture(scope="module")

@@ -3,22 +3,16 @@
 from __future__ import annotations
 
 import json
-import time
 
 import pytest
 
-from console_support import free_port
+from console_support import wait_until, free_port
 
 pytestmark = pytest.mark.timeout(120)
 
 
 def _wait(predicate, timeout_s: float = 60.0, what: str = "condition"):
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        if predicate():
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"timed out waiting for {what}")
+    return wait_until(predicate, timeout_s, what, poll_s=0.1)
 
 
 def test_real_parts_wired_end_to_end(tmp_path):

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from console_support import MovingSquareSource, ScriptedPipeline, free_port
+from console_support import wait_until, MovingSquareSource, ScriptedPipeline, free_port
 
 pytestmark = pytest.mark.timeout(90)
 
@@ -45,13 +45,7 @@ class FakeRecorder:
 
 
 def _wait(predicate, timeout_s: float = 20.0, what: str = "condition"):
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(0.05)
-    raise AssertionError(f"timed out waiting for {what}")
+    return wait_until(predicate, timeout_s, what, poll_s=0.05)
 
 
 def _app(pipeline, source, tmp_path, **kw):

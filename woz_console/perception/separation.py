@@ -438,6 +438,14 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             pieces = [res[0], res[1]] + pieces[1:]
         return pieces
 
+    def head_and_arms(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
+        """Separate a region; its most head-like piece is a head candidate, the rest lower arms."""
+        pieces = split_3b(mask, n_cuts)
+        pieces.sort(key=headness)
+        heads.append(pieces[0])
+        arms.extend((p, False) for p in pieces[1:])
+        return pieces
+
     regs = list(regions.regions)
     if expected_head_px is not None and not any(r.case == "head" for r in regs):
         # No region looks like a head on its own, but one reaches where the head is: a hand
@@ -452,10 +460,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             # Table I's Case 1 bounds area, outline and elongation only; a hand laid on the head
             # or at the cheek with the forearm foreshortened can meet all three. Wider or longer
             # than any head skin region: separate it as Case 3b (ours).
-            pieces = split_3b(r.mask, 1)
-            pieces.sort(key=headness)
-            heads.append(pieces[0])
-            arms += [(p, False) for p in pieces[1:]]
+            pieces = head_and_arms(r.mask, 1)
             notes.append(f"Case 1 region larger than a head: separated as 3b into {len(pieces)} part(s)")
         elif r.case == "head":
             heads.append(r.mask)
@@ -464,10 +469,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
         elif r.case == "crossed_arms" and _reaches_head(r.mask, expected_head_px):
             # Crossed arms lie below the shoulders; a Case 3a region that reaches up to the head
             # is a hand at the face resting on the other arm (Fig. 4a): separate it as 3b twice.
-            pieces = split_3b(r.mask, 2)
-            pieces.sort(key=headness)
-            heads.append(pieces[0])
-            arms += [(p, False) for p in pieces[1:]]
+            pieces = head_and_arms(r.mask, 2)
             notes.append(f"Case 3a region reaches the head: separated as 3b into {len(pieces)} parts")
         elif r.case == "crossed_arms":
             a, b = split_crossed(r.mask, px_per_m, config=cfg)
@@ -475,14 +477,10 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             notes.append("Case 3a split into two forearm strips")
         elif r.case in ("two_touching", "all_three"):
             label = "3b" if r.case == "two_touching" else "4"
-            pieces = split_3b(r.mask, 1 if label == "3b" else 2)
+            # (unsplittable: one part after all, judged with the head candidates below)
+            pieces = head_and_arms(r.mask, 1 if label == "3b" else 2)
             if len(pieces) == 1:
-                # Unsplittable: one part after all (judged with the head candidates below).
-                heads.append(r.mask)
                 continue
-            pieces.sort(key=headness)
-            heads.append(pieces[0])
-            arms += [(p, False) for p in pieces[1:]]
             if expected_head_px is not None and headness(pieces[0]) > 2.0:
                 # no piece of it is near the head: not a face with a hand, but two skin
                 # regions elsewhere (knees, skin-coloured cloth) -- doubtful lower arms
