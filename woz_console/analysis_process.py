@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -131,6 +132,9 @@ class AnalysisProcess:
 
 
 def _child_main(conn: Any, nice: int) -> None:
+    # Ctrl+C in the terminal reaches the whole process group: the console shuts down and
+    # closes this child itself (a "stop" message, or the socket closing), so it ignores SIGINT.
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     if nice > 0 and hasattr(os, "nice"):
         try:
             os.nice(nice)

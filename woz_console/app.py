@@ -357,6 +357,10 @@ class ConsoleApp:
                 try:
                     result = pipeline.process(frame)
                 except Exception as exc:  # noqa: BLE001 - keep the feed alive, say why analysis stopped
+                    if self._stop.is_set():
+                        # Shutting down: the analysis child was closed under this frame.
+                        self._record(frame, None)
+                        break
                     log.exception("pipeline failed on frame %d", frame.index)
                     self.pipeline_note = f"pipeline error: {exc}"[:200]
                     self.pipeline = None
