@@ -39,7 +39,6 @@ from woz_console.perception.classification_config import StaticPoseConfig
 from woz_console.perception.types import Box
 
 
-
 class PartMeasure(NamedTuple):
     """One part's normalised box: centroid x / width, centroid y / height, box width / width,
     box height / height; marginal = its size is near the sliver limit (see the module doc)."""
