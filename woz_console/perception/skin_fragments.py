@@ -13,6 +13,7 @@ import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
+from woz_console.perception.skin_regions import moment_ellipse
 
 __all__ = ["rejoin_fragments"]
 
@@ -22,13 +23,8 @@ def _axis(comp_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float] 
     mo = cv2.moments(comp_mask.astype(np.uint8), binaryImage=True)
     if mo["m00"] <= 0:
         return None
-    n = mo["m00"]
-    c = np.array([mo["m10"] / n, mo["m01"] / n])
-    mu20, mu02, mu11 = mo["mu20"] / n, mo["mu02"] / n, mo["mu11"] / n
-    common = math.sqrt(max(0.0, ((mu20 - mu02) / 2) ** 2 + mu11 ** 2))
-    l1, l2 = (mu20 + mu02) / 2 + common, (mu20 + mu02) / 2 - common
-    ecc = math.sqrt(max(0.0, 1.0 - l2 / l1)) if l1 > 1e-12 else 0.0
-    theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)
+    l1, _, ecc, theta = moment_ellipse(mo)
+    c = np.array([mo["m10"] / mo["m00"], mo["m01"] / mo["m00"]])
     # A uniform bar of length L has variance L^2 / 12 along it: half length = sqrt(3 l1).
     return c, np.array([math.cos(theta), math.sin(theta)]), math.sqrt(3.0 * l1), ecc
 

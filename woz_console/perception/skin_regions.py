@@ -30,13 +30,25 @@ def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
         return 0, 0.0, 0.0
     inner = cv2.erode(m, _CROSS, borderType=cv2.BORDER_CONSTANT, borderValue=0)
     perim = float(n - cv2.countNonZero(inner))
-    mo = cv2.moments(m, binaryImage=True)
+    _, _, ecc, _ = moment_ellipse(cv2.moments(m, binaryImage=True))
+    return n, perim, ecc
+
+
+def moment_ellipse(mo: dict) -> tuple[float, float, float, float]:
+    """(l1, l2, eccentricity, major-axis angle theta) of a region from its cv2.moments.
+
+    l1 >= l2: the second central moments' eigenvalues per pixel (variances along the axes);
+    eccentricity = sqrt(1 - l2/l1) (0 = circle, -> 1 = line); theta in radians, image axes.
+    """
+    n = mo["m00"]
+    if n <= 0:
+        return 0.0, 0.0, 0.0, 0.0
     mu20, mu02, mu11 = mo["mu20"] / n, mo["mu02"] / n, mo["mu11"] / n
     common = math.sqrt(max(0.0, ((mu20 - mu02) / 2) ** 2 + mu11 ** 2))
     l1 = (mu20 + mu02) / 2 + common
     l2 = (mu20 + mu02) / 2 - common
     ecc = math.sqrt(max(0.0, 1.0 - l2 / l1)) if l1 > 1e-12 else 0.0
-    return n, perim, min(ecc, 1.0)
+    return l1, l2, min(ecc, 1.0), 0.5 * math.atan2(2 * mu11, mu20 - mu02)
 
 
 def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: float,
