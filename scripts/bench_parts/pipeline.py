@@ -50,8 +50,7 @@ def run(args) -> dict:
     from woz_console.perception.accessibility import accessibility
     from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
     from woz_console.perception.initialisation import InitialisationTracker
-    from woz_console.perception.nisa_features import nisa_features
-    from woz_console.perception.pipeline import fit_model_on_frame
+    from woz_console.perception.pipeline import features_of_fit, fit_model_on_frame
     from woz_console.perception.segmentation import segment_body_parts
     from woz_console.perception.segmentation_config import SegmentationConfig
 
@@ -88,7 +87,7 @@ def run(args) -> dict:
     # who labelled the pixels).
     def fit_classify(frame):
         model, points = fit_model_on_frame(frame, frame.ground_truth.labels, up_cam=up)
-        return accessibility(nisa_features(model, up_cam=up, upper_trunk_points_cam=points["upper_trunk"]))
+        return accessibility(features_of_fit(model, points, up_cam=up))
 
     from kinect_io.synthetic import evaluation_scenarios
 

@@ -30,7 +30,7 @@ from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
-                                          Initialisation, StaticPose)
+                                          Initialisation, NisaFeatures, StaticPose)
 
 @dataclass(frozen=True)
 class PipelineSettings:
@@ -277,9 +277,8 @@ class Pipeline:
         model, points = fit_model_on_frame(frame, parts.labels, up_cam=np.array(init.up_cam),
                                            previous=self._prior_model, config=self.config.ellipsoids)
         self._prior_model = _merge_prior(self._prior_model, model)
-        features = nisa_features(model, up_cam=np.array(init.up_cam), upper_trunk_points_cam=points["upper_trunk"],
-                                 arm_memory=self._arm_memory, t_s=frame.t_s, config=self.config.classification,
-                                 lower_arm_points_cam={s: points[f"{s}_lower_arm"] for s in ("left", "right")})
+        features = features_of_fit(model, points, up_cam=np.array(init.up_cam), arm_memory=self._arm_memory,
+                                   t_s=frame.t_s, config=self.config.classification)
         acc = accessibility(features)
         pose = StaticPose(pose_id=self._next_pose_id, t_start=float(upd.t_start), t_detected=float(upd.t_detected),
                           t_end=None, model=model, features=features, accessibility=acc,
@@ -314,6 +313,15 @@ def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarr
     """Fit the seven parts of one labelled frame; returns the model and each part's fitted points."""
     fits, points = fit_parts(frame.depth_m, labels, frame.intrinsics, config=config, up_cam=up_cam)
     return build_model(fits, up_cam=up_cam, previous=previous), points
+
+
+def features_of_fit(model: EllipsoidModel, points: dict[str, np.ndarray], *, up_cam: np.ndarray,
+                    arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
+                    config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
+    """Paper II-G on a fitted model and the points each part was fitted to (fit_model_on_frame)."""
+    return nisa_features(model, up_cam=up_cam, upper_trunk_points_cam=points["upper_trunk"],
+                         arm_memory=arm_memory, t_s=t_s, config=config,
+                         lower_arm_points_cam={s: points[f"{s}_lower_arm"] for s in ("left", "right")})
 
 
 def _merge_prior(prior: EllipsoidModel | None, model: EllipsoidModel) -> EllipsoidModel:
