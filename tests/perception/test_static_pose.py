@@ -3,7 +3,7 @@
 import numpy as np
 
 from woz_console.perception.classification_config import StaticPoseConfig
-from woz_console.perception.static_pose import StaticTrackerState, finish, same_pose, update
+from woz_console.perception.static_pose import PartMeasure, StaticTrackerState, finish, same_pose, update
 from woz_console.perception.types import Box
 
 SIZE = (640, 480)
@@ -98,9 +98,10 @@ def test_short_dropout_is_forgiven_but_a_real_disappearance_is_not():
 
 
 def test_missing_in_both_is_consistent_and_appearing_is_a_change():
-    ref = {"head": (0.5, 0.2, 0.1, 0.1), "left_upper_arm": None}
-    assert same_pose(ref, {"head": (0.51, 0.2, 0.1, 0.1), "left_upper_arm": None}, 0.025)
-    assert not same_pose(ref, {"head": (0.5, 0.2, 0.1, 0.1), "left_upper_arm": (0.6, 0.4, 0.05, 0.1)}, 0.025)
+    ref = {"head": PartMeasure(0.5, 0.2, 0.1, 0.1), "left_upper_arm": None}
+    assert same_pose(ref, {"head": PartMeasure(0.51, 0.2, 0.1, 0.1), "left_upper_arm": None}, 0.025)
+    assert not same_pose(ref, {"head": PartMeasure(0.5, 0.2, 0.1, 0.1),
+                               "left_upper_arm": PartMeasure(0.6, 0.4, 0.05, 0.1)}, 0.025)
 
 
 def test_no_phantom_during_slow_transition():

@@ -114,7 +114,7 @@ def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str,
     """True when every part is within tolerance of the reference (missing in both = consistent;
     a marginal part is consistent with absence and with another marginal one)."""
     for name in set(reference) | set(current):
-        a, b = _as_measure(reference.get(name)), _as_measure(current.get(name))
+        a, b = reference.get(name), current.get(name)
         if a is None and b is None:
             continue
         if a is None or b is None:
@@ -126,13 +126,6 @@ def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str,
         if a.deviation(b) > tolerance:
             return False
     return True
-
-
-def _as_measure(m) -> PartMeasure | None:
-    """A PartMeasure from a PartMeasure or a plain (cx, cy, w, h) tuple (tests, old callers)."""
-    if m is None or isinstance(m, PartMeasure):
-        return m
-    return PartMeasure(*m)
 
 
 def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_s: float, *,
@@ -198,7 +191,7 @@ def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
     """
     out: dict[str, PartMeasure | None] = {}
     for name in set(reference) | set(current):
-        a, b = _as_measure(reference.get(name)), _as_measure(current.get(name))
+        a, b = reference.get(name), current.get(name)
         if a is None or b is None:
             # A marginal part seen on one side only: keep what the reference had. Once it
             # has been marginal in this hold, its absence stays consistent.
