@@ -54,6 +54,86 @@ PAGE_JS = """() => {
 }"""
 
 
+_CLK_TCK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
+
+
+def _proc_table() -> dict[int, tuple[int, str]]:
+    """pid -> (ppid, cmdline head) of every process (for the descendants of this one)."""
+    out = {}
+    for d in os.listdir("/proc"):
+        if not d.isdigit():
+            continue
+        try:
+            stat = Path(f"/proc/{d}/stat").read_text()
+            ppid = int(stat[stat.rindex(")") + 2:].split()[1])
+            cmd = Path(f"/proc/{d}/cmdline").read_bytes().split(b"\0")
+        except (OSError, ValueError):
+            continue
+        out[int(d)] = (ppid, " ".join(c.decode(errors="replace") for c in cmd if c))
+    return out
+
+
+def _role(cmdline: str) -> str:
+    """A short name for a descendant process: the analysis child, Chromium's process types, the driver."""
+    if "woz_console.analysis_process" in cmdline:
+        return "analysis child (pipeline)"
+    if "chrom" in cmdline:
+        for t in ("renderer", "gpu-process", "utility", "zygote"):
+            if f"--type={t}" in cmdline:
+                return f"chromium {t}"
+        return "chromium browser"
+    if "playwright" in cmdline or "node" in cmdline.split(" ")[0]:
+        return "playwright driver"
+    return cmdline.split(" ")[0][-40:]
+
+
+def _cpu_sample() -> dict[tuple[str, int], tuple[str, float]]:
+    """(process role, tid) -> (thread name, CPU seconds so far) for this process's threads (named
+    by Python's threading) and every descendant process's threads (summed per process)."""
+    me = os.getpid()
+    names = {t.native_id: t.name for t in threading.enumerate()}
+    table = _proc_table()
+    children: dict[int, list[int]] = {}
+    for pid, (ppid, _) in table.items():
+        children.setdefault(ppid, []).append(pid)
+    todo, procs = [me], []
+    while todo:
+        pid = todo.pop()
+        procs.append(pid)
+        todo.extend(children.get(pid, ()))
+    out = {}
+    for pid in procs:
+        role = "console (this process)" if pid == me else _role(table.get(pid, (0, "?"))[1])
+        try:
+            tids = os.listdir(f"/proc/{pid}/task")
+        except OSError:
+            continue
+        for tid in tids:
+            try:
+                stat = Path(f"/proc/{pid}/task/{tid}/stat").read_text()
+            except OSError:
+                continue
+            fields = stat[stat.rindex(")") + 2:].split()
+            cpu_s = (int(fields[11]) + int(fields[12])) / _CLK_TCK
+            if pid == me:
+                name = names.get(int(tid)) or stat[stat.index("(") + 1:stat.rindex(")")]
+                out[(role, int(tid))] = (name, cpu_s)
+            else:
+                out[(role, pid)] = (role, out.get((role, pid), ("", 0.0))[1] + cpu_s)
+    return out
+
+
+def cpu_budget(before: dict, after: dict, wall_s: float) -> dict[str, float]:
+    """Per process role / console thread: % of one core over the window (100 = one core busy)."""
+    use: dict[str, float] = {}
+    for key, (name, cpu1) in after.items():
+        cpu0 = before.get(key, (name, 0.0))[1]
+        role = key[0]
+        label = f"console thread {name}" if role.startswith("console") else role
+        use[label] = use.get(label, 0.0) + (cpu1 - cpu0)
+    return {k: round(100.0 * v / wall_s, 1) for k, v in sorted(use.items(), key=lambda kv: -kv[1]) if v > 0.005 * wall_s}
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -157,11 +237,11 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
                     catch_up_s = time.time() - t_ready
                     break
             page.evaluate("() => { window.__seen = []; }")
-            v0, t0 = app.snapshot(), time.monotonic()
+            v0, t0, cpu0 = app.snapshot(), time.monotonic(), _cpu_sample()
             time.sleep(duration_s)
+            v1, t1, cpu1 = app.snapshot(), time.monotonic(), _cpu_sample()
             seen = page.evaluate("() => window.__seen")
             loads = page.evaluate("() => window.__loads")
-            v1, t1 = app.snapshot(), time.monotonic()
             flow = list(app.gui.feed_stats().values()) if hasattr(app.gui, "feed_stats") else []
             ctx.close()
     finally:
@@ -187,6 +267,8 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
         "console_load_average_1min": round(os.getloadavg()[0], 1),  # the browser shares the machine
         "console_flow_mode": flow[0]["mode"] if flow else "no client",
         "console_source_fps": round((v1.frames_seen - v0.frames_seen) / (t1 - t0), 1),
+        # % of one core per process / console thread over the window (2 cores = 200 %).
+        "console_cpu_pct": cpu_budget(cpu0, cpu1, t1 - t0),
     }
     if live and hasattr(v1, "frames_analysed"):
         analysed = v1.frames_analysed - v0.frames_analysed

@@ -34,6 +34,23 @@ def test_depth_colour_map():
     assert near[0] > near[2] and far[2] > far[0]  # near is red, far is blue (TURBO)
 
 
+def test_depth_colour_map_matches_the_plain_turbo_lookup_pixel_for_pixel():
+    # The fast masked path must draw exactly what the plain one did: TURBO of the clipped scale,
+    # black where there is no reading (0 or negative), NaN left to the colour map as before.
+    rng = np.random.default_rng(3)
+    depth = rng.uniform(0.2, 5.0, (480, 640)).astype(np.float32)
+    depth[rng.random((480, 640)) < 0.4] = 0.0
+    depth[:3, :3] = -1.0
+    fg = np.zeros((480, 640), bool)
+    fg[100:200, 300:400] = True
+    u8 = (np.clip((4.0 - depth) / 3.5, 0.0, 1.0) * 255.0).astype(np.uint8)
+    expected = cv2.cvtColor(cv2.applyColorMap(u8, cv2.COLORMAP_TURBO), cv2.COLOR_BGR2RGB)
+    expected[depth <= 0] = 0
+    assert np.array_equal(colorize_depth(depth), expected)
+    outlined = colorize_depth(depth, foreground=fg)
+    assert tuple(outlined[100, 350]) == (255, 255, 255) and np.array_equal(outlined[300:], expected[300:])
+
+
 def test_stamp_survives_jpeg():
     rgb = (np.random.default_rng(1).random((480, 640, 3)) * 255).astype(np.uint8)
     for index in (0, 1, 777, 2 ** 20 - 1):
