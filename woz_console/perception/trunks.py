@@ -14,18 +14,54 @@ from woz_console.perception.separation import HeadAndLowerArms
 from woz_console.perception.types import Box, Initialisation
 
 
+def _np_median(v: np.ndarray):
+    """np.median(v) of a 1-D array without NaNs, bit for bit (its partition and mean of the middle
+    one or two) without np.median's overhead (~10x a partition on these few-thousand arrays)."""
+    n = v.size
+    lo, hi = (n - 1) // 2, n // 2
+    part = np.partition(v, (lo, hi)) if hi != lo else np.partition(v, lo)
+    return part[lo:hi + 1].mean()
+
+
+def _np_percentile(v: np.ndarray, q: float, *, weak: bool = True):
+    """np.percentile(v, q) of a 1-D array without NaNs, bit for bit, by a partial sort.
+
+    weak=True: as np.percentile(v, 2.0) (a Python float q: the interpolation in v's dtype);
+    weak=False: as one element of np.percentile(v, [2.0, 98.0]) (a float64 result).
+    """
+    n = v.size
+    pos = (n - 1) * (q / 100)
+    if pos >= n - 1:
+        lo = hi = n - 1
+        t = 0.0  # (numpy's weight differs here, but both ends are the maximum)
+    else:
+        lo = int(pos)  # pos >= 0: floor
+        hi = lo + 1
+        t = pos - lo
+    part = np.partition(v, (lo, hi)) if hi != lo else np.partition(v, lo)
+    a, b = part[lo], part[hi]
+    diff = b - a  # in v's dtype, as numpy's _lerp
+    if weak:
+        return b - diff * (1 - t) if t >= 0.5 else a + diff * t
+    a, b, diff = np.float64(a), np.float64(b), np.float64(diff)
+    return b - diff * (1 - t) if t >= 0.5 else a + diff * t
+
+
 @dataclass(frozen=True, eq=False)
 class BodyGeometry:
     """Per-pixel geometry of a crop: height along up_cam and lateral coordinate (metres).
 
     heights_m / lateral_m: (h, w) float32 for the crop at (y0, x0); NaN where there is no depth.
     lateral is along the horizontal direction closest to camera +x (image right).
+    depth_m: the crop's depth, C-contiguous (flat indices into all three agree); None when
+    built by hand (segment_trunks then takes it from the frame).
     """
 
     y0: int
     x0: int
     heights_m: np.ndarray
     lateral_m: np.ndarray
+    depth_m: np.ndarray | None = None
 
 
 def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]) -> BodyGeometry:
@@ -33,13 +69,16 @@ def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]
     up = np.asarray(up_cam, float)
     lat = np.array([1.0, 0.0, 0.0]) - up[0] * up
     lat /= np.linalg.norm(lat)
-    z = frame.depth_m[box.y0:box.y1, box.x0:box.x1]
+    z = np.ascontiguousarray(frame.depth_m[box.y0:box.y1, box.x0:box.x1])
     ru = ((np.arange(box.x0, box.x1, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
     rv = ((np.arange(box.y0, box.y1, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
-    zz = np.where(z > 0, z, np.nan).astype(np.float32)
-    heights = zz * (up[0] * ru + up[1] * rv + up[2])
-    lateral = zz * (lat[0] * ru + lat[1] * rv + lat[2])
-    return BodyGeometry(box.y0, box.x0, heights.astype(np.float32), lateral.astype(np.float32))
+    zz = z.astype(np.float32)
+    np.copyto(zz, np.float32(np.nan), where=~(z > 0))
+    # (the rays' coefficients are float64 numbers: each product is formed in float64, then
+    # rounded to float32 -- written straight into the float32 result)
+    heights = np.multiply(zz, up[0] * ru + up[1] * rv + up[2], out=np.empty(zz.shape, np.float32), casting="unsafe")
+    lateral = np.multiply(zz, lat[0] * ru + lat[1] * rv + lat[2], out=np.empty(zz.shape, np.float32), casting="unsafe")
+    return BodyGeometry(box.y0, box.x0, heights, lateral, z)
 
 
 def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
@@ -51,7 +90,7 @@ def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
 def _median(values: np.ndarray) -> float | None:
     v = values[:: max(1, values.size // 4000)]  # a 4000-sample median is exact enough
     v = v[np.isfinite(v)]
-    return float(np.median(v)) if v.size else None
+    return float(_np_median(v)) if v.size else None
 
 
 def _legs(low: np.ndarray, cfg) -> np.ndarray:
@@ -59,15 +98,23 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     if not low.any():
         return low
     k = max(1, int(cfg.lower_body_open_px))
-    opened = cv2.morphologyEx(low.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else low.astype(np.uint8)
+    # Only the mask's bounding box (plus the kernel's reach, so the opening sees the same
+    # zeros around it) is worked on: the rows below the hips, not the whole person.
+    x, y, w, h = cv2.boundingRect(low.view(np.uint8))
+    y0, x0 = max(0, y - k), max(0, x - k)
+    y1, x1 = min(low.shape[0], y + h + k), min(low.shape[1], x + w + k)
+    sub = low[y0:y1, x0:x1]
+    opened = cv2.morphologyEx(sub.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else sub.astype(np.uint8)
     n, comp, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    out = np.zeros_like(low)
     if n <= 1:
-        return np.zeros_like(low)
+        return out
     areas = stats[:, cv2.CC_STAT_AREA].copy()
     areas[0] = 0
     keep = areas >= cfg.lower_body_min_fraction * areas.max()
     keep[0] = False
-    return keep[comp] & low
+    out[y0:y1, x0:x1] = keep[comp] & sub
+    return out
 
 
 def _neck_lateral(head: np.ndarray, hts: np.ndarray, latc: np.ndarray, finite: np.ndarray,
@@ -77,9 +124,9 @@ def _neck_lateral(head: np.ndarray, hts: np.ndarray, latc: np.ndarray, finite: n
     if np.count_nonzero(sel) < 20:
         return None
     h, lat = hts[sel], latc[sel]
-    lo, hi = np.percentile(h, [2.0, 98.0])
+    lo, hi = _np_percentile(h, 2.0, weak=False), _np_percentile(h, 98.0, weak=False)
     neck = h <= lo + fraction * (hi - lo)
-    return float(np.median(lat[neck])) if np.count_nonzero(neck) >= 10 else None
+    return float(_np_median(lat[neck])) if np.count_nonzero(neck) >= 10 else None
 
 
 def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_lat: float | None,
@@ -91,23 +138,17 @@ def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_la
     return np.where(np.isfinite(s), mid_low + s * (neck_lat - mid_low), fallback)
 
 
-def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, depth: np.ndarray,
-                         cfg) -> np.ndarray:
-    """Pixels of `trunk` nearer than the trunk's own front surface (arms across the chest).
+def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarray:
+    """Which trunk points are nearer than the trunk's own front surface (arms across the chest).
 
-    The surface: depth as a quadratic in (lateral, height), fitted by least squares and refitted
-    on the points not in front of it (arm points only ever lie in front, so the trimming is
-    one-sided). Returns the (crop) mask of the pixels in front by more than the threshold.
+    z, a, b: (N,) float64 depth, lateral and height of the trunk's points (depth > 0), in
+    image order. The surface: depth as a quadratic in (lateral, height), fitted by least
+    squares and refitted on the points not in front of it (arm points only ever lie in front,
+    so the trimming is one-sided). Returns (N,) bool: in front by more than the threshold.
     """
-    out = np.zeros_like(trunk)
-    ys, xs = np.nonzero(trunk)
-    z = depth[ys, xs].astype(np.float64)
-    ok = z > 0
-    if ok.sum() < 60:
-        return out
-    ys, xs, z = ys[ok], xs[ok], z[ok]
-    a = latc[ys, xs].astype(np.float64)
-    b = hts[ys, xs].astype(np.float64)
+    none = np.zeros(len(z), bool)
+    if len(z) < 60:
+        return none
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
     zc = float(np.partition(z, len(z) // 2)[len(z) // 2])  # the median depth (upper middle)
@@ -119,7 +160,7 @@ def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, d
     coef = None
     for _ in range(cfg.front_fit_iterations):
         if keep.sum() < 30:
-            return out
+            return none
         M = As[keep]
         try:  # the 6x6 normal equations (centred coordinates keep them well conditioned)
             coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
@@ -130,11 +171,40 @@ def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, d
             break
         keep = new_keep
     if coef is None:
-        return out
+        return none
     resid = z - (coef[0] + coef[1] * a + coef[2] * b + coef[3] * a * a + coef[4] * b * b + coef[5] * a * b)
-    front = resid < -thr
-    out[ys[front], xs[front]] = True
-    return out
+    return resid < -thr
+
+
+def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg) -> np.ndarray:
+    """The flat crop indices ``idx`` (a trunk, ascending) without its points in front of its surface."""
+    z = depth_f[idx].astype(np.float64)
+    ok = z > 0
+    n_ok = int(np.count_nonzero(ok))
+    if n_ok < 60:
+        return idx
+    at = idx if n_ok == len(idx) else idx[ok]
+    front = _front_points(z if n_ok == len(idx) else z[ok], lat_f[at].astype(np.float64),
+                          hts_f[at].astype(np.float64), cfg)
+    if not front.any():
+        return idx
+    if n_ok == len(idx):
+        return idx[~front]
+    drop = np.zeros(len(idx), bool)
+    drop[np.flatnonzero(ok)[front]] = True
+    return idx[~drop]
+
+
+def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, depth: np.ndarray,
+                         cfg) -> np.ndarray:
+    """(crop) mask of the pixels of `trunk` in front of the trunk's own front surface (_front_points)."""
+    idx = np.flatnonzero(trunk)
+    kept = _not_in_front(idx, np.ascontiguousarray(hts).ravel(), np.ascontiguousarray(latc).ravel(),
+                         np.ascontiguousarray(depth).ravel(), cfg)
+    out = np.zeros(trunk.size, bool)
+    out[idx] = True
+    out[kept] = False
+    return out.reshape(trunk.shape)
 
 
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
@@ -156,14 +226,20 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     H, W = foreground_mask.shape
     labels = np.zeros((H, W), np.uint8)
     notes: list[str] = []
-    x, y, w, h = cv2.boundingRect(foreground_mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(foreground_mask.view(np.uint8) if foreground_mask.dtype == bool
+                                  else foreground_mask.astype(np.uint8))
     if w == 0:
         return labels, ("no foreground",)
     box = Box(x, y, x + w, y + h)
     geo = geometry or body_geometry(frame, box, initialisation.up_cam)
     fg = _crop(foreground_mask, box)
-    lab = labels[box.y0:box.y1, box.x0:box.x1]
+    # The crop's labels, contiguous (flat indices address them), pasted into the frame at the end.
+    lab = np.zeros((h, w), np.uint8)
+    lab_f = lab.ravel()
     hts, latc = geo.heights_m, geo.lateral_m
+    hts_f, lat_f = hts.ravel(), latc.ravel()
+    depth_f = (geo.depth_m if geo.depth_m is not None
+               else np.ascontiguousarray(frame.depth_m[box.y0:box.y1, box.x0:box.x1])).ravel()
     head = _crop(parts.head, box)
     la_l, la_r = _crop(parts.left_lower_arm, box), _crop(parts.right_lower_arm, box)
     skin = head | la_l | la_r
@@ -173,7 +249,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         hh = hts[head]
         hh = hh[np.isfinite(hh)][:: max(1, hh.size // 3000)]
         if hh.size:
-            shoulder = float(np.percentile(hh, 2.0))
+            shoulder = float(_np_percentile(hh, 2.0))
     if shoulder is None:
         shoulder = initialisation.shoulder_height_m
         notes.append("shoulders from initialisation (no head region)")
@@ -183,10 +259,12 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         notes.append("head region below the waist: shoulders from initialisation")
     body = fg & ~skin
     finite = np.isfinite(hts)
-    band_u = body & finite & (hts > waist) & (hts <= shoulder)
-    band_l = body & finite & (hts > hip) & (hts <= waist)
-    mid_u = _median(latc[band_u])
-    mid_l = _median(latc[band_l])
+    body_f = body & finite
+    band_u = body_f & (hts > waist) & (hts <= shoulder)
+    band_l = body_f & (hts > hip) & (hts <= waist)
+    idx_u, idx_l = np.flatnonzero(band_u), np.flatnonzero(band_l)
+    mid_u = _median(lat_f[idx_u])
+    mid_l = _median(lat_f[idx_l])
     if mid_u is None:
         mid_u = mid_l
     if mid_l is None:
@@ -197,42 +275,42 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         hl = latc[head & finite]
         hl = hl[:: max(1, hl.size // 3000)]
         if hl.size:
-            lo, hi = np.percentile(hl, [2, 98])
-            above = body & finite & (hts > shoulder) & (latc >= lo - 0.04) & (latc <= hi + 0.04)
+            lo, hi = _np_percentile(hl, 2, weak=False), _np_percentile(hl, 98, weak=False)
+            above = body_f & (hts > shoulder) & (latc >= lo - 0.04) & (latc <= hi + 0.04)
             head = head | above
             body &= ~above
     lab[head] = PartLabel.HEAD
     lab[la_l] = PartLabel.LEFT_LOWER_ARM
     lab[la_r] = PartLabel.RIGHT_LOWER_ARM
     if mid_u is not None:
-        midline = _trunk_midline(hts, mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
+        # (the bands hold no head pixel: skin is out of body, the hair is above the shoulders)
+        midline = _trunk_midline(hts_f[idx_u], mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
-        upper = band_u & ~head & (np.abs(latc - midline) <= half_u)
-        upper &= ~_in_front_of_surface(upper, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
-        lab[upper] = PartLabel.UPPER_TRUNK
-        lower = band_l & (np.abs(latc - mid_l) <= cfg.lower_trunk_half_width_ratio * stature)
-        lower &= ~_in_front_of_surface(lower, hts, latc, frame.depth_m[box.y0:box.y1, box.x0:box.x1], cfg)
-        lab[lower] = PartLabel.LOWER_TRUNK
+        upper = idx_u[np.abs(lat_f[idx_u] - midline) <= half_u]
+        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg)] = PartLabel.UPPER_TRUNK
+        lower = idx_l[np.abs(lat_f[idx_l] - mid_l) <= cfg.lower_trunk_half_width_ratio * stature]
+        lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg)] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
     # Everything remaining below the hips is the lower body (legs); above the hips only the
     # upper arms remain. (Splitting at the hip height first keeps a hanging upper arm that
     # touches the thigh's side from joining the legs' region.)
-    low = fg & (lab == 0) & finite & (hts < hip)
+    unlabelled = fg & (lab == 0)
+    low = unlabelled & finite & (hts < hip)
     legs = _legs(low, cfg)
     lab[legs] = PartLabel.LOWER_BODY
     dropped = low & ~legs  # below the hips but not legs: left unlabelled (not an upper arm either)
-    rest = fg & (lab == 0) & ~dropped
-    n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.astype(np.uint8), connectivity=8)
+    rest = unlabelled & ~low  # (= fg & (lab == 0) & ~dropped: the legs are labelled now)
+    n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
-        zs = frame.depth_m[box.y0:box.y1, box.x0:box.x1][fg & finite]
-        z = max(0.5, float(np.median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
+        zs = depth_f[np.flatnonzero(fg & finite)]
+        z = max(0.5, float(_np_median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         flat = comp.ravel()
         okf = finite.ravel() & (flat > 0)
         cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
-        sh = np.bincount(flat[okf], weights=hts.ravel()[okf], minlength=n_lab)
-        sl = np.bincount(flat[okf], weights=latc.ravel()[okf], minlength=n_lab)
+        sh = np.bincount(flat[okf], weights=hts_f[okf], minlength=n_lab)
+        sl = np.bincount(flat[okf], weights=lat_f[okf], minlength=n_lab)
         has = cnt > 0
         comp_h = np.where(has, sh / np.maximum(cnt, 1), np.nan)
         comp_l = np.where(has, sl / np.maximum(cnt, 1), np.nan)
@@ -254,13 +332,16 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
             # The upper arms: the remaining region(s) on each side of the upper trunk's midline.
             lut[cand_mask & (comp_l > mid_u)] = PartLabel.LEFT_UPPER_ARM
             lut[cand_mask & (comp_l <= mid_u)] = PartLabel.RIGHT_UPPER_ARM
-        sel = rest & (lut[comp] > 0)
-        lab[sel] = lut[comp[sel]]
+        if lut.any():
+            arm = lut[comp]  # (0 outside rest: component 0 keeps lut 0)
+            sel = arm > 0
+            lab[sel] = arm[sel]
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
     gaps = fg & (lab == 0) & ~dropped
-    if gaps.any() and (lab > 0).any():
+    if gaps.any() and lab.any():
         k = int(2 * cfg.fill_gap_px + 1)
         grown = cv2.dilate(lab, np.ones((k, k), np.uint8))  # the largest label id nearby: fine for slivers
         lab[gaps] = grown[gaps]
+    labels[box.y0:box.y1, box.x0:box.x1] = lab
     return labels, tuple(notes)
