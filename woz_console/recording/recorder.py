@@ -25,7 +25,7 @@ from kinect_io.frames import CameraIntrinsics, RGBDFrame
 from woz_console.events import (EventRecord, SessionStarted, StaticPoseDetected, StaticPoseEnded)
 from woz_console.perception.types import FrameResult, StaticPose
 from woz_console.recording import entities as E
-from woz_console.recording.blueprint import build_blueprint
+from woz_console.recording.blueprint import SegmentBlueprints, release_orphaned_streams
 from woz_console.recording.eventlog import EventLog, events_path_for
 from woz_console.recording.reader import segment_path, segment_paths
 
@@ -161,7 +161,10 @@ class SessionRecorder:
                                        batcher_config=rr.ChunkBatcherConfig(
                                            flush_tick=config.batch_flush_tick_s,
                                            flush_num_bytes=8 * 1024 * 1024))
-        self._rec.save(str(path), default_blueprint=build_blueprint())
+        # One blueprint stream for every segment: rerun's save(default_blueprint=...) leaks a
+        # stream (2 threads, ~0.8 MB) per call — per segment (blueprint.SegmentBlueprints).
+        self._blueprints = SegmentBlueprints(E.APPLICATION_ID)
+        self._blueprints.save(self._rec, str(path))
         self._events = EventLog(self.events_path)
         self._log_static()
         self.log_event(EventRecord(meta, self._t_wall_start, None, 0, "system"))
@@ -232,9 +235,9 @@ class SessionRecorder:
         """Log the skeleton baseline for ``frame`` (paper III-C comparison): joints (camera
         frame, metres) in 3D and projected, its level/finer (only when known), and — with
         ``pose_id`` — its level at one of our static poses. Small; logged on the caller's thread."""
-        if self._closed:
-            return
         with self._event_lock:
+            if self._closed:
+                return
             rec = self._rec
             rec.reset_time()
             rec.set_time(E.TL_FRAME, sequence=int(frame.index))
@@ -278,9 +281,16 @@ class SessionRecorder:
                    "depth_frames": self.depth_logged, "events": self.events_logged,
                    "segments": [p.name for p in self.paths], "clean_close": True, "t_wall_end_s": time.time(),
                    "duration_monotonic_s": time.monotonic() - self._t_mono_start}
-        self._rec.log(E.RECORDER_SUMMARY, rr.AnyValues(summary_json=json.dumps(summary)), static=True)
-        self._rec.flush()
-        self._rec.disconnect()
+        with self._event_lock:
+            self._rec.log(E.RECORDER_SUMMARY, rr.AnyValues(summary_json=json.dumps(summary)), static=True)
+            self._rec.flush()
+            self._rec.disconnect()
+            # Drop every reference to the native streams so rerun can end their threads and free
+            # them: otherwise each finished session keeps ~1 MB and 4 threads for the life of
+            # the console (measured, rerun 0.41.0). Late callers get a stream that does nothing.
+            self._rec = _ClosedStream()
+            self._blueprints.close()
+        release_orphaned_streams()
         self._events.close()
 
     def __enter__(self) -> "SessionRecorder":
@@ -338,7 +348,7 @@ class SessionRecorder:
                 self._segment_t0_wall = time.monotonic()
                 return
             self._rec.flush()
-            self._rec.save(str(nxt), default_blueprint=build_blueprint())
+            self._blueprints.save(self._rec, str(nxt))
             self.paths.append(nxt)
             self._log_static()
             self._segment_t0_wall = time.monotonic()
@@ -498,6 +508,14 @@ class SessionRecorder:
         if result.status != self._last_status:
             self._last_status = result.status
             rec.log(E.STATUS, rr.TextLog(result.status or "(ok)", level="INFO"))
+
+
+class _ClosedStream:
+    """Stands in for the rerun stream after close(): a call racing with close (a frame's pose
+    event, the skeleton) is dropped instead of raising, and holds no native stream alive."""
+
+    def __getattr__(self, name: str):
+        return lambda *args, **kwargs: None
 
 
 # ---------------------------------------------------------------------- helpers (pure)
