@@ -98,10 +98,60 @@ def depth_edges(z_m: np.ndarray, cfg: KinectDepthConfig = DEFAULT_KINECT) -> np.
     return (zmax - zmin) > cfg.edge_jump_rel * zmin
 
 
+@dataclass(frozen=True, eq=False)
+class SensorPrep:
+    """The part of sensor_depth that depends only on the true surface, not on the frame's noise
+    draws: a held pose's body layer computes it once and re-uses it every frame (speed only; the
+    output is bit-identical to computing it per frame)."""
+
+    valid: np.ndarray       # (H, W) bool, a surface is there
+    zt: np.ndarray          # (H, W) float32 true depth, 0 where no surface
+    sigma_m: np.ndarray     # (H, W) float32 axial noise sigma at zt
+    zq_clean: np.ndarray    # (H, W) float32 quantised noise-free reading
+    in_range: np.ndarray    # (H, W) bool, a surface inside the working range
+    lost_static: np.ndarray  # (H, W) bool, out of range or in the projector's shadow
+    edges: np.ndarray       # (H, W) bool, next to a depth jump
+
+
+def prepare_sensor(z_true: np.ndarray, *, cfg: KinectDepthConfig = DEFAULT_KINECT, fx_px: float = 525.0,
+                   shadow: bool = True) -> SensorPrep:
+    """The noise-independent part of sensor_depth for a true depth image (see SensorPrep)."""
+    valid = np.isfinite(z_true) & (z_true > 0)
+    zt = np.where(valid, z_true, 0).astype(np.float32)
+    # The range limits act on the true surface (a far wall ends along its iso-depth line, not
+    # in a dither of noisy readings around 4 m).
+    lost = ~valid | (zt < cfg.model.min_depth_m) | (zt > cfg.model.max_depth_m)
+    in_range = ~lost
+    if shadow:
+        lost = lost | (projector_shadow(np.where(valid, z_true, np.inf), cfg, fx_px) & valid)
+    edges = depth_edges(np.where(valid, z_true, np.inf), cfg)
+    return SensorPrep(valid=valid, zt=zt, sigma_m=noise_sigma_m(zt, cfg).astype(np.float32),
+                      zq_clean=quantise(zt, cfg), in_range=in_range, lost_static=lost, edges=edges)
+
+
+def sensor_depth_prepared(prep: SensorPrep, noise_std: np.ndarray, uniform: tuple[np.ndarray, np.ndarray], *,
+                          dark: np.ndarray | None = None, cfg: KinectDepthConfig = DEFAULT_KINECT) -> np.ndarray:
+    """sensor_depth's per-frame part: this frame's noise and dropouts on a prepared surface."""
+    z = prep.zt + noise_std * prep.sigma_m
+    out = quantise(np.where(prep.valid, z, 0), cfg)
+    # noise pushing a just-in-range surface out of range: keep its noise-free reading
+    out = np.where((out == 0) & prep.in_range, prep.zq_clean, out)
+    u1, u2 = uniform
+    lost = prep.lost_static | (prep.edges & (u1 < cfg.edge_drop_p))
+    # Random holes: seeds dilated into small blobs (speckle / IR dropouts).
+    seeds = (u2 < cfg.hole_rate).astype(np.uint8)
+    if dark is not None:
+        seeds |= (dark & (u2 > 1.0 - cfg.dark_material_drop_p)).astype(np.uint8)
+    holes = cv2.dilate(seeds, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))) > 0
+    lost |= holes
+    out[lost] = 0.0
+    return out
+
+
 def sensor_depth(z_true: np.ndarray, rng: np.random.Generator, *, dark: np.ndarray | None = None,
                  noise_std: np.ndarray | None = None, uniform: tuple[np.ndarray, np.ndarray] | None = None,
                  cfg: KinectDepthConfig = DEFAULT_KINECT, fx_px: float = 525.0,
-                 shadow: bool = True) -> np.ndarray:
+                 shadow: bool = True, prep: SensorPrep | None = None) -> np.ndarray:
     """What a Kinect v1 reports for a true depth image (inf/0 = no surface).
 
     Args:
@@ -112,34 +162,18 @@ def sensor_depth(z_true: np.ndarray, rng: np.random.Generator, *, dark: np.ndarr
             drawn from rng when None.
         uniform: optional two (H, W) float32 U(0, 1) fields (bank slices) for the edge and hole
             draws; drawn from rng when None.
+        prep: prepare_sensor(z_true, ...) computed earlier for this same surface (speed only).
     Returns:
         (H, W) float32 metres, 0 = no reading.
     """
     H, W = z_true.shape
-    valid = np.isfinite(z_true) & (z_true > 0)
-    zt = np.where(valid, z_true, 0).astype(np.float32)
-    if noise_std is None:
+    if prep is None:
+        prep = prepare_sensor(z_true, cfg=cfg, fx_px=fx_px, shadow=shadow)
+    if noise_std is None:  # drawn before the uniform fields (the generator's order is part of the output)
         white = rng.standard_normal((H, W)).astype(np.float32)
         smooth = cv2.GaussianBlur(rng.standard_normal((H, W)).astype(np.float32), (0, 0), 1.5) * 2.4
         c = cfg.noise_correlated_frac
         noise_std = np.sqrt(1 - c * c) * white + c * smooth
-    z = zt + noise_std * noise_sigma_m(zt, cfg).astype(np.float32)
-    out = quantise(np.where(valid, z, 0), cfg)
-    # The range limits act on the true surface (a far wall ends along its iso-depth line, not
-    # in a dither of noisy readings around 4 m).
-    lost = ~valid | (zt < cfg.model.min_depth_m) | (zt > cfg.model.max_depth_m)
-    # noise pushing a just-in-range surface out of range: keep its noise-free reading
-    out = np.where((out == 0) & ~lost, quantise(zt, cfg), out)
-    if shadow:
-        lost |= projector_shadow(np.where(valid, z_true, np.inf), cfg, fx_px) & valid
-    u1, u2 = uniform if uniform is not None else (rng.random((H, W), np.float32), rng.random((H, W), np.float32))
-    edges = depth_edges(np.where(valid, z_true, np.inf), cfg)
-    lost |= edges & (u1 < cfg.edge_drop_p)
-    # Random holes: seeds dilated into small blobs (speckle / IR dropouts).
-    seeds = (u2 < cfg.hole_rate).astype(np.uint8)
-    if dark is not None:
-        seeds |= (dark & (u2 > 1.0 - cfg.dark_material_drop_p)).astype(np.uint8)
-    holes = cv2.dilate(seeds, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))) > 0
-    lost |= holes
-    out[lost] = 0.0
-    return out
+    if uniform is None:
+        uniform = (rng.random((H, W), np.float32), rng.random((H, W), np.float32))
+    return sensor_depth_prepared(prep, noise_std, uniform, dark=dark, cfg=cfg)

@@ -4,14 +4,15 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import cv2
 import numpy as np
 
 from kinect_io.body import Ellipsoid, GroundTruth
 from kinect_io.frames import RGBDFrame
-from kinect_io.synthetic.kinect_depth import DEFAULT_KINECT, KinectDepthConfig, sensor_depth
+from kinect_io.synthetic.kinect_depth import (DEFAULT_KINECT, KinectDepthConfig, SensorPrep, prepare_sensor,
+                                              sensor_depth, sensor_depth_prepared)
 from kinect_io.synthetic.kinematics import (EYE, HAIR, LIPS, SHIRT, SHOES, SKIN, TROUSERS, Body,
                                             build_body, sway_transform)
 from kinect_io.synthetic.raycast import RayHits, raycast
@@ -51,6 +52,21 @@ class BodyLayer:
     hits: RayHits
     rgb: np.ndarray       # (h, w, 3) float32 0-255 shaded, without noise
     dark: np.ndarray      # (h, w) bool IR-absorbing surfaces
+    # The layer pasted into the room, before this frame's noise (_Pasted; built on first use).
+    pasted: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class _Pasted:
+    """A body layer composited into the (static) room: everything of _composite that does not
+    depend on the frame's noise draws, kept with the layer so a held pose pays for it once.
+    Speed only: frames are bit-identical to compositing from scratch."""
+
+    region: tuple[int, int, int, int]  # R0, R1, C0, C1: the re-simulated part of the image
+    sensor: SensorPrep                 # the true depth there (room + body), prepared
+    dark: np.ndarray                   # (h, w) bool visible IR-absorbing pixels
+    colour_blurred: np.ndarray         # (h, w, 3) float32 clean room + body, softened
+    labels: np.ndarray                 # (v1-v0, u1-u0) uint8 subject labels in the body box
 
 
 class SceneRenderer:
@@ -222,10 +238,11 @@ class SceneRenderer:
             rgb = _shift_image(rgb, dx, dy)
         return RGBDFrame(rgb, depth, t_s, index, self.intr, gt)
 
-    def _composite(self, layer: BodyLayer, rng: np.random.Generator, depth: np.ndarray,
-                   rgb: np.ndarray, labels: np.ndarray) -> None:
-        """Paste the body layer into the frame and re-simulate the sensor around it."""
-        H, W = depth.shape
+    def _pasted(self, layer: BodyLayer) -> _Pasted:
+        cached = layer.pasted.get("room")
+        if cached is not None:
+            return cached
+        H, W = self.bg_z.shape
         hits = layer.hits
         v0, v1, u0, u1 = hits.box
         bz = hits.depth_m
@@ -244,22 +261,35 @@ class SceneRenderer:
         np.copyto(zt[inner], bz, where=vis[inner])
         dark = np.zeros((h, w), bool)
         dark[inner] = layer.dark & vis[inner]
-        oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
-        sl = (slice(oy, oy + h), slice(ox, ox + w))
-        d = sensor_depth(zt, rng, dark=dark, noise_std=self._depth_noise[sl],
-                         uniform=(self._uniform[0][sl], self._uniform[1][sl]), cfg=self.kinect,
-                         fx_px=self.intr.fx)
-        d[:, :max(0, self.kinect.left_border_px - C0)] = 0.0
-        depth[R0:R1, C0:C1] = d
-        # Colour: clean background + body, softened, plus fresh sensor noise in the region.
+        # Colour: clean background + body, softened (the frame adds fresh sensor noise).
         col = self.bg_rgb[R0:R1, C0:C1].copy()
         np.copyto(col[inner], layer.rgb, where=vis[inner][..., None])
         col = cv2.GaussianBlur(col, (0, 0), self.cfg.blur_sigma_px)
+        labels = np.where(vis[inner] & (hits.owner == 0), hits.label, 0).astype(np.uint8)
+        for a in (zt, dark, col, labels):
+            a.flags.writeable = False
+        pasted = _Pasted((R0, R1, C0, C1), prepare_sensor(zt, cfg=self.kinect, fx_px=self.intr.fx), dark,
+                         col, labels)
+        layer.pasted["room"] = pasted
+        return pasted
+
+    def _composite(self, layer: BodyLayer, rng: np.random.Generator, depth: np.ndarray,
+                   rgb: np.ndarray, labels: np.ndarray) -> None:
+        """Paste the body layer into the frame and re-simulate the sensor around it."""
+        pasted = self._pasted(layer)
+        R0, R1, C0, C1 = pasted.region
+        h, w = R1 - R0, C1 - C0
         oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
-        col += self._colour_noise[oy:oy + h, ox:ox + w]
+        sl = (slice(oy, oy + h), slice(ox, ox + w))
+        d = sensor_depth_prepared(pasted.sensor, self._depth_noise[sl],
+                                  (self._uniform[0][sl], self._uniform[1][sl]), dark=pasted.dark, cfg=self.kinect)
+        d[:, :max(0, self.kinect.left_border_px - C0)] = 0.0
+        depth[R0:R1, C0:C1] = d
+        oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
+        col = pasted.colour_blurred + self._colour_noise[oy:oy + h, ox:ox + w]
         rgb[R0:R1, C0:C1] = np.clip(col, 0, 255).astype(np.uint8)
-        sub_lab = np.where(vis[inner] & (hits.owner == 0), hits.label, 0).astype(np.uint8)
-        labels[v0:v1, u0:u1] = sub_lab
+        v0, v1, u0, u1 = layer.hits.box
+        labels[v0:v1, u0:u1] = pasted.labels
 
     def body_at(self, index: int) -> list[Body]:
         """The posed bodies (world frame) of frame ``index`` (for tests and tools)."""
