@@ -30,6 +30,8 @@ import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.trunk_facing import (FacingConfig, facing_normal, front_profile_yaw,
+                                                 rotate_about_vertical, trunk_yaw_deg)
 from woz_console.perception.types import EllipsoidModel
 
 
@@ -130,6 +132,21 @@ class EllipsoidConfig:
     anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
     # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
     symmetric_trunks: bool = True
+    # docs/nisa_definitions.md: a trunk's yaw is "the normal of its frontal plane, e.g. from the
+    # ellipsoid's thin axis or the shoulder / hip line". The trunks' thin axes are turned about
+    # the vertical to the weighted mean of their own yaw and the front-profile yaw of
+    # trunk_facing (a second, largely independent measurement of the same frontal plane: row by
+    # row, between the trunk's own contour points). Weight of the profile, 0 = moments only.
+    # Ours: equal weights (/tmp diagnostic, oracle labels, tuning seeds 1-6, 8-11, 300 holds:
+    # trunk class agreement upper 87.0 -> 88.7 %, lower 88.7 -> 92.0 %; either alone is worse).
+    facing_profile_weight: float = 0.5
+    facing: FacingConfig = field(default_factory=FacingConfig)
+
+    def __post_init__(self) -> None:
+        if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]
+            from woz_console.perception.classification_config import config_from_mapping
+            object.__setattr__(self, "facing", config_from_mapping(FacingConfig, self.facing,
+                                                                   origin="[ellipsoids] facing"))
 
 
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
@@ -420,9 +437,32 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
             elif isinstance(full, Ellipsoid):
                 fit = full
             pts = full_pts
+        if (config.facing_profile_weight > 0 and up_cam is not None and name in config.vertical_parts
+                and isinstance(fit, Ellipsoid)):
+            fit = _with_profile_yaw(fit, depth_m, labels, label, intrinsics, np.asarray(up_cam, float), name, config)
         fits[name] = fit
         points[name] = pts
     return fits, points
+
+
+def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
+                      intrinsics: CameraIntrinsics, up_cam: np.ndarray, name: str,
+                      config: EllipsoidConfig) -> Ellipsoid:
+    """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
+
+    Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
+    a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
+    """
+    n, _ = facing_normal(e, up_cam)
+    moment_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
+    if abs(moment_yaw) > config.facing.max_yaw_deg:
+        return e
+    est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
+                            depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
+    if not est:
+        return e
+    w = config.facing_profile_weight
+    return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw))
 
 
 def _trunk_midline_px(labels: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]] | None:

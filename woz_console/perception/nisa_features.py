@@ -15,6 +15,7 @@ from kinect_io.body import Ellipsoid
 from woz_console.perception.classification_config import ClassificationConfig
 from woz_console.perception.ellipsoids import shoulder_point
 from woz_console.perception.table_ii import Lean, Orientation, combine_arms
+from woz_console.perception.trunk_facing import facing_normal, toward_robot_dir, trunk_yaw_deg, vertical_axis
 from woz_console.perception.types import UNKNOWN, EllipsoidModel, Feature, NisaFeatures
 
 
@@ -26,31 +27,9 @@ def _horizontal(v: np.ndarray, up: np.ndarray) -> np.ndarray:
     return v - (v @ up) * up
 
 
-def toward_robot_dir(point_cam: np.ndarray, up_cam: np.ndarray) -> np.ndarray:
-    """Horizontal unit vector from a point on the person to the camera (the robot)."""
-    up = _unit(np.asarray(up_cam, float))
-    return _unit(_horizontal(-np.asarray(point_cam, float), up))
-
-
 # --- trunk orientation -------------------------------------------------------------------------
-
-def trunk_yaw_deg(facing_normal_cam: np.ndarray, trunk_center_cam: np.ndarray, up_cam: np.ndarray) -> float:
-    """Signed yaw (deg) about the vertical between the trunk's facing normal and the line of sight.
-
-    The normal is taken as a line (an ellipsoid has no front): oriented toward the camera, so
-    the result is in [-90, 90]. Positive = the trunk turned toward the person's left.
-    """
-    up = _unit(np.asarray(up_cam, float))
-    toward = toward_robot_dir(trunk_center_cam, up)
-    n = _horizontal(np.asarray(facing_normal_cam, float), up)
-    if np.linalg.norm(n) < 1e-9:
-        return 90.0  # the "normal" is vertical: the trunk is lying down, not facing anyone
-    n = _unit(n)
-    if n @ toward < 0:
-        n = -n
-    # Rotation from the line of sight to the normal about up; the person's left = up x toward.
-    return float(np.degrees(np.arctan2(np.cross(toward, n) @ up, n @ toward)))
-
+# The yaw geometry (toward_robot_dir, trunk_yaw_deg, vertical_axis, facing_normal) lives in
+# trunk_facing, where the fit also uses it to re-orient the trunks from their front profile.
 
 def orientation_from_yaw(yaw_deg: float, config: ClassificationConfig = ClassificationConfig()) -> Feature:
     """Paper II-A: T 0-3 deg, N 3-15 deg, A > 15 deg; margin = distance to the nearer threshold."""
@@ -59,25 +38,6 @@ def orientation_from_yaw(yaw_deg: float, config: ClassificationConfig = Classifi
              Orientation.N if a <= config.neutral_max_deg else Orientation.A)
     margin = min(abs(a - config.toward_max_deg), abs(a - config.neutral_max_deg))
     return Feature(str(value), measure_deg=float(yaw_deg), margin=float(margin))
-
-
-def vertical_axis(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float, int]:
-    """The ellipsoid axis nearest the vertical (pointing up), its radius and its column index."""
-    k = int(np.argmax(np.abs(e.R.T @ up_cam)))
-    axis = e.R[:, k] if e.R[:, k] @ up_cam >= 0 else -e.R[:, k]
-    return axis, float(e.radii_m[k]), k
-
-
-def facing_normal(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float]:
-    """(thin horizontal axis = frontal-plane normal, toward the camera; thin/broad radius ratio)."""
-    up = _unit(np.asarray(up_cam, float))
-    _, _, k_up = vertical_axis(e, up)
-    others = [k for k in range(3) if k != k_up]
-    thin, broad = sorted(others, key=lambda k: e.radii_m[k])
-    n = e.R[:, thin]
-    if n @ -e.center_m < 0:
-        n = -n
-    return n, float(e.radii_m[thin] / e.radii_m[broad])
 
 
 def trunk_orientation(e: Ellipsoid | None, up_cam: np.ndarray, *, name: str,

@@ -1,0 +1,265 @@
+"""A trunk's yaw from its front-surface profile, row by row (the frontal-plane estimate for the trunk features).
+
+docs/nisa_definitions.md measures a trunk's orientation by "the normal of its frontal plane,
+e.g. from the ellipsoid's thin axis or the shoulder / hip line". The moment ellipsoid's thin
+axis (paper II-F) is a weak yaw estimator for a front-only surface: the yaw enters a trunk's
+visible moments only through the small depth difference between its two halves (~2.5 mm per
+degree across a chest), and anything that is not an ellipsoid — a flat sternum, the shoulders'
+round tops, a belt line, one flank hidden by an arm — moves the thin axis by degrees (oracle
+labels, noise-free renders: 2-5 deg on trunks facing the camera). This module measures the
+same frontal plane directly, per horizontal slice of the trunk:
+
+  A trunk is symmetric about its sagittal plane. Seen from the camera, an image row of the
+  trunk is bounded by its two contour points; their bisecting ray passes through the slice's
+  centre O. Turned by a small yaw theta, the front surface crosses that ray with slope
+  tan(phi), phi = theta (1 - b / rho), where b is the slice's half-depth (centre to front) and
+  rho the front's radius of curvature (an ellipse: 1 - b^2/a^2; a flat front: 1; a circle: 0,
+  no yaw is measurable). The slope and the curvature (rho = 1 / 2|c2|) come from a quadratic
+  fit of the row's depth against its lateral position about the bisecting ray, which a
+  one-sided or central gap in the points does not bias; b from the anthropometric depth/breadth
+  ratio (ANSUR II, see ellipsoids.DEPTH_RATIO) times the row's measured half-breadth.
+
+Only rows whose two ends are the trunk's own silhouette count: where an arm (or the image
+border) bounds a row, its true contour is hidden and the bisector unknown. The small-yaw
+relation holds to ~20 deg; beyond, the caller keeps the moment fit's thin axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinect_io.body import Ellipsoid
+from kinect_io.frames import CameraIntrinsics
+
+
+@dataclass(frozen=True)
+class FacingConfig:
+    """Options of the front-profile yaw (ours; thresholds derived as cited)."""
+
+    # A row must hold at least this many trunk pixels with depth (fewer: its slope is noise);
+    # at 3.5 m a chest 0.33 m broad spans ~50 px, a lower trunk ~45 px.
+    min_row_px: int = 10
+    # At least this many usable rows (a lower trunk at 3.5 m spans ~20 rows), else no estimate.
+    min_rows: int = 5
+    # The slope is fitted over the central share of each row's half-width: the flanks hold the
+    # silhouette's mixed pixels and, on a real Kinect, its lost readings (Khoshelham &
+    # Elberink 2012: edge readings are the least reliable).
+    window: float = 0.8
+    # The shape factor 1 - b/rho is clipped to this range: below 0.2 the section is nearly
+    # round (its yaw unmeasurable; the caller reports it so); 1 = a flat front.
+    factor_range: tuple[float, float] = (0.2, 1.0)
+    # Rows whose slope lies beyond this many robust standard deviations (MAD) of the median
+    # are dropped (a row crossing a hand or a hem).
+    outlier_mad: float = 3.5
+    # Beyond this yaw the small-yaw relation fails (the visible surface wraps onto one flank):
+    # the caller keeps the moment fit. Paper II-A's classes change at 3 and 15 deg.
+    max_yaw_deg: float = 20.0
+    # The rows used, as fractions of the part's image height from its top (0) to its bottom (1).
+    row_band: tuple[float, float] = (0.0, 1.0)
+
+
+@dataclass(frozen=True)
+class FacingEstimate:
+    """Yaw (deg, + = turned toward the person's left) and its facing normal (horizontal, toward the camera)."""
+
+    yaw_deg: float
+    normal_cam: np.ndarray
+    n_rows: int
+    shape_factor: float
+    slope_deg: float = 0.0  # the front surface's slope at the bisecting rays (phi)
+
+
+@dataclass(frozen=True)
+class FacingFailure:
+    """No front-profile estimate (falsy); reason says why."""
+
+    reason: str
+
+    def __bool__(self) -> bool:
+        return False
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+def toward_robot_dir(point_cam: np.ndarray, up_cam: np.ndarray) -> np.ndarray:
+    """Horizontal unit vector from a point on the person to the camera (the robot)."""
+    up = _unit(np.asarray(up_cam, float))
+    p = -np.asarray(point_cam, float)
+    return _unit(p - (p @ up) * up)
+
+
+def trunk_yaw_deg(facing_normal_cam: np.ndarray, trunk_center_cam: np.ndarray, up_cam: np.ndarray) -> float:
+    """Signed yaw (deg) about the vertical between the trunk's facing normal and the line of sight.
+
+    The normal is taken as a line (an ellipsoid has no front): oriented toward the camera, so
+    the result is in [-90, 90]. Positive = the trunk turned toward the person's left.
+    """
+    up = _unit(np.asarray(up_cam, float))
+    toward = toward_robot_dir(trunk_center_cam, up)
+    n = np.asarray(facing_normal_cam, float)
+    n = n - (n @ up) * up
+    if np.linalg.norm(n) < 1e-9:
+        return 90.0  # the "normal" is vertical: the trunk is lying down, not facing anyone
+    n = _unit(n)
+    if n @ toward < 0:
+        n = -n
+    # Rotation from the line of sight to the normal about up; the person's left = up x toward.
+    return float(np.degrees(np.arctan2(np.cross(toward, n) @ up, n @ toward)))
+
+
+def vertical_axis(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float, int]:
+    """The ellipsoid axis nearest the vertical (pointing up), its radius and its column index."""
+    k = int(np.argmax(np.abs(e.R.T @ up_cam)))
+    axis = e.R[:, k] if e.R[:, k] @ up_cam >= 0 else -e.R[:, k]
+    return axis, float(e.radii_m[k]), k
+
+
+def facing_normal(e: Ellipsoid, up_cam: np.ndarray) -> tuple[np.ndarray, float]:
+    """(thin horizontal axis = frontal-plane normal, toward the camera; thin/broad radius ratio)."""
+    up = _unit(np.asarray(up_cam, float))
+    _, _, k_up = vertical_axis(e, up)
+    others = [k for k in range(3) if k != k_up]
+    thin, broad = sorted(others, key=lambda k: e.radii_m[k])
+    n = e.R[:, thin]
+    if n @ -e.center_m < 0:
+        n = -n
+    return n, float(e.radii_m[thin] / e.radii_m[broad])
+
+
+def rotate_about_vertical(e: Ellipsoid, up_cam: np.ndarray, delta_deg: float) -> Ellipsoid:
+    """The ellipsoid turned by delta_deg about the vertical through its centre (its yaw + delta_deg)."""
+    u = _unit(np.asarray(up_cam, float))
+    a = np.radians(delta_deg)
+    K = np.array([[0.0, -u[2], u[1]], [u[2], 0.0, -u[0]], [-u[1], u[0], 0.0]])
+    Rz = np.eye(3) + np.sin(a) * K + (1.0 - np.cos(a)) * (K @ K)
+    return Ellipsoid(e.center_m, e.radii_m, Rz @ e.R, e.estimated)
+
+
+def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np.ndarray:
+    """(H,) bool: image rows where the part is bounded on both sides by its own silhouette.
+
+    A row's end is the part's silhouette when the pixel beyond it is neither an occluder (an
+    arm in front of the trunk hides its true contour there) nor off the image.
+    """
+    H, W = labels.shape
+    part = labels == label
+    has = part.any(axis=1)
+    lo = np.argmax(part, axis=1)
+    hi = W - 1 - np.argmax(part[:, ::-1], axis=1)
+    rr = np.arange(H)
+    ok = has & (lo > 0) & (hi < W - 1)
+    occ = np.isin(labels[rr, np.clip(lo - 1, 0, W - 1)], occluders) | np.isin(labels[rr, np.clip(hi + 1, 0, W - 1)], occluders)
+    return ok & ~occ
+
+
+def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics,
+                      up_cam: np.ndarray, *, occluders: tuple[int, ...], depth_ratio: float,
+                      config: FacingConfig = FacingConfig()) -> FacingEstimate | FacingFailure:
+    """The yaw of one trunk part from its rows' front-surface slopes (see the module docstring).
+
+    Args:
+        depth_m, labels: the frame's depth (metres, 0 = none) and part labels.
+        label: the trunk part's label.
+        occluders: labels that may hide the trunk's contour (the arms): a row bounded by one of
+            them (or by the image border) is not used.
+        depth_ratio: the trunk section's half-depth / half-breadth (anthropometric).
+    """
+    up = _unit(np.asarray(up_cam, float))
+    H, W = labels.shape
+    part = labels == label
+    rows = np.nonzero(part.any(axis=1))[0]
+    if len(rows) == 0:
+        return FacingFailure("part not in the image")
+    r0, r1 = int(rows[0]), int(rows[-1]) + 1
+    cols_any = np.nonzero(part[r0:r1].any(axis=0))[0]
+    c0, c1 = int(cols_any[0]), int(cols_any[-1]) + 1
+    sub = part[r0:r1, c0:c1]
+    has = sub.any(axis=1)
+    lo = np.argmax(sub, axis=1) + c0
+    hi = c1 - 1 - np.argmax(sub[:, ::-1], axis=1)
+    rr = np.arange(r0, r1)
+    ok = has & (lo > 0) & (hi < W - 1)
+    lo_c, hi_c = np.clip(lo - 1, 0, W - 1), np.clip(hi + 1, 0, W - 1)
+    occ = np.isin(labels[rr, lo_c], occluders) | np.isin(labels[rr, hi_c], occluders)
+    ok &= ~occ
+    vs, us = np.nonzero(sub & (depth_m[r0:r1, c0:c1] > 0))
+    if len(vs) == 0:
+        return FacingFailure("no depth on the part")
+    z = depth_m[r0:r1, c0:c1][vs, us].astype(np.float64)
+    us_abs = us + c0
+    rows_idx = vs
+    P = intrinsics.backproject(us_abs, vs + r0, z)
+    centre = P.mean(axis=0)
+    # Per row: the bisecting ray of its two contour points (pixel edges at lo - 0.5, hi + 0.5).
+    mid_u = 0.5 * (lo + hi).astype(np.float64)
+    ray = np.stack([(mid_u - intrinsics.cx) / intrinsics.fx, (rr - intrinsics.cy) / intrinsics.fy,
+                    np.ones(len(rr))], axis=1)
+    ray_h = ray - (ray @ up)[:, None] * up
+    toward_r = -ray_h / np.linalg.norm(ray_h, axis=1, keepdims=True)
+    left_r = np.cross(up, toward_r)
+    t_pt, l_pt = toward_r[rows_idx], left_r[rows_idx]
+    x = np.einsum("ij,ij->i", P, l_pt)  # lateral (person's left +) from the row's bisecting ray
+    w = np.einsum("ij,ij->i", P, t_pt)  # nearness to the camera along the row's horizontal ray
+    n_rows = len(rr)
+    zmed = np.zeros(n_rows)
+    cnt = np.bincount(rows_idx, minlength=n_rows)
+    zsum = np.bincount(rows_idx, weights=z, minlength=n_rows)
+    zmed = np.where(cnt > 0, zsum / np.maximum(cnt, 1), 0.0)
+    half_breadth = 0.5 * (hi - lo + 1).astype(np.float64) * zmed / intrinsics.fx
+    inside = np.abs(x) <= config.window * half_breadth[rows_idx]
+    ok &= cnt >= config.min_row_px
+    frac = (rr - r0) / max(r1 - r0, 1)
+    ok &= (frac >= config.row_band[0]) & (frac <= config.row_band[1])
+    sel = inside & ok[rows_idx]
+    if not sel.any():
+        return FacingFailure("no trunk row bounded by its own silhouette on both sides")
+    ri, xs, ws = rows_idx[sel], x[sel], w[sel]
+    # Per-row profile w = a + b x + c x^2 + e x^4 from its normal equations (sums by bincount).
+    # The quartic term keeps b and c the values at the bisector: a section's curvature grows
+    # toward its flanks (an ellipse's), and where a gap (a forearm in front) removes points on
+    # one side only, an unmodelled even term would tilt the slope.
+    powers = (0, 1, 2, 4)
+    S = {k: np.bincount(ri, weights=xs ** k, minlength=n_rows) for k in sorted({i + j for i in powers for j in powers})}
+    T = [np.bincount(ri, weights=ws * xs ** k, minlength=n_rows) for k in powers]
+    good = (S[0] >= config.min_row_px) & ok
+    idx = np.nonzero(good)[0]
+    if len(idx) < config.min_rows:
+        return FacingFailure(f"{len(idx)} trunk rows bounded by their own silhouette (< {config.min_rows})")
+    M = np.stack([np.stack([S[i + j] for j in powers], -1) for i in powers], -2)[idx]
+    rhs = np.stack(T, -1)[idx]
+    # scale-free conditioning test (x is in metres: x^8 sums are tiny)
+    scale = np.sqrt(np.einsum("nii->ni", M))
+    Mn = M / (scale[:, :, None] * scale[:, None, :])
+    fine = np.linalg.cond(Mn) < 1e8
+    idx, M, rhs = idx[fine], M[fine], rhs[fine]
+    if len(idx) < config.min_rows:
+        return FacingFailure("trunk rows too narrow for a profile fit")
+    coef = np.linalg.solve(M, rhs[..., None])[..., 0]
+    slope, curv = coef[:, 1], coef[:, 2]
+    med = float(np.median(slope))
+    mad = 1.4826 * float(np.median(np.abs(slope - med))) + 1e-6
+    keep = np.abs(slope - med) <= config.outlier_mad * mad
+    if keep.sum() < config.min_rows:
+        return FacingFailure("trunk rows' slopes disagree")
+    idx, slope, curv = idx[keep], slope[keep], curv[keep]
+    # Rows weigh by their slope's precision (points x lateral spread^2).
+    wt = S[2][idx] - S[1][idx] ** 2 / S[0][idx]
+    phi = float(np.arctan(-(wt @ slope) / wt.sum()))  # w = a - tan(phi) x: see the docstring
+    c2 = float(np.median(curv))
+    b = depth_ratio * float(np.median(half_breadth[idx]))
+    lo_f, hi_f = config.factor_range
+    factor = float(np.clip(1.0 - 2.0 * b * abs(c2), lo_f, hi_f)) if c2 < 0 else hi_f
+    theta_r = phi / factor
+    # The yaw against the rows' (mean) bisecting ray, then against the line of sight to the centre.
+    t_mean = _unit(toward_r[idx].mean(axis=0))
+    l_mean = np.cross(up, t_mean)
+    normal = np.cos(theta_r) * t_mean + np.sin(theta_r) * l_mean
+    yaw = trunk_yaw_deg(normal, centre, up)
+    if abs(yaw) > config.max_yaw_deg:
+        return FacingFailure(f"yaw {yaw:.1f} deg beyond the small-yaw profile model")
+    return FacingEstimate(yaw_deg=yaw, normal_cam=normal, n_rows=len(idx), shape_factor=factor,
+                          slope_deg=float(np.degrees(phi)))
