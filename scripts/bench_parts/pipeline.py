@@ -1,8 +1,9 @@
 """Benchmark of the paper's pipeline on 640x480 synthetic frames, single-threaded.
 
 segment_ms: segmentation steps 1-6 + static-pose tracking per frame (issue target <= 12 ms, i.e.
-<= 0.36 of the 33 ms frame period); fit_classify_ms: ellipsoid fit + NISA classification when a
-pose turns static (target <= 30 ms). Times are CPU time of this single-threaded process (one
+<= 0.36 of the 33 ms frame period), split into foreground_ms (step 1: floor tracking + person
+extraction) and body_parts_ms (steps 2-6: skin, Table I, separation, trunks); fit_classify_ms:
+ellipsoid fit + NISA classification when a pose turns static (target <= 30 ms). Times are CPU time of this single-threaded process (one
 core's cost, not inflated by other load on a shared machine); wall-clock medians beside them.
 """
 
@@ -68,21 +69,28 @@ def run(args) -> dict:
         # as Pipeline._segment: the floor plane is carried across frames (track_floor refits it
         # once a second, or at once when it no longer explains the depth); those refits are
         # in the times below (about one frame in 30: in segment_ms_mean, not the median).
+        c0 = time.process_time()
         floor_track = track_floor(floor_track, frame, config=cfg.floor)
         fg = extract_foreground(frame, config=cfg, floor=floor_track.fit)
+        c1 = time.process_time()
         init_state, init = tracker.update(init_state, frame, fg, frame.t_s)
+        c2 = time.process_time()
         parts = segment_body_parts(frame, initialisation=init, config=cfg, foreground=fg) if fg.found else None
+        c3 = time.process_time()
         static_state, _ = sp.update(static_state, parts.boxes if parts is not None else None, frame.t_s,
                                     image_size=(frame.depth_m.shape[1], frame.depth_m.shape[0]))
-        return init_state, static_state, floor_track, init
+        stage_cpu = ((c1 - c0) * 1000.0, (c3 - c2) * 1000.0)  # step 1 (floor + foreground); steps 2-6
+        return init_state, static_state, floor_track, init, stage_cpu
 
-    seg_cpu, seg_wall = [], []
+    seg_cpu, seg_wall, fg_cpu, parts_cpu = [], [], [], []
     for frame in frames:
-        (init_state, static_state, floor_track, init), cpu, wall = _cpu_ms(per_frame, frame, init_state,
-                                                                             static_state, floor_track)
+        (init_state, static_state, floor_track, init, stage_cpu), cpu, wall = _cpu_ms(
+            per_frame, frame, init_state, static_state, floor_track)
         if init is not None:  # full segmentation (trunks need the initialisation)
             seg_cpu.append(cpu)
             seg_wall.append(wall)
+            fg_cpu.append(stage_cpu[0])
+            parts_cpu.append(stage_cpu[1])
     # Fit + classify on held-pose frames, with ground-truth labels (the cost does not depend on
     # who labelled the pixels).
     def fit_classify(frame):
@@ -110,6 +118,9 @@ def run(args) -> dict:
         "segment_ms_mean": round(float(np.mean(seg_cpu)), 2),
         "segment_wall_ms_median": round(float(np.median(seg_wall)), 2),
         "segment_frames": len(seg_cpu),
+        # where segment_ms goes (medians of each, so they need not add up exactly)
+        "foreground_ms_median": round(float(np.median(fg_cpu)), 2),
+        "body_parts_ms_median": round(float(np.median(parts_cpu)), 2),
         "floor_refits": floor_track.n_fits,
         "fit_classify_ms_median": round(float(np.median(fit_cpu)), 2),
         "fit_classify_ms_p90": round(float(np.percentile(fit_cpu, 90)), 2),

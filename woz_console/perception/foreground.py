@@ -43,7 +43,8 @@ class FloorPlane:
         if key not in cache:
             ru, rv = _rays(shape, intr, ds)
             n = self.up_cam
-            cache.clear()
+            if len(cache) >= 4:  # (a few grids: the downsampled one and the full-resolution one)
+                cache.clear()
             cache[key] = n[0] * ru + n[1] * rv + n[2]
         return cache[key]
 
@@ -531,7 +532,7 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     sub = cv2.dilate(msk.astype(np.uint8), np.ones((3, 3), np.uint8))
     # Each grown pixel takes the depth of its neighbouring component pixel (max filter on a
     # mask-only depth: neighbours on one body surface differ by less than the edge step).
-    zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32), np.ones((3, 3), np.uint8))
+    zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32, copy=False), np.ones((3, 3), np.uint8))
     # (the threshold is a function of zref alone: computed on the coarse grid, then upsampled
     # like it -- the same numbers at a quarter of the work)
     thr_ds = kinect_edge_threshold_m(zref, cfg)
@@ -545,10 +546,10 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     d = depth[fy0:fy1, fx0:fx1]
     keep = (up > 0) & (d > 0) & (np.abs(d - zup) < thr)
     if floor is not None:  # the floor next to the feet is at the feet's depth: cut by height
-        n = floor.up_cam
-        ru = ((np.arange(fx0, fx1, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
-        rv = ((np.arange(fy0, fy1, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
-        keep &= d * (n[0] * ru + n[1] * rv + n[2]) + floor.camera_height_m > cfg.floor_tol_m
+        # (the plane's full-resolution ray grid, kept with the plane: the same numbers as
+        # forming them for this box, without doing it every frame)
+        ray_up = floor.ray_dot_up((H, W), intr, 1)[fy0:fy1, fx0:fx1]
+        keep &= d * ray_up + floor.camera_height_m > cfg.floor_tol_m
     # Pixels with no reading inside the person (hair, dark cloth) stay the person's when
     # enclosed by it: a 3x3 closing, applied to the no-reading pixels only.
     closed = cv2.morphologyEx(keep.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
