@@ -267,9 +267,14 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
         "console_load_average_1min": round(os.getloadavg()[0], 1),  # the browser shares the machine
         "console_flow_mode": flow[0]["mode"] if flow else "no client",
         "console_source_fps": round((v1.frames_seen - v0.frames_seen) / (t1 - t0), 1),
-        # % of one core per process / console thread over the window (2 cores = 200 %).
+        # % of one core per process / console thread over the window (2 cores = 200 %), and the
+        # same as CPU ms per source frame (less sensitive to what else loads the machine).
         "console_cpu_pct": cpu_budget(cpu0, cpu1, t1 - t0),
     }
+    source_fps = out["console_source_fps"]
+    if source_fps > 0:
+        out["console_cpu_ms_per_source_frame"] = {k: round(10.0 * v / source_fps, 1)
+                                                  for k, v in out["console_cpu_pct"].items()}
     if live and hasattr(v1, "frames_analysed"):
         analysed = v1.frames_analysed - v0.frames_analysed
         skipped = v1.frames_skipped - v0.frames_skipped
