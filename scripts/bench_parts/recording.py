@@ -11,22 +11,30 @@ from pathlib import Path
 import numpy as np
 
 NAME = "recording"
-DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 min, 10 s segments), as fast "
-               "as it writes: MB/s at 30 fps, log_frame cost on the frame thread, RSS per segment (flat?), "
-               "then 10 s real time")
+DESCRIPTION = ("SessionRecorder on 10 min of synthetic 30 fps input (--quick: 1 min, 10 s segments; "
+               "WOZ_BENCH_RECORDING_MINUTES=N for a longer run), as fast as it writes: MB/s at 30 fps, "
+               "log_frame cost on the frame thread, RSS per segment (flat?), native threads, then 10 s real time")
 
 POOL_FRAMES = 450  # 15 s of distinct rendered frames, cycled (rendering 18,000 would dominate)
 SAMPLE_EVERY_FRAMES = 150  # RSS every 5 s of input
 
-# "Flat": RSS, sampled every 5 s of input, may rise by at most this much per minute — the
-# least-squares slope over every sample after the first segment (the first holds one-off warm-up:
-# thread arenas, codec buffers, rerun's threads; the fit then spans whole segments, so the
-# sawtooth of finishing a file every segment_s does not tilt it). A line through all samples
-# rather than through the segments' peaks: single RSS samples jitter by several MB (allocator,
-# transient frame buffers), a fit over ~100 of them does not. 0.5 MB/min is 60 MB over a 2-hour
-# session even if the slope were real and never levelled off — small next to the console's few
-# hundred MB — while the recorder with one open file grew 6 MB/min (0.7 GB in 2 h).
+# "Flat": RSS, sampled every 5 s of input, may rise by at most this much per minute after the
+# first segment (which holds the one-off warm-up: thread arenas, codec buffers, rerun's threads).
+# 0.5 MB/min is 60 MB over a 2-hour session even if the slope were real and never levelled off —
+# small next to the console's few hundred MB — while the recorder with one open file grew
+# 6 MB/min (0.7 GB in 2 h).
+#
+# The slope is fitted through each whole segment's MEAN RSS (at the segment's middle), not
+# through the raw samples: within a segment RSS rises by 10-20 MB and falls back when the file
+# is finished (rerun's file sink and its writer thread's heap), and a least-squares line through
+# the raw samples of such a sawtooth is tilted by the sawtooth itself — by A/(k^2 P) for k whole
+# periods of length P and a rise of A, i.e. ~16 MB / (16 x 2 min) = 0.5 MB/min, the whole
+# limit, on 4 segments of a constant pattern. A segment mean is the same for every repeat of the
+# pattern, so only a real trend is left: a leak of c MB/min gives a slope of c through the means
+# exactly as through the samples. The raw-sample slope is still printed (…_all_samples_…).
 FLAT_MB_PER_MIN = 0.5
+# a segment counts as whole when its samples span this share of segment_s (the last one may be cut)
+WHOLE_SEGMENT_SHARE = 0.9
 
 
 def _rss_mb() -> float:
@@ -35,6 +43,26 @@ def _rss_mb() -> float:
             if line.startswith("VmRSS:"):
                 return int(line.split()[1]) / 1024.0
     return float("nan")
+
+
+def _anon_mb() -> float:
+    """Anonymous (heap, stacks) part of RSS: file-backed pages (shared libraries paged in late,
+    mapped files) are not the recorder's growth."""
+    try:
+        with open("/proc/self/smaps_rollup") as f:
+            for line in f:
+                if line.startswith("Anonymous:"):
+                    return int(line.split()[1]) / 1024.0
+    except OSError:
+        pass
+    return float("nan")
+
+
+def _threads() -> int:
+    try:
+        return len(os.listdir("/proc/self/task"))
+    except OSError:
+        return -1
 
 
 def _pool(n: int):
@@ -103,19 +131,29 @@ def _retime(frame, result, k: int, period_s: float, n: int):
     return f, r
 
 
-def steady_state_slope(samples: list[tuple[float, int, float]]) -> tuple[float | None, list[float]]:
-    """(least-squares slope in MB/min of RSS after the first segment, each segment's peak RSS).
-    ``samples``: (input minute, segment number, RSS MB). Slope None with fewer than 3 segments."""
-    peaks: dict[int, float] = {}
-    for _t, seg, rss in samples:
-        peaks[seg] = max(rss, peaks.get(seg, rss))
+def steady_state_slope(samples: list[tuple[float, int, float]], segment_min: float) -> dict:
+    """RSS trend after the first segment. ``samples``: (input minute, segment number, RSS MB);
+    ``segment_min``: the segment length in input minutes.
+
+    Returns ``slope`` (MB/min, least squares through the whole segments' mean RSS after the first;
+    None with fewer than 3 of them), ``all_samples_slope`` (through every sample after the first
+    segment: tilted by the sawtooth, see FLAT_MB_PER_MIN), each segment's ``peaks`` and ``means``."""
+    by_seg: dict[int, list[tuple[float, float]]] = {}
+    for t, seg, rss in samples:
+        by_seg.setdefault(seg, []).append((t, rss))
+    peaks = [round(max(v for _, v in by_seg[s]), 1) for s in sorted(by_seg)]
+    means = [round(float(np.mean([v for _, v in by_seg[s]])), 1) for s in sorted(by_seg)]
+    whole = [s for s in sorted(by_seg) if s >= 2 and len(by_seg[s]) >= 2
+             and by_seg[s][-1][0] - by_seg[s][0][0] >= WHOLE_SEGMENT_SHARE * segment_min - 5.0 / 60.0]
+    slope = None
+    if len(whole) >= 3:
+        mid = [float(np.mean([t for t, _ in by_seg[s]])) for s in whole]
+        mean = [float(np.mean([v for _, v in by_seg[s]])) for s in whole]
+        slope = float(np.polyfit(mid, mean, 1)[0])
     later = [(t, v) for t, seg, v in samples if seg >= 2]
-    peak_list = [round(peaks[s], 1) for s in sorted(peaks)]
-    if len(peaks) < 3 or len(later) < 4:
-        return None, peak_list
-    t = np.array([p[0] for p in later])
-    v = np.array([p[1] for p in later])
-    return float(np.polyfit(t, v, 1)[0]), peak_list
+    all_slope = float(np.polyfit([p[0] for p in later], [p[1] for p in later], 1)[0]) if len(later) >= 4 else None
+    return {"slope": slope, "all_samples_slope": all_slope, "peaks": peaks, "means": means,
+            "whole_segments_fitted": len(whole)}
 
 
 def run(args) -> dict:
@@ -124,7 +162,7 @@ def run(args) -> dict:
     from woz_console.recording.recorder import RecorderConfig, SessionRecorder
 
     quick = getattr(args, "quick", False)
-    minutes = 1.0 if quick else 10.0
+    minutes = 1.0 if quick else float(os.environ.get("WOZ_BENCH_RECORDING_MINUTES", "10"))
     # the defaults (120 s segments) in a full run; a quick run needs shorter ones to see several
     config = RecorderConfig(segment_s=10.0) if quick else RecorderConfig()
     n_total = int(minutes * 60 * 30)
@@ -139,6 +177,10 @@ def run(args) -> dict:
     call_ms = np.zeros(n_total)  # preallocated: the bench's own bookkeeping must not grow
     rss_per_min: list[float] = []
     samples: list[tuple[float, int, float]] = []
+    anon_samples: list[tuple[float, int, float]] = []
+    anon0 = _anon_mb()
+    threads0 = _threads()
+    threads_seg2 = None
     rec = SessionRecorder(tmp / "long.rrd", meta=meta, intrinsics=frames[0].intrinsics, config=config)
     t_start = time.perf_counter()
     for k in range(n_total):
@@ -156,8 +198,13 @@ def run(args) -> dict:
             rss_per_min.append(_rss_mb())
         if k % SAMPLE_EVERY_FRAMES == SAMPLE_EVERY_FRAMES - 1:
             samples.append((k / 1800.0, len(rec.paths), _rss_mb() - rss0))
+            anon_samples.append((k / 1800.0, len(rec.paths), _anon_mb() - anon0))
+            if threads_seg2 is None and len(rec.paths) >= 2:
+                threads_seg2 = _threads()
     rss_end = _rss_mb()
     samples.append((n_total / 1800.0, len(rec.paths), rss_end - rss0))
+    anon_samples.append((n_total / 1800.0, len(rec.paths), _anon_mb() - anon0))
+    threads_last = _threads()
     rec.close()
     wall = time.perf_counter() - t_start
     size = rec.size_bytes
@@ -174,16 +221,19 @@ def run(args) -> dict:
     for p in tmp.iterdir():
         p.unlink()
     os.rmdir(tmp)
+    threads_closed = _threads()
     seconds_of_input = n_total / 30.0
-    slope, peaks = steady_state_slope(samples)
+    trend = steady_state_slope(samples, config.segment_s / 60.0)
+    anon_trend = steady_state_slope(anon_samples, config.segment_s / 60.0)
+    slope = trend["slope"]
     sawtooth = max((b[2] - a[2] for a, b in zip(samples, samples[1:]) if a[1] == b[1]), default=0.0)
     if quick:  # 1 min is still warm-up: the segments show, a slope would not mean anything
         verdict = f"n/a (--quick: {len(rec.paths)} segments of {config.segment_s:.0f} s, all warm-up)"
     elif slope is None:
-        verdict = f"n/a (fewer than 3 segments: {len(rec.paths)})"
+        verdict = f"n/a (fewer than 3 whole segments after the first: {len(rec.paths)} segments)"
     else:
-        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (RSS after the first segment rises "
-                   f"{slope:.2f} MB/min, limit {FLAT_MB_PER_MIN})")
+        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (segment-mean RSS after the first "
+                   f"segment rises {slope:.2f} MB/min, limit {FLAT_MB_PER_MIN})")
     size_mb_s = size / 1e6 / seconds_of_input
     return {
         "recording_input_minutes": minutes,
@@ -206,10 +256,19 @@ def run(args) -> dict:
         "recording_rss_growth_last_half_mb_per_min": round(
             (rss_per_min[-1] - rss_per_min[len(rss_per_min) // 2]) / max(1, len(rss_per_min) - 1 - len(rss_per_min) // 2), 1)
         if len(rss_per_min) >= 3 else None,
-        "recording_rss_segment_peaks_mb": peaks,
+        "recording_rss_segment_peaks_mb": trend["peaks"],
+        "recording_rss_segment_means_mb": trend["means"],
         "recording_rss_slope_after_first_segment_mb_per_min": None if slope is None else round(slope, 2),
+        "recording_rss_slope_all_samples_mb_per_min": _r2(trend["all_samples_slope"]),
+        "recording_anon_slope_after_first_segment_mb_per_min": _r2(anon_trend["slope"]),
+        "recording_anon_segment_means_mb": anon_trend["means"],
+        "recording_threads_start_segment2_last_closed": [threads0, threads_seg2, threads_last, threads_closed],
         "recording_rss_within_segment_rise_max_mb": round(sawtooth, 1),
         "recording_memory_flat": verdict,
         "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "recording_realtime_10s_dropped_frames": rt.frames_dropped,
     }
+
+
+def _r2(value: float | None) -> float | None:
+    return None if value is None else round(value, 2)
