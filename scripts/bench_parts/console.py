@@ -286,11 +286,39 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
     return out
 
 
+def feed_encode_cpu_ms(n_frames: int = 90) -> float:
+    """CPU ms per frame of what the console's feed thread does to a frame (woz_console.gui.server
+    ConsoleGui._encode): part boxes and the analysis-age tag on the colour, the depth colour map
+    with the person outlined, two JPEGs. Synthetic default frames; no browser involved."""
+    from kinect_io.source import open_source
+    from woz_console.gui import feeds
+
+    src = open_source("synthetic", realtime=False)
+    frames = []
+    for frame in src:
+        frames.append(frame)
+        if len(frames) == n_frames:
+            break
+    src.close()
+    cfg = feeds.FeedConfig()
+    from woz_console.perception.types import Box
+    boxes = {"head": Box(300, 60, 340, 110), "upper_trunk": Box(280, 110, 360, 200)}
+    t0 = time.thread_time()
+    for f in frames:
+        fg = f.ground_truth.labels > 0
+        color = feeds.draw_analysis_age(feeds.draw_part_boxes(f.rgb, boxes, cfg), f.index - 2, 2, 66.0)
+        feeds.encode_jpeg(color, cfg.jpeg_quality)
+        feeds.encode_jpeg(feeds.colorize_depth(f.depth_m, cfg, fg), cfg.jpeg_quality)
+    return 1000.0 * (time.thread_time() - t0) / len(frames)
+
+
 def run(args) -> dict:
+    feed_ms = {"console_feed_encode_cpu_ms": round(feed_encode_cpu_ms(30 if getattr(args, "quick", False) else 90), 2)}
     if not Path(CHROMIUM).exists():
-        return {"console_skipped": "no /usr/bin/chromium"}
+        return {"console_skipped": "no /usr/bin/chromium", **feed_ms}
     duration_s = 5.0 if getattr(args, "quick", False) else 15.0
-    out = _measure(send_buffer_bytes=256 * 1024, dpr=None, duration_s=duration_s)
+    out = dict(feed_ms)
+    out.update(_measure(send_buffer_bytes=256 * 1024, dpr=None, duration_s=duration_s))
     # Same, with the 3D view drawn at a quarter of the pixels: on this GPU-less machine the
     # software WebGL renderer competes with the feeds for the CPU (an operator PC has a GPU).
     low = _measure(send_buffer_bytes=256 * 1024, dpr=0.25, duration_s=duration_s)
