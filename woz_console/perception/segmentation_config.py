@@ -368,6 +368,11 @@ class TrunkConfig:
     front_min_m: float = 0.035
     front_noise_sigmas: float = 2.0
     front_fit_iterations: int = 5
+    # The surface is fitted on a lattice subsample of at most this many trunk points (all the
+    # trunk's points are then tested against it): six coefficients from 1500 points with the
+    # depth noise above (~6 mm at 2 m) fix the surface at the trunk's points to ~1 mm
+    # (sigma sqrt(6 / n)), far inside the 3.5 cm threshold. (Session 2 used 3000-6000 points.)
+    front_fit_max_samples: int = 1500
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke

@@ -64,20 +64,37 @@ class BodyGeometry:
     depth_m: np.ndarray | None = None
 
 
+_RAY_GRIDS: dict = {}  # (shape, intrinsics, up) -> full-frame (up . ray, lateral . ray) grids
+
+
+def _ray_grids(shape: tuple[int, int], intr, up_cam: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
+    """(H, W) float64 up . ray and lateral . ray for pixel rays with z = 1, per frame size,
+    intrinsics and up vector (the initialisation's: the same frame after frame, so kept)."""
+    key = (shape, intr, tuple(float(v) for v in up_cam))
+    grids = _RAY_GRIDS.get(key)
+    if grids is None:
+        up = np.asarray(up_cam, float)
+        lat = np.array([1.0, 0.0, 0.0]) - up[0] * up
+        lat /= np.linalg.norm(lat)
+        ru = ((np.arange(0, shape[1], dtype=np.float32) - intr.cx) / intr.fx)[None, :]
+        rv = ((np.arange(0, shape[0], dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+        grids = (up[0] * ru + up[1] * rv + up[2], lat[0] * ru + lat[1] * rv + lat[2])
+        if len(_RAY_GRIDS) >= 4:
+            _RAY_GRIDS.clear()
+        _RAY_GRIDS[key] = grids
+    return grids
+
+
 def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]) -> BodyGeometry:
-    intr = frame.intrinsics
-    up = np.asarray(up_cam, float)
-    lat = np.array([1.0, 0.0, 0.0]) - up[0] * up
-    lat /= np.linalg.norm(lat)
     z = np.ascontiguousarray(frame.depth_m[box.y0:box.y1, box.x0:box.x1])
-    ru = ((np.arange(box.x0, box.x1, dtype=np.float32) - intr.cx) / intr.fx)[None, :]
-    rv = ((np.arange(box.y0, box.y1, dtype=np.float32) - intr.cy) / intr.fy)[:, None]
+    up_ray, lat_ray = _ray_grids(frame.depth_m.shape, frame.intrinsics, up_cam)
+    sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
     zz = z.astype(np.float32)
     np.copyto(zz, np.float32(np.nan), where=~(z > 0))
     # (the rays' coefficients are float64 numbers: each product is formed in float64, then
     # rounded to float32 -- written straight into the float32 result)
-    heights = np.multiply(zz, up[0] * ru + up[1] * rv + up[2], out=np.empty(zz.shape, np.float32), casting="unsafe")
-    lateral = np.multiply(zz, lat[0] * ru + lat[1] * rv + lat[2], out=np.empty(zz.shape, np.float32), casting="unsafe")
+    heights = np.multiply(zz, up_ray[sl], out=np.empty(zz.shape, np.float32), casting="unsafe")
+    lateral = np.multiply(zz, lat_ray[sl], out=np.empty(zz.shape, np.float32), casting="unsafe")
     return BodyGeometry(box.y0, box.x0, heights, lateral, z)
 
 
@@ -153,7 +170,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
     a, b = a - a0, b - b0
     zc = float(np.partition(z, len(z) // 2)[len(z) // 2])  # the median depth (upper middle)
     thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
-    step = max(1, len(z) // 3000)  # a lattice subsample is plenty for six coefficients
+    step = -(-len(z) // max(1, cfg.front_fit_max_samples))  # a lattice subsample: plenty for six coefficients
     sa, sb, sz = a[::step], b[::step], z[::step]
     As = np.stack([np.ones_like(sa), sa, sb, sa * sa, sb * sb, sa * sb], axis=1)
     keep = np.ones(len(sz), bool)
