@@ -80,3 +80,25 @@ def test_rotate_about_vertical_adds_to_the_yaw():
     y1 = trunk_yaw_deg(facing_normal(turned, UP)[0], turned.center_m, UP)
     assert y1 == pytest.approx(y0 - 6.5, abs=1e-6)
     assert np.allclose(turned.center_m, ut.center_m) and np.allclose(turned.radii_m, ut.radii_m)
+
+
+def _rot_z(deg):
+    a = np.radians(deg)
+    return np.array([[np.cos(a), -np.sin(a), 0], [np.sin(a), np.cos(a), 0], [0, 0, 1.0]])
+
+
+@pytest.mark.parametrize("yaw", [0.0, 8.0])
+def test_a_trunk_leaning_sideways_is_cut_across_its_own_axis(yaw):
+    # A trunk leaning 15 deg sideways: image rows cross its flat ends obliquely (one side of a
+    # row is cut short by the end, the other is not); slices across its image axis are whole
+    # cross-sections. The yaw is measured about the vertical either way.
+    base = trunk((0.0, 0.0, 2.2), yaw, radii=(0.2, 0.17, 0.12))
+    ut = Ellipsoid(base.center_m, base.radii_m, _rot_z(15.0) @ base.R)
+    depth, lab = render([(2, ut, "cylinder")])
+    depth = kinect_noise(depth, np.random.default_rng(3))
+    truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
+    axis_uv = INTR.project(np.stack([ut.center_m, ut.center_m + 0.1 * ut.R[:, 0] * np.sign(-ut.R[1, 0])]))
+    d = axis_uv[1] - axis_uv[0]
+    est = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17,
+                            axis_px=(d[0] / np.linalg.norm(d), d[1] / np.linalg.norm(d)))
+    assert est and abs(est.yaw_deg - truth) < 1.5, (est, truth)

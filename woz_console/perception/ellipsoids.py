@@ -437,17 +437,21 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
             elif isinstance(full, Ellipsoid):
                 fit = full
             pts = full_pts
-        if (config.facing_profile_weight > 0 and up_cam is not None and name in config.vertical_parts
-                and isinstance(fit, Ellipsoid)):
-            fit = _with_profile_yaw(fit, depth_m, labels, label, intrinsics, np.asarray(up_cam, float), name, config)
         fits[name] = fit
         points[name] = pts
+    if config.facing_profile_weight > 0 and up_cam is not None:
+        up = np.asarray(up_cam, float)
+        axis = _trunk_axis_px(fits, up, intrinsics)
+        for name in config.vertical_parts:
+            if isinstance(fits.get(name), Ellipsoid):
+                fits[name] = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]), intrinsics,
+                                               up, name, config, axis)
     return fits, points
 
 
 def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
                       intrinsics: CameraIntrinsics, up_cam: np.ndarray, name: str,
-                      config: EllipsoidConfig) -> Ellipsoid:
+                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None) -> Ellipsoid:
     """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
@@ -458,11 +462,42 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
     if abs(moment_yaw) > config.facing.max_yaw_deg:
         return e
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
-                            depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
+                            depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
     if not est:
         return e
     w = config.facing_profile_weight
     return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw))
+
+
+def _trunk_axis_px(fits: Mapping[str, Ellipsoid | FitFailure], up_cam: np.ndarray, intrinsics: CameraIntrinsics,
+                   min_roll_deg: float = 6.0, max_tilt_deg: float = 45.0) -> tuple[float, float] | None:
+    """The image direction (du, dv) of the trunk's axis (lower -> upper trunk centre) when it leans sideways.
+
+    The front profile is cut across it (trunk_facing): a trunk leaning sideways is then cut
+    across its own axis, not obliquely through its ends. None (the profile is cut along the
+    image rows) when a trunk is not fitted, when the axis leans sideways by less than
+    min_roll_deg (docs/nisa_definitions.md: upright within ~5 deg; cutting an upright trunk's
+    shoulders along a slightly mis-measured axis only adds error), or is tilted past
+    max_tilt_deg (not a standing trunk).
+    """
+    ut, lt = fits.get("upper_trunk"), fits.get("lower_trunk")
+    if not isinstance(ut, Ellipsoid) or not isinstance(lt, Ellipsoid):
+        return None
+    up = up_cam / np.linalg.norm(up_cam)
+    d = ut.center_m - lt.center_m
+    vertical = float(d @ up)
+    n = float(np.linalg.norm(d))
+    if n < 1e-3 or vertical / n < np.cos(np.radians(max_tilt_deg)):
+        return None
+    toward = -lt.center_m - (-lt.center_m @ up) * up
+    toward /= np.linalg.norm(toward)
+    left = np.cross(up, toward)
+    if abs(np.degrees(np.arctan2(d @ left, vertical))) < min_roll_deg:
+        return None
+    uv = intrinsics.project(np.stack([lt.center_m, ut.center_m]))
+    duv = uv[1] - uv[0]
+    m = float(np.linalg.norm(duv))
+    return (float(duv[0] / m), float(duv[1] / m)) if m > 1.0 else None
 
 
 def _trunk_midline_px(labels: np.ndarray) -> tuple[tuple[float, float], tuple[float, float]] | None:

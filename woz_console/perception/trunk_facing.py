@@ -139,80 +139,123 @@ def rotate_about_vertical(e: Ellipsoid, up_cam: np.ndarray, delta_deg: float) ->
     return Ellipsoid(e.center_m, e.radii_m, Rz @ e.R, e.estimated)
 
 
-def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np.ndarray:
-    """(H,) bool: image rows where the part is bounded on both sides by its own silhouette.
+@dataclass(frozen=True)
+class _Slices:
+    """A part's pixels binned into one-pixel slices across its image axis (rows when it is upright)."""
 
-    A row's end is the part's silhouette when the pixel beyond it is neither an occluder (an
-    arm in front of the trunk hides its true contour there) nor off the image.
+    us: np.ndarray  # (N,) pixel columns of the part's pixels
+    vs: np.ndarray  # (N,) pixel rows
+    bin: np.ndarray  # (N,) slice index of each pixel (0 = the part's top)
+    clean: np.ndarray  # (B,) bool: the slice is bounded on both sides by the part's own contour
+    mid_uv: np.ndarray  # (B, 2) the slice's midpoint between its contours, pixels
+    width_px: np.ndarray  # (B,) the slice's width between its contours, pixels
+
+
+def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
+            axis_px: tuple[float, float] = (0.0, -1.0)) -> _Slices | None:
+    """Bin a part's pixels into slices perpendicular to axis_px (its image axis, (du, dv) pointing up).
+
+    A slice's end is the part's silhouette when the pixel just beyond it (and, for slices
+    oblique to the rows, the next one: a slanted slice's neighbour may be a staircase step of
+    the part's own outline) is neither an occluder (an arm in front of the trunk hides its true
+    contour there) nor off the image.
     """
     H, W = labels.shape
-    part = labels == label
-    has = part.any(axis=1)
-    lo = np.argmax(part, axis=1)
-    hi = W - 1 - np.argmax(part[:, ::-1], axis=1)
-    rr = np.arange(H)
-    ok = has & (lo > 0) & (hi < W - 1)
-    occ = np.isin(labels[rr, np.clip(lo - 1, 0, W - 1)], occluders) | np.isin(labels[rr, np.clip(hi + 1, 0, W - 1)], occluders)
-    return ok & ~occ
+    a = np.asarray(axis_px, float)
+    a = a / np.linalg.norm(a)
+    p = np.array([-a[1], a[0]])  # across the part, toward image right when it is upright
+    vs, us = np.nonzero(labels == label)
+    if len(vs) == 0:
+        return None
+    s = us * a[0] + vs * a[1]
+    t = us * p[0] + vs * p[1]
+    s_top = float(s.max())
+    b = np.floor(s_top - s + 0.5).astype(np.int64)  # 0 = the top slice
+    nb = int(b.max()) + 1
+    lo = np.full(nb, np.inf)
+    hi = np.full(nb, -np.inf)
+    np.minimum.at(lo, b, t)
+    np.maximum.at(hi, b, t)
+    has = np.isfinite(lo)
+    s_c = s_top - np.arange(nb, dtype=np.float64)
+    clean = has.copy()
+    for end, sign in ((lo, -1.0), (hi, 1.0)):
+        for step in ((1.0,) if abs(a[0]) < 1e-9 else (1.0, 2.0)):
+            t_n = np.where(has, end, 0.0) + sign * step
+            un = np.rint(s_c * a[0] + t_n * p[0]).astype(np.int64)
+            vn = np.rint(s_c * a[1] + t_n * p[1]).astype(np.int64)
+            inside = (un >= 0) & (un < W) & (vn >= 0) & (vn < H)
+            lab_n = labels[np.clip(vn, 0, H - 1), np.clip(un, 0, W - 1)]
+            clean &= inside & ~np.isin(lab_n, occluders)
+    t_mid = 0.5 * (np.where(has, lo, 0.0) + np.where(has, hi, 0.0))
+    mid = np.stack([s_c * a[0] + t_mid * p[0], s_c * a[1] + t_mid * p[1]], axis=1)
+    width = np.where(has, np.where(has, hi, 0.0) - np.where(has, lo, 0.0) + 1.0, 0.0)
+    return _Slices(us, vs, b, clean, mid, width)
+
+
+def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np.ndarray:
+    """(H,) bool: image rows where the part is bounded on both sides by its own silhouette."""
+    sl = _slices(labels, label, occluders)
+    out = np.zeros(labels.shape[0], bool)
+    if sl is not None:
+        top = int(sl.vs.min())
+        out[top:top + len(sl.clean)] = sl.clean
+    return out
+
+
+def image_axis_px(point_cam: np.ndarray, up_cam: np.ndarray, intrinsics: CameraIntrinsics) -> tuple[float, float]:
+    """The image direction (du, dv) of the vertical through a camera-frame point."""
+    q = np.stack([np.asarray(point_cam, float), np.asarray(point_cam, float) + 0.1 * _unit(up_cam)])
+    uv = intrinsics.project(q)
+    d = uv[1] - uv[0]
+    return float(d[0]), float(d[1])
 
 
 def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics,
                       up_cam: np.ndarray, *, occluders: tuple[int, ...], depth_ratio: float,
+                      axis_px: tuple[float, float] | None = None,
                       config: FacingConfig = FacingConfig()) -> FacingEstimate | FacingFailure:
-    """The yaw of one trunk part from its rows' front-surface slopes (see the module docstring).
+    """The yaw of one trunk part from its slices' front-surface slopes (see the module docstring).
 
     Args:
         depth_m, labels: the frame's depth (metres, 0 = none) and part labels.
         label: the trunk part's label.
-        occluders: labels that may hide the trunk's contour (the arms): a row bounded by one of
-            them (or by the image border) is not used.
+        occluders: labels that may hide the trunk's contour (the arms): a slice bounded by one
+            of them (or by the image border) is not used.
         depth_ratio: the trunk section's half-depth / half-breadth (anthropometric).
+        axis_px: the trunk's axis in the image, (du, dv) pointing up: slices are cut across it,
+            so that a trunk leaning sideways is cut across its own axis (a slice along the
+            image rows would cross its end caps asymmetrically). Default: the image rows.
     """
     up = _unit(np.asarray(up_cam, float))
-    H, W = labels.shape
-    part = labels == label
-    rows = np.nonzero(part.any(axis=1))[0]
-    if len(rows) == 0:
+    sl = _slices(labels, label, occluders, axis_px if axis_px is not None else (0.0, -1.0))
+    if sl is None:
         return FacingFailure("part not in the image")
-    r0, r1 = int(rows[0]), int(rows[-1]) + 1
-    cols_any = np.nonzero(part[r0:r1].any(axis=0))[0]
-    c0, c1 = int(cols_any[0]), int(cols_any[-1]) + 1
-    sub = part[r0:r1, c0:c1]
-    has = sub.any(axis=1)
-    lo = np.argmax(sub, axis=1) + c0
-    hi = c1 - 1 - np.argmax(sub[:, ::-1], axis=1)
-    rr = np.arange(r0, r1)
-    ok = has & (lo > 0) & (hi < W - 1)
-    lo_c, hi_c = np.clip(lo - 1, 0, W - 1), np.clip(hi + 1, 0, W - 1)
-    occ = np.isin(labels[rr, lo_c], occluders) | np.isin(labels[rr, hi_c], occluders)
-    ok &= ~occ
-    vs, us = np.nonzero(sub & (depth_m[r0:r1, c0:c1] > 0))
-    if len(vs) == 0:
+    n_rows = len(sl.clean)
+    z_all = depth_m[sl.vs, sl.us].astype(np.float64)
+    has_z = z_all > 0
+    if not has_z.any():
         return FacingFailure("no depth on the part")
-    z = depth_m[r0:r1, c0:c1][vs, us].astype(np.float64)
-    us_abs = us + c0
-    rows_idx = vs
-    P = intrinsics.backproject(us_abs, vs + r0, z)
+    z, rows_idx = z_all[has_z], sl.bin[has_z]
+    P = intrinsics.backproject(sl.us[has_z], sl.vs[has_z], z)
     centre = P.mean(axis=0)
-    # Per row: the bisecting ray of its two contour points (pixel edges at lo - 0.5, hi + 0.5).
-    mid_u = 0.5 * (lo + hi).astype(np.float64)
-    ray = np.stack([(mid_u - intrinsics.cx) / intrinsics.fx, (rr - intrinsics.cy) / intrinsics.fy,
-                    np.ones(len(rr))], axis=1)
+    # Per slice: the bisecting ray of its two contour points.
+    ray = np.stack([(sl.mid_uv[:, 0] - intrinsics.cx) / intrinsics.fx, (sl.mid_uv[:, 1] - intrinsics.cy) / intrinsics.fy,
+                    np.ones(n_rows)], axis=1)
     ray_h = ray - (ray @ up)[:, None] * up
     toward_r = -ray_h / np.linalg.norm(ray_h, axis=1, keepdims=True)
     left_r = np.cross(up, toward_r)
     t_pt, l_pt = toward_r[rows_idx], left_r[rows_idx]
-    x = np.einsum("ij,ij->i", P, l_pt)  # lateral (person's left +) from the row's bisecting ray
-    w = np.einsum("ij,ij->i", P, t_pt)  # nearness to the camera along the row's horizontal ray
-    n_rows = len(rr)
-    zmed = np.zeros(n_rows)
+    x = np.einsum("ij,ij->i", P, l_pt)  # lateral (person's left +) from the slice's bisecting ray
+    w = np.einsum("ij,ij->i", P, t_pt)  # nearness to the camera along the slice's horizontal ray
     cnt = np.bincount(rows_idx, minlength=n_rows)
     zsum = np.bincount(rows_idx, weights=z, minlength=n_rows)
     zmed = np.where(cnt > 0, zsum / np.maximum(cnt, 1), 0.0)
-    half_breadth = 0.5 * (hi - lo + 1).astype(np.float64) * zmed / intrinsics.fx
+    half_breadth = 0.5 * sl.width_px * zmed / intrinsics.fx
+    ok = sl.clean & (cnt >= config.min_row_px)
+    frac = np.arange(n_rows) / max(n_rows, 1)
     inside = np.abs(x) <= config.window * half_breadth[rows_idx]
     ok &= cnt >= config.min_row_px
-    frac = (rr - r0) / max(r1 - r0, 1)
     ok &= (frac >= config.row_band[0]) & (frac <= config.row_band[1])
     sel = inside & ok[rows_idx]
     if not sel.any():
