@@ -25,11 +25,11 @@ SAMPLE_EVERY_FRAMES = 150  # RSS every 5 s of input
 # 6 MB/min (0.7 GB in 2 h).
 #
 # The slope is fitted through each whole segment's MEAN RSS (at the segment's middle), not
-# through the raw samples: within a segment RSS rises by 10-20 MB and falls back when the file
-# is finished (rerun's file sink and its writer thread's heap), and a least-squares line through
-# the raw samples of such a sawtooth is tilted by the sawtooth itself — by A/(k^2 P) for k whole
-# periods of length P and a rise of A, i.e. ~16 MB / (16 x 2 min) = 0.5 MB/min, the whole
-# limit, on 4 segments of a constant pattern. A segment mean is the same for every repeat of the
+# through the raw samples: within a segment RSS rises and falls back when the file is finished
+# (rerun's chunk index; 10-20 MB while rerun's mimalloc still held freed pages for 1 s, 3-6 MB
+# now), and a least-squares line through the raw samples of such a sawtooth is tilted by the
+# sawtooth itself — by A/(k^2 P) for k whole periods of length P and a rise of A, i.e.
+# ~16 MB / (16 x 2 min) = 0.5 MB/min, the whole limit, on 4 segments of a constant pattern. A segment mean is the same for every repeat of the
 # pattern, so only a real trend is left: a leak of c MB/min gives a slope of c through the means
 # exactly as through the samples. The raw-sample slope is still printed (…_all_samples_…).
 FLAT_MB_PER_MIN = 0.5
