@@ -104,3 +104,13 @@ def test_analysis_age_tag_only_when_boxes_are_older_and_jpeg_round_trip():
     assert (tagged[0:400] == 128).all(), "nothing drawn elsewhere"
     back = cv2.imdecode(np.frombuffer(encode_jpeg(tagged, 75), np.uint8), cv2.IMREAD_COLOR)[:, :, ::-1]
     assert back.shape == rgb.shape and abs(int(back[200, 300].mean()) - 128) <= 3
+
+
+def test_floor_grid_is_plain_segments_on_the_floor_every_half_metre():
+    from woz_console.gui.scene3d import SceneConfig, floor_grid_segments
+    seg = floor_grid_segments(SceneConfig())
+    assert seg.shape == (34, 2, 3)  # 17 lines each way: -4 .. 4 m in 0.5 m steps
+    assert np.all(seg[..., 2] == 0.0)  # z = 0 is the floor in the console's world frame
+    xs = sorted({float(x) for x in seg[:17, 0, 0]})
+    assert xs[0] == -4.0 and xs[-1] == 4.0 and np.allclose(np.diff(xs), 0.5)
+    assert seg[:, :, 1].min() == -2.0 and seg[:, :, 1].max() == 6.0  # 8 m deep, centred 2 m in front

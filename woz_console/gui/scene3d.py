@@ -39,6 +39,25 @@ class SceneConfig:
     point_size_m: float = 0.012
     fitted_opacity: float = 0.85
     estimated_opacity: float = 0.35
+    # The floor: a 0.5 m grid of plain line segments, 8 m x 8 m in front of the robot. Not viser's
+    # add_grid: that is a shader over the whole floor plane, and in a GPU-less browser every
+    # re-render of the 3D view (at least viser's 1 s heartbeat) paid for each floor pixel: about a
+    # third of a ~130 ms software render that holds the page's main thread (and the feed) up.
+    floor_size_m: float = 8.0
+    floor_cell_m: float = 0.5
+    floor_centre_y_m: float = 2.0
+    floor_color: tuple[int, int, int] = (150, 150, 150)
+    floor_line_px: float = 1.0
+
+
+def floor_grid_segments(config: SceneConfig = SceneConfig()) -> np.ndarray:
+    """(N, 2, 3) world-frame segments of the floor grid (z = 0), centred floor_centre_y_m in front."""
+    half = config.floor_size_m / 2.0
+    ticks = np.arange(-half, half + 1e-9, config.floor_cell_m)
+    y0, y1 = config.floor_centre_y_m - half, config.floor_centre_y_m + half
+    along_y = [((x, y0, 0.0), (x, y1, 0.0)) for x in ticks]
+    along_x = [((-half, config.floor_centre_y_m + t, 0.0), (half, config.floor_centre_y_m + t, 0.0)) for t in ticks]
+    return np.array(along_y + along_x, dtype=np.float32)
 
 
 def _wxyz(R: np.ndarray) -> np.ndarray:
@@ -57,8 +76,8 @@ class PersonScene:
         self._scene = scene
         self._config = config
         scene.set_up_direction("+z")
-        scene.add_grid("/floor", width=8.0, height=8.0, cell_size=0.5, position=(0.0, 2.0, 0.0),
-                       plane="xy")
+        self._floor = scene.add_line_segments("/floor", floor_grid_segments(config), config.floor_color,
+                                              thickness=config.floor_line_px, thickness_units="screen")
         self._cam = scene.add_frame(CAM_PATH, show_axes=False, wxyz=_wxyz(R_WORLD_CAM),
                                     position=(0.0, 0.0, config.camera_height_m))
         self._points: Any = None
