@@ -209,3 +209,30 @@ def test_arm_across_one_side_of_the_chest_does_not_turn_the_trunk():
         yaws.append(trunk_yaw_deg(n, e.center_m, up))
     assert abs(yaws[0]) < 4.0  # measured 2.4 deg
     assert abs(yaws[1]) > 10.0  # guard: the occlusion does turn the plain fit (measured 13.9 deg)
+
+
+def test_trunk_yaw_is_the_weighted_mean_of_moments_and_front_profile():
+    # EllipsoidConfig.facing_profile_weight: the fitted trunk's thin axis is turned about the
+    # vertical to (1 - w) x its moment yaw + w x trunk_facing's front-profile yaw.
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+    from woz_console.perception.trunk_facing import facing_normal, front_profile_yaw, trunk_yaw_deg
+
+    rng = np.random.default_rng(5)
+    z = 2.4
+    ut = trunk((0.05, 0.05, z), 6.0, radii=(0.22, 0.16, 0.12))
+    lt = trunk((0.05, 0.33, z - 0.01), 6.0, radii=(0.14, 0.155, 0.11))
+    depth, lab = render([(2, ut, "cylinder"), (3, lt, "cylinder")])
+    depth = kinect_noise(depth, rng)
+    up = np.array([0.0, -1.0, 0.0])
+    yaws = {}
+    for w in (0.0, 0.5, 1.0):
+        fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(facing_profile_weight=w), up_cam=up)
+        e = fits["upper_trunk"]
+        yaws[w] = trunk_yaw_deg(facing_normal(e, up)[0], e.center_m, up)
+        assert np.allclose(e.center_m, fits["upper_trunk"].center_m)
+    profile = front_profile_yaw(depth, lab, 2, INTR, up, occluders=(4, 5, 6, 7), depth_ratio=0.75)
+    assert profile
+    assert yaws[1.0] == pytest.approx(profile.yaw_deg, abs=1e-6)
+    assert yaws[0.5] == pytest.approx(0.5 * (yaws[0.0] + yaws[1.0]), abs=1e-6)
+    truth = trunk_yaw_deg(facing_normal(ut, up)[0], ut.center_m, up)
+    assert abs(yaws[0.5] - truth) < 2.0

@@ -18,6 +18,9 @@ their mean and Q = R diag(r^2) R'. (A solid ellipsoid's moments, as used by [17]
 would give r = sqrt(5) sigma; a front surface seen per pixel gives r = 2 sigma laterally.)
 The depth extent d is the one quantity the camera measures poorly (a few centimetres of sensor
 noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below).
+The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
+profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
+trunk by degrees wherever its surface is not an ellipsoid's.
 """
 
 from __future__ import annotations
@@ -135,10 +138,14 @@ class EllipsoidConfig:
     # docs/nisa_definitions.md: a trunk's yaw is "the normal of its frontal plane, e.g. from the
     # ellipsoid's thin axis or the shoulder / hip line". The trunks' thin axes are turned about
     # the vertical to the weighted mean of their own yaw and the front-profile yaw of
-    # trunk_facing (a second, largely independent measurement of the same frontal plane: row by
-    # row, between the trunk's own contour points). Weight of the profile, 0 = moments only.
-    # Ours: equal weights (/tmp diagnostic, oracle labels, tuning seeds 1-6, 8-11, 300 holds:
-    # trunk class agreement upper 87.0 -> 88.7 %, lower 88.7 -> 92.0 %; either alone is worse).
+    # trunk_facing (a second, largely independent measurement of the same frontal plane: slice
+    # by slice, between the trunk's own contour points); the radii and centre stay the moment
+    # fit's. Weight of the profile; 0 = moments only. Ours: equal weights (/tmp diagnostic,
+    # oracle labels, one frame per hold; tuning seeds 1-5, 150 holds: trunk class agreement
+    # upper 86.0 -> 91.3 %, lower 84.0 -> 91.3 %, level 85.3 -> 88.7 %; confirmed on seeds 6,
+    # 8-12, 180 holds not used while developing: upper 86.1 -> 91.7 %, lower 91.7 -> 92.8 %,
+    # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
+    # short lower trunk).
     facing_profile_weight: float = 0.5
     facing: FacingConfig = field(default_factory=FacingConfig)
 

@@ -20,8 +20,10 @@ same frontal plane directly, per horizontal slice of the trunk:
   ratio (ANSUR II, see ellipsoids.DEPTH_RATIO) times the row's measured half-breadth.
 
 Only rows whose two ends are the trunk's own silhouette count: where an arm (or the image
-border) bounds a row, its true contour is hidden and the bisector unknown. The small-yaw
-relation holds to ~20 deg; beyond, the caller keeps the moment fit's thin axis.
+border) bounds a row, its true contour is hidden and the bisector unknown. A trunk leaning
+sideways is cut across its own image axis instead of along the rows (a row would cross its
+ends obliquely). The small-yaw relation holds to ~20 deg; beyond, the caller keeps the moment
+fit's thin axis.
 """
 
 from __future__ import annotations
@@ -47,8 +49,8 @@ class FacingConfig:
     # silhouette's mixed pixels and, on a real Kinect, its lost readings (Khoshelham &
     # Elberink 2012: edge readings are the least reliable).
     window: float = 0.8
-    # The shape factor 1 - b/rho is clipped to this range: below 0.2 the section is nearly
-    # round (its yaw unmeasurable; the caller reports it so); 1 = a flat front.
+    # The shape factor 1 - b/rho is clipped to this range: 1 = a flat front; near 0 (a nearly
+    # round section) the slope says little and a noisy curvature would inflate the yaw.
     factor_range: tuple[float, float] = (0.2, 1.0)
     # Rows whose slope lies beyond this many robust standard deviations (MAD) of the median
     # are dropped (a row crossing a hand or a hem).
@@ -56,8 +58,6 @@ class FacingConfig:
     # Beyond this yaw the small-yaw relation fails (the visible surface wraps onto one flank):
     # the caller keeps the moment fit. Paper II-A's classes change at 3 and 15 deg.
     max_yaw_deg: float = 20.0
-    # The rows used, as fractions of the part's image height from its top (0) to its bottom (1).
-    row_band: tuple[float, float] = (0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -203,14 +203,6 @@ def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np
     return out
 
 
-def image_axis_px(point_cam: np.ndarray, up_cam: np.ndarray, intrinsics: CameraIntrinsics) -> tuple[float, float]:
-    """The image direction (du, dv) of the vertical through a camera-frame point."""
-    q = np.stack([np.asarray(point_cam, float), np.asarray(point_cam, float) + 0.1 * _unit(up_cam)])
-    uv = intrinsics.project(q)
-    d = uv[1] - uv[0]
-    return float(d[0]), float(d[1])
-
-
 def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics,
                       up_cam: np.ndarray, *, occluders: tuple[int, ...], depth_ratio: float,
                       axis_px: tuple[float, float] | None = None,
@@ -253,10 +245,7 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     zmed = np.where(cnt > 0, zsum / np.maximum(cnt, 1), 0.0)
     half_breadth = 0.5 * sl.width_px * zmed / intrinsics.fx
     ok = sl.clean & (cnt >= config.min_row_px)
-    frac = np.arange(n_rows) / max(n_rows, 1)
     inside = np.abs(x) <= config.window * half_breadth[rows_idx]
-    ok &= cnt >= config.min_row_px
-    ok &= (frac >= config.row_band[0]) & (frac <= config.row_band[1])
     sel = inside & ok[rows_idx]
     if not sel.any():
         return FacingFailure("no trunk row bounded by its own silhouette on both sides")
