@@ -1,5 +1,7 @@
 """Step 5 (paper II-D-1): Case 3a major-axis split, Case 3b/4 Delaunay neck split, the person's left/right."""
 
+import dataclasses
+
 import cv2
 import numpy as np
 
@@ -204,3 +206,42 @@ def test_skin_coloured_knees_do_not_displace_the_lower_arms():
     assert out.head is not None and (out.head == head.mask).all()
     assert out.left_lower_arm is not None and (out.left_lower_arm == left_arm.mask).all()
     assert out.right_lower_arm is not None and (out.right_lower_arm == right_arm.mask).all()
+
+
+def test_crossed_forearms_stacked_in_parallel_get_left_and_right_from_who_holds_each_end():
+    # Forearms crossed in front and stacked (Fig. 4d at 2 m): the right forearm on top runs from
+    # its elbow (image left) up to its hand past the left elbow (image right); the left one below
+    # runs the other way, its hand past the right elbow. Together hardly thicker than one strip,
+    # so the cut is the paper's major axis, and both pieces span nearly the whole region: the
+    # box-centre rule swapped these two (the session-2 rule); who holds the two ends does not.
+    for shapes in ([("line", ((110, 100), (262, 92), 10)), ("line", ((58, 112), (210, 104), 10))],
+                   [("line", ((110, 102), (262, 96), 9)), ("line", ((58, 110), (210, 104), 9))],
+                   [("line", ((100, 98), (262, 98), 10)), ("line", ((58, 108), (220, 108), 10))]):
+        m, (right, left) = _draw(shapes)
+        region = SkinRegion(m, int(m.sum()), 0.0, 0.97, 2.0, Box(50, 80, 270, 125), "crossed_arms")
+        sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=160.0, depth_m=2.0, intrinsics=K,
+                               config=CFG)
+        r, l = sep.right_lower_arm, sep.left_lower_arm
+        assert r is not None and l is not None
+        assert (r & right).sum() > (r & left).sum()
+        assert (l & left).sum() > (l & right).sum()
+
+
+def test_upper_arm_skin_below_a_short_sleeve_is_cut_off_at_the_elbow():
+    # Arm hanging at the person's right side at 2 m, bent a little: the bare upper arm below a
+    # short sleeve (~0.1 m) and the forearm are one skin region (Table I: a lower arm). The
+    # lower arm is the forearm; the piece above the elbow's notch is the upper arm's.
+    m, (upper, fore) = _draw([("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))])
+    region = SkinRegion(m, int(m.sum()), 0.0, 0.95, 2.0, Box(85, 85, 150, 240), "lower_arm")
+    sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=200.0, depth_m=2.0, intrinsics=K, config=CFG)
+    assert sep.right_lower_arm is not None and sep.left_lower_arm is None
+    assert _iou(sep.right_lower_arm, fore) > 0.85
+    assert (sep.right_lower_arm & upper).sum() < 0.3 * upper.sum()
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, upper_arm_trim=False))
+    sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=200.0, depth_m=2.0, intrinsics=K, config=off)
+    assert (sep.right_lower_arm == m).all()  # the paper's Case 2: the whole region
+    # A forearm with its hand (the wrist narrower, at the far end from the elbow) keeps its hand.
+    h, (f, hand) = _draw([("line", ((100, 100), (112, 190), 15)), ("ellipse", ((114, 205), (11, 17)))])
+    region = SkinRegion(h, int(h.sum()), 0.0, 0.95, 2.0, Box(85, 85, 150, 240), "lower_arm")
+    sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=200.0, depth_m=2.0, intrinsics=K, config=CFG)
+    assert sep.right_lower_arm is not None and (sep.right_lower_arm & hand).sum() > 0.9 * hand.sum()

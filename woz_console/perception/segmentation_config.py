@@ -333,6 +333,21 @@ class SeparationConfig:
     crossed_angle_step_deg: float = 3.0
     crossed_min_rest_fraction: float = 0.2
     crossed_refine_iterations: int = 6  # two-line k-means steps after the strip fit
+    # Left/right of the two crossed forearms: who holds the region's extreme ends, the outer
+    # crossed_end_fraction of its pixels on each side (separation._end_reach; the ends are the
+    # hands, ~0.1-0.2 m of a 0.5-0.8 m wide region of two forearms).
+    crossed_end_fraction: float = 0.1
+    # Upper-arm skin below a short sleeve joined to the forearm (separation.trim_upper_arm_skin,
+    # ours): cut at the elbow's neck when the piece at the elbow end is at most
+    # upper_arm_max_fraction of the region and upper_arm_skin_max_m long (half the upper arm,
+    # anthropometry UPPER_ARM_LENGTH_RATIO 0.186 H at H = 1.75 m: a sleeve ending half-way); necks
+    # are searched where both sides keep upper_arm_min_side_fraction of the area. The piece must
+    # not hang below the rest (the upper arm runs up from the elbow to the shoulder; a forearm
+    # bent down from a hand laid on the head is kept whole).
+    upper_arm_trim: bool = True
+    upper_arm_min_side_fraction: float = 0.05
+    upper_arm_max_fraction: float = 0.4
+    upper_arm_skin_max_m: float = round(0.5 * anth.UPPER_ARM_LENGTH_RATIO * 1.75, 3)
     # A Case 1 region is more than a head (a hand on the head or at the cheek, the forearm
     # foreshortened) when its minimum-area rectangle is broader than head_max_breadth_m or
     # longer than head_max_length_m: the largest head skin region (anthropometry

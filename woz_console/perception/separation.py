@@ -350,6 +350,40 @@ def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
     return e0 if e0[1] < e1[1] else e1
 
 
+def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
+                        cfg: SeparationConfig) -> np.ndarray:
+    """A lower-arm region without the upper-arm skin above the elbow (short sleeves, ours).
+
+    Below a short sleeve the upper arm's skin joins the forearm's into one skin region, which
+    Table I calls a lower arm; the elbow between them is a neck of the region (the bent joint's
+    notch). Cut at that neck (split_delaunay, Case 3b's method) when the piece cut off lies at
+    the elbow end and is no longer than the bare upper arm below a sleeve can be; the pixels
+    left over go to the upper arm in step 6 (the remaining 3D data).
+    """
+    res = split_delaunay(mask, config=dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
+    if not res:
+        return mask
+    a, b = res
+    na, nb = int(a.sum()), int(b.sum())
+    small, big = (a, b) if na < nb else (b, a)
+    if min(na, nb) > cfg.upper_arm_max_fraction * (na + nb):
+        return mask
+    elbow = elbow_end(mask, midline_x_px, px_per_m)
+    ys, xs = _nonzero(small)
+    d_small = float(np.min(np.hypot(xs - elbow[0], ys - elbow[1])))
+    ys2, xs2 = _nonzero(big)
+    d_big = float(np.min(np.hypot(xs2 - elbow[0], ys2 - elbow[1])))
+    if d_small >= d_big or ys.mean() >= ys2.mean():
+        # the neck is the wrist (or elsewhere), not the elbow; or the piece hangs below the
+        # rest, which the upper arm (elbow -> shoulder) does not: a forearm bent down from a
+        # hand on the head, kept whole as the paper keeps it
+        return mask
+    e0, e1 = _ends(small)
+    if float(np.hypot(*(e1 - e0))) > cfg.upper_arm_skin_max_m * px_per_m:
+        return mask
+    return big
+
+
 def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float) -> float:
     """Lower is more head-like: round (low eccentricity), large, and near where the head should be.
 
@@ -390,6 +424,27 @@ def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None
         return False
     x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
     return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
+
+
+def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float) -> dict[int, float]:
+    """How much more of the crossed region's image-right end than of its image-left end each of
+    its two forearm pieces holds (id(mask) -> share right - share left, in [-1, 1]).
+
+    Each hand reaches farther out than the other forearm's elbow (see separate_regions), so
+    the region's two extreme ends are the two hands. Forearms stacked in parallel give pieces
+    with the same box (each spans the whole region) and a box-centre rule then flips between
+    frames; who holds the extreme ends does not.
+    """
+    xa, xb = _nonzero(a)[1], _nonzero(b)[1]
+    if xa.size == 0 or xb.size == 0:
+        return {}
+    xs = np.concatenate([xa, xb])
+    lo, hi = np.percentile(xs, 100 * end_fraction), np.percentile(xs, 100 * (1 - end_fraction))
+    n_lo, n_hi = max(1, int((xs <= lo).sum())), max(1, int((xs >= hi).sum()))
+    out = {}
+    for m, x in ((a, xa), (b, xb)):
+        out[id(m)] = float((x >= hi).sum()) / n_hi - float((x <= lo).sum()) / n_lo
+    return out
 
 
 def _lies_across(mask: np.ndarray, midline_x_px: float, reach_px: float) -> bool:
@@ -512,9 +567,15 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
         arms.sort(key=lambda t: (id(t[0]) in doubtful, -int(t[0].sum())))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
         arms = arms[:2]
+    pair = [m for m, crossed in arms if crossed]
+    reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction) if len(pair) == 2 else {}
     sided = []
     for m, crossed in arms:
-        if crossed:
+        if crossed and id(m) in reach:
+            # (see below) the forearm holding more of the region's image-right end is the
+            # person's RIGHT one; mirrored as the box rule is.
+            ex = midline_x_px - reach[id(m)] * px_per_m
+        elif crossed:
             # Crossed forearms (split whole by split_crossed) each run from their own elbow to
             # a hand that holds or tucks round the other arm at the body's outer edge, while
             # crossing draws the elbows in: each hand reaches farther out than the other
@@ -527,6 +588,10 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
         else:
             ex, _ = elbow_end(m, midline_x_px, px_per_m)
         sided.append((ex - midline_x_px, m))
+    if cfg.upper_arm_trim:
+        crossed_ids = {id(m) for m, crossed in arms if crossed}
+        sided = [(e, m if id(m) in crossed_ids else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg))
+                 for e, m in sided]
     left = right = None
     if len(sided) == 2:
         sided.sort(key=lambda t: t[0])
