@@ -31,7 +31,8 @@ SAMPLE_EVERY_FRAMES = 150  # RSS every 5 s of input
 # sawtooth itself — by A/(k^2 P) for k whole periods of length P and a rise of A, i.e.
 # ~16 MB / (16 x 2 min) = 0.5 MB/min, the whole limit, on 4 segments of a constant pattern. A segment mean is the same for every repeat of the
 # pattern, so only a real trend is left: a leak of c MB/min gives a slope of c through the means
-# exactly as through the samples. The raw-sample slope is still printed (…_all_samples_…).
+# exactly as through the samples. The verdict still also requires the raw-sample slope (the
+# session-2 definition) to be within the limit: the segment means are added, never a way around it.
 FLAT_MB_PER_MIN = 0.5
 # a segment counts as whole when its samples span this share of segment_s (the last one may be cut)
 WHOLE_SEGMENT_SHARE = 0.9
@@ -232,8 +233,10 @@ def run(args) -> dict:
     elif slope is None:
         verdict = f"n/a (fewer than 3 whole segments after the first: {len(rec.paths)} segments)"
     else:
-        verdict = (f"{'PASS' if slope <= FLAT_MB_PER_MIN else 'FAIL'} (segment-mean RSS after the first "
-                   f"segment rises {slope:.2f} MB/min, limit {FLAT_MB_PER_MIN})")
+        raw = trend["all_samples_slope"]
+        ok = slope <= FLAT_MB_PER_MIN and raw is not None and raw <= FLAT_MB_PER_MIN
+        verdict = (f"{'PASS' if ok else 'FAIL'} (RSS after the first segment rises {slope:.2f} MB/min through "
+                   f"the segment means, {raw:.2f} through the raw samples; limit {FLAT_MB_PER_MIN} for both)")
     size_mb_s = size / 1e6 / seconds_of_input
     return {
         "recording_input_minutes": minutes,
