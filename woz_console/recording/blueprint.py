@@ -40,7 +40,7 @@ class SegmentBlueprints:
     Why not ``rec.save(path, default_blueprint=build_blueprint())`` per file: every such call
     makes a new native blueprint RecordingStream (its own batcher and stream threads) that the
     file sink never releases — measured 2 threads and ~0.8 MB RSS per call for the life of the
-    process, i.e. per segment (/tmp experiments recorded in docs/conventions.md, "Segments").
+    process, i.e. per segment (docs/conventions.md, "Memory").
     Instead one blueprint stream per recorder is re-logged into a fresh memory sink for each
     file (a memory sink is drained by the file that takes it: it cannot be shared), and
     ``close`` lets rerun reclaim it. This uses rerun's own helpers behind
