@@ -256,9 +256,10 @@ def run(args) -> dict:
         "recording_rss_growth_after_checkpoint_mb": round(rss_end - (rss_after_1min or rss0), 1),
         "recording_rss_total_growth_mb": round(rss_end - rss0, 1),
         "recording_rss_mb_each_minute": [round(v - rss0) for v in rss_per_min],
-        "recording_rss_growth_last_half_mb_per_min": round(
-            (rss_per_min[-1] - rss_per_min[len(rss_per_min) // 2]) / max(1, len(rss_per_min) - 1 - len(rss_per_min) // 2), 1)
-        if len(rss_per_min) >= 3 else None,
+        # a line through every 5-s sample of the second half (was the difference of two single
+        # samples a few minutes apart: +-1 MB/min of jitter from where in a segment each fell)
+        "recording_rss_growth_last_half_mb_per_min": _r2(_line_slope([(t, v) for t, _, v in samples
+                                                                      if t >= minutes / 2])),
         "recording_rss_segment_peaks_mb": trend["peaks"],
         "recording_rss_segment_means_mb": trend["means"],
         "recording_rss_slope_after_first_segment_mb_per_min": None if slope is None else round(slope, 2),
@@ -271,6 +272,13 @@ def run(args) -> dict:
         "recording_peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 1),
         "recording_realtime_10s_dropped_frames": rt.frames_dropped,
     }
+
+
+def _line_slope(points: list[tuple[float, float]]) -> float | None:
+    """Least-squares slope (MB/min) of (input minute, MB) points; None with fewer than 4."""
+    if len(points) < 4:
+        return None
+    return float(np.polyfit([p[0] for p in points], [p[1] for p in points], 1)[0])
 
 
 def _r2(value: float | None) -> float | None:
