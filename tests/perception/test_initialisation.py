@@ -8,7 +8,7 @@ import pytest
 
 from p1_constructed_scene import person_frame
 from woz_console.perception import anthropometry as anth
-from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
 from woz_console.perception.initialisation import (InitialisationTracker, detect_initialisation,
                                                    estimate_vertical)
 from woz_console.perception.segmentation_config import SegmentationConfig
@@ -158,3 +158,89 @@ def test_chest_half_breadth_is_measured_in_the_start_pose(seed):
     true_half = float(np.percentile(np.abs(lat[trunk] - np.median(lat[trunk])), 98))
     assert init.chest_half_breadth_m is not None
     assert abs(init.chest_half_breadth_m - true_half) < 0.015
+
+
+# --- Seeded synthetic people that used to fail the start pose (tuning seeds, session 3) ---------
+_EVAL_CACHE: dict = {}
+
+
+def _eval_frame(seed: int, hold_id: int, dt_s: float):
+    from kinect_io.synthetic import evaluation_scenarios
+
+    if seed not in _EVAL_CACHE:
+        ev = evaluation_scenarios(seed=seed, n_poses=30, per_person=5)
+        _EVAL_CACHE[seed] = (ev, ev.open(realtime=False))
+    ev, src = _EVAL_CACHE[seed]
+    hold = next(h for h in ev.holds if h.hold_id == hold_id)
+    return src.read_frame(int(round((hold.t_start_s + dt_s) * ev.scenario.fps))), hold
+
+
+@pytest.mark.parametrize("seed,hold_id,why", [
+    (23, 6, "dark skin, cream shirt: the Chai & Ngan map joins face and shirt; rg chromaticity does not"),
+    (1, 12, "a salmon shirt of the light skin's own chromaticity: face cut at the shoulder line"),
+    (8, 6, "a beige shirt joins the hanging arms: lower arms below the elbow, beside the hips"),
+])
+def test_skin_coloured_shirts_still_initialise(seed, hold_id, why):
+    frame, hold = _eval_frame(seed, hold_id, 1.0)
+    assert hold.pose_name == "init"
+    init = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    assert init, (why, init)
+    assert abs(init.stature_m - hold.stature_m) < 0.04, (why, init.stature_m, hold.stature_m)
+
+
+def test_rg_face_model_drops_a_light_shirt_on_dark_skin():
+    from kinect_io.body import PartLabel
+    from woz_console.perception.skin import detect_skin
+
+    frame, _ = _eval_frame(23, 6, 1.0)
+    fg = extract_foreground(frame, config=CFG)
+    init = detect_initialisation(frame, fg, config=CFG)
+    assert init and init.skin_crcb
+    shirt = np.isin(frame.ground_truth.labels, [PartLabel.UPPER_TRUNK, PartLabel.LOWER_TRUNK])
+    plain = detect_skin(frame, fg, config=CFG)
+    own = detect_skin(frame, fg, config=CFG, model=init.skin_crcb)
+    arms = np.isin(frame.ground_truth.labels, [PartLabel.LEFT_LOWER_ARM, PartLabel.RIGHT_LOWER_ARM])
+    assert (plain & shirt).sum() > 2000  # the cream shirt is "skin" to Chai & Ngan
+    assert (own & shirt).sum() < 0.1 * (plain & shirt).sum()
+    assert (own & arms).sum() > 0.9 * (plain & arms).sum()
+
+
+def test_no_floor_in_view_stature_from_the_hanging_hands():
+    # Camera pitched up, person at 2.4 m: neither floor nor feet in view (only the top of a box
+    # low in the room, a horizontal surface 0.2 m above the floor). Stature comes from the
+    # fingertips (0.623 H below the head top) and says so.
+    frame, hold = _eval_frame(1, 18, 1.0)
+    init = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    assert init, init
+    assert init.stature_source == "fingertips"
+    assert abs(init.stature_m - hold.stature_m) < 0.08, (init.stature_m, hold.stature_m)
+
+
+@pytest.mark.parametrize("seed,hold_id", [(23, 20), (1, 21), (8, 32)])
+def test_fallbacks_do_not_take_other_poses_for_the_start_pose(seed, hold_id):
+    # Skin-coloured trousers with the hands behind the back (23/20); hands clasped in front with
+    # a skin-coloured shirt (1/21, 8/32): neither is arms hanging at the sides.
+    frame, hold = _eval_frame(seed, hold_id, 2.0)
+    assert hold.arm_config in ("both_behind_back", "hands_clasped_front")
+    det = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    assert not det, (hold.arm_config, det)
+
+
+def test_tracker_confirms_a_skin_coloured_shirt_within_3_s():
+    ev_frame, hold = _eval_frame(1, 12, 0.0)
+    ev, src = _EVAL_CACHE[1]
+    tracker = InitialisationTracker(CFG)
+    state = tracker.initial_state()
+    fps = ev.scenario.fps
+    start = int(round(hold.t_start_s * fps))
+    confirmed = None
+    floor = FloorTrack()
+    for k in range(start, start + int(3.0 * fps), 2):  # every other frame: 15 fps is enough
+        frame = src.read_frame(k)
+        floor = track_floor(floor, frame, config=CFG.floor)  # as the pipeline does
+        fg = extract_foreground(frame, config=CFG, floor=floor.fit)
+        state, confirmed = tracker.update(state, frame, fg, frame.t_s)
+        if confirmed is not None:
+            break
+    assert confirmed is not None, state.reason
+    assert confirmed.t_s - hold.t_start_s <= 3.0

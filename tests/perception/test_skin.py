@@ -64,18 +64,43 @@ def test_face_skin_model_drops_a_red_shirt_inside_the_chai_ngan_box_keeps_the_ar
 
     rng = np.random.default_rng(3)
     cfg = SkinConfig()
-    # Face: skin chroma (Cr 142, Cb 118) with a little noise; shading changes Y, not chroma.
-    face = np.stack([rng.integers(110, 170, 400), rng.normal(142, 3, 400), rng.normal(118, 2.5, 400)], 1)
-    face_rgb = cv2.cvtColor(np.clip(face, 0, 255).astype(np.uint8)[None], cv2.COLOR_YCrCb2RGB)
+    # Face: one skin albedo under shading 0.6-1.0 (R, G, B scale alike) plus sensor noise.
+    skin = np.array([200.0, 140.0, 115.0])
+    k = rng.uniform(0.6, 1.0, (400, 1))
+    face_rgb = np.clip(skin * k + rng.normal(0, 2, (400, 3)), 0, 255).astype(np.uint8)[None]
     model = face_skin_model(face_rgb, np.ones(face_rgb.shape[:2], bool), config=cfg)
-    assert model and abs(model[0] - 142) < 2 and abs(model[1] - 118) < 2
-    arm = _rgb_from_ycrcb(90, 146, 117)  # the forearm, darker (shaded) but the same chroma
-    shirt = _rgb_from_ycrcb(60, 168, 113)  # a shaded red shirt: inside Chai & Ngan (Cr <= 173)
+    r0, g0 = skin[0] / skin.sum(), skin[1] / skin.sum()
+    assert model and abs(model[0] - r0) < 0.005 and abs(model[1] - g0) < 0.005
+    arm = np.clip(skin * 0.45, 0, 255).astype(np.uint8)[None, None]  # a forearm in shadow: same albedo
+    shirt = np.array([[[150, 70, 75]]], np.uint8)  # a dark red shirt: inside Chai & Ngan
+    beige = np.array([[[170, 150, 120]]], np.uint8)  # a beige shirt: inside Chai & Ngan, less red
     assert skin_map(shirt, config=cfg)[0, 0] and skin_map(arm, config=cfg)[0, 0]
     assert within_skin_model(arm, model, config=cfg)[0, 0]
     assert not within_skin_model(shirt, model, config=cfg)[0, 0]
+    assert not within_skin_model(beige, model, config=cfg)[0, 0]
+    # The same shirt shaded darker stays out; the arm brighter stays in (chromaticity, not Cb/Cr).
+    assert not within_skin_model((shirt * 0.6).astype(np.uint8), model, config=cfg)[0, 0]
+    assert within_skin_model(np.clip(skin * 1.1, 0, 255).astype(np.uint8)[None, None], model, config=cfg)[0, 0]
     # Too few face pixels: no model (Chai & Ngan alone).
     assert face_skin_model(face_rgb, np.zeros(face_rgb.shape[:2], bool), config=cfg) == ()
+
+
+def test_face_model_eyes_and_lips_do_not_widen_it():
+    from woz_console.perception.skin import face_skin_model, within_skin_model
+
+    rng = np.random.default_rng(5)
+    cfg = SkinConfig()
+    skin = np.array([120.0, 75.0, 60.0])  # a darker skin tone
+    k = rng.uniform(0.7, 1.0, (500, 1))
+    face = skin * k + rng.normal(0, 2, (500, 3))
+    face[:40] = (30, 25, 25)  # eyes, brows
+    face[40:60] = (170, 60, 70)  # lips
+    face_rgb = np.clip(face, 0, 255).astype(np.uint8)[None]
+    model = face_skin_model(face_rgb, np.ones(face_rgb.shape[:2], bool), config=cfg)
+    light_shirt = np.array([[[235, 205, 195]]], np.uint8)  # a pale pink shirt on dark skin
+    assert skin_map(light_shirt, config=cfg)[0, 0]
+    assert not within_skin_model(light_shirt, model, config=cfg)[0, 0]
+    assert within_skin_model(np.clip(skin * 0.8, 0, 255).astype(np.uint8)[None, None], model, config=cfg)[0, 0]
 
 
 def test_detect_skin_with_the_face_model_keeps_matching_skin_and_drops_the_rest():
@@ -89,6 +114,6 @@ def test_detect_skin_with_the_face_model_keeps_matching_skin_and_drops_the_rest(
     with_own = detect_skin(frame, fg, config=CFG, model=own)
     assert not (with_own & ~plain).any()  # the model only removes pixels
     assert with_own.sum() > 0.9 * plain.sum()
-    # A model of some other chroma (Cr 160, Cb 90, tight): nothing of this person matches it.
-    other = (160.0, 90.0, 1.0, 0.0, 1.0)
+    # A model of some other chromaticity (r 0.30, g 0.40: greenish, tight): nothing of this person matches it.
+    other = (0.30, 0.40, 1e5, 0.0, 1e5)
     assert not detect_skin(frame, fg, config=CFG, model=other).any()

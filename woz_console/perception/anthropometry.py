@@ -21,6 +21,7 @@ HIP_BREADTH_RATIO = 0.191
 UPPER_ARM_LENGTH_RATIO = 0.186  # shoulder -> elbow
 FOREARM_LENGTH_RATIO = 0.146  # elbow -> wrist
 HAND_LENGTH_RATIO = 0.108  # wrist -> fingertip
+FINGERTIP_HEIGHT_RATIO = WRIST_HEIGHT_RATIO - HAND_LENGTH_RATIO  # 0.377: arms hanging, fingers down
 
 # Waist (omphalion) height is not in Drillis & Contini. The paper cites Sanders & McCormick
 # (1993) [14] for it; their US civilian tables put waist height at about 0.60-0.62 of stature
@@ -31,6 +32,9 @@ WAIST_HEIGHT_RATIO = 0.610
 # Plausible adult stature range (the synthetic scene spans 1.50-1.95 m; 1st-99th percentile
 # adults are ~1.45-2.00 m, Gordon et al. 2014): a measurement outside is a failed measurement.
 STATURE_MIN_M = 1.40
+# Mean adult stature (both sexes, ANSUR II 2012: male 1.755 m, female 1.629 m): only a
+# provisional value while the start pose is checked without floor or feet in view.
+STATURE_NOMINAL_M = 1.70
 STATURE_MAX_M = 2.10
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
+import cv2
 import numpy as np
 
 from kinect_io.frames import RGBDFrame
@@ -13,7 +14,7 @@ from woz_console.perception.foreground import FloorPlane, fit_floor_plane
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.skin import detect_skin, face_skin_model
 from woz_console.perception.skin_regions import classify_skin_regions
-from woz_console.perception.types import Foreground, Initialisation, SkinRegion
+from woz_console.perception.types import Box, Foreground, Initialisation, SkinRegion
 
 
 @dataclass(frozen=True)
@@ -50,13 +51,7 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
         n = foreground.floor_plane
         floor = FloorPlane((n[0], n[1], n[2]), n[3], 0, 0.0)
     pts = points_cam_m if points_cam_m is not None else person_points(frame, foreground.mask)
-    axis = None
-    if pts.shape[0] > 50:
-        c = pts - pts.mean(axis=0)
-        _, _, vt = np.linalg.svd(c[:: max(1, len(c) // 4000)], full_matrices=False)
-        a = vt[0] if vt[0][1] < 0 else -vt[0]
-        if math.degrees(math.acos(min(1.0, -a[1]))) <= config.initialisation.body_axis_max_tilt_deg:
-            axis = a / np.linalg.norm(a)
+    axis = _body_axis(pts, config)
     if floor is not None and floor.depth_spread_m >= config.floor.min_spread_for_vertical_m:
         n = np.asarray(floor.up_cam, float)
         # The person stands upright in the start pose: a floor normal far from the body axis
@@ -68,9 +63,22 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
     return np.array([0.0, -1.0, 0.0]), "camera_y", floor
 
 
+def _body_axis(pts: np.ndarray, config: SegmentationConfig) -> np.ndarray | None:
+    """The standing person's principal axis (pointing up), if within body_axis_max_tilt_deg of camera -y."""
+    if pts.shape[0] <= 50:
+        return None
+    c = pts - pts.mean(axis=0)
+    _, _, vt = np.linalg.svd(c[:: max(1, len(c) // 4000)], full_matrices=False)
+    a = vt[0] if vt[0][1] < 0 else -vt[0]
+    if math.degrees(math.acos(min(1.0, -a[1]))) <= config.initialisation.body_axis_max_tilt_deg:
+        return a / np.linalg.norm(a)
+    return None
+
+
 def _lowest_surface_height(frame: RGBDFrame, person: np.ndarray, up: np.ndarray,
                            config: SegmentationConfig) -> float:
-    """Median height of the background points within 5 cm of their 3rd height percentile."""
+    """Median height of the background points within 5 cm of their 3rd height percentile (NaN when
+    those points do not form a horizontal surface)."""
     h, w = frame.depth_m.shape
     v0 = int(h * (1.0 - config.floor.rows_fraction))
     step = max(1, config.floor.grid_step_px // 2)
@@ -79,9 +87,18 @@ def _lowest_surface_height(frame: RGBDFrame, person: np.ndarray, up: np.ndarray,
     ok = (sub > 0) & ~person[v0::step, ::step]
     if ok.sum() < 20:
         return float("nan")
-    hts = frame.intrinsics.backproject(uu[ok], vv[ok], sub[ok]) @ up
+    pts = frame.intrinsics.backproject(uu[ok], vv[ok], sub[ok])
+    hts = pts @ up
     p3 = float(np.percentile(hts, 3))
-    return float(np.median(hts[hts < p3 + 0.05]))
+    band = hts < p3 + 0.05
+    # A floor is horizontal: its lowest points run away from the camera over several rows.
+    # The bottoms of vertical faces (furniture, a wall) cut by the image's lower edge sit at
+    # one depth each: no floor.
+    horiz = pts[band] - np.outer(pts[band] @ up, up)
+    dist = np.linalg.norm(horiz, axis=1)
+    if float(np.percentile(dist, 95) - np.percentile(dist, 5)) < config.initialisation.floor_strip_min_spread_m:
+        return float("nan")
+    return float(np.median(hts[band]))
 
 
 def _region_axis_tilt_deg(r: SkinRegion) -> float:
@@ -146,23 +163,21 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     ys = np.nonzero(foreground.mask.any(axis=1))[0]
     if ys[0] <= 1:
         return InitFailure("the top of the head is out of view: step back from the robot")
-    if floor is not None:
-        # The floor under the person: where the vertical through the person's centroid meets
-        # the floor plane (the plane may be tilted against up_cam when only a far strip of
-        # floor is visible and the vertical came from the body axis).
-        if source != "floor":
-            # A thin strip of floor: its tilt is unreliable. The floor is the lowest surface in
-            # view: the heights (along up_cam) of the background's lowest points.
-            floor_h = _lowest_surface_height(frame, foreground.mask, up, config)
-        else:
-            n_f = np.asarray(floor.up_cam)
-            c = pts.mean(axis=0)
-            t = (n_f @ c + floor.camera_height_m) / max(1e-6, float(n_f @ up))
-            floor_h = float(up @ c - t)
-    else:
-        if ys[-1] >= H_img - 1 - cfg.bottom_margin_px:
-            return InitFailure("feet out of view and no floor visible: cannot measure stature")
-        floor_h = float(np.percentile(heights, cfg.lowest_point_percentile))
+    floor_h, stature_source = _floor_height(frame, foreground, pts, heights, up, source, floor, config)
+    if stature_source in ("floor", "floor_strip") and head_top - floor_h < anth.STATURE_MIN_M:
+        # That "floor" is a desk, a box or a shelf (horizontal too, and below the person's
+        # lowest visible point when the legs are cut off by the view): too high for a floor,
+        # nor is its normal the vertical.
+        stature_source = "fingertips"
+        if source == "floor":
+            axis = _body_axis(pts, config)
+            up, source = (axis, "init_pose") if axis is not None else (up, source)
+            heights = pts @ up
+            head_top = float(np.partition(heights, len(heights) - 1 - k)[len(heights) - 1 - k])
+    if stature_source == "fingertips":
+        # No floor in view and the feet cut off: provisional heights from the mean adult
+        # stature until the hanging hands give the estimate (below).
+        floor_h = head_top - anth.STATURE_NOMINAL_M
     stature = head_top - floor_h
     if not np.isfinite(stature) or not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
         return InitFailure(f"measured stature {stature:.2f} m is implausible (not standing upright?)")
@@ -191,8 +206,8 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     heads = faces(regions)
     model: tuple[float, ...] = ()
     if heads:
-        # The person's own skin chroma from the face (SkinConfig.face_model_*): a shirt whose
-        # shading dips into the Chai & Ngan box no longer joins the arms or the face.
+        # The person's own skin chromaticity from the face (SkinConfig.face_model_*): a shirt
+        # whose shading dips into the Chai & Ngan box no longer joins the arms or the face.
         top = max(heads, key=lambda r: height_of(r))
         if head_top - height_of(top) <= cfg.head_max_below_top_m:
             model = face_skin_model(frame.rgb, top.mask, config=config.skin)
@@ -200,7 +215,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         # No clean face at the top: a cream or pink shirt whose shading falls in the Chai &
         # Ngan box can join the neck and face into one big region. The face is where the
         # anthropometry puts it: the skin between the head's top and the chin (0.130 H below
-        # it, Drillis & Contini). Its chroma is the person's skin model.
+        # it, Drillis & Contini). Its chromaticity is the person's skin model.
         model = face_skin_model(frame.rgb, _face_band(frame, regions.mask, up, head_top,
                                                       anth.HEAD_TOP_TO_CHIN_RATIO * stature),
                                 config=config.skin)
@@ -208,6 +223,15 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         regions = skin_regions(model)
         heads = faces(regions)
     arms = [r for r in regions.regions if r.case == "lower_arm"]
+    shoulder_row = _shoulder_row(frame, foreground, cfg)
+    if not heads and shoulder_row is not None and cfg.skin_coloured_clothes:
+        # A shirt of the skin's own colour (beige, salmon; or no shirt): face, neck and shirt
+        # are one region. The face is the skin at the top of the silhouette, above the
+        # shoulders (where the silhouette widens past any head): cut there and classify.
+        above = regions.mask.copy()
+        above[shoulder_row:] = False
+        heads = faces(classify_skin_regions(above, frame.depth_m, frame.intrinsics, config=config,
+                                            fallback_depth_m=foreground.person_depth_m))
     if not heads:
         return InitFailure("no face visible: stand facing the robot")
 
@@ -216,13 +240,81 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         return InitFailure("the face is not at the top of the person")
     head_x = head.box.centroid_px[0]
     shoulder_h = floor_h + anth.SHOULDER_HEIGHT_RATIO * stature
+    elbow_h = floor_h + anth.ELBOW_HEIGHT_RATIO * stature
+    # A hanging lower arm ends at the fingertips (0.377 H), above the knee (0.285 H, Drillis &
+    # Contini); bare legs or skin-coloured trousers are long vertical skin regions too, but
+    # run lower. Without a floor the knee's height is unknown: a leg then runs on to the
+    # bottom of the view, a hand that ends there cannot be told from one (nor measured).
+
+    def at_bottom(r: SkinRegion) -> bool:
+        return r.box.y1 >= H_img - 1 - cfg.bottom_margin_px
+
+    knee_h = floor_h + anth.KNEE_HEIGHT_RATIO * stature
+
+    def ends_like_a_hand(r: SkinRegion) -> bool:
+        if stature_source == "fingertips":
+            return not at_bottom(r)
+        return _lowest_height(frame, r, up) > knee_h
+
     hanging = [r for r in arms if _region_axis_tilt_deg(r) <= cfg.arm_max_tilt_deg
-               and height_of(r) < shoulder_h]
+               and height_of(r) < shoulder_h and ends_like_a_hand(r)]
     left = [r for r in hanging if r.box.centroid_px[0] > head_x]
     right = [r for r in hanging if r.box.centroid_px[0] < head_x]
-    if not left or not right:
-        return InitFailure("arms not hanging at the sides (need a bare lower arm either side)")
     chest = _chest_half_breadth(frame, foreground, heights, floor_h, stature, head, config)
+    if (not left or not right) and cfg.skin_coloured_clothes:
+        # The hanging arms touch a skin-coloured shirt and join it. The lower arms are the skin
+        # below the elbow (0.630 H, Drillis & Contini) lateral to the trunk: beyond the hips'
+        # half-breadth (the measured chest's x HIP/CHEST breadth ratio, else 0.191 H / 2).
+        trunk_half = (chest if chest is not None else 0.5 * anth.CHEST_BREADTH_RATIO * stature) \
+            * anth.HIP_BREADTH_RATIO / anth.CHEST_BREADTH_RATIO
+        mid_m = (head_x - frame.intrinsics.cx) * head.depth_m / frame.intrinsics.fx
+        side = _lateral_skin_mask(frame, regions.mask, up, elbow_h, mid_m, trunk_half)
+        low = classify_skin_regions(side, frame.depth_m, frame.intrinsics, config=config,
+                                    fallback_depth_m=foreground.person_depth_m)
+        # Such a forearm starts at the elbow cut (or a long sleeve's end just below it), runs
+        # at least half the elbow-to-fingertip length (0.254 H) and reaches below the hip:
+        # hands clasped in front or behind the back leave only short stubs at the elbows out
+        # here, and the outer edge of a thigh starts lower.
+        reach_m = 0.5 * (anth.FOREARM_LENGTH_RATIO + anth.HAND_LENGTH_RATIO) * stature
+        hip_h = floor_h + anth.HIP_HEIGHT_RATIO * stature
+        start_h = elbow_h - cfg.sleeve_below_elbow_ratio * stature
+        low_arms = [r for r in low.regions if r.case == "lower_arm" and _region_axis_tilt_deg(r) <= cfg.arm_max_tilt_deg
+                    and (r.box.y1 - r.box.y0) * r.depth_m / frame.intrinsics.fy >= reach_m
+                    and ends_like_a_hand(r) and _lowest_height(frame, r, up) < hip_h
+                    and _highest_height(frame, r, up) > start_h]
+        left = left or [r for r in low_arms if r.box.centroid_px[0] > head_x]
+        right = right or [r for r in low_arms if r.box.centroid_px[0] < head_x]
+    if not left or not right:
+        if stature_source == "fingertips" and any(at_bottom(r) for r in arms):
+            return InitFailure("hands and feet out of view and no floor visible: cannot measure stature, "
+                               "step back from the robot")
+        return InitFailure("arms not hanging at the sides (need a bare lower arm either side)")
+    if stature_source in ("fingertips", "floor_strip"):
+        # Stature from the hanging arms: head top to fingertips is 1 - (0.485 - 0.108) = 0.623 H
+        # (Drillis & Contini wrist height minus hand length). The lowest 2 % of each side's
+        # lower-arm pixels are its fingertips; the lower side counts (a hand cut short at a
+        # depth edge only shortens the estimate). A far floor strip may instead be the top of
+        # a box or a low shelf (it, too, is horizontal and the lowest surface in view when
+        # the floor itself is not): both errors make the person shorter, so the taller of the
+        # two estimates stands.
+        hands = [max(side, key=lambda r: r.n_pixels) for side in (left, right)]
+        if any(at_bottom(r) for r in hands) and stature_source == "fingertips":
+            return InitFailure("hands and feet out of view and no floor visible: cannot measure stature, "
+                               "step back from the robot")
+        tips = [_fingertip_height(frame, foreground, r, up, model, config) for r in hands]
+        from_tips = (head_top - min(tips)) / (1.0 - anth.FINGERTIP_HEIGHT_RATIO)
+        if any(at_bottom(r) for r in hands) or (stature_source == "floor_strip"
+                                                 and not from_tips > stature + cfg.floor_below_person_tol_m):
+            from_tips = stature
+        elif stature_source == "floor_strip":
+            stature_source = "fingertips"
+        stature = from_tips
+        if not np.isfinite(stature) or not (anth.STATURE_MIN_M <= stature <= anth.STATURE_MAX_M):
+            return InitFailure(f"stature {stature:.2f} m (estimated from the hands: floor and feet out of view) "
+                               "is implausible: step back from the robot")
+        floor_h = head_top - stature
+        shoulder_h = floor_h + anth.SHOULDER_HEIGHT_RATIO * stature
+        chest = _chest_half_breadth(frame, foreground, heights, floor_h, stature, head, config)
     return Initialisation(
         chest_half_breadth_m=chest,
         stature_m=stature,
@@ -235,7 +327,129 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         person_depth_m=float(foreground.person_depth_m),
         vertical_source=source,
         skin_crcb=model,
+        stature_source=stature_source,
     )
+
+
+def _floor_height(frame: RGBDFrame, foreground: Foreground, pts: np.ndarray, heights: np.ndarray,
+                  up: np.ndarray, source: str, floor: FloorPlane | None,
+                  config: SegmentationConfig) -> tuple[float, str]:
+    """The floor's height along up under the person and how it was found (Initialisation.stature_source).
+
+    "floor": the fitted floor plane, trusted for the vertical, where the vertical through the
+    person's centroid meets it. "floor_strip": a far strip of floor (its tilt unreliable): the
+    lowest horizontal surface in view. "feet": the feet in view, no floor: their lowest point.
+    "fingertips": none of these (NaN: the caller estimates stature from the hanging hands).
+    """
+    cfg = config.initialisation
+    # The floor lies below everything of the person that is in view (a desk or a box top is
+    # horizontal too, but the person's legs go on below it).
+    lowest_person = float(np.percentile(heights, cfg.lowest_point_percentile))
+    if floor is not None and source == "floor":
+        n_f = np.asarray(floor.up_cam)
+        c = pts.mean(axis=0)
+        t = (n_f @ c + floor.camera_height_m) / max(1e-6, float(n_f @ up))
+        if float(up @ c - t) <= lowest_person + cfg.floor_below_person_tol_m:
+            return float(up @ c - t), "floor"
+    strip = _lowest_surface_height(frame, foreground.mask, up, config)
+    if np.isfinite(strip) and strip <= lowest_person + cfg.floor_below_person_tol_m:
+        return strip, "floor_strip"
+    ys = np.nonzero(foreground.mask.any(axis=1))[0]
+    if ys[-1] < frame.depth_m.shape[0] - 1 - cfg.bottom_margin_px:
+        return lowest_person, "feet"
+    return float("nan"), "fingertips"
+
+
+def _lowest_height(frame: RGBDFrame, region: SkinRegion, up: np.ndarray) -> float:
+    """Height along up of a region's lowest 2 % of pixels (at the region's depth)."""
+    b = region.box
+    ys, xs = np.nonzero(region.mask[b.y0:b.y1, b.x0:b.x1])
+    h = frame.intrinsics.backproject((xs + b.x0).astype(float), (ys + b.y0).astype(float),
+                                     np.full(len(ys), max(region.depth_m, 0.3))) @ np.asarray(up, float)
+    return float(np.percentile(h, 2))
+
+
+def _highest_height(frame: RGBDFrame, region: SkinRegion, up: np.ndarray) -> float:
+    """Height along up of a region's highest 2 % of pixels (at the region's depth)."""
+    b = region.box
+    ys, xs = np.nonzero(region.mask[b.y0:b.y1, b.x0:b.x1])
+    h = frame.intrinsics.backproject((xs + b.x0).astype(float), (ys + b.y0).astype(float),
+                                     np.full(len(ys), max(region.depth_m, 0.3))) @ np.asarray(up, float)
+    return float(np.percentile(h, 98))
+
+
+def _fingertip_height(frame: RGBDFrame, foreground: Foreground, region: SkinRegion, up: np.ndarray,
+                      model: tuple[float, ...], config: SegmentationConfig) -> float:
+    """Height along up of a hanging lower arm's fingertips, at the region's depth.
+
+    The region may end above them: the hand can be a region of its own below a narrow wrist,
+    and the depth foreground often loses the thin fingers at the depth edge. So the person's
+    own skin colour (no foreground limit) is followed down the region's own columns (+-2 px)
+    for up to one hand length (0.108 H at the nominal stature), across gaps of a few rows (a
+    wrist), until a row has no skin there or skin fills the band to both edges (a skin-coloured
+    thigh or trousers beside the hand, not a hand).
+    """
+    cfg = config.initialisation
+    b = region.box
+    z = max(region.depth_m, 0.3)
+    ys, xs = np.nonzero(region.mask[b.y0:b.y1, b.x0:b.x1])
+    low = ys >= ys.max() - 3
+    x0, x1 = int(xs[low].min()) + b.x0 - 2, int(xs[low].max()) + b.x0 + 3
+    H, W = frame.depth_m.shape
+    x0, x1 = max(0, x0), min(W, x1)
+    reach_px = int(round(anth.HAND_LENGTH_RATIO * anth.STATURE_NOMINAL_M * frame.intrinsics.fy / z))
+    y_end = min(H, b.y0 + int(ys.max()) + 1 + reach_px)
+    box = Box(x0, b.y0 + int(ys.max()), x1, y_end)
+    bottom = b.y0 + int(ys.max())
+    if box.y1 > box.y0 + 1 and x1 > x0 + 2:
+        everywhere = Foreground(np.ones((H, W), bool), True)
+        band = detect_skin(frame, everywhere, config=config, box=box, model=model)[box.y0:box.y1, x0:x1]
+        gap = 0
+        for i, row in enumerate(band[1:], start=1):
+            if row[0] and row[-1]:
+                break
+            if row.any():
+                bottom, gap = box.y0 + i, 0
+            else:
+                gap += 1
+                if gap > cfg.wrist_gap_px:
+                    break
+    v = float(bottom)
+    u = 0.5 * (x0 + x1)
+    return float(frame.intrinsics.backproject(np.array([u]), np.array([v]), np.array([z]))[0] @ np.asarray(up, float))
+
+
+def _shoulder_row(frame: RGBDFrame, foreground: Foreground, cfg) -> int | None:
+    """The first image row below the top of the person's silhouette whose extent (first to last
+    person pixel) exceeds shoulder_min_width_m at the person's depth: the shoulder line in the
+    start pose. None if there is no such row."""
+    mask = foreground.mask
+    rows = np.nonzero(mask.any(axis=1))[0]
+    if not rows.size or foreground.person_depth_m <= 0:
+        return None
+    sub = mask[rows[0]:rows[-1] + 1]
+    has = sub.any(axis=1)
+    first = np.argmax(sub, axis=1)
+    last = sub.shape[1] - 1 - np.argmax(sub[:, ::-1], axis=1)
+    width_m = np.where(has, last - first + 1, 0) * foreground.person_depth_m / frame.intrinsics.fx
+    wide = np.nonzero(width_m > cfg.shoulder_min_width_m)[0]
+    return int(rows[0] + wide[0]) if wide.size else None
+
+
+def _lateral_skin_mask(frame: RGBDFrame, skin_mask: np.ndarray, up: np.ndarray, height_m: float,
+                       mid_m: float, half_m: float) -> np.ndarray:
+    """(H, W) bool: the skin pixels (with depth) lower than height_m along up and more than half_m
+    to either side of the camera-frame x = mid_m (the head's centre line)."""
+    out = np.zeros(skin_mask.shape, bool)
+    vs, us = np.nonzero(skin_mask)
+    z = frame.depth_m[vs, us]
+    ok = z > 0
+    vs, us, z = vs[ok], us[ok], z[ok]
+    if vs.size:
+        p = frame.intrinsics.backproject(us, vs, z)
+        sel = (p @ np.asarray(up, float) < height_m) & (np.abs(p[:, 0] - mid_m) > half_m)
+        out[vs[sel], us[sel]] = True
+    return out
 
 
 def _face_band(frame: RGBDFrame, skin_mask: np.ndarray, up: np.ndarray, head_top_m: float,

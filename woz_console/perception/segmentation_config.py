@@ -211,6 +211,30 @@ class InitialisationConfig:
     chest_band_half_m: float = 0.02
     upper_arm_diameter_ratio: float = 0.054
     chest_half_breadth_ratio_range: tuple[float, float] = (0.065, 0.12)
+    # The shoulder line in the start pose (where a skin-coloured shirt's region is cut to find
+    # the face): the first silhouette row wider than any head with hair (head breadth <= 0.165 m,
+    # ANSUR II 99th pct, plus ~0.05 m of hair) and narrower than any adult's shoulders
+    # (biacromial breadth >= 0.33 m, 1st pct female, Gordon et al. 2014).
+    shoulder_min_width_m: float = 0.26
+    # The start pose of a person whose shirt has the skin's own chromaticity (beige, salmon;
+    # or no shirt): face cut from the shirt at the shoulder line, lower arms as the skin below
+    # the elbow beside the hips. False: such a person does not initialise (the paper's
+    # behaviour: its skin step assumes clothes of other colours).
+    skin_coloured_clothes: bool = True
+    # Stature when the floor plane is not trusted (initialisation._floor_height): a far floor
+    # strip counts only as a horizontal surface (its lowest points spread over at least
+    # floor_strip_min_spread_m of horizontal distance: 0.3 m is ~6 rows of floor at 4 m with
+    # the Kinect's 43 deg vertical view) that lies below every visible point of the person
+    # (to within floor_below_person_tol_m: twice the axial noise at 3 m, Khoshelham & Elberink 2012).
+    floor_strip_min_spread_m: float = 0.3
+    floor_below_person_tol_m: float = 0.03
+    # A forearm found beside a skin-coloured shirt starts at most sleeve_below_elbow_ratio x H
+    # below the elbow (a long sleeve ends ~ 0.1 upper-arm lengths past it: 0.02 H; 0.05 H with
+    # the trunk's sway and the cut's blur).
+    sleeve_below_elbow_ratio: float = 0.05
+    # Following a hanging hand down to its fingertips: a gap of up to wrist_gap_px rows in the
+    # skin (a narrow or shaded wrist, a watch strap) is bridged.
+    wrist_gap_px: int = 4
 
 
 @dataclass(frozen=True)
@@ -223,15 +247,23 @@ class SkinConfig:
     cr_max: int = 173
     open_px: int = 3  # light clean-up: 3x3 opening removes isolated pixels
     close_px: int = 3  # 3x3 closing fills pinholes left by specular highlights
-    # Person-adapted skin (ours; the face-colour model of e.g. Chai & Ngan's own follow-ups and
-    # most hand trackers): a pixel must also lie within face_model_sigmas (Mahalanobis) of the
-    # face's (Cr, Cb) measured at initialisation. Chroma of one person's skin varies little
-    # across the body under one light; a red or pink shirt whose shading dips into the fixed
-    # Chai & Ngan box (Cr up to 173) lies well outside it. The spread gets a floor
-    # (face_model_floor counts per channel) so a small, evenly lit face does not make it brittle.
+    # Person-adapted skin (ours; the adaptive face-colour model of Yang, Lu & Waibel 1998,
+    # "Skin-color modeling and adaptation", ACCV): a pixel must also lie within
+    # face_model_sigmas (Mahalanobis) of the face's normalised chromaticity (r, g) measured at
+    # initialisation (skin.face_skin_model). One person's skin under one light has one r, g
+    # (shading scales R, G, B alike); a shirt whose shading dips into the fixed Chai & Ngan box
+    # mostly has other r, g. The face's spread gets a floor (face_model_floor_rg: 0.008, a little over
+    # the spread that 3 counts of sensor noise alone give r, g on a mid-bright face pixel:
+    # 0.82 x 3 / (R+G+B ~ 400) = 0.006) so a small, evenly lit face does not make it brittle, and each pixel's test is widened by its own sensor
+    # noise (pixel_noise_counts per channel, ~2-3 counts for the Kinect's 8-bit colour camera)
+    # carried into r, g: dark pixels have noisy chromaticity.
     face_model_sigmas: float = 3.0
-    face_model_floor: float = 4.0
+    face_model_floor_rg: float = 0.008
+    pixel_noise_counts: float = 3.0
     face_model_min_px: int = 40
+    # The face's covariance from its inner face_model_keep fraction (by Mahalanobis distance
+    # after a first estimate): eyes, lips, brows and hair at the rim would widen it.
+    face_model_keep: float = 0.9
 
 
 @dataclass(frozen=True)

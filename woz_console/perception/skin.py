@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from functools import lru_cache
-
 import cv2
 import numpy as np
 
@@ -37,47 +35,56 @@ def _clean(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
     return m > 0
 
 
-def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfig) -> tuple[float, ...]:
-    """The person's skin chroma from their face pixels: (mean Cr, mean Cb, inverse covariance a, b, c).
+def _rg(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(..., 3) uint8 RGB -> normalised chromaticity r = R/S, g = G/S and the sum S = R+G+B (float32)."""
+    f = rgb.astype(np.float32)
+    s = f.sum(axis=-1)
+    inv = 1.0 / np.maximum(s, 1.0)
+    return f[..., 0] * inv, f[..., 1] * inv, s
 
+
+def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfig) -> tuple[float, ...]:
+    """The person's skin chromaticity from their face pixels: (median r, median g, inverse covariance a, b, c).
+
+    Normalised rg (r = R/(R+G+B), g = G/(R+G+B); Yang & Waibel 1996, Yang, Lu & Waibel 1998
+    "Skin-color modeling and adaptation"): shading scales R, G and B alike (before and after
+    the camera's gamma), so r and g stay put across a lit and a shadowed side of one person's
+    skin, while YCbCr's Cb-128 and Cr-128 scale with the light. A light shirt on dark skin (or
+    a dark red one on light skin) whose Cb/Cr lie in the Chai & Ngan box has other r, g.
     face_mask: (H, W) bool skin pixels of the face (Table I Case 1). Returns () when too few.
     """
     ys, xs = np.nonzero(face_mask)
     if ys.size < config.face_model_min_px:
         return ()
-    ycrcb = cv2.cvtColor(np.ascontiguousarray(rgb[ys.min():ys.max() + 1, xs.min():xs.max() + 1]),
-                         cv2.COLOR_RGB2YCrCb)
-    p = ycrcb[ys - ys.min(), xs - xs.min()][:, 1:].astype(np.float64)
+    r, g, _ = _rg(rgb[ys, xs])
+    p = np.stack([r, g], axis=1).astype(np.float64)
     mu = np.median(p, axis=0)  # median: robust to eyes, lips, hair at the face's rim
-    cov = np.cov(p.T) + np.eye(2) * config.face_model_floor ** 2
-    inv = np.linalg.inv(cov)
+    floor = np.eye(2) * config.face_model_floor_rg ** 2
+    inv = np.linalg.inv(np.cov(p.T) + floor)
+    d = p - mu
+    m2 = np.einsum("ni,ij,nj->n", d, inv, d)
+    inner = p[m2 <= np.quantile(m2, config.face_model_keep)]
+    if len(inner) > 10:
+        inv = np.linalg.inv(np.cov(inner.T) + floor)
     return (float(mu[0]), float(mu[1]), float(inv[0, 0]), float(inv[0, 1]), float(inv[1, 1]))
 
 
 def within_skin_model(rgb: np.ndarray, model: tuple[float, ...], *, config: SkinConfig) -> np.ndarray:
-    """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chroma."""
-    return _within_model(_ycrcb(rgb), model, config)
+    """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chromaticity."""
+    return _within_model(rgb, model, config)
 
 
-def _within_model(ycrcb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
-    dr = ycrcb[..., 1].astype(np.float32) - model[0]
-    db = ycrcb[..., 2].astype(np.float32) - model[1]
-    m2 = model[2] * dr * dr + 2.0 * model[3] * dr * db + model[4] * db * db
+def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
+    """Mahalanobis test against the face model, its covariance widened per pixel by the sensor's
+    noise carried into r, g (sigma_r ~ noise_counts * sqrt(2) / S: a dark pixel's chromaticity is
+    noisy, a bright one's is not)."""
+    r, g, s = _rg(rgb)
+    dr, dg = r - model[0], g - model[1]
+    cov = np.linalg.inv(np.array([[model[2], model[3]], [model[3], model[4]]]))
+    extra = (config.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
+    a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
+    m2 = (c * dr * dr - 2.0 * b * dr * dg + a * dg * dg) / (a * c - b * b)
     return m2 <= config.face_model_sigmas ** 2
-
-
-@lru_cache(maxsize=16)
-def _skin_table(config: SkinConfig, model: tuple[float, ...]) -> np.ndarray:
-    """(65536,) bool, index Cr * 256 + Cb: the Chai & Ngan box AND the face model.
-
-    Both tests depend on (Cr, Cb) alone, so one table of all 65536 pairs (built once per
-    person's model) replaces the per-pixel arithmetic: the same answers, ~0.4 ms less a frame.
-    """
-    cr, cb = np.meshgrid(np.arange(256), np.arange(256), indexing="ij")
-    ycrcb = np.stack([np.zeros_like(cr), cr, cb], axis=-1).astype(np.uint8)
-    table = _chai_ngan(ycrcb, config) & _within_model(ycrcb, model, config)
-    table.flags.writeable = False
-    return table.ravel()
 
 
 def _mask_box(foreground: Foreground) -> Box | None:
@@ -97,7 +104,7 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
     """Skin pixels of the person: Chai & Ngan map AND foreground, lightly cleaned.
 
     Works on the foreground's bounding box only (or ``box`` when given). ``model``: the person's
-    face chroma (face_skin_model, Initialisation.skin_crcb); pixels must then also match it.
+    face chromaticity (face_skin_model, Initialisation.skin_crcb); pixels must then also match it.
     Returns (H, W) bool.
     """
     H, W = frame.depth_m.shape
@@ -109,13 +116,10 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
             return out
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
     ycrcb = _ycrcb(frame.rgb[sl])
+    skin = _chai_ngan(ycrcb, config.skin) & fg[sl]
     if model:
-        index = ycrcb[..., 1].astype(np.uint16)
-        index <<= 8
-        index |= ycrcb[..., 2]
-        skin = _skin_table(config.skin, tuple(float(v) for v in model))[index]
-    else:
-        skin = _chai_ngan(ycrcb, config.skin)
-    skin &= fg[sl]
+        # Only the Chai & Ngan pixels need the model's test.
+        vs, us = np.nonzero(skin)
+        skin[vs, us] = _within_model(frame.rgb[sl][vs, us], model, config.skin)
     out[sl] = _clean(skin, config.skin) & fg[sl]
     return out

@@ -83,11 +83,16 @@ class Initialisation:
     person_depth_m: float
     vertical_source: str  # "floor" | "accelerometer" | "init_pose" | "camera_y"
     # The person's own skin chroma, measured on the face at initialisation (skin.face_skin_model):
-    # (mean Cr, mean Cb, inverse covariance [[a, b], [b, c]] as a, b, c); () = Chai & Ngan only.
+    # (median r, median g of the normalised rg chromaticity, inverse covariance [[a, b], [b, c]]
+    # as a, b, c); () = Chai & Ngan only.
     skin_crcb: tuple[float, ...] = ()
     # The upper trunk's half-breadth measured in the start pose (initialisation.py: silhouette
     # at chest height minus the hanging upper arm); None = not measured (anthropometry then).
     chest_half_breadth_m: float | None = None
+    # How stature was measured (initialisation._floor_height): "floor" (fitted floor plane),
+    # "floor_strip" (a far strip of floor), "feet" (lowest foot point) or "fingertips" (floor and
+    # feet out of view: anthropometric estimate from the hanging hands, 0.623 H below the head top).
+    stature_source: str = "floor"
 
 
 @dataclass(frozen=True, eq=False)
