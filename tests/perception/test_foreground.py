@@ -163,3 +163,72 @@ def test_a_floor_seen_only_as_a_far_strip_by_a_camera_pitched_up_keeps_its_tilt(
     up_true = np.array([0.0, -math.cos(p), -math.sin(p)])
     assert math.degrees(math.acos(float(np.clip(np.dot(fit.up_cam, up_true), -1, 1)))) < 1.5
     assert abs(fit.camera_height_m - 1.2) < 0.1
+
+
+def _stepped_depth(seed: int, shape=(60, 80)) -> np.ndarray:
+    """Seeded depth with surfaces at several depths, sensor noise, no-reading holes and out-of-range pixels."""
+    rng = np.random.default_rng(seed)
+    z = np.full(shape, 3.5, np.float32)
+    z[10:50, 20:45] = 2.0
+    z[25:40, 30:70] = 1.4
+    z += rng.normal(0.0, 0.01, shape).astype(np.float32)
+    z[rng.random(shape) < 0.05] = 0.0
+    z[:3, :] = 4.5
+    return z
+
+
+def test_edge_free_is_the_plain_neighbour_rule():
+    """_edge_free (cv2, in place) = valid pixels with no 4-neighbour across a depth step, as formulated directly."""
+    from woz_console.perception.foreground import _edge_free, kinect_edge_threshold_m
+
+    cfg = CFG.foreground
+    for seed in range(5):
+        z = _stepped_depth(seed)
+        valid = (z > cfg.min_depth_m) & (z < cfg.max_depth_m)
+        thr = kinect_edge_threshold_m(z.copy(), cfg)
+        want = valid.copy()
+        ex = (np.abs(np.diff(z, axis=1)) > np.minimum(thr[:, 1:], thr[:, :-1])) & valid[:, 1:] & valid[:, :-1]
+        want[:, 1:] &= ~ex
+        want[:, :-1] &= ~ex
+        ey = (np.abs(np.diff(z, axis=0)) > np.minimum(thr[1:, :], thr[:-1, :])) & valid[1:, :] & valid[:-1, :]
+        want[1:, :] &= ~ey
+        want[:-1, :] &= ~ey
+        got = _edge_free(z, valid, cfg)
+        assert got.dtype == bool and np.array_equal(got, want), seed
+        assert 0 < got.sum() < valid.sum()  # (the steps do cut pixels)
+
+
+def test_refine_full_keeps_pixels_at_the_components_depth_and_enclosed_holes():
+    """The full-resolution refinement (cv2 masks) = the rule written out in numpy: inside the grown
+    coarse mask, a reading within 1.5 edge steps of the neighbouring component depth and above the
+    floor, plus no-reading pixels the 3x3 closing encloses."""
+    import cv2
+
+    from kinect_io.frames import CameraIntrinsics
+    from woz_console.perception.foreground import _refine_full, kinect_edge_threshold_m
+
+    cfg = CFG.foreground
+    intr = CameraIntrinsics(fx=525.0, fy=525.0, cx=39.5, cy=29.5, width=80, height=60)
+    floor = FloorPlane((0.0, -1.0, 0.0), 1.0, 100)
+    for seed in range(4):
+        depth = _stepped_depth(seed)
+        z_ds = np.ascontiguousarray(depth[::2, ::2])
+        labels = np.zeros(z_ds.shape, np.int32)
+        labels[6:19, 11:34] = 3  # the near surface's coarse component (and some of its border)
+        got, (fy0, fx0) = _refine_full(labels, [3], depth, z_ds, 2, cfg, floor, intr, (6, 11, 19, 34))
+        y0, x0, y1, x1 = 5, 10, 20, 35
+        assert (fy0, fx0) == (2 * y0, 2 * x0)
+        msk = labels[y0:y1, x0:x1] == 3
+        k3 = np.ones((3, 3), np.uint8)
+        up = np.kron(cv2.dilate(msk.astype(np.uint8), k3), np.ones((2, 2), np.uint8)) > 0
+        zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32), k3)
+        zup = np.kron(zref, np.ones((2, 2), np.float32))
+        thr = np.kron(kinect_edge_threshold_m(zref.copy(), cfg) * np.float32(1.5), np.ones((2, 2), np.float32))
+        d = depth[fy0:fy0 + up.shape[0], fx0:fx0 + up.shape[1]]
+        ray_v = (np.arange(fy0, fy0 + d.shape[0], dtype=np.float32) - np.float32(intr.cy)) / np.float32(intr.fy)
+        want = up & (d > 0) & (np.abs(d - zup) < thr) & (d * -ray_v[:, None] + 1.0 > cfg.floor_tol_m)
+        closed = cv2.morphologyEx(want.astype(np.uint8), cv2.MORPH_CLOSE, k3) > 0
+        want |= closed & (d == 0)
+        assert got.dtype == bool and got.shape == want.shape
+        assert np.array_equal(got, want), seed
+        assert want.sum() > 100 and (want & (d == 0)).any()  # (kept readings and enclosed holes both occur)

@@ -265,14 +265,15 @@ def _edge_free(z: np.ndarray, valid: np.ndarray, cfg: ForegroundConfig) -> np.nd
     """valid pixels none of whose 4-neighbours is across a depth edge."""
     thr = kinect_edge_threshold_m(z, cfg)
     out = valid.copy()
-    dx = np.abs(np.diff(z, axis=1))
-    ex = (dx > np.minimum(thr[:, 1:], thr[:, :-1])) & valid[:, 1:] & valid[:, :-1]
-    out[:, 1:] &= ~ex
-    out[:, :-1] &= ~ex
-    dy = np.abs(np.diff(z, axis=0))
-    ey = (dy > np.minimum(thr[1:, :], thr[:-1, :])) & valid[1:, :] & valid[:-1, :]
-    out[1:, :] &= ~ey
-    out[:-1, :] &= ~ey
+    # (cv2.absdiff is |a - b| in float32 like np.abs(np.diff(...)); in place, no temporaries)
+    for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
+                 ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
+        edge = cv2.absdiff(z[a], z[b]) > np.minimum(thr[a], thr[b])
+        edge &= valid[a]
+        edge &= valid[b]
+        np.logical_not(edge, out=edge)
+        out[a] &= edge
+        out[b] &= edge
     return out
 
 
@@ -376,7 +377,7 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
     free = _edge_free(z, valid, cfg)
-    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.astype(np.uint8), connectivity=4)
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
     counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
     # (label 0 collects every non-free pixel; only the components' sums are used)
     zsum = np.bincount(labels.ravel(), weights=z.ravel(), minlength=n_lab)
@@ -432,10 +433,10 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     for keep, (fy0, fx0) in crops:
         sub = full[fy0:fy0 + keep.shape[0], fx0:fx0 + keep.shape[1]]
         sub |= keep
-        x, y, w, h = cv2.boundingRect(keep.astype(np.uint8))
+        x, y, w, h = cv2.boundingRect(keep.view(np.uint8))
         boxes.append(Box(fx0 + x, fy0 + y, fx0 + x + w, fy0 + y + h))
-        d = depth[fy0:fy0 + keep.shape[0], fx0:fx0 + keep.shape[1]][keep]
-        d = d[d > 0]  # (keep holds enclosed no-reading pixels too)
+        d = depth[fy0:fy0 + keep.shape[0], fx0:fx0 + keep.shape[1]]
+        d = d[keep & (d > 0)]  # (keep holds enclosed no-reading pixels too)
         depths.append(median(d) if d.size else 0.0)
     order = np.argsort(depths)
     boxes = tuple(boxes[i] for i in order)
@@ -483,10 +484,11 @@ def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg
         y1 = min(labels.shape[0], max(c.y0 + c.h for c in group) + g)
         x1 = min(labels.shape[1], max(c.x0 + c.w for c in group) + g)
         crop = labels[y0:y1, x0:x1]
-        grown = cv2.dilate(_label_mask(crop, frontier).view(np.uint8), kernel)
-        hit = crop[grown > 0]
+        grown = cv2.dilate(_label_mask(crop, frontier).view(np.uint8), kernel)  # 0/1
+        hit = crop[grown.view(bool)]
         hit = hit[hit < candidate.size]
-        near = set(np.unique(hit[candidate[hit]]).tolist())
+        # (the labels hit, as a set: bincount instead of np.unique's sort)
+        near = set(np.flatnonzero(np.bincount(hit[candidate[hit]], minlength=1)).tolist())
         frontier = near - members
         members |= frontier
     return [by_label[k] for k in members]
@@ -529,7 +531,7 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     msk = _label_mask(labels[y0:y1, x0:x1], labs)
     if ds == 1:
         return msk.copy(), (y0, x0)
-    sub = cv2.dilate(msk.astype(np.uint8), np.ones((3, 3), np.uint8))
+    sub = cv2.dilate(msk.view(np.uint8), np.ones((3, 3), np.uint8))
     # Each grown pixel takes the depth of its neighbouring component pixel (max filter on a
     # mask-only depth: neighbours on one body surface differ by less than the edge step).
     zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32, copy=False), np.ones((3, 3), np.uint8))
@@ -544,14 +546,20 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     fy1, fx1 = min(H, fy0 + up.shape[0]), min(W, fx0 + up.shape[1])
     up, zup, thr = up[:fy1 - fy0, :fx1 - fx0], zup[:fy1 - fy0, :fx1 - fx0], thr[:fy1 - fy0, :fx1 - fx0]
     d = depth[fy0:fy1, fx0:fx1]
-    keep = (up > 0) & (d > 0) & (np.abs(d - zup) < thr)
+    # keep = up & (d > 0) & (|d - zup| < thr), as 0/1 uint8 through cv2 (one pass per step,
+    # no temporaries; cv2.absdiff is the same float32 |d - zup|)
+    keep = cv2.bitwise_and(up, cv2.compare(cv2.absdiff(d, zup), thr, cv2.CMP_LT))
+    keep = cv2.bitwise_and(keep, cv2.compare(d, 0.0, cv2.CMP_GT))
     if floor is not None:  # the floor next to the feet is at the feet's depth: cut by height
         # (the plane's full-resolution ray grid, kept with the plane: the same numbers as
         # forming them for this box, without doing it every frame)
         ray_up = floor.ray_dot_up((H, W), intr, 1)[fy0:fy1, fx0:fx1]
-        keep &= d * ray_up + floor.camera_height_m > cfg.floor_tol_m
+        height = d * ray_up
+        height += floor.camera_height_m
+        keep &= (height > cfg.floor_tol_m).view(np.uint8)
     # Pixels with no reading inside the person (hair, dark cloth) stay the person's when
     # enclosed by it: a 3x3 closing, applied to the no-reading pixels only.
-    closed = cv2.morphologyEx(keep.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8)) > 0
-    keep |= closed & (d == 0)
-    return keep, (fy0, fx0)
+    closed = cv2.morphologyEx(keep, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
+    closed &= (d == 0).view(np.uint8)
+    keep |= closed
+    return keep.view(bool), (fy0, fx0)
