@@ -78,9 +78,13 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
 
 def _pca_line(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Centre and unit major-axis direction of a point set."""
-    c = np.array([xs.mean(), ys.mean()])
-    evals, evecs = np.linalg.eigh(np.cov(np.stack([xs - c[0], ys - c[1]])))
-    return c, evecs[:, int(np.argmax(evals))]
+    cx, cy = xs.mean(), ys.mean()
+    dx, dy = xs - cx, ys - cy
+    # The 2x2 covariance's major eigenvector in closed form (np.cov + eigh cost ~5x as much);
+    # its sign is arbitrary, as eigh's is: every use is a distance to the line or a position
+    # along it measured with this same direction.
+    theta = 0.5 * math.atan2(2.0 * float(dx @ dy), float(dx @ dx) - float(dy @ dy))
+    return np.array([cx, cy]), np.array([math.cos(theta), math.sin(theta)])
 
 
 def _line_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray) -> np.ndarray:
@@ -154,10 +158,11 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     lines, one, _ = best
     # Final assignment by distance to each forearm's segment (its extent along its axis), so
     # a pixel beyond one forearm's end on its extended line goes to the other.
+    from woz_console.perception.trunks import _np_percentile  # (trunks imports this module)
     segs = []
     for (c, u), sel in zip(lines, (one, ~one)):
         t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
-        segs.append((c, u, float(np.percentile(t, 1)), float(np.percentile(t, 99))))
+        segs.append((c, u, float(_np_percentile(t, 1)), float(_np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
     a = np.zeros_like(mask, dtype=bool)
     b = np.zeros_like(mask, dtype=bool)
@@ -167,7 +172,7 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
 
 
 def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
     crop[pad:pad + h, pad:pad + w] = mask[y:y + h, x:x + w]
     return crop, x - pad, y - pad
@@ -308,17 +313,24 @@ def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.nda
     return out
 
 
+def _u8(mask: np.ndarray) -> np.ndarray:
+    """A bool mask seen as uint8 without a copy (a full-frame astype is most of a boundingRect)."""
+    return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)
+
+
 def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """np.nonzero of a full-frame mask, searching only its bounding box."""
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     ys, xs = np.nonzero(mask[y:y + h, x:x + w])
     return ys + y, xs + x
 
 
-def _ends(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %)."""
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray]:
+    """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %);
+    offset_px: where mask's (0, 0) lies in the frame (a crop)."""
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     sub = mask[y:y + h, x:x + w]
+    x, y = x + offset_px[0], y + offset_px[1]
     mo = cv2.moments(sub.astype(np.uint8), binaryImage=True)
     if mo["m00"] == 0:
         c = np.array([x, y], float)
@@ -336,14 +348,14 @@ def _ends(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
-              lateral_tie_m: float = 0.08) -> np.ndarray:
+              lateral_tie_m: float = 0.08, offset_px: tuple[int, int] = (0, 0)) -> np.ndarray:
     """The end of a lower arm nearer the elbow (image x, y).
 
     The elbow is the more lateral end (farther from the body midline): the hand reaches in
     towards the head, chin, other arm or lap. When both ends are about equally lateral (arm
     hanging) the elbow is the upper end. (Crossed arms: see separate_regions.)
     """
-    e0, e1 = _ends(mask)
+    e0, e1 = _ends(mask, offset_px)
     lat0, lat1 = abs(e0[0] - midline_x_px), abs(e1[0] - midline_x_px)
     if abs(lat0 - lat1) > lateral_tie_m * px_per_m:
         return e0 if lat0 > lat1 else e1
@@ -360,6 +372,24 @@ def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
     the elbow end and is no longer than the bare upper arm below a sleeve can be; the pixels
     left over go to the upper arm in step 6 (the remaining 3D data).
     """
+    # Worked on the region's bounding box (every step below is translation invariant).
+    x, y, w, h = cv2.boundingRect(_u8(mask))
+    if w == 0:
+        return mask
+    sub = mask[y:y + h, x:x + w]
+    kept = _trim_crop(sub, (x, y), midline_x_px, px_per_m, cfg)
+    if kept is sub:
+        return mask
+    out = np.zeros_like(mask)
+    out[y:y + h, x:x + w] = kept
+    return out
+
+
+def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float, px_per_m: float,
+               cfg: SeparationConfig) -> np.ndarray:
+    """trim_upper_arm_skin on a crop at offset_px (mask itself when nothing is cut off); positions
+    are compared in frame coordinates (integer offsets added first: the same numbers as uncropped)."""
+    ox, oy = offset_px
     res = split_delaunay(mask, config=dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
     if not res:
         return mask
@@ -368,17 +398,19 @@ def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
     small, big = (a, b) if na < nb else (b, a)
     if min(na, nb) > cfg.upper_arm_max_fraction * (na + nb):
         return mask
-    elbow = elbow_end(mask, midline_x_px, px_per_m)
+    elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px)
     ys, xs = _nonzero(small)
+    ys, xs = ys + oy, xs + ox
     d_small = float(np.min(np.hypot(xs - elbow[0], ys - elbow[1])))
     ys2, xs2 = _nonzero(big)
+    ys2, xs2 = ys2 + oy, xs2 + ox
     d_big = float(np.min(np.hypot(xs2 - elbow[0], ys2 - elbow[1])))
     if d_small >= d_big or ys.mean() >= ys2.mean():
         # the neck is the wrist (or elsewhere), not the elbow; or the piece hangs below the
         # rest, which the upper arm (elbow -> shoulder) does not: a forearm bent down from a
         # hand on the head, kept whole as the paper keeps it
         return mask
-    e0, e1 = _ends(small)
+    e0, e1 = _ends(small, offset_px)
     if float(np.hypot(*(e1 - e0))) > cfg.upper_arm_skin_max_m * px_per_m:
         return mask
     return big
@@ -390,7 +422,7 @@ def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px
     expected_head_px: image (x, y) of the head's centre predicted from the person's top and
     body midline; a piece 0.25 m away from it scores +1 (more than any shape difference).
     """
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     sub = mask[y:y + h, x:x + w]
     n, _, ecc = region_shape(sub)
     score = ecc - 0.05 * math.log(max(n, 1))
@@ -411,7 +443,7 @@ def _contains(mask: np.ndarray, point_px: tuple[float, float], px_per_m: float, 
 
 def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig) -> bool:
     """The region's minimum-area rectangle is broader or longer than any head skin region."""
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     pts = cv2.findNonZero(mask[y:y + h, x:x + w].astype(np.uint8))
     if pts is None or len(pts) < 5:
         return False
@@ -422,7 +454,7 @@ def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig
 def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
     if expected_head_px is None:
         return False
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(_u8(mask))
     return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
 
 

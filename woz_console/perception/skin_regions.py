@@ -108,10 +108,11 @@ def _fill_holes(mask: np.ndarray) -> np.ndarray:
 
 
 def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
+    from woz_console.perception.trunks import _np_median  # np.median bit for bit (trunks imports us)
     d = depth_crop[mask_crop]
     d = d[d > 0]
     if d.size:
-        return float(np.median(d))
+        return float(_np_median(d))
     return float(fallback_m)
 
 
