@@ -326,7 +326,9 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     zz = z_ds[comp.y0 + vs, comp.x0 + us].astype(np.float64)
     pts = np.stack([((comp.x0 + us) * ds - cx) * zz / fx, ((comp.y0 + vs) * ds - cy) * zz / fy, zz], axis=1)
     c = pts - pts.mean(axis=0)
-    normal = np.linalg.svd(c, full_matrices=False)[2][2]
+    # best-fit plane's normal: the scatter matrix's least eigenvector (the same direction as
+    # the smallest right singular vector of c, from a 3x3 problem instead of an SVD of c)
+    normal = np.linalg.eigh(c.T @ c)[1][:, 0]
     res = np.abs(c @ normal)
     # axial noise and the disparity quantisation's own spread (uniform: step / sqrt(12))
     sigma = math.hypot(0.0012 + 0.0019 * (z - 0.4) ** 2, z * z / (8.0 * cfg.ir_focal_px * cfg.baseline_m) / math.sqrt(12))

@@ -122,11 +122,13 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     y1, x1 = min(low.shape[0], y + h + k), min(low.shape[1], x + w + k)
     sub = low[y0:y1, x0:x1]
     opened = cv2.morphologyEx(sub.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else sub.astype(np.uint8)
-    n, comp, stats, _ = cv2.connectedComponentsWithStats(opened, connectivity=8)
+    # (labels without cv2's stats, areas by bincount: the same numbers; the stats pass costs
+    # several times the labelling itself)
+    n, comp = cv2.connectedComponents(opened, connectivity=8)
     out = np.zeros_like(low)
     if n <= 1:
         return out
-    areas = stats[:, cv2.CC_STAT_AREA].copy()
+    areas = np.bincount(comp.ravel(), minlength=n)
     areas[0] = 0
     keep = areas >= cfg.lower_body_min_fraction * areas.max()
     keep[0] = False
@@ -318,20 +320,25 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     lab[legs] = PartLabel.LOWER_BODY
     dropped = low & ~legs  # below the hips but not legs: left unlabelled (not an upper arm either)
     rest = unlabelled & ~low  # (= fg & (lab == 0) & ~dropped: the legs are labelled now)
-    n_lab, comp, stats, _ = cv2.connectedComponentsWithStats(rest.view(np.uint8), connectivity=8)
+    n_lab, comp = cv2.connectedComponents(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
         zs = depth_f[np.flatnonzero(fg & finite)]
         z = max(0.5, float(_np_median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         flat = comp.ravel()
-        okf = finite.ravel() & (flat > 0)
-        cnt = np.bincount(flat[okf], minlength=n_lab).astype(float)
-        sh = np.bincount(flat[okf], weights=hts_f[okf], minlength=n_lab)
-        sl = np.bincount(flat[okf], weights=lat_f[okf], minlength=n_lab)
+        fin = finite.ravel()
+        okf = fin & (flat > 0)
+        lab_ok = flat[okf]
+        n_ok = np.bincount(lab_ok, minlength=n_lab)
+        cnt = n_ok.astype(float)
+        sh = np.bincount(lab_ok, weights=hts_f[okf], minlength=n_lab)
+        sl = np.bincount(lab_ok, weights=lat_f[okf], minlength=n_lab)
+        # each component's area: its pixels with a height (counted above) plus those without
+        # (few: no reading) -- cv2's stats area, without its pass over the crop
+        areas = n_ok + np.bincount(flat[~fin & (flat > 0)], minlength=n_lab)
         has = cnt > 0
         comp_h = np.where(has, sh / np.maximum(cnt, 1), np.nan)
         comp_l = np.where(has, sl / np.maximum(cnt, 1), np.nan)
-        areas = stats[:, cv2.CC_STAT_AREA]
         cand_mask = (areas >= min_px) & has
         cand_mask[0] = False
         lut = np.zeros(n_lab, np.uint8)
