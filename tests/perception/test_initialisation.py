@@ -162,6 +162,16 @@ def test_chest_half_breadth_is_measured_in_the_start_pose(seed):
 
 # --- Seeded synthetic people that used to fail the start pose (tuning seeds, session 3) ---------
 _EVAL_CACHE: dict = {}
+CFG_CLOTHES = dataclasses.replace(CFG, initialisation=dataclasses.replace(CFG.initialisation, skin_coloured_clothes=True))
+
+
+def test_skin_coloured_clothes_fallback_is_off_by_default():
+    # The paper's behaviour: a shirt of the skin's own chromaticity (seed 1 person 3, salmon on
+    # light skin) does not initialise unless InitialisationConfig.skin_coloured_clothes is on.
+    frame, _ = _eval_frame(1, 12, 1.0)
+    fg = extract_foreground(frame, config=CFG)
+    assert not detect_initialisation(frame, fg, config=CFG)
+    assert detect_initialisation(frame, fg, config=CFG_CLOTHES)
 
 
 def _eval_frame(seed: int, hold_id: int, dt_s: float):
@@ -183,7 +193,7 @@ def _eval_frame(seed: int, hold_id: int, dt_s: float):
 def test_skin_coloured_shirts_still_initialise(seed, hold_id, why):
     frame, hold = _eval_frame(seed, hold_id, 1.0)
     assert hold.pose_name == "init"
-    init = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    init = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG_CLOTHES)
     assert init, (why, init)
     assert abs(init.stature_m - hold.stature_m) < 0.04, (why, init.stature_m, hold.stature_m)
 
@@ -222,14 +232,14 @@ def test_fallbacks_do_not_take_other_poses_for_the_start_pose(seed, hold_id):
     # a skin-coloured shirt (1/21, 8/32): neither is arms hanging at the sides.
     frame, hold = _eval_frame(seed, hold_id, 2.0)
     assert hold.arm_config in ("both_behind_back", "hands_clasped_front")
-    det = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG)
+    det = detect_initialisation(frame, extract_foreground(frame, config=CFG), config=CFG_CLOTHES)
     assert not det, (hold.arm_config, det)
 
 
 def test_tracker_confirms_a_skin_coloured_shirt_within_3_s():
     ev_frame, hold = _eval_frame(1, 12, 0.0)
     ev, src = _EVAL_CACHE[1]
-    tracker = InitialisationTracker(CFG)
+    tracker = InitialisationTracker(CFG_CLOTHES)
     state = tracker.initial_state()
     fps = ev.scenario.fps
     start = int(round(hold.t_start_s * fps))

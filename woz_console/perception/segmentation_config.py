@@ -219,8 +219,11 @@ class InitialisationConfig:
     # The start pose of a person whose shirt has the skin's own chromaticity (beige, salmon;
     # or no shirt): face cut from the shirt at the shoulder line, lower arms as the skin below
     # the elbow beside the hips. False: such a person does not initialise (the paper's
-    # behaviour: its skin step assumes clothes of other colours).
-    skin_coloured_clothes: bool = True
+    # behaviour: its skin step assumes clothes of other colours). Off by default until the
+    # segmentation separates such a shirt from the head and arms in later frames: on, seed 7's
+    # skin-shirted person initialises but then segments badly (session 3, init engineer's
+    # report: found 50 -> 58 %, level 100 -> 86 %, head IoU .97 -> .37).
+    skin_coloured_clothes: bool = False
     # Stature when the floor plane is not trusted (initialisation._floor_height): a far floor
     # strip counts only as a horizontal surface (its lowest points spread over at least
     # floor_strip_min_spread_m of horizontal distance: 0.3 m is ~6 rows of floor at 4 m with
@@ -258,7 +261,7 @@ class SkinConfig:
     # noise (pixel_noise_counts per channel, ~2-3 counts for the Kinect's 8-bit colour camera)
     # carried into r, g: dark pixels have noisy chromaticity.
     face_model_sigmas: float = 3.0
-    face_model_floor_rg: float = 0.008
+    face_model_floor_rg: float = 0.012
     pixel_noise_counts: float = 3.0
     face_model_min_px: int = 40
     # The face's covariance from its inner face_model_keep fraction (by Mahalanobis distance

@@ -118,8 +118,14 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
     ycrcb = _ycrcb(frame.rgb[sl])
     skin = _chai_ngan(ycrcb, config.skin) & fg[sl]
     if model:
-        # Only the Chai & Ngan pixels need the model's test.
+        # Only the Chai & Ngan pixels need the model's test. A region's rim pixels mix skin
+        # with what lies behind it and fail the model while still in the Chai & Ngan box: a
+        # one-pixel ring of those around model pixels is kept (not more: a shirt in the box
+        # touching the neck would come back).
         vs, us = np.nonzero(skin)
-        skin[vs, us] = _within_model(frame.rgb[sl][vs, us], model, config.skin)
+        own = np.zeros_like(skin)
+        own[vs, us] = _within_model(frame.rgb[sl][vs, us], model, config.skin)
+        ring = cv2.dilate(own.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        skin &= own | ring
     out[sl] = _clean(skin, config.skin) & fg[sl]
     return out
