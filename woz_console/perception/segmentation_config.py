@@ -255,8 +255,8 @@ class SkinConfig:
     # face_model_sigmas (Mahalanobis) of the face's normalised chromaticity (r, g) measured at
     # initialisation (skin.face_skin_model). One person's skin under one light has one r, g
     # (shading scales R, G, B alike); a shirt whose shading dips into the fixed Chai & Ngan box
-    # mostly has other r, g. The face's spread gets a floor (face_model_floor_rg: 0.008, a little over
-    # the spread that 3 counts of sensor noise alone give r, g on a mid-bright face pixel:
+    # mostly has other r, g. The face's spread gets a floor (face_model_floor_rg: 0.012, twice the
+    # spread that 3 counts of sensor noise alone give r, g on a mid-bright face pixel:
     # 0.82 x 3 / (R+G+B ~ 400) = 0.006) so a small, evenly lit face does not make it brittle, and each pixel's test is widened by its own sensor
     # noise (pixel_noise_counts per channel, ~2-3 counts for the Kinect's 8-bit colour camera)
     # carried into r, g: dark pixels have noisy chromaticity.
