@@ -245,3 +245,66 @@ def test_upper_arm_skin_below_a_short_sleeve_is_cut_off_at_the_elbow():
     region = SkinRegion(h, int(h.sum()), 0.0, 0.95, 2.0, Box(85, 85, 150, 240), "lower_arm")
     sep = separate_regions(SkinRegions(h, (region,)), midline_x_px=200.0, depth_m=2.0, intrinsics=K, config=CFG)
     assert sep.right_lower_arm is not None and (sep.right_lower_arm & hand).sum() > 0.9 * hand.sum()
+
+
+def test_closed_form_pca_line_is_the_covariance_major_eigenvector():
+    from woz_console.perception.separation import _pca_line
+    rng = np.random.default_rng(3)
+    for angle in (0.0, 0.4, 1.2, 2.0, 3.0):
+        t = rng.uniform(-40, 40, 500)
+        xs = 100 + t * np.cos(angle) + rng.normal(0, 3, 500)
+        ys = 80 + t * np.sin(angle) + rng.normal(0, 3, 500)
+        c, u = _pca_line(xs, ys)
+        evals, evecs = np.linalg.eigh(np.cov(np.stack([xs - xs.mean(), ys - ys.mean()])))
+        ref = evecs[:, int(np.argmax(evals))]
+        assert np.allclose(c, [xs.mean(), ys.mean()])
+        assert abs(float(u @ ref)) > 1 - 1e-9 and abs(np.hypot(*u) - 1) < 1e-12
+
+
+def test_delaunay_helpers_match_their_plain_formulations():
+    from scipy.sparse import csr_matrix
+    from woz_console.perception.separation import _subtree_sums, _symmetric_csr
+    rng = np.random.default_rng(5)
+    m = 40
+    parent_of = {k: int(rng.integers(0, k)) for k in range(1, m)}  # a random tree on 0..m-1
+    ii = np.array([min(k, p) for k, p in parent_of.items()])
+    nn = np.array([max(k, p) for k, p in parent_of.items()])
+    rows, cols = np.concatenate([ii, nn]), np.concatenate([nn, ii])
+    w = rng.uniform(0.5, 3.0, rows.size)
+    g = _symmetric_csr(rows, cols, w, m)
+    ref = csr_matrix((w, (rows, cols)), shape=(m, m))
+    assert np.array_equal(g.indptr, ref.indptr) and np.array_equal(g.indices, ref.indices)
+    assert np.array_equal(g.data, ref.data)
+    from scipy.sparse.csgraph import breadth_first_order
+    order, parent = breadth_first_order(g, 0, directed=False, return_predecessors=True)
+    areas = rng.integers(1, 200, m) * 0.5
+    sub = np.zeros(m)
+    sub[order] = areas[order]
+    for node in order[::-1]:
+        if parent[node] >= 0:
+            sub[parent[node]] += sub[node]
+    assert np.array_equal(_subtree_sums(order, parent, areas, m), sub)
+    assert _subtree_sums(order, parent, areas, m)[0] == areas.sum()
+
+
+def test_upper_arm_trim_works_on_the_region_wherever_it_lies_in_the_frame():
+    # The trim is cut on the region's bounding box: the same arm moved across the frame is cut
+    # the same (moved) way, and the no-neck shortcut agrees with the full Delaunay split.
+    from woz_console.perception.separation import _outline, trim_upper_arm_skin
+    drawn, _ = _draw([("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))])
+    m = np.zeros((480, 640), bool)
+    m[:240, :320] = drawn
+    cfg = CFG.separation
+    px_per_m = K.fx / 2.0
+    base = trim_upper_arm_skin(m, 200.0, px_per_m, cfg)
+    assert 0 < base.sum() < m.sum() and not (base & ~m).any()  # cut off
+    for dx, dy in ((150, 40), (-80, -80), (490, 240)):
+        moved = np.roll(np.roll(m, dy, axis=0), dx, axis=1)
+        got = trim_upper_arm_skin(moved, 200.0 + dx, px_per_m, cfg)
+        assert np.array_equal(got, np.roll(np.roll(base, dy, axis=0), dx, axis=1))
+    bar = np.zeros_like(m)
+    cv2.line(bar.view(np.uint8), (100, 100), (110, 200), 1, thickness=16)
+    outline = _outline(bar, cfg)
+    assert outline and outline.max_neck_concavity() < cfg.min_neck_concavity
+    assert not split_delaunay(bar, config=dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
+    assert trim_upper_arm_skin(bar, 200.0, px_per_m, cfg) is bar

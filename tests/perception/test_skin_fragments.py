@@ -44,3 +44,24 @@ def test_can_be_switched_off():
     cfg = SegmentationConfig(fragments=FragmentConfig(enabled=False))
     joined, n = rejoin_fragments(skin, depth, INTR, config=cfg)
     assert n == 0 and joined is skin
+
+
+def test_one_labelling_serves_both_steps_when_nothing_was_joined():
+    # segmentation can label the skin once: rejoin_fragments then returns the very mask it was
+    # given when it joined nothing, so classify_skin_regions may reuse the same components.
+    from woz_console.perception.skin_regions import skin_components
+    for kw in ({"gap_px": 12}, {}):
+        skin, depth = _scene(**kw)
+        comps = skin_components(skin)
+        joined, n = rejoin_fragments(skin, depth, INTR, components=comps)
+        assert n == rejoin_fragments(skin, depth, INTR)[1]
+        if n == 0:
+            assert joined is skin
+            shared = classify_skin_regions(joined, depth, INTR, components=comps)
+        else:
+            shared = classify_skin_regions(joined, depth, INTR)
+        alone = classify_skin_regions(joined, depth, INTR)
+        assert (shared.mask == alone.mask).all() and len(shared.regions) == len(alone.regions)
+        for a, b in zip(shared.regions, alone.regions):
+            assert (a.mask == b.mask).all() and a.case == b.case and a.box == b.box and a.depth_m == b.depth_m
+    assert skin_components(np.zeros((4, 4), bool)).box[2] == 0

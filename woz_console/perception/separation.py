@@ -59,13 +59,18 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
     with the strip's width as the accumulator bin, deterministic. Returns (centre point, unit
     direction, inlier mask), the line refined by PCA on the strip's points."""
     nx, ny = -np.sin(angles), np.cos(angles)  # normals of lines at each angle
-    d = xs[None, :] * nx[:, None] + ys[None, :] * ny[:, None]  # (angles, points)
+    # (angles, points) distances along each normal, then their bins; in place (the same float64
+    # products, sums and truncation as the plain expressions, without four temporaries).
+    d = np.multiply.outer(nx, xs)
+    d += np.multiply.outer(ny, ys)
     lo = np.floor(d.min()).astype(int)
-    bins = (d - lo).astype(int)
+    d -= lo
+    bins = d.astype(int)
     n_bins = int(bins.max()) + 1
     w = max(1, int(round(2 * half_width_px)))
-    flat = (np.arange(len(angles))[:, None] * (n_bins + w) + bins).ravel()
-    hist = np.bincount(flat, minlength=len(angles) * (n_bins + w)).reshape(len(angles), n_bins + w)
+    flat = bins.copy()
+    flat += (np.arange(len(angles)) * (n_bins + w))[:, None]
+    hist = np.bincount(flat.ravel(), minlength=len(angles) * (n_bins + w)).reshape(len(angles), n_bins + w)
     csum = np.cumsum(hist, axis=1)
     win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
     k, b = np.unravel_index(int(np.argmax(win)), win.shape)
@@ -189,6 +194,32 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     among chords that leave both sides at least min_side_fraction of
     the area. The region is cut along that chord.
     """
+    outline = _outline(mask, config)
+    if not outline:
+        return outline
+    return _split_outline(mask, outline, config)
+
+
+@dataclass(frozen=True, eq=False)
+class _Outline:
+    """A region's outline for split_delaunay: the padded crop at (ox, oy), its outline points
+    (every contour_step_px) and each point's concavity (radians turned inwards)."""
+
+    crop: np.ndarray
+    ox: int
+    oy: int
+    pts: np.ndarray
+    concavity: np.ndarray
+
+    def max_neck_concavity(self) -> float:
+        """An upper bound of any chord's neck score: the two largest concavities together."""
+        if len(self.concavity) < 2:
+            return 0.0
+        two = np.partition(self.concavity, len(self.concavity) - 2)[-2:]
+        return float(two[0] + two[1])
+
+
+def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFailure:
     crop, ox, oy = _crop(mask)
     contours, _ = cv2.findContours(crop, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
@@ -198,6 +229,24 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     pts = contour[::step]
     if len(pts) < 8:
         return SplitFailure("region too small to triangulate")
+    # Concavity of each outline point: how sharply the outline turns inwards there (radians,
+    # 0 where straight or convex). Two parts meet at such notches, so the separation chord
+    # joins concave points.
+    k = max(2, config.notch_span_px // step)
+    before, after = np.roll(pts, k, axis=0), np.roll(pts, -k, axis=0)
+    va, vb = pts - before, after - pts
+    turn = np.arctan2(va[:, 0] * vb[:, 1] - va[:, 1] * vb[:, 0], (va * vb).sum(axis=1))
+    orient = np.sign(cv2.contourArea(pts.astype(np.float32), oriented=True)) or 1.0
+    # contourArea(oriented) > 0 for clockwise in image coordinates (y down); a convex turn
+    # then has a positive cross product, so concave = the opposite sign.
+    depth = np.clip(-turn * orient, 0.0, None)
+    return _Outline(crop, ox, oy, pts, depth)
+
+
+def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
+                   ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+    """split_delaunay from the triangulation on."""
+    crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
     try:
         tri = Delaunay(pts)
     except Exception as exc:  # qhull: degenerate (collinear) outline
@@ -227,15 +276,12 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     q = pts[e0][:, None, :] + fr[None, :, None] * (pts[e1] - pts[e0])[:, None, :]
     qi = np.round(q).astype(int)
     ok = crop[qi[..., 1], qi[..., 0]].all(axis=1) > 0
-    ii, nn, e0, e1 = ii[ok], nn[ok], e0[ok], e1[ok]
-    chords = {}
-    for a_, b_, c0, c1 in zip(ii.tolist(), nn.tolist(), e0.tolist(), e1.tolist()):
-        chords[(a_, b_)] = chords[(b_, a_)] = (c0, c1)
+    ii, nn, e0, e1 = ii[ok], nn[ok], e0[ok], e1[ok]  # links ii < nn, chord (e0, e1) seen from ii
     rows = np.concatenate([ii, nn])
     cols = np.concatenate([nn, ii])
     m = len(simp)
     w = np.linalg.norm(cen[rows] - cen[cols], axis=1) + 1e-6
-    graph = csr_matrix((w, (rows, cols)), shape=(m, m))
+    graph = _symmetric_csr(rows, cols, w, m)
     start = int(np.nonzero(inside)[0][0])
     d0 = dijkstra(graph, indices=start)
     d0[~np.isfinite(d0)] = -1
@@ -253,38 +299,27 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     # The inside triangles' dual graph is a tree for a simply connected region; use BFS order
     # from a and subtree sums.
     order, parent = breadth_first_order(graph, a, directed=False, return_predecessors=True)
-    sub = np.zeros(m)
-    sub[order] = areas[order]
-    for node in order[::-1]:
-        if parent[node] >= 0:
-            sub[parent[node]] += sub[node]
+    sub = _subtree_sums(order, parent, areas, m)
     total = sub[a]
-    # Concavity of each outline point: how sharply the outline turns inwards there (radians,
-    # 0 where straight or convex). Two parts meet at such notches, so the separation chord
-    # joins concave points.
-    k = max(2, config.notch_span_px // step)
-    before, after = np.roll(pts, k, axis=0), np.roll(pts, -k, axis=0)
-    va, vb = pts - before, after - pts
-    turn = np.arctan2(va[:, 0] * vb[:, 1] - va[:, 1] * vb[:, 0], (va * vb).sum(axis=1))
-    orient = np.sign(cv2.contourArea(pts.astype(np.float32), oriented=True)) or 1.0
-    # contourArea(oriented) > 0 for clockwise in image coordinates (y down); a convex turn
-    # then has a positive cross product, so concave = the opposite sign.
-    depth = np.clip(-turn * orient, 0.0, None)
-    best, best_score = -1, 0.0
-    for k, (u, v) in enumerate(zip(path[:-1], path[1:])):
-        far_side = sub[v] if parent[v] == u else total - sub[u]
-        frac = far_side / total
-        if not (config.min_side_fraction <= frac <= 1 - config.min_side_fraction):
-            continue
-        e = chords[(u, v)]
-        width = float(np.linalg.norm(pts[e[0]] - pts[e[1]]))
-        # Both ends' concavity; a shorter chord wins ties (a neck is narrow).
-        score = depth[e[0]] + depth[e[1]] - 1e-3 * width
-        if score > best_score:
-            best, best_score = k, score
-    if best < 0 or best_score < config.min_neck_concavity:
+    pu, pv = np.array(path[:-1]), np.array(path[1:])
+    far_side = np.where(parent[pv] == pu, sub[pv], total - sub[pu])
+    frac = far_side / total
+    eligible = (config.min_side_fraction <= frac) & (frac <= 1 - config.min_side_fraction)
+    # Each path step's chord: the link (smaller, larger triangle) looked up among ii * m + nn.
+    link_key = ii * m + nn
+    link_order = np.argsort(link_key)
+    at = link_order[np.searchsorted(link_key[link_order], np.minimum(pu, pv) * m + np.maximum(pu, pv))]
+    c0, c1 = e0[at], e1[at]
+    dxy = pts[c0] - pts[c1]
+    width = np.sqrt(dxy[:, 0] * dxy[:, 0] + dxy[:, 1] * dxy[:, 1])  # integer outline points: exact
+    # Both ends' concavity; a shorter chord wins ties (a neck is narrow). The first best
+    # eligible chord with a positive score.
+    score = np.where(eligible, depth[c0] + depth[c1] - 1e-3 * width, -np.inf)
+    best = int(np.argmax(score))
+    best_score = float(score[best])
+    if not best_score > 0.0 or best_score < config.min_neck_concavity:
         return SplitFailure("no neck between two parts")
-    e = chords[(path[best], path[best + 1])]
+    e = (int(c0[best]), int(c1[best]))
     p0, p1 = pts[e[0]], pts[e[1]]
     d = (p1 - p0) / max(1e-6, np.linalg.norm(p1 - p0))
     q0, q1 = p0 - 2 * d, p1 + 2 * d
@@ -301,6 +336,32 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     part_a = (crop > 0) & (dist_a <= dist_b)
     part_b = (crop > 0) & ~part_a
     return _paste(part_a, ox, oy, mask.shape), _paste(part_b, ox, oy, mask.shape)
+
+
+def _symmetric_csr(rows: np.ndarray, cols: np.ndarray, w: np.ndarray, m: int) -> csr_matrix:
+    """csr_matrix((w, (rows, cols)), shape=(m, m)) for distinct (row, col) pairs, built directly
+    in its canonical form (rows, then columns, sorted) without the COO round trip."""
+    order = np.lexsort((cols, rows))
+    indptr = np.zeros(m + 1, np.int32)
+    np.cumsum(np.bincount(rows, minlength=m), out=indptr[1:])
+    return csr_matrix((w[order], cols[order].astype(np.int32), indptr), shape=(m, m))
+
+
+def _subtree_sums(order: np.ndarray, parent: np.ndarray, areas: np.ndarray, m: int) -> np.ndarray:
+    """Each BFS-tree node's area plus its descendants' (nodes not in order: 0), children before
+    parents; on Python floats (the same float64 additions in the same order, ~10x faster than
+    indexing numpy scalars one at a time)."""
+    sub = [0.0] * m
+    area = areas.tolist()
+    par = parent.tolist()
+    nodes = order.tolist()
+    for node in nodes:
+        sub[node] = area[node]
+    for node in reversed(nodes):
+        p = par[node]
+        if p >= 0:
+            sub[p] += sub[node]
+    return np.array(sub)
 
 
 def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.ndarray:
@@ -390,7 +451,12 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     """trim_upper_arm_skin on a crop at offset_px (mask itself when nothing is cut off); positions
     are compared in frame coordinates (integer offsets added first: the same numbers as uncropped)."""
     ox, oy = offset_px
-    res = split_delaunay(mask, config=dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
+    outline = _outline(mask, cfg)
+    # The cheap test first: no chord's ends can turn inwards enough for a neck (a straight or
+    # convex forearm outline) -- split_delaunay would fail, so skip its triangulation.
+    if not outline or outline.max_neck_concavity() < cfg.min_neck_concavity:
+        return mask
+    res = _split_outline(mask, outline, dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
     if not res:
         return mask
     a, b = res

@@ -13,7 +13,7 @@ import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
-from woz_console.perception.skin_regions import moment_ellipse
+from woz_console.perception.skin_regions import SkinComponents, moment_ellipse, skin_components
 
 __all__ = ["rejoin_fragments"]
 
@@ -31,24 +31,27 @@ def _axis(comp_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float] 
 
 def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, *,
                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
-                     fallback_depth_m: float = 2.0) -> tuple[np.ndarray, int]:
+                     fallback_depth_m: float = 2.0,
+                     components: SkinComponents | None = None) -> tuple[np.ndarray, int]:
     """Bridge each small skin piece to the elongated region whose end it continues.
 
     Args:
         skin_mask: (H, W) bool skin map (detect_skin).
         depth_m: (H, W) float32 metres, 0 = no reading.
+        components: skin_components(skin_mask), when the caller has them (and passes the same
+            to classify_skin_regions when nothing was joined: the mask is then unchanged).
     Returns:
         (new mask, number of pieces joined). The mask is a copy when anything was joined.
     """
     cfg = config.fragments
     if not cfg.enabled:
         return skin_mask, 0
-    x, y, w, h = cv2.boundingRect(skin_mask.astype(np.uint8))
+    comps_ = skin_components(skin_mask) if components is None else components
+    x, y, w, h = comps_.box
     if w == 0:
         return skin_mask, 0
-    crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
     dcrop = depth_m[y:y + h, x:x + w]
-    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
+    n_lab, lab, stats = comps_.n_labels, comps_.labels, comps_.stats
     if n_lab < 3:
         return skin_mask, 0
     from woz_console.perception.trunks import _np_median  # np.median bit for bit (trunks imports skin_regions)
@@ -76,7 +79,7 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
         anchors.append((k, c + (bx, by), u, half, z))
     if not anchors:
         return skin_mask, 0
-    out_crop = crop.copy()
+    out_crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
     joined = 0
     cos_max = math.cos(math.radians(cfg.max_axis_angle_deg))
     for k, (bx, by, bw, bh), area, z, sub in small:

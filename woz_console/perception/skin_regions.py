@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -97,6 +98,28 @@ def table_i_case(n_px: int, perimeter_px: float, eccentricity: float, depth_m: f
     return "head"
 
 
+@dataclass(frozen=True, eq=False)
+class SkinComponents:
+    """A skin mask's 8-connected components, labelled on its bounding box (x, y, w, h; w == 0:
+    no skin). rejoin_fragments and classify_skin_regions both need them; when rejoin_fragments
+    joined nothing the mask is unchanged and one labelling serves both."""
+
+    box: tuple[int, int, int, int]
+    n_labels: int
+    labels: np.ndarray | None  # (h, w) int32, 0 = no skin
+    stats: np.ndarray | None  # cv2.connectedComponentsWithStats rows
+
+
+def skin_components(skin_mask: np.ndarray) -> SkinComponents:
+    m = skin_mask.view(np.uint8) if skin_mask.dtype == np.bool_ else skin_mask.astype(np.uint8)
+    x, y, w, h = cv2.boundingRect(m)
+    if w == 0:
+        return SkinComponents((x, y, w, h), 0, None, None)
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(np.ascontiguousarray(m[y:y + h, x:x + w]),
+                                                               connectivity=8)
+    return SkinComponents((x, y, w, h), n_lab, labels, stats)
+
+
 def _fill_holes(mask: np.ndarray) -> np.ndarray:
     """The region with its holes filled: eyes, mouth, highlights and glasses inside a face (or
     a watch on a wrist) are part of the body part; P_i is the outer perimeter."""
@@ -118,24 +141,26 @@ def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: flo
 
 def classify_skin_regions(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, *,
                           config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
-                          fallback_depth_m: float = 2.0) -> SkinRegions:
+                          fallback_depth_m: float = 2.0,
+                          components: SkinComponents | None = None) -> SkinRegions:
     """Connected skin regions (8-connected) with Table I parameters and cases.
 
     Args:
         skin_mask: (H, W) bool skin map (detect_skin).
         depth_m: (H, W) float32 metres, 0 = no reading.
         fallback_depth_m: depth used for a region with no depth reading at all.
+        components: skin_components(skin_mask), when the caller has them already.
     Returns:
         SkinRegions: mask = the skin map without noise regions; regions sorted by size, noise
         regions last (only the largest few kept).
     """
     H, W = skin_mask.shape
-    x, y, w, h = cv2.boundingRect(skin_mask.astype(np.uint8))
+    comps = skin_components(skin_mask) if components is None else components
+    x, y, w, h = comps.box
     if w == 0:
         return SkinRegions(np.zeros((H, W), bool), ())
-    crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
     dcrop = depth_m[y:y + h, x:x + w]
-    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(crop, connectivity=8)
+    n_lab, labels, stats = comps.n_labels, comps.labels, comps.stats
     kept, noise = [], []
     clean = np.zeros((H, W), bool)
     # Below the noise size even at the far end of the range (4 m): noise, no need to measure.
