@@ -320,9 +320,10 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     # Not a flat object: a cabinet or door front is a plane to within the sensor noise, a
     # person (head, chest, arms, legs at different depths; a rounded trunk) is not.
     crop = labels[comp.y0:comp.y0 + comp.h, comp.x0:comp.x0 + comp.w] == comp.label
-    vs, us = np.nonzero(crop)
-    step = max(1, len(vs) // 600)
-    vs, us = vs[::step], us[::step]
+    # (row-major flat indices, then rows and columns: np.nonzero's pairs, in its order, at a
+    # fraction of its cost on a 2-D mask)
+    flat = np.flatnonzero(crop)
+    vs, us = np.divmod(flat[::max(1, len(flat) // 600)], crop.shape[1])
     zz = z_ds[comp.y0 + vs, comp.x0 + us].astype(np.float64)
     pts = np.stack([((comp.x0 + us) * ds - cx) * zz / fx, ((comp.y0 + vs) * ds - cy) * zz / fy, zz], axis=1)
     c = pts - pts.mean(axis=0)
