@@ -12,7 +12,7 @@ from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONF
 from woz_console.perception.separation import separate_regions
 from woz_console.perception.skin import detect_skin
 from woz_console.perception.skin_fragments import rejoin_fragments
-from woz_console.perception.skin_regions import classify_skin_regions
+from woz_console.perception.skin_regions import classify_skin_regions, skin_components
 from woz_console.perception.trunks import body_geometry, segment_trunks
 from woz_console.perception.types import BodyParts, Box, Foreground, Initialisation
 
@@ -83,10 +83,13 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
         return _empty((H, W), (fg.reason or "no person",))
     model = initialisation.skin_crcb if initialisation is not None else ()
     skin = detect_skin(frame, fg, config=config, model=model)
+    # One labelling of the skin serves both steps when re-joining left the mask unchanged.
+    comps = skin_components(skin)
     skin, n_joined = rejoin_fragments(skin, frame.depth_m, frame.intrinsics, config=config,
-                                      fallback_depth_m=fg.person_depth_m)
+                                      fallback_depth_m=fg.person_depth_m, components=comps)
     regions = classify_skin_regions(skin, frame.depth_m, frame.intrinsics, config=config,
-                                    fallback_depth_m=fg.person_depth_m)
+                                    fallback_depth_m=fg.person_depth_m,
+                                    components=comps if n_joined == 0 else None)
     notes = [f"{_CASE_NAMES[r.case]} ({r.case}) at {r.box.centroid_px[0]:.0f},{r.box.centroid_px[1]:.0f}"
              for r in regions.regions if r.case in _CASE_NAMES]
     if n_joined:
