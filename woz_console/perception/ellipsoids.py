@@ -292,10 +292,17 @@ def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
     For a smooth surface the second difference d(u-1) - 2 d(u) + d(u+1) is almost pure noise,
     with variance 6 sigma^2; steps (silhouettes, mixed pixels) are excluded by a robust clip.
     """
-    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(mask.view(np.uint8) if mask.dtype == bool else mask.astype(np.uint8))
     if w < 3:
         return 0.0
-    d = np.where(mask[y:y + h, x:x + w], depth_m[y:y + h, x:x + w], 0.0).astype(np.float64)
+    return depth_noise_var_crop(depth_m[y:y + h, x:x + w], mask[y:y + h, x:x + w])
+
+
+def depth_noise_var_crop(depth_m: np.ndarray, mask: np.ndarray) -> float:
+    """depth_noise_var on a crop already cut to the part's bounding box."""
+    if mask.shape[1] < 3:
+        return 0.0
+    d = np.where(mask, depth_m, 0.0).astype(np.float64)
     left, mid, right = d[:, :-2], d[:, 1:-1], d[:, 2:]
     valid = (left > 0) & (mid > 0) & (right > 0)
     if valid.sum() < 20:
@@ -322,30 +329,62 @@ def part_points(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics:
     this part along a row are filled with this part's depth interpolated along the row
     (see fill_occlusions), so an arm across the chest does not punch a hole in its moments.
     """
-    mask_full = labels == label
-    x, y, w, h = cv2.boundingRect(mask_full.astype(np.uint8))
-    if w == 0:
+    crop = _PartCrop.of(depth_m, labels, label, fill_from)
+    if crop is None:
         return np.zeros((0, 3)), np.zeros(labels.shape, bool)
-    depth = depth_m[y:y + h, x:x + w]
-    mask = mask_full[y:y + h, x:x + w] & (depth > 0)
-    if fill_from:
-        occluder = np.isin(labels[y:y + h, x:x + w], fill_from)
-        depth, mask = fill_occlusions(depth, mask, occluder)
-        if midline_px is not None:
-            mask = clip_symmetric(mask, np.isin(labels, fill_from), (x, y), midline_px)
-    n = int(np.count_nonzero(mask))
-    if n > max_points:
-        # a regular pixel lattice (every s-th row and column): uniform over the image and
-        # symmetric, unlike every k-th pixel in raster order, which skews rows of even length
-        s = int(np.ceil(np.sqrt(n / max_points)))
-        r0, c0 = (-y) % s, (-x) % s
-        vs, us = np.nonzero(mask[r0::s, c0::s])
-        vs, us = vs * s + r0, us * s + c0
-    else:
-        vs, us = np.nonzero(mask)
+    mask = crop.mask
+    if fill_from and midline_px is not None:
+        mask = clip_symmetric(mask, np.isin(labels, fill_from), (crop.x, crop.y), midline_px)
     full = np.zeros(labels.shape, bool)
-    full[y:y + h, x:x + w] = mask
-    return intrinsics.backproject(us + x, vs + y, depth[vs, us]), full
+    full[crop.y:crop.y + mask.shape[0], crop.x:crop.x + mask.shape[1]] = mask
+    return crop.points(mask, intrinsics, max_points), full
+
+
+@dataclass(frozen=True)
+class _PartCrop:
+    """A part's bounding-box crop: its depth (occlusions filled) and pixel mask, at image offset (x, y).
+
+    Built once per part and frame: the trunks' clipped and full point sets and the noise
+    estimate all read the same crop (each used to redo the label test and the fill).
+    """
+
+    x: int
+    y: int
+    depth_m: np.ndarray  # (h, w) crop depth, enclosed occluder pixels filled
+    mask: np.ndarray  # (h, w) bool: the part's pixels with depth, plus the filled ones
+    own: np.ndarray  # (h, w) bool: the part's own labelled pixels (no fill, depth or not)
+
+    @staticmethod
+    def of(depth_m: np.ndarray, labels: np.ndarray, label: int, fill_from: tuple[int, ...]) -> "_PartCrop | None":
+        x, y, w, h = cv2.boundingRect((labels == label).view(np.uint8))
+        if w == 0:
+            return None
+        own = labels[y:y + h, x:x + w] == label
+        depth = depth_m[y:y + h, x:x + w]
+        mask = own & (depth > 0)
+        if fill_from:
+            occluder = np.isin(labels[y:y + h, x:x + w], fill_from)
+            depth, mask = fill_occlusions(depth, mask, occluder)
+        return _PartCrop(x, y, depth, mask, own)
+
+    def points(self, mask: np.ndarray, intrinsics: CameraIntrinsics, max_points: int) -> np.ndarray:
+        """(N, 3) points_cam_m of mask's pixels, at most ~max_points on a lattice anchored to the image."""
+        n = int(np.count_nonzero(mask))
+        if n > max_points:
+            # a regular pixel lattice (every s-th row and column): uniform over the image and
+            # symmetric, unlike every k-th pixel in raster order, which skews rows of even length
+            s = int(np.ceil(np.sqrt(n / max_points)))
+            r0, c0 = (-self.y) % s, (-self.x) % s
+            vs, us = np.nonzero(mask[r0::s, c0::s])
+            vs, us = vs * s + r0, us * s + c0
+        else:
+            vs, us = np.nonzero(mask)
+        return intrinsics.backproject(us + self.x, vs + self.y, self.depth_m[vs, us])
+
+    def noise_var_m2(self, depth_m: np.ndarray) -> float:
+        """depth_noise_var of the part's own pixels (filled ones are interpolated, noise free)."""
+        return depth_noise_var_crop(depth_m[self.y:self.y + self.own.shape[0], self.x:self.x + self.own.shape[1]],
+                                    self.own)
 
 
 def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[int, int],
@@ -423,21 +462,29 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
     fits: dict[str, Ellipsoid | FitFailure] = {}
     points: dict[str, np.ndarray] = {}
     midline = _trunk_midline_px(labels) if config.symmetric_trunks else None
+    occluders_full: dict[tuple[int, ...], np.ndarray] = {}
     for name in MODEL_PARTS:
         label = int(PART_LABELS[name])
-        pts, _ = part_points(depth_m, labels, label, intrinsics, max_points=config.max_points_per_part,
-                             fill_from=OCCLUDERS.get(name, ()),
-                             midline_px=midline if name in config.vertical_parts else None)
+        fill_from = OCCLUDERS.get(name, ())
+        crop = _PartCrop.of(depth_m, labels, label, fill_from)
+        if crop is None:
+            pts = np.zeros((0, 3))
+        else:
+            mask = crop.mask
+            if fill_from and midline is not None and name in config.vertical_parts:
+                if fill_from not in occluders_full:
+                    occluders_full[fill_from] = np.isin(labels, fill_from)
+                mask = clip_symmetric(mask, occluders_full[fill_from], (crop.x, crop.y), midline)
+            pts = crop.points(mask, intrinsics, config.max_points_per_part)
         noise = 0.0
         if config.correct_noise and len(pts):
             # from the part's own pixels (filled ones are interpolated, noise free)
-            noise = depth_noise_var(depth_m, labels == label)
+            noise = crop.noise_var_m2(depth_m)
         fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
         if midline is not None and name in config.vertical_parts:
             # The clipped slice gives the orientation; its centre would sit too near (a slice
             # narrower than the trunk shows less of its depth), so the centre is the full fit's.
-            full_pts, _ = part_points(depth_m, labels, label, intrinsics, max_points=config.max_points_per_part,
-                                      fill_from=OCCLUDERS.get(name, ()))
+            full_pts = crop.points(crop.mask, intrinsics, config.max_points_per_part) if crop is not None else pts
             full = fit_ellipsoid(full_pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
             if isinstance(full, Ellipsoid) and isinstance(fit, Ellipsoid):
                 fit = Ellipsoid(full.center_m, fit.radii_m, fit.R, fit.estimated)

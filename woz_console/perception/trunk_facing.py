@@ -30,6 +30,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from kinect_io.body import Ellipsoid
@@ -164,9 +165,14 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
     a = np.asarray(axis_px, float)
     a = a / np.linalg.norm(a)
     p = np.array([-a[1], a[0]])  # across the part, toward image right when it is upright
-    vs, us = np.nonzero(labels == label)
-    if len(vs) == 0:
+    # on the part's bounding box (np.nonzero over the full frame cost ~1 ms); the same pixels in
+    # the same (row-major) order
+    x0, y0, w, h = cv2.boundingRect((labels == label).view(np.uint8))
+    if w == 0:
         return None
+    vs, us = np.nonzero(labels[y0:y0 + h, x0:x0 + w] == label)
+    vs += y0
+    us += x0
     s = us * a[0] + vs * a[1]
     t = us * p[0] + vs * p[1]
     s_top = float(s.max())
