@@ -232,3 +232,23 @@ def test_refine_full_keeps_pixels_at_the_components_depth_and_enclosed_holes():
         assert got.dtype == bool and got.shape == want.shape
         assert np.array_equal(got, want), seed
         assert want.sum() > 100 and (want & (d == 0)).any()  # (kept readings and enclosed holes both occur)
+
+
+def test_a_headless_person_sized_object_beside_a_person_is_not_a_second_person():
+    # A rounded (not flat) cabinet, person-sized, beside the person: it passes the size and
+    # flatness tests, and without the head test the frame read "2 people in range".
+    sc = Scene()
+    sc.room()
+    sc.rect(0.8, 1.6, 0.0, 1.8, 3.0, (150, 100, 60), 0, round_m=0.2)
+    person(sc, dist_m=2.0, lateral_m=-0.4)
+    fg = extract_foreground(sc.frame(), config=CFG)
+    assert fg.found and fg.n_people == 1, fg.reason
+    assert abs(fg.person_depth_m - 2.0) < 0.1
+    # ... and without the person it is what the foreground reports, as before (one component:
+    # initialisation then finds no face in it).
+    sc2 = Scene()
+    sc2.room()
+    sc2.rect(0.8, 1.6, 0.0, 1.8, 3.0, (150, 100, 60), 0, round_m=0.2)
+    sc2.rect(-1.6, -0.8, 0.0, 1.8, 3.0, (150, 100, 60), 0, round_m=0.2)
+    fg2 = extract_foreground(sc2.frame(), config=CFG)
+    assert fg2.n_people == 2  # no component has a head: all stay, reported as several

@@ -416,6 +416,14 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
             if ok:
                 people.append(c)
                 break
+    if len(people) > 1:
+        # Several person-like components: furniture cut by the image's lower edge (a chair back,
+        # a bookshelf) can pass every size test. Those without a head are not people; if none
+        # has one, all stay (the several-people report is the safe answer).
+        with_head = [c for c in people if _has_head(*_union_component(c, _attached(c, comps, labels, cfg, ds, intr),
+                                                                        labels), cfg, intr, ds)]
+        if with_head:
+            people = with_head
     if not people:
         return Foreground(np.zeros((H, W), bool), False, "nobody in range (no person-sized depth component)",
                           0.0, 0, floor_t, ())
@@ -449,6 +457,16 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
                           f"{len(people)} people in range (nearest at {depths[0]:.2f} m): no single person facing the robot",
                           depths[0], len(people), floor_t, boxes)
     return Foreground(full, True, "", depths[0], 1, floor_t, boxes)
+
+
+def _has_head(comp: _Component, labels: np.ndarray, cfg: ForegroundConfig, intr: CameraIntrinsics, ds: int) -> bool:
+    """The component's top cfg.head_top_m is head-narrow (or cut off by the image's top edge)."""
+    if comp.y0 <= 1:
+        return True
+    z = comp.depth_m
+    n_top = max(2, int(round(cfg.head_top_m * intr.fy / (ds * z))))
+    top = labels[comp.y0:comp.y0 + n_top, comp.x0:comp.x0 + comp.w] == comp.label
+    return float(np.median(np.count_nonzero(top, axis=1))) * ds * z / intr.fx <= cfg.head_top_max_width_m
 
 
 def _has_skin(comp: _Component, labels: np.ndarray, rgb_ds: np.ndarray, config: SegmentationConfig,

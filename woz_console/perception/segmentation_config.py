@@ -77,6 +77,15 @@ class ForegroundConfig:
     # person is nearer than feet_cut_max_depth_m: a Kinect ~1.2 m high with its 43 deg field
     # sees the floor from ~2.6 m on).
     person_min_height_cut_m: float = 0.45
+    # Among several person-like components, a person has a head: the top head_top_m (crown to
+    # brow, ~0.12 m: head height 0.13 H at H = 1.75 m, Drillis & Contini 1966) is at most
+    # head_top_max_width_m wide (median width of those rows, pixels counted, not extent):
+    # ANSUR II head breadth 95th pct 0.165 m
+    # plus a hand resting on it (hand breadth 95th pct 0.097 m) and a forearm edge, with margin.
+    # A cabinet, bookshelf or chair back cut by the image's lower edge is as wide at its top as
+    # below (>= 0.45 m). Not tested when the top is cut off by the image's upper edge.
+    head_top_m: float = 0.12
+    head_top_max_width_m: float = 0.36
     # With a fitted floor: the top of a person is >= 1.2 m above it (a 1.45 m adult seated on
     # a chair: sitting height 0.52 H + seat 0.45 m; standing: >= 1.45 m). Tables, sofas and
     # chairs are lower.
