@@ -39,9 +39,12 @@ from woz_console.perception.separation import HeadAndLowerArms as HeadAndLowerAr
 from woz_console.perception.separation import separate_regions as separate_regions
 from woz_console.perception.separation import split_delaunay as split_delaunay
 from woz_console.perception.separation import split_major_axis as split_major_axis
+from woz_console.perception.separation import trim_upper_arm_skin as trim_upper_arm_skin
 from woz_console.perception.skin import detect_skin as detect_skin
 from woz_console.perception.skin_fragments import rejoin_fragments as rejoin_fragments
+from woz_console.perception.skin_regions import SkinComponents as SkinComponents
 from woz_console.perception.skin_regions import classify_skin_regions as classify_skin_regions
+from woz_console.perception.skin_regions import skin_components as skin_components
 from woz_console.perception.skin_regions import table_i_case as table_i_case
 from woz_console.perception.trunks import segment_trunks as segment_trunks
 
@@ -54,6 +57,10 @@ from woz_console.perception.ellipsoids import FitFailure as FitFailure
 from woz_console.perception.ellipsoids import build_model as build_model
 from woz_console.perception.ellipsoids import fit_ellipsoid as fit_ellipsoid
 from woz_console.perception.ellipsoids import fit_parts as fit_parts
+from woz_console.perception.trunk_facing import FacingConfig as FacingConfig
+from woz_console.perception.trunk_facing import FacingEstimate as FacingEstimate
+from woz_console.perception.trunk_facing import FacingFailure as FacingFailure
+from woz_console.perception.trunk_facing import front_profile_yaw as front_profile_yaw
 from woz_console.perception.nisa_features import ArmMemory as ArmMemory
 from woz_console.perception.nisa_features import arm_class as arm_class
 from woz_console.perception.nisa_features import lean_from_centres as lean_from_centres
