@@ -263,7 +263,7 @@ def test_closed_form_pca_line_is_the_covariance_major_eigenvector():
 
 def test_delaunay_helpers_match_their_plain_formulations():
     from scipy.sparse import csr_matrix
-    from woz_console.perception.separation import _subtree_sums, _symmetric_csr
+    from woz_console.perception.delaunay_split import _subtree_sums, _symmetric_csr
     rng = np.random.default_rng(5)
     m = 40
     parent_of = {k: int(rng.integers(0, k)) for k in range(1, m)}  # a random tree on 0..m-1

@@ -8,11 +8,9 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
-from scipy.spatial import Delaunay
 
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.delaunay_split import _outline, _split_outline, _u8, split_delaunay
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
 from woz_console.perception.skin_regions import region_shape
@@ -27,14 +25,6 @@ class HeadAndLowerArms:
     left_lower_arm: np.ndarray | None
     right_lower_arm: np.ndarray | None
     notes: tuple[str, ...] = ()
-
-
-@dataclass(frozen=True)
-class SplitFailure:
-    reason: str
-
-    def __bool__(self) -> bool:
-        return False
 
 
 def split_major_axis(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -174,209 +164,6 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     a[ys[one], xs[one]] = True
     b[ys[~one], xs[~one]] = True
     return a, b
-
-
-def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
-    x, y, w, h = cv2.boundingRect(_u8(mask))
-    crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
-    crop[pad:pad + h, pad:pad + w] = mask[y:y + h, x:x + w]
-    return crop, x - pad, y - pad
-
-
-def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
-    """Case 3(b): split two touching parts at the narrowest neck (after McColl, Zhang & Nejat 2011 [11]).
-
-    The region's outline is sampled every contour_step_px and triangulated (Delaunay); triangles
-    inside the region, joined across their shared edges, form a graph whose longest path of
-    connected triangle centroids runs from one part's far end to the other's. Each shared edge
-    on that path is a chord across the region; the separation point is the chord whose ends
-    are the most concave points of the outline (the notches where two parts meet: a neck),
-    among chords that leave both sides at least min_side_fraction of
-    the area. The region is cut along that chord.
-    """
-    outline = _outline(mask, config)
-    if not outline:
-        return outline
-    return _split_outline(mask, outline, config)
-
-
-@dataclass(frozen=True, eq=False)
-class _Outline:
-    """A region's outline for split_delaunay: the padded crop at (ox, oy), its outline points
-    (every contour_step_px) and each point's concavity (radians turned inwards)."""
-
-    crop: np.ndarray
-    ox: int
-    oy: int
-    pts: np.ndarray
-    concavity: np.ndarray
-
-    def max_neck_concavity(self) -> float:
-        """An upper bound of any chord's neck score: the two largest concavities together."""
-        if len(self.concavity) < 2:
-            return 0.0
-        two = np.partition(self.concavity, len(self.concavity) - 2)[-2:]
-        return float(two[0] + two[1])
-
-
-def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFailure:
-    crop, ox, oy = _crop(mask)
-    contours, _ = cv2.findContours(crop, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    if not contours:
-        return SplitFailure("empty region")
-    contour = max(contours, key=len)[:, 0, :].astype(np.float64)
-    step = max(1, config.contour_step_px)
-    pts = contour[::step]
-    if len(pts) < 8:
-        return SplitFailure("region too small to triangulate")
-    # Concavity of each outline point: how sharply the outline turns inwards there (radians,
-    # 0 where straight or convex). Two parts meet at such notches, so the separation chord
-    # joins concave points.
-    k = max(2, config.notch_span_px // step)
-    before, after = np.roll(pts, k, axis=0), np.roll(pts, -k, axis=0)
-    va, vb = pts - before, after - pts
-    turn = np.arctan2(va[:, 0] * vb[:, 1] - va[:, 1] * vb[:, 0], (va * vb).sum(axis=1))
-    orient = np.sign(cv2.contourArea(pts.astype(np.float32), oriented=True)) or 1.0
-    # contourArea(oriented) > 0 for clockwise in image coordinates (y down); a convex turn
-    # then has a positive cross product, so concave = the opposite sign.
-    depth = np.clip(-turn * orient, 0.0, None)
-    return _Outline(crop, ox, oy, pts, depth)
-
-
-def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
-                   ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
-    """split_delaunay from the triangulation on."""
-    crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
-    try:
-        tri = Delaunay(pts)
-    except Exception as exc:  # qhull: degenerate (collinear) outline
-        return SplitFailure(f"triangulation failed ({type(exc).__name__})")
-    simp = tri.simplices
-    cen = pts[simp].mean(axis=1)
-    ci = np.clip(np.round(cen).astype(int), 0, [crop.shape[1] - 1, crop.shape[0] - 1])
-    p = pts[simp]
-    areas = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
-                         - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
-    # Inside = centroid strictly inside (the outline's slivers have centroids on the boundary).
-    core = cv2.erode(crop, cv2.getStructuringElement(cv2.MORPH_CROSS, (3, 3)))
-    inside = (core[ci[:, 1], ci[:, 0]] > 0) & (areas > 0.5)
-    if inside.sum() < 4:
-        return SplitFailure("too few triangles inside the region")
-    # Edges between inside triangles: neighbors[i, j] is the triangle opposite vertex j of i;
-    # the shared chord is i's other two vertices.
-    nb = tri.neighbors
-    ii, jj = np.nonzero((nb > np.arange(len(simp))[:, None]) & inside[:, None])
-    nn = nb[ii, jj]
-    keep = inside[nn]
-    ii, jj, nn = ii[keep], jj[keep], nn[keep]
-    e0 = simp[ii, (jj + 1) % 3]
-    e1 = simp[ii, (jj + 2) % 3]
-    # A chord spanning a notch of the outline lies outside the region: not a link.
-    fr = np.array([0.2, 0.4, 0.6, 0.8])
-    q = pts[e0][:, None, :] + fr[None, :, None] * (pts[e1] - pts[e0])[:, None, :]
-    qi = np.round(q).astype(int)
-    ok = crop[qi[..., 1], qi[..., 0]].all(axis=1) > 0
-    ii, nn, e0, e1 = ii[ok], nn[ok], e0[ok], e1[ok]  # links ii < nn, chord (e0, e1) seen from ii
-    rows = np.concatenate([ii, nn])
-    cols = np.concatenate([nn, ii])
-    m = len(simp)
-    w = np.linalg.norm(cen[rows] - cen[cols], axis=1) + 1e-6
-    graph = _symmetric_csr(rows, cols, w, m)
-    start = int(np.nonzero(inside)[0][0])
-    d0 = dijkstra(graph, indices=start)
-    d0[~np.isfinite(d0)] = -1
-    a = int(np.argmax(d0))
-    da, pred = dijkstra(graph, indices=a, return_predecessors=True)
-    da[~np.isfinite(da)] = -1
-    b = int(np.argmax(da))
-    path = [b]
-    while path[-1] != a and pred[path[-1]] >= 0:
-        path.append(int(pred[path[-1]]))
-    path.reverse()
-    if len(path) < 4:
-        return SplitFailure("no path through the region")
-    # Area on a's side of each path chord: triangles reached from a without crossing it.
-    # The inside triangles' dual graph is a tree for a simply connected region; use BFS order
-    # from a and subtree sums.
-    order, parent = breadth_first_order(graph, a, directed=False, return_predecessors=True)
-    sub = _subtree_sums(order, parent, areas, m)
-    total = sub[a]
-    pu, pv = np.array(path[:-1]), np.array(path[1:])
-    far_side = np.where(parent[pv] == pu, sub[pv], total - sub[pu])
-    frac = far_side / total
-    eligible = (config.min_side_fraction <= frac) & (frac <= 1 - config.min_side_fraction)
-    # Each path step's chord: the link (smaller, larger triangle) looked up among ii * m + nn.
-    link_key = ii * m + nn
-    link_order = np.argsort(link_key)
-    at = link_order[np.searchsorted(link_key[link_order], np.minimum(pu, pv) * m + np.maximum(pu, pv))]
-    c0, c1 = e0[at], e1[at]
-    dxy = pts[c0] - pts[c1]
-    width = np.sqrt(dxy[:, 0] * dxy[:, 0] + dxy[:, 1] * dxy[:, 1])  # integer outline points: exact
-    # Both ends' concavity; a shorter chord wins ties (a neck is narrow). The first best
-    # eligible chord with a positive score.
-    score = np.where(eligible, depth[c0] + depth[c1] - 1e-3 * width, -np.inf)
-    best = int(np.argmax(score))
-    best_score = float(score[best])
-    if not best_score > 0.0 or best_score < config.min_neck_concavity:
-        return SplitFailure("no neck between two parts")
-    e = (int(c0[best]), int(c1[best]))
-    p0, p1 = pts[e[0]], pts[e[1]]
-    d = (p1 - p0) / max(1e-6, np.linalg.norm(p1 - p0))
-    q0, q1 = p0 - 2 * d, p1 + 2 * d
-    cut = crop.copy()
-    cv2.line(cut, tuple(int(round(v)) for v in q0), tuple(int(round(v)) for v in q1), 0,
-             thickness=max(1, config.cut_thickness_px))
-    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=4)
-    if n_lab < 3:
-        return SplitFailure("cut did not separate the region")
-    big = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:2] + 1
-    # Give the cut line and any crumbs to the nearer of the two parts.
-    dist_a = cv2.distanceTransform((lab != big[0]).astype(np.uint8), cv2.DIST_L2, 3)
-    dist_b = cv2.distanceTransform((lab != big[1]).astype(np.uint8), cv2.DIST_L2, 3)
-    part_a = (crop > 0) & (dist_a <= dist_b)
-    part_b = (crop > 0) & ~part_a
-    return _paste(part_a, ox, oy, mask.shape), _paste(part_b, ox, oy, mask.shape)
-
-
-def _symmetric_csr(rows: np.ndarray, cols: np.ndarray, w: np.ndarray, m: int) -> csr_matrix:
-    """csr_matrix((w, (rows, cols)), shape=(m, m)) for distinct (row, col) pairs, built directly
-    in its canonical form (rows, then columns, sorted) without the COO round trip."""
-    order = np.lexsort((cols, rows))
-    indptr = np.zeros(m + 1, np.int32)
-    np.cumsum(np.bincount(rows, minlength=m), out=indptr[1:])
-    return csr_matrix((w[order], cols[order].astype(np.int32), indptr), shape=(m, m))
-
-
-def _subtree_sums(order: np.ndarray, parent: np.ndarray, areas: np.ndarray, m: int) -> np.ndarray:
-    """Each BFS-tree node's area plus its descendants' (nodes not in order: 0), children before
-    parents; on Python floats (the same float64 additions in the same order, ~10x faster than
-    indexing numpy scalars one at a time)."""
-    sub = [0.0] * m
-    area = areas.tolist()
-    par = parent.tolist()
-    nodes = order.tolist()
-    for node in nodes:
-        sub[node] = area[node]
-    for node in reversed(nodes):
-        p = par[node]
-        if p >= 0:
-            sub[p] += sub[node]
-    return np.array(sub)
-
-
-def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.ndarray:
-    """A crop (at offset ox, oy; may overhang the frame by its padding) -> full-frame mask."""
-    out = np.zeros(shape, bool)
-    h, w = part.shape
-    y0, x0 = max(0, oy), max(0, ox)
-    y1, x1 = min(shape[0], oy + h), min(shape[1], ox + w)
-    out[y0:y1, x0:x1] = part[y0 - oy:y1 - oy, x0 - ox:x1 - ox]
-    return out
-
-
-def _u8(mask: np.ndarray) -> np.ndarray:
-    """A bool mask seen as uint8 without a copy (a full-frame astype is most of a boundingRect)."""
-    return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)
 
 
 def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
