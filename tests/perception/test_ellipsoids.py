@@ -11,8 +11,8 @@ from ellipsoid_render import kinect_noise, render, rot_y, trunk  # noqa: E402
 
 from kinect_io.body import Ellipsoid
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.ellipsoids import (FitFailure, build_model, depth_noise_var, fit_ellipsoid,
-                                               fit_parts, part_points)
+from woz_console.perception.ellipsoids import FitFailure, build_model, fit_ellipsoid, fit_parts
+from woz_console.perception.part_points import depth_noise_var, part_points
 
 INTR = CameraIntrinsics()
 
@@ -168,7 +168,7 @@ def test_trunk_depth_beyond_anthropometry_is_replaced():
 
 
 def test_clip_symmetric_keeps_the_slice_symmetric_where_an_arm_hides_one_end():
-    from woz_console.perception.ellipsoids import clip_symmetric
+    from woz_console.perception.part_points import clip_symmetric
 
     H, W = 60, 80
     trunk = np.zeros((H, W), bool)
