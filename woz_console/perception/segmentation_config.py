@@ -80,8 +80,8 @@ class ForegroundConfig:
     # Among several person-like components, a person has a head: the top head_top_m (crown to
     # brow, ~0.12 m: head height 0.13 H at H = 1.75 m, Drillis & Contini 1966) is at most
     # head_top_max_width_m wide (median width of those rows, pixels counted, not extent):
-    # ANSUR II head breadth 95th pct 0.165 m
-    # plus a hand resting on it (hand breadth 95th pct 0.097 m) and a forearm edge, with margin.
+    # ANSUR II head breadth 95th pct 0.165 m plus a hand resting on it (hand breadth 95th pct
+    # 0.097 m) and a forearm edge, with margin.
     # A cabinet, bookshelf or chair back cut by the image's lower edge is as wide at its top as
     # below (>= 0.45 m). Not tested when the top is cut off by the image's upper edge.
     head_top_m: float = 0.12
@@ -266,9 +266,10 @@ class SkinConfig:
     # (shading scales R, G, B alike); a shirt whose shading dips into the fixed Chai & Ngan box
     # mostly has other r, g. The face's spread gets a floor (face_model_floor_rg: 0.012, twice the
     # spread that 3 counts of sensor noise alone give r, g on a mid-bright face pixel:
-    # 0.82 x 3 / (R+G+B ~ 400) = 0.006) so a small, evenly lit face does not make it brittle, and each pixel's test is widened by its own sensor
-    # noise (pixel_noise_counts per channel, ~2-3 counts for the Kinect's 8-bit colour camera)
-    # carried into r, g: dark pixels have noisy chromaticity.
+    # 0.82 x 3 / (R+G+B ~ 400) = 0.006) so a small, evenly lit face does not make it brittle,
+    # and each pixel's test is widened by its own sensor noise (pixel_noise_counts per channel,
+    # ~2-3 counts for the Kinect's 8-bit colour camera) carried into r, g: dark pixels have
+    # noisy chromaticity.
     face_model_sigmas: float = 3.0
     face_model_floor_rg: float = 0.012
     pixel_noise_counts: float = 3.0
