@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 
 pytestmark = pytest.mark.timeout(180)
@@ -9,14 +11,8 @@ pytestmark = pytest.mark.timeout(180)
 
 def _frames(n: int):
     from kinect_io.source import open_source
-    src = open_source("synthetic", realtime=False)
-    out = []
-    for frame in src:
-        out.append(frame)
-        if len(out) == n:
-            break
-    src.close()
-    return out
+    with open_source("synthetic", realtime=False) as src:
+        return list(itertools.islice(src, n))
 
 
 def _summary(result):

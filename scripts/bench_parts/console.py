@@ -7,6 +7,7 @@ the feed must stay live when the analysis falls behind — analysis fps and skip
 
 from __future__ import annotations
 
+import itertools
 import os
 import socket
 import statistics
@@ -293,13 +294,8 @@ def feed_encode_cpu_ms(n_frames: int = 90) -> float:
     from kinect_io.source import open_source
     from woz_console.gui import feeds
 
-    src = open_source("synthetic", realtime=False)
-    frames = []
-    for frame in src:
-        frames.append(frame)
-        if len(frames) == n_frames:
-            break
-    src.close()
+    with open_source("synthetic", realtime=False) as src:
+        frames = list(itertools.islice(src, n_frames))
     cfg = feeds.FeedConfig()
     from woz_console.perception.types import Box
     boxes = {"head": Box(300, 60, 340, 110), "upper_trunk": Box(280, 110, 360, 200)}

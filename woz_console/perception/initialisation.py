@@ -5,7 +5,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 
-import cv2
 import numpy as np
 
 from kinect_io.frames import RGBDFrame
@@ -254,7 +253,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
     def ends_like_a_hand(r: SkinRegion) -> bool:
         if stature_source == "fingertips":
             return not at_bottom(r)
-        return _lowest_height(frame, r, up) > knee_h
+        return _height_percentile(frame, r, up, 2) > knee_h
 
     hanging = [r for r in arms if _region_axis_tilt_deg(r) <= cfg.arm_max_tilt_deg
                and height_of(r) < shoulder_h and ends_like_a_hand(r)]
@@ -280,8 +279,8 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         start_h = elbow_h - cfg.sleeve_below_elbow_ratio * stature
         low_arms = [r for r in low.regions if r.case == "lower_arm" and _region_axis_tilt_deg(r) <= cfg.arm_max_tilt_deg
                     and (r.box.y1 - r.box.y0) * r.depth_m / frame.intrinsics.fy >= reach_m
-                    and ends_like_a_hand(r) and _lowest_height(frame, r, up) < hip_h
-                    and _highest_height(frame, r, up) > start_h]
+                    and ends_like_a_hand(r) and _height_percentile(frame, r, up, 2) < hip_h
+                    and _height_percentile(frame, r, up, 98) > start_h]
         left = left or [r for r in low_arms if r.box.centroid_px[0] > head_x]
         right = right or [r for r in low_arms if r.box.centroid_px[0] < head_x]
     if not left or not right:
@@ -360,22 +359,14 @@ def _floor_height(frame: RGBDFrame, foreground: Foreground, pts: np.ndarray, hei
     return float("nan"), "fingertips"
 
 
-def _lowest_height(frame: RGBDFrame, region: SkinRegion, up: np.ndarray) -> float:
-    """Height along up of a region's lowest 2 % of pixels (at the region's depth)."""
+def _height_percentile(frame: RGBDFrame, region: SkinRegion, up: np.ndarray, q: float) -> float:
+    """Height along up of a region's pixels at percentile q (at the region's depth): 2 = its
+    lowest 2 %, 98 = its highest 2 %."""
     b = region.box
     ys, xs = np.nonzero(region.mask[b.y0:b.y1, b.x0:b.x1])
     h = frame.intrinsics.backproject((xs + b.x0).astype(float), (ys + b.y0).astype(float),
                                      np.full(len(ys), max(region.depth_m, 0.3))) @ np.asarray(up, float)
-    return float(np.percentile(h, 2))
-
-
-def _highest_height(frame: RGBDFrame, region: SkinRegion, up: np.ndarray) -> float:
-    """Height along up of a region's highest 2 % of pixels (at the region's depth)."""
-    b = region.box
-    ys, xs = np.nonzero(region.mask[b.y0:b.y1, b.x0:b.x1])
-    h = frame.intrinsics.backproject((xs + b.x0).astype(float), (ys + b.y0).astype(float),
-                                     np.full(len(ys), max(region.depth_m, 0.3))) @ np.asarray(up, float)
-    return float(np.percentile(h, 98))
+    return float(np.percentile(h, q))
 
 
 def _fingertip_height(frame: RGBDFrame, foreground: Foreground, region: SkinRegion, up: np.ndarray,
