@@ -205,10 +205,10 @@ def test_rg_face_model_drops_a_light_shirt_on_dark_skin():
     frame, _ = _eval_frame(23, 6, 1.0)
     fg = extract_foreground(frame, config=CFG)
     init = detect_initialisation(frame, fg, config=CFG)
-    assert init and init.skin_crcb
+    assert init and init.skin_rg
     shirt = np.isin(frame.ground_truth.labels, [PartLabel.UPPER_TRUNK, PartLabel.LOWER_TRUNK])
     plain = detect_skin(frame, fg, config=CFG)
-    own = detect_skin(frame, fg, config=CFG, model=init.skin_crcb)
+    own = detect_skin(frame, fg, config=CFG, model=init.skin_rg)
     arms = np.isin(frame.ground_truth.labels, [PartLabel.LEFT_LOWER_ARM, PartLabel.RIGHT_LOWER_ARM])
     assert (plain & shirt).sum() > 2000  # the cream shirt is "skin" to Chai & Ngan
     assert (own & shirt).sum() < 0.1 * (plain & shirt).sum()

@@ -325,7 +325,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         t_s=float(frame.t_s),
         person_depth_m=float(foreground.person_depth_m),
         vertical_source=source,
-        skin_crcb=model,
+        skin_rg=model,
         stature_source=stature_source,
     )
 

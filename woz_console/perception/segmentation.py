@@ -81,7 +81,7 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     fg = foreground if foreground is not None else extract_foreground(frame, config=config, background=background)
     if not fg.found:
         return _empty((H, W), (fg.reason or "no person",))
-    model = initialisation.skin_crcb if initialisation is not None else ()
+    model = initialisation.skin_rg if initialisation is not None else ()
     skin = detect_skin(frame, fg, config=config, model=model)
     # One labelling of the skin serves both steps when re-joining left the mask unchanged.
     comps = skin_components(skin)

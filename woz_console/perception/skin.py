@@ -104,7 +104,7 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
     """Skin pixels of the person: Chai & Ngan map AND foreground, lightly cleaned.
 
     Works on the foreground's bounding box only (or ``box`` when given). ``model``: the person's
-    face chromaticity (face_skin_model, Initialisation.skin_crcb); pixels must then also match it.
+    face chromaticity (face_skin_model, Initialisation.skin_rg); pixels must then also match it.
     Returns (H, W) bool.
     """
     H, W = frame.depth_m.shape

@@ -85,7 +85,7 @@ class Initialisation:
     # The person's own skin chroma, measured on the face at initialisation (skin.face_skin_model):
     # (median r, median g of the normalised rg chromaticity, inverse covariance [[a, b], [b, c]]
     # as a, b, c); () = Chai & Ngan only.
-    skin_crcb: tuple[float, ...] = ()
+    skin_rg: tuple[float, ...] = ()
     # The upper trunk's half-breadth measured in the start pose (initialisation.py: silhouette
     # at chest height minus the hanging upper arm); None = not measured (anthropometry then).
     chest_half_breadth_m: float | None = None
