@@ -26,6 +26,12 @@ class InitFailure:
         return False
 
 
+# Both ways the hands can fail to give the stature (no hanging arm found, or one cut off by the
+# image's lower edge) when neither floor nor feet are in view.
+_NO_STATURE = InitFailure("hands and feet out of view and no floor visible: cannot measure stature, "
+                          "step back from the robot")
+
+
 def person_points(frame: RGBDFrame, mask: np.ndarray, step: int = 2) -> np.ndarray:
     """(N, 3) camera-frame points (metres) of the mask's pixels with depth, every step-th row/column."""
     sub = mask[::step, ::step] & (frame.depth_m[::step, ::step] > 0)
@@ -222,8 +228,8 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         regions = skin_regions(model)
         heads = faces(regions)
     arms = [r for r in regions.regions if r.case == "lower_arm"]
-    shoulder_row = _shoulder_row(frame, foreground, cfg)
-    if not heads and shoulder_row is not None and cfg.skin_coloured_clothes:
+    shoulder_row = _shoulder_row(frame, foreground, cfg) if not heads and cfg.skin_coloured_clothes else None
+    if shoulder_row is not None:
         # A shirt of the skin's own colour (beige, salmon; or no shirt): face, neck and shirt
         # are one region. The face is the skin at the top of the silhouette, above the
         # shoulders (where the silhouette widens past any head): cut there and classify.
@@ -285,8 +291,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         right = right or [r for r in low_arms if r.box.centroid_px[0] < head_x]
     if not left or not right:
         if stature_source == "fingertips" and any(at_bottom(r) for r in arms):
-            return InitFailure("hands and feet out of view and no floor visible: cannot measure stature, "
-                               "step back from the robot")
+            return _NO_STATURE
         return InitFailure("arms not hanging at the sides (need a bare lower arm either side)")
     if stature_source in ("fingertips", "floor_strip"):
         # Stature from the hanging arms: head top to fingertips is 1 - (0.485 - 0.108) = 0.623 H
@@ -298,8 +303,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         # two estimates stands.
         hands = [max(side, key=lambda r: r.n_pixels) for side in (left, right)]
         if any(at_bottom(r) for r in hands) and stature_source == "fingertips":
-            return InitFailure("hands and feet out of view and no floor visible: cannot measure stature, "
-                               "step back from the robot")
+            return _NO_STATURE
         tips = [_fingertip_height(frame, foreground, r, up, model, config) for r in hands]
         from_tips = (head_top - min(tips)) / (1.0 - anth.FINGERTIP_HEIGHT_RATIO)
         if any(at_bottom(r) for r in hands) or (stature_source == "floor_strip"
