@@ -416,12 +416,12 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
             if ok:
                 people.append(c)
                 break
+    attached = {c.label: _attached(c, comps, labels, cfg, ds, intr) for c in people}
     if len(people) > 1:
         # Several person-like components: furniture cut by the image's lower edge (a chair back,
         # a bookshelf) can pass every size test. Those without a head are not people; if none
         # has one, all stay (the several-people report is the safe answer).
-        with_head = [c for c in people if _has_head(*_union_component(c, _attached(c, comps, labels, cfg, ds, intr),
-                                                                        labels), cfg, intr, ds)]
+        with_head = [c for c in people if _has_head(*_union_component(c, attached[c.label], labels), cfg, intr, ds)]
         if with_head:
             people = with_head
     if not people:
@@ -432,7 +432,7 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
     person_labels = {p.label for p in people}
     crops = []
     for c in people:
-        members = [m for m in _attached(c, comps, labels, cfg, ds, intr) if m.label not in taken]
+        members = [m for m in attached[c.label] if m.label not in taken]
         labs = [c.label] + [m.label for m in members if m.label not in person_labels]
         taken.update(labs)
         group = [c] + [m for m in members if m.label in labs]
