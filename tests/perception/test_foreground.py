@@ -97,7 +97,7 @@ def test_a_floor_seen_only_far_behind_does_not_judge_a_nearer_persons_height():
 
 
 def test_percentile_and_median_match_numpy():
-    from woz_console.perception.foreground import median, percentile
+    from woz_console.perception.partial_sort import median, percentile
 
     rng = np.random.default_rng(3)
     for n in (1, 2, 3, 10, 501):

@@ -157,7 +157,7 @@ def test_arms_crossed_in_front_are_mostly_not_upper_trunk(synthetic_person):
 def test_partial_sort_quantiles_are_numpys_to_the_bit():
     # segment_trunks' percentiles/medians skip np.percentile's overhead; the labels must not
     # change, so the numbers (and their dtypes, which decide later comparisons) must be numpy's.
-    from woz_console.perception.trunks import _np_median, _np_percentile
+    from woz_console.perception.partial_sort import np_median, np_percentile
 
     rng = np.random.default_rng(3)
     for _ in range(400):
@@ -166,9 +166,9 @@ def test_partial_sort_quantiles_are_numpys_to_the_bit():
         if rng.random() < 0.3:
             x = np.round(x, 1)  # ties
         for q in (0.0, 2.0, 50.0, 98.0, 100.0):
-            a, b = np.percentile(x, q), _np_percentile(x, q)
+            a, b = np.percentile(x, q), np_percentile(x, q)
             assert a == b and type(a) is type(b), (n, q, x.dtype)
-            c, d = np.percentile(x, [q, 98.0])[0], _np_percentile(x, q, weak=False)
+            c, d = np.percentile(x, [q, 98.0])[0], np_percentile(x, q, weak=False)
             assert c == d and type(c) is type(d), (n, q, x.dtype)
-        m, mm = np.median(x), _np_median(x)
+        m, mm = np.median(x), np_median(x)
         assert m == mm and type(m) is type(mm)

@@ -10,6 +10,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
+from woz_console.perception.partial_sort import median, percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, FloorConfig,
                                                         ForegroundConfig, SegmentationConfig)
 from woz_console.perception.skin import skin_map
@@ -66,26 +67,6 @@ class FloorFailure:
 
     def __bool__(self) -> bool:
         return False
-
-
-def percentile(x: np.ndarray, q: float) -> float:
-    """np.percentile(x, q) (linear interpolation, same result) by a partial sort: several times
-    faster on the small and mid-sized arrays of this module (np.percentile's overhead dominates)."""
-    x = np.ravel(x)
-    n = x.size
-    pos = q / 100.0 * (n - 1)
-    lo = int(math.floor(pos))
-    hi = min(lo + 1, n - 1)
-    part = np.partition(x, (lo, hi)) if hi != lo else np.partition(x, lo)
-    a, b = float(part[lo]), float(part[hi])
-    t = pos - lo
-    # numpy's _lerp: from the nearer end, so t = 0 and t = 1 give the end values exactly
-    return b - (b - a) * (1.0 - t) if t >= 0.5 else a + (b - a) * t
-
-
-def median(x: np.ndarray) -> float:
-    """np.median(x) by a partial sort (same result)."""
-    return percentile(x, 50.0)
 
 
 def kinect_edge_threshold_m(z_m: np.ndarray, cfg: ForegroundConfig) -> np.ndarray:

@@ -11,6 +11,7 @@ import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.delaunay_split import _outline, _split_outline, _u8, split_delaunay
+from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
 from woz_console.perception.skin_regions import region_shape
@@ -153,11 +154,10 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     lines, one, _ = best
     # Final assignment by distance to each forearm's segment (its extent along its axis), so
     # a pixel beyond one forearm's end on its extended line goes to the other.
-    from woz_console.perception.trunks import _np_percentile  # (trunks imports this module)
     segs = []
     for (c, u), sel in zip(lines, (one, ~one)):
         t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
-        segs.append((c, u, float(_np_percentile(t, 1)), float(_np_percentile(t, 99))))
+        segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
     a = np.zeros_like(mask, dtype=bool)
     b = np.zeros_like(mask, dtype=bool)

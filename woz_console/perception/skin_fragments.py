@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.partial_sort import np_median
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.skin_regions import SkinComponents, moment_ellipse, skin_components
 
@@ -54,7 +55,6 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
     n_lab, lab, stats = comps_.n_labels, comps_.labels, comps_.stats
     if n_lab < 3:
         return skin_mask, 0
-    from woz_console.perception.trunks import _np_median  # np.median bit for bit (trunks imports skin_regions)
     f2 = intrinsics.fx * intrinsics.fy
     f = math.sqrt(f2)
     comps = []
@@ -63,7 +63,7 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
         sub = lab[by:by + bh, bx:bx + bw] == k
         d = dcrop[by:by + bh, bx:bx + bw][sub]
         d = d[d > 0]
-        z = float(_np_median(d)) if d.size else float(fallback_depth_m)
+        z = float(np_median(d)) if d.size else float(fallback_depth_m)
         comps.append((k, (bx, by, bw, bh), area, max(z, 0.3), sub))
     small = [c for c in comps if 4 <= c[2] < config.table_i.head_area_min_m2 * f2 / c[3] ** 2]
     if not small:

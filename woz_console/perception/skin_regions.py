@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.partial_sort import np_median
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig, TableIConfig
 from woz_console.perception.types import Box, SkinRegion, SkinRegions
 
@@ -131,11 +132,10 @@ def _fill_holes(mask: np.ndarray) -> np.ndarray:
 
 
 def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
-    from woz_console.perception.trunks import _np_median  # np.median bit for bit (trunks imports us)
     d = depth_crop[mask_crop]
     d = d[d > 0]
     if d.size:
-        return float(_np_median(d))
+        return float(np_median(d))
     return float(fallback_m)
 
 

@@ -9,42 +9,10 @@ import numpy as np
 
 from kinect_io.body import PartLabel
 from kinect_io.frames import RGBDFrame
+from woz_console.perception.partial_sort import np_median, np_percentile
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms
 from woz_console.perception.types import Box, Initialisation
-
-
-def _np_median(v: np.ndarray):
-    """np.median(v) of a 1-D array without NaNs, bit for bit (its partition and mean of the middle
-    one or two) without np.median's overhead (~10x a partition on these few-thousand arrays)."""
-    n = v.size
-    lo, hi = (n - 1) // 2, n // 2
-    part = np.partition(v, (lo, hi)) if hi != lo else np.partition(v, lo)
-    return part[lo:hi + 1].mean()
-
-
-def _np_percentile(v: np.ndarray, q: float, *, weak: bool = True):
-    """np.percentile(v, q) of a 1-D array without NaNs, bit for bit, by a partial sort.
-
-    weak=True: as np.percentile(v, 2.0) (a Python float q: the interpolation in v's dtype);
-    weak=False: as one element of np.percentile(v, [2.0, 98.0]) (a float64 result).
-    """
-    n = v.size
-    pos = (n - 1) * (q / 100)
-    if pos >= n - 1:
-        lo = hi = n - 1
-        t = 0.0  # (numpy's weight differs here, but both ends are the maximum)
-    else:
-        lo = int(pos)  # pos >= 0: floor
-        hi = lo + 1
-        t = pos - lo
-    part = np.partition(v, (lo, hi)) if hi != lo else np.partition(v, lo)
-    a, b = part[lo], part[hi]
-    diff = b - a  # in v's dtype, as numpy's _lerp
-    if weak:
-        return b - diff * (1 - t) if t >= 0.5 else a + diff * t
-    a, b, diff = np.float64(a), np.float64(b), np.float64(diff)
-    return b - diff * (1 - t) if t >= 0.5 else a + diff * t
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,7 +75,7 @@ def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
 def _median(values: np.ndarray) -> float | None:
     v = values[:: max(1, values.size // 4000)]  # a 4000-sample median is exact enough
     v = v[np.isfinite(v)]
-    return float(_np_median(v)) if v.size else None
+    return float(np_median(v)) if v.size else None
 
 
 def _legs(low: np.ndarray, cfg) -> np.ndarray:
@@ -143,9 +111,9 @@ def _neck_lateral(head: np.ndarray, hts: np.ndarray, latc: np.ndarray, finite: n
     if np.count_nonzero(sel) < 20:
         return None
     h, lat = hts[sel], latc[sel]
-    lo, hi = _np_percentile(h, 2.0, weak=False), _np_percentile(h, 98.0, weak=False)
+    lo, hi = np_percentile(h, 2.0, weak=False), np_percentile(h, 98.0, weak=False)
     neck = h <= lo + fraction * (hi - lo)
-    return float(_np_median(lat[neck])) if np.count_nonzero(neck) >= 10 else None
+    return float(np_median(lat[neck])) if np.count_nonzero(neck) >= 10 else None
 
 
 def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_lat: float | None,
@@ -268,7 +236,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         hh = hts[head]
         hh = hh[np.isfinite(hh)][:: max(1, hh.size // 3000)]
         if hh.size:
-            shoulder = float(_np_percentile(hh, 2.0))
+            shoulder = float(np_percentile(hh, 2.0))
     if shoulder is None:
         shoulder = initialisation.shoulder_height_m
         notes.append("shoulders from initialisation (no head region)")
@@ -294,7 +262,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         hl = latc[head & finite]
         hl = hl[:: max(1, hl.size // 3000)]
         if hl.size:
-            lo, hi = _np_percentile(hl, 2, weak=False), _np_percentile(hl, 98, weak=False)
+            lo, hi = np_percentile(hl, 2, weak=False), np_percentile(hl, 98, weak=False)
             above = body_f & (hts > shoulder) & (latc >= lo - 0.04) & (latc <= hi + 0.04)
             head = head | above
             body &= ~above
@@ -323,7 +291,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     n_lab, comp = cv2.connectedComponents(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
         zs = depth_f[np.flatnonzero(fg & finite)]
-        z = max(0.5, float(_np_median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
+        z = max(0.5, float(np_median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         flat = comp.ravel()
         fin = finite.ravel()
