@@ -308,3 +308,34 @@ def test_upper_arm_trim_works_on_the_region_wherever_it_lies_in_the_frame():
     assert outline and outline.max_neck_concavity() < cfg.min_neck_concavity
     assert not split_delaunay(bar, config=dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
     assert trim_upper_arm_skin(bar, 200.0, px_per_m, cfg) is bar
+
+
+def test_upper_arm_trim_triangulates_only_with_a_neck_near_the_elbow(monkeypatch):
+    # The elbow-end shortcut (no two outline points within upper_arm_neck_reach_m of the elbow
+    # end turn inwards enough for a neck) gives what the full Delaunay path gives, and skips
+    # the triangulation for a forearm whose only neck is its wrist.
+    import woz_console.perception.separation as sep_mod
+    cfg = CFG.separation
+    unbounded = dataclasses.replace(cfg, upper_arm_neck_reach_m=1e3)
+    px_per_m = K.fx / 2.0
+    shapes = {
+        "short sleeve": [("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))],
+        "hand at the wrist": [("line", ((100, 100), (112, 190), 15)), ("ellipse", ((114, 205), (11, 17)))],
+        "hand across": [("line", ((60, 100), (170, 120), 15)), ("ellipse", ((185, 122), (17, 10)))],
+        "bent sleeve": [("line", ((90, 90), (110, 125), 22)), ("line", ((112, 130), (190, 150), 16))],
+    }
+    calls = []
+    real = sep_mod._split_outline
+    monkeypatch.setattr(sep_mod, "_split_outline", lambda *a, **k: calls.append(1) or real(*a, **k))
+    for name, drawn in shapes.items():
+        m, _ = _draw(drawn)
+        for mid in (200.0, 20.0):
+            calls.clear()
+            fast = sep_mod.trim_upper_arm_skin(m, mid, px_per_m, cfg)
+            n_fast = len(calls)
+            full = sep_mod.trim_upper_arm_skin(m, mid, px_per_m, unbounded)
+            assert np.array_equal(fast, full), name
+            if name == "short sleeve" and mid == 200.0:
+                assert fast.sum() < m.sum()  # still cut
+            if name == "hand at the wrist" and mid == 200.0:
+                assert n_fast == 0 and len(calls) == 1  # the wrist is too far from the elbow

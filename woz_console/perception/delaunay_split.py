@@ -62,10 +62,16 @@ class _Outline:
 
     def max_neck_concavity(self) -> float:
         """An upper bound of any chord's neck score: the two largest concavities together."""
-        if len(self.concavity) < 2:
-            return 0.0
-        two = np.partition(self.concavity, len(self.concavity) - 2)[-2:]
-        return float(two[0] + two[1])
+        return two_largest_sum(self.concavity)
+
+
+def two_largest_sum(values: np.ndarray) -> float:
+    """The two largest values together (0 for fewer than two): a bound of a chord's neck score
+    among those outline points."""
+    if len(values) < 2:
+        return 0.0
+    two = np.partition(values, len(values) - 2)[-2:]
+    return float(two[0] + two[1])
 
 
 def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFailure:

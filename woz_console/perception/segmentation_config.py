@@ -171,6 +171,29 @@ class FloorConfig:
     # schedule). A person on the supporting floor covers pixels: a refit when over half.
     refit_after_s: float = 1.0
     recheck_min_fraction: float = 0.5
+    # Walls are vertical (gravity): the floor's normal is perpendicular to the normal of the
+    # largest vertical plane in view. A floor seen only as a strip meeting the walls leaves its
+    # pitch to the data's noise: a plane through the wall-floor junction line, tilted by up to
+    # max_tilt_deg, fits as many points as the floor (on tuning seeds 1-12, 7 of 12 rooms were
+    # fitted 5-12 deg off, camera height off by up to 0.7 m). With wall_reference on, the
+    # floor hypotheses and their refinement keep their normal perpendicular to the wall's: the
+    # largest plane (inliers within inlier_tol_m plus one disparity step at their depth,
+    # ForegroundConfig's Kinect model) among wall_iterations local 3-point hypotheses
+    # (points within wall_neighbourhood_px of each other, so the three lie on one surface) on
+    # a wall_grid_step_px grid of the whole image, whose normal is within max_tilt_deg of the
+    # camera's horizontal plane, from readings nearer than wall_max_depth_m (the Kinect v1's
+    # 4 m working range less its 3 sigma + one disparity step there, ~0.2 m: readings at the
+    # range limit pile up at one depth). It counts only with >= wall_min_fraction of the whole
+    # grid's points (readings or not) and an extent of >= wall_min_width_m x wall_min_height_m (wider than a person
+    # with arms akimbo, ~0.9 m; so a person's front is never the reference).
+    wall_reference: bool = True
+    wall_grid_step_px: int = 8
+    wall_iterations: int = 120
+    wall_neighbourhood_px: int = 48
+    wall_min_fraction: float = 0.12
+    wall_max_depth_m: float = 3.8
+    wall_min_width_m: float = 1.0
+    wall_min_height_m: float = 0.8
 
 
 @dataclass(frozen=True)
@@ -203,6 +226,12 @@ class InitialisationConfig:
     new_person_depth_m: float = 0.5
     new_person_lateral_m: float = 0.4
     lost_s: float = 2.0
+    # ... and a jump is a new person only when the foreground stays at the new place for
+    # new_person_confirm_s (the next person walks in; ours): a foreground that picks a piece of
+    # furniture for a frame or two, then the person again, is the same person (tuning seed 11:
+    # two single frames 0.2 s apart at a cabinet 1.4 m to the side reset the initialisation and
+    # lost all of that person's later holds).
+    new_person_confirm_s: float = 0.5
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
@@ -393,6 +422,13 @@ class SeparationConfig:
     upper_arm_min_side_fraction: float = 0.05
     upper_arm_max_fraction: float = 0.4
     upper_arm_skin_max_m: float = round(0.5 * anth.UPPER_ARM_LENGTH_RATIO * 1.75, 3)
+    # A piece that short (its ends are means of its extreme 5 % of pixels, so its true extent is
+    # within upper_arm_skin_max_m / 0.9) and at most an upper arm broad (LOWER_ARM_SKIN_BREADTH_M
+    # high) lies within upper_arm_neck_reach_m of the region's elbow end, and so do both ends of
+    # the elbow neck's chord: a region with no neck there is not triangulated (speed only; the
+    # cut is the same).
+    upper_arm_neck_reach_m: float = round(math.hypot(upper_arm_skin_max_m / 0.9,
+                                                     anth.LOWER_ARM_SKIN_BREADTH_M.high), 3)
     # A Case 1 region is more than a head (a hand on the head or at the cheek, the forearm
     # foreshortened) when its minimum-area rectangle is broader than head_max_breadth_m or
     # longer than head_max_length_m: the largest head skin region (anthropometry

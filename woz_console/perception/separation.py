@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.delaunay_split import _outline, _split_outline, _u8, split_delaunay
+from woz_console.perception.delaunay_split import _outline, _split_outline, _u8, split_delaunay, two_largest_sum
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
@@ -243,6 +243,16 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     # convex forearm outline) -- split_delaunay would fail, so skip its triangulation.
     if not outline or outline.max_neck_concavity() < cfg.min_neck_concavity:
         return mask
+    elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px)
+    # Then the same at the elbow end: a cut is only kept when the piece cut off is the short
+    # upper-arm skin there, so both ends of its chord lie within upper_arm_neck_reach_m of the
+    # elbow end (+ the 2 px the cut runs past them); when no two outline points there turn
+    # inwards enough for a neck, no cut would be kept.
+    reach_px = cfg.upper_arm_neck_reach_m * px_per_m + 3.0
+    near = np.hypot(outline.pts[:, 0] + (outline.ox + ox) - elbow[0],
+                    outline.pts[:, 1] + (outline.oy + oy) - elbow[1]) <= reach_px
+    if two_largest_sum(outline.concavity[near]) < cfg.min_neck_concavity:
+        return mask
     res = _split_outline(mask, outline, dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
     if not res:
         return mask
@@ -251,7 +261,6 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     small, big = (a, b) if na < nb else (b, a)
     if min(na, nb) > cfg.upper_arm_max_fraction * (na + nb):
         return mask
-    elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px)
     ys, xs = _nonzero(small)
     ys, xs = ys + oy, xs + ox
     d_small = float(np.min(np.hypot(xs - elbow[0], ys - elbow[1])))
