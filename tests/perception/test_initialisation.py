@@ -87,7 +87,8 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert st.phase == "waiting"
     seen = []
     seq = [(0.0, dict(arms="crossed"))] + [(0.2 + 0.25 * i, dict(arms="sides", dist_m=2.4)) for i in range(7)]
-    seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3))]
+    seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3)),
+            (2.6, dict(arms="sides", dist_m=3.3)), (2.95, dict(arms="sides", dist_m=3.3))]
     for t, fr, fg in _frames(seq):
         st, init = tr.update(st, fr, fg, t)
         seen.append((t, st.phase, init))
@@ -99,11 +100,34 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert init is not None and init.stature_m == pytest.approx(1.75, abs=0.04)
     # Once done, other poses keep the initialisation (same person)...
     assert seen[8][1] == "done" and seen[8][2] is init
-    # ...but a jump of 0.9 m in depth is a new person: back to waiting.
-    assert seen[9][1] == "waiting" and seen[9][2] is None
-    assert "new person" in seen[9] and True or True
+    # ...a jump of 0.9 m in depth is not yet a new person (the foreground may have picked
+    # furniture for a frame): the initialisation is kept while it is unconfirmed...
+    assert seen[9][1] == "lost" and seen[9][2] is init
+    assert seen[10][1] == "lost" and seen[10][2] is init
+    # ...but staying there for new_person_confirm_s is a new person: back to waiting.
+    assert 2.95 - 2.4 >= CFG.initialisation.new_person_confirm_s
+    assert seen[11][1] == "waiting" and seen[11][2] is None
+    assert "new person" in st.reason
     st = tr.request_reinitialise(st)
     assert st.phase == "waiting" and "re-initialisation" in st.reason
+
+
+def test_tracker_keeps_the_person_through_a_one_frame_jump_of_the_foreground():
+    # Tuning seed 11: for single frames the foreground picked a cabinet 1.4 m to the side; that
+    # reset the initialisation and every later hold of the person was lost.
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    seq = [(0.0, dict(arms="sides")), (1.2, dict(arms="sides")), (1.3, dict(arms="crossed", dist_m=3.3)),
+           (1.4, dict(arms="crossed")), (1.5, dict(arms="crossed", dist_m=3.3)), (1.6, dict(arms="crossed")),
+           (2.5, dict(arms="crossed"))]
+    phases = []
+    for t, fr, fg in _frames(seq):
+        st, init = tr.update(st, fr, fg, t)
+        phases.append((st.phase, init))
+    first = phases[1][1]
+    assert phases[1][0] == "done" and first is not None
+    assert [p for p, _ in phases[2:]] == ["lost", "done", "lost", "done", "done"]
+    assert all(i is first for _, i in phases[2:])
 
 
 def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():

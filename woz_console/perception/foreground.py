@@ -121,9 +121,16 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     norm = np.linalg.norm(n, axis=1)
     good = norm > 1e-9
     n[good] /= norm[good, None]
+    wall = _wall_normal(depth_m, intrinsics, config) if config.wall_reference else None
+    if wall is not None:
+        # Walls are vertical: the floor's normal is perpendicular to the wall's (FloorConfig.wall_reference).
+        n -= np.outer(n @ wall, wall)
+        norm = np.linalg.norm(n, axis=1)
+        good &= norm > 1e-6
+        n[good] /= norm[good, None]
     n[n[:, 1] > 0] *= -1.0  # point up, i.e. towards camera -y
     cos_tilt = -n[:, 1]
-    d = -np.einsum("ij,ij->i", n, p0)  # camera height above the plane
+    d = -np.einsum("ij,ij->i", n, (p0 + p1 + p2) / 3.0)  # camera height above the plane
     good &= cos_tilt >= math.cos(math.radians(config.max_tilt_deg))
     good &= (d >= config.min_camera_height_m) & (d <= config.max_camera_height_m)
     if not good.any():
@@ -162,7 +169,11 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
             break
         c = inl.mean(axis=0)
         _, _, vt = np.linalg.svd(inl - c, full_matrices=False)
-        nn = vt[2] if vt[2][1] < 0 else -vt[2]
+        nn = vt[2]
+        if wall is not None:
+            nn = nn - (nn @ wall) * wall
+            nn /= max(float(np.linalg.norm(nn)), 1e-12)
+        nn = nn if nn[1] < 0 else -nn
         hh = float(-nn @ c)
         if (not (config.min_camera_height_m <= hh <= config.max_camera_height_m)
                 or nn @ normal < math.cos(math.radians(max_step_deg))
@@ -175,6 +186,86 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     inl = pts[np.abs(pts @ normal + height) < tol]
     spread = percentile(inl[:, 2], 95) - percentile(inl[:, 2], 5) if inl.shape[0] else 0.0
     return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread, inl[::max(1, len(inl) // 500)])
+
+
+def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> np.ndarray | None:
+    """Unit normal of the largest vertical plane in view (a wall, a cabinet front), or None
+    when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
+    h, w = depth_m.shape
+    step = max(1, config.wall_grid_step_px)
+    sub = depth_m[::step, ::step]
+    vv, uu = np.mgrid[0:h:step, 0:w:step]
+    # (within the range where the depth is a measurement: the Kinect's readings pile up at its
+    # range limit, a constant-depth 'plane' facing the camera whatever the surface's tilt)
+    ok = (sub > 0) & (sub < config.wall_max_depth_m)
+    m = int(ok.sum())
+    need = config.wall_min_fraction * sub.size  # a share of the whole view, not of the readings
+    if m < max(50, need):
+        return None
+    pts = intr.backproject(uu[ok], vv[ok], sub[ok]).astype(np.float64)
+    pix = np.stack([uu[ok], vv[ok]], axis=1)
+    rng = np.random.default_rng(config.seed + 1)
+    # local triples: a random point and two more within wall_neighbourhood_px in the image
+    # (three points of one surface far more often than three anywhere)
+    i0 = rng.integers(0, m, size=config.wall_iterations)
+    r = config.wall_neighbourhood_px
+    near = [np.flatnonzero(np.abs(pix - pix[i]).max(axis=1) <= r) for i in i0]
+    trip = np.array([(i, *rng.choice(nb, 2, replace=False)) for i, nb in zip(i0, near) if nb.size >= 3], np.intp)
+    if not len(trip):
+        return None
+    a, b, c = pts[trip[:, 0]], pts[trip[:, 1]], pts[trip[:, 2]]
+    n = np.cross(b - a, c - a)
+    norm = np.linalg.norm(n, axis=1)
+    keep = norm > 1e-9
+    n, a = n[keep] / norm[keep, None], a[keep]
+    # vertical planes only: the normal within max_tilt_deg of the camera's horizontal plane
+    vertical = np.abs(n[:, 1]) <= math.sin(math.radians(config.max_tilt_deg))
+    if not vertical.any():
+        return None
+    n, a = n[vertical], a[vertical]
+    fg_cfg = ForegroundConfig()
+    tol = config.inlier_tol_m + pts[:, 2] ** 2 / (8.0 * fg_cfg.ir_focal_px * fg_cfg.baseline_m)
+    resid = np.abs(pts @ n.T - np.einsum("ij,ij->i", n, a)[None, :])
+    counts = (resid < tol[:, None]).sum(axis=0)
+    best = int(np.argmax(counts))
+    if counts[best] < need:
+        return None
+    normal = n[best]
+    offset = float(n[best] @ a[best])
+    grid = np.zeros(sub.shape, np.uint8)
+
+    def connected_inliers(normal: np.ndarray, offset: float) -> np.ndarray:
+        # the largest 8-connected patch of inliers on the grid: one surface, not several
+        # objects that happen to stand at one depth (a constant-depth 'plane' through them)
+        grid[:] = 0
+        grid[ok] = np.abs(pts @ normal - offset) < tol
+        k, lab, stats, _ = cv2.connectedComponentsWithStats(grid, connectivity=8)
+        if k <= 1:
+            return pts[:0]
+        big = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        return pts[lab[ok] == big]
+
+    for _ in range(4):  # least squares on the inliers, re-selected
+        inl = connected_inliers(normal, offset)
+        if inl.shape[0] < 3:
+            return None
+        cen = inl.mean(axis=0)
+        normal = np.linalg.svd(inl - cen, full_matrices=False)[2][2]
+        offset = float(normal @ cen)
+    if abs(normal[1]) > math.sin(math.radians(config.max_tilt_deg)):
+        return None
+    inl = connected_inliers(normal, offset)
+    if inl.shape[0] < need:
+        return None
+    # extent along the wall: horizontally (perpendicular to the normal and camera y) and vertically
+    horiz = np.cross(normal, [0.0, 1.0, 0.0])
+    horiz /= max(float(np.linalg.norm(horiz)), 1e-12)
+    vert = np.cross(horiz, normal)
+    span_h = percentile(inl @ horiz, 98) - percentile(inl @ horiz, 2)
+    span_v = percentile(inl @ vert, 98) - percentile(inl @ vert, 2)
+    if span_h < config.wall_min_width_m or span_v < config.wall_min_height_m:
+        return None
+    return normal / np.linalg.norm(normal)
 
 
 @dataclass(frozen=True, eq=False)

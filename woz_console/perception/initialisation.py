@@ -477,6 +477,12 @@ class InitTrackerState:
     last_lateral_m: float | None = None
     last_seen_t_s: float | None = None
     reason: str = "waiting for the start pose: stand facing the robot, arms hanging"
+    # A foreground that jumped away from the tracked person (new_person_depth_m /
+    # new_person_lateral_m): where it jumped to and since when, until it is confirmed as a new
+    # person (new_person_confirm_s) or the tracked person is seen again.
+    jump_depth_m: float | None = None
+    jump_lateral_m: float | None = None
+    jump_since_t_s: float | None = None
 
 
 def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
@@ -484,6 +490,12 @@ def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
     if box is None:
         return 0.0
     return (box.centroid_px[0] - frame.intrinsics.cx) * fg.person_depth_m / frame.intrinsics.fx
+
+
+def _jumped(depth_m: float, lateral_m: float, ref_depth_m: float, ref_lateral_m: float, cfg) -> bool:
+    """Is the foreground farther from the reference position than a person moves in a frame?"""
+    return (abs(depth_m - ref_depth_m) > cfg.new_person_depth_m
+            or abs(lateral_m - ref_lateral_m) > cfg.new_person_lateral_m)
 
 
 @dataclass(frozen=True)
@@ -509,12 +521,22 @@ class InitialisationTracker:
                     return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose"), None
                 return replace(state, phase="lost", reason=foreground.reason), state.initialisation
             depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
-            if state.last_depth_m is not None and (
-                    abs(depth - state.last_depth_m) > cfg.new_person_depth_m
-                    or abs(lateral - (state.last_lateral_m or 0.0)) > cfg.new_person_lateral_m):
-                return InitTrackerState(reason="a new person appeared: waiting for the start pose"), None
+            if state.last_depth_m is not None and _jumped(depth, lateral, state.last_depth_m,
+                                                          state.last_lateral_m or 0.0, cfg):
+                # Someone (or something) else where the person was: a new person only once it
+                # stays there for new_person_confirm_s; a frame or two of the foreground picking
+                # furniture, then the person again, is the same person.
+                if (state.jump_since_t_s is not None and state.jump_depth_m is not None
+                        and not _jumped(depth, lateral, state.jump_depth_m, state.jump_lateral_m or 0.0, cfg)):
+                    if t_s - state.jump_since_t_s >= cfg.new_person_confirm_s:
+                        return InitTrackerState(reason="a new person appeared: waiting for the start pose"), None
+                    return replace(state, phase="lost", jump_depth_m=depth, jump_lateral_m=lateral,
+                                   reason="someone else in view: is it a new person?"), state.initialisation
+                return replace(state, phase="lost", jump_depth_m=depth, jump_lateral_m=lateral, jump_since_t_s=t_s,
+                               reason="someone else in view: is it a new person?"), state.initialisation
             return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
-                           last_seen_t_s=t_s, reason=""), state.initialisation
+                           last_seen_t_s=t_s, reason="", jump_depth_m=None, jump_lateral_m=None,
+                           jump_since_t_s=None), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
         if not det:
             # One frame's dropout (a foreground or skin glitch) does not undo a hold in progress:
