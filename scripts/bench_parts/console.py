@@ -28,30 +28,24 @@ CHROMIUM_ARGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-b
                  "--disable-component-update", "--disable-sync", "--no-first-run", "--use-gl=swiftshader",
                  "--enable-unsafe-swiftshader"]
 
-# In the page: for every colour-feed image that loads, read the 20-bit index stamp
-# (woz_console.gui.feeds.stamp_index: 8x8 cells, start cell white) and note the wall time.
+# In the page: for every colour frame the page agent draws (its 'woz-feed-drawn' event, with
+# the colour canvas), read the 20-bit index stamp (woz_console.gui.feeds.stamp_index: 8x8 cells,
+# start cell white) from the canvas's pixels and note the wall time. Reading a 200x12 corner of
+# the canvas costs the page little; the console itself never reads pixels back.
 PAGE_JS = """() => {
   window.__seen = [];
-  const cv = document.createElement('canvas'); cv.width = 200; cv.height = 12;
-  const cx = cv.getContext('2d', {willReadFrequently: true});
-  const read = (img) => {
-    if (img.naturalWidth !== 640) return;
-    cx.drawImage(img, 0, 0);
-    const px = cx.getImageData(0, 0, 200, 12).data;
-    const at = (x, y) => px[(y * 200 + x) * 4];
-    if (at(4, 6) < 128) return;  // no start cell: the depth feed
-    let v = 0;
-    for (let b = 0; b < 20; b++) if (at((b + 1) * 8 + 4, 6) >= 128) v |= (1 << b);
-    window.__seen.push([v, Date.now()]);
-  };
   window.__loads = 0;
-  const onLoad = (img) => { window.__loads++; try { read(img); } catch (err) {} };
-  new MutationObserver(ms => { for (const m of ms) {
-    const img = m.target;
-    if (img.tagName !== 'IMG') continue;
-    if (img.complete && img.naturalWidth) onLoad(img);
-    else img.addEventListener('load', () => onLoad(img), {once: true});
-  }}).observe(document.body, {subtree: true, attributes: true, attributeFilter: ['src']});
+  document.addEventListener('woz-feed-drawn', (ev) => {
+    window.__loads++;
+    try {
+      const px = ev.detail.canvas.getContext('2d').getImageData(0, 0, 200, 12).data;
+      const at = (x, y) => px[(y * 200 + x) * 4];
+      if (at(4, 6) < 128) return;  // no start cell
+      let v = 0;
+      for (let b = 0; b < 20; b++) if (at((b + 1) * 8 + 4, 6) >= 128) v |= (1 << b);
+      window.__seen.push([v, Date.now()]);
+    } catch (err) {}
+  });
 }"""
 
 

@@ -63,15 +63,23 @@ def _first_behaviour(app):
 
 def test_page_loads_and_feed_updates(console, operator_page):
     page = operator_page
-    feeds_js = "() => Array.from(document.images).filter(i => i.naturalWidth === 640).length"
-    _wait(lambda: page.evaluate(feeds_js) >= 2, what="the two 640-px feeds")
-    # Count how often an <img> gets a new source in one second: the feeds are live.
-    page.evaluate("""() => { window.__srcChanges = 0;
-        new MutationObserver(ms => { for (const m of ms) if (m.target.tagName === 'IMG') window.__srcChanges++; })
-          .observe(document.body, {subtree: true, attributes: true, attributeFilter: ['src']}); }""")
+    drawn_js = "() => window.__wozFeedAgent ? window.__wozFeedAgent.drawn : null"
+    _wait(lambda: (page.evaluate(drawn_js) or {}).get("depth", 0) >= 1, what="both feeds drawn")
+    sizes = page.evaluate("() => Array.from(document.querySelectorAll('canvas[data-woz-feed]'))"
+                          ".map(c => [c.dataset.wozFeed, c.width, c.height, c.getBoundingClientRect().width])")
+    assert sorted(x[0] for x in sizes) == ["colour", "depth"], sizes
+    assert all(w == 640 and h == 480 and shown > 200 for _, w, h, shown in sizes), sizes
+    # Count the frames drawn in one second: the feeds are live.
+    n0 = page.evaluate(drawn_js)["colour"]
     time.sleep(1.0)
-    changes = page.evaluate("() => window.__srcChanges")
-    assert changes >= 5, f"only {changes} feed image updates in 1 s"
+    changes = page.evaluate(drawn_js)["colour"] - n0
+    assert changes >= 5, f"only {changes} colour frames drawn in 1 s"
+    # What is drawn is the frame: the moving square (skin-coloured) is in the colour canvas.
+    skin = page.evaluate("""() => { const c = document.querySelector('canvas[data-woz-feed=colour]');
+        const px = c.getContext('2d').getImageData(0, 240, 640, 1).data; let n = 0;
+        for (let i = 0; i < px.length; i += 4) if (px[i] > 200 && px[i + 1] > 160 && px[i + 2] > 130) n++;
+        return n; }""")
+    assert skin >= 40, f"the moving square is not in the drawn colour frame ({skin} px)"
     _wait(lambda: "frame #" in page.get_by_test_id("feed-info").inner_text(), what="frame number shown")
     _wait(lambda: "live" in page.get_by_test_id("status").inner_text(), what="feed status 'live'")
 
@@ -237,3 +245,29 @@ def test_skeleton_toggle_is_operator_only(console, operator_page):
     if console.skeleton.enabled:
         console.set_skeleton(False)
         box.value = False
+
+
+def test_without_the_feed_socket_the_feeds_go_through_viser_images(browser, tmp_path, monkeypatch):
+    """No feed socket (it could not open): viser's own image elements carry the feeds, unthrottled."""
+    import woz_console.gui.server as server_mod
+    from woz_console.app import AppConfig, ConsoleApp
+
+    def no_socket(*_a, **_k):
+        raise OSError("test: no feed socket")
+
+    monkeypatch.setattr(server_mod, "FeedSocket", no_socket)
+    app = ConsoleApp(AppConfig(port=free_port(), sessions_dir=tmp_path, speak=False, gui_fps=10.0),
+                     source=MovingSquareSource(fps=10.0), pipeline=ScriptedPipeline())
+    app.start()
+    page = browser.new_page()
+    try:
+        page.goto(_light(app.url))
+        page.get_by_role("button", name="EMERGENCY STOP").wait_for(timeout=45000)
+        feeds_js = "() => Array.from(document.images).filter(i => i.naturalWidth === 640).length"
+        _wait(lambda: page.evaluate(feeds_js) >= 2, what="the two 640-px viser feed images")
+        assert page.locator("canvas[data-woz-feed]").count() == 0
+        _wait(lambda: "no flow control" in page.get_by_test_id("feed-info").inner_text(),
+              what="the feed line saying the page is fed without flow control")
+    finally:
+        page.close()
+        app.stop()

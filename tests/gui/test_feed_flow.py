@@ -108,3 +108,27 @@ def test_agent_html_carries_token_port_and_the_inert_agent_source():
     assert "data-token='0123abcd'" in html and "data-port='4567'" in html
     assert "type='text/plain'" in html and AGENT_JS.strip() in html
     assert "</script>" not in AGENT_JS  # would end the inert source early
+
+
+def test_feed_socket_sends_frames_to_the_page_that_named_its_token():
+    from websockets.sync.client import connect
+
+    from woz_console.gui.feed_flow import FRAME_HEADER, FeedSocket, frame_message
+
+    hellos: list[str] = []
+    server = FeedSocket("127.0.0.1", lambda t, n, hello: hellos.append(t) if hello else None, lambda t: None)
+    try:
+        assert not server.send("abc", b"x"), "no page has announced this token"
+        with connect(f"ws://127.0.0.1:{server.port}/") as ws:
+            ws.send("abc 0")
+            t_end = time.monotonic() + 5.0
+            while not hellos and time.monotonic() < t_end:
+                time.sleep(0.02)
+            assert server.send("abc", frame_message(7, b"COLOUR", None))
+            assert not server.send("other", b"x")
+            got = ws.recv(timeout=5.0)
+    finally:
+        server.stop()
+    index, n_colour, n_depth = FRAME_HEADER.unpack(got[:FRAME_HEADER.size])
+    assert (index, n_colour, n_depth) == (7, 6, 0)
+    assert got[FRAME_HEADER.size:] == b"COLOUR"

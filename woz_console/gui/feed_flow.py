@@ -1,26 +1,33 @@
-"""Feed flow control: the page acknowledges every feed image it has loaded; a client gets a new frame only while few are unacknowledged.
+"""Feed delivery: JPEG frames over the console's own feed socket into canvases, flow-controlled by the page's acknowledgements.
 
-Why: viser sends a client every update it is given, and its web client applies them in order
-on the page's main thread. When that thread is slower than the feed (software WebGL, a loaded
-machine), the frames queue inside the browser — the socket never fills, so no server-side
-check can see it — and the displayed frame falls seconds behind (scripts/bench.py --only
-console measured a median of 19.6 s at load average 10). The cure is end-to-end flow control:
+Why flow control: viser sends a client every update it is given, and its web client applies
+them in order on the page's main thread. When that thread is slower than the feed (software
+WebGL, a loaded machine), the frames queue inside the browser — the socket never fills, so no
+server-side check can see it — and the displayed frame falls seconds behind (scripts/bench.py
+--only console measured a median of 19.6 s at load average 10). The cure is end-to-end flow
+control:
 
 - A small page agent (AGENT_JS, run once per page from the client's own HTML element, see
-  agent_html) counts the feed images that finished loading in the document and sends the
-  running count to an acknowledgement socket (AckServer, a plain WebSocket on the console's
-  host, ephemeral port; only counts travel on it).
-- Per client, FlowWindow lets at most ``max_in_flight`` frames be sent but not yet loaded.
-  A frame the page cannot take yet is not queued anywhere: the next push sends the then-newest
+  agent_html) opens the feed socket (FeedSocket, a plain WebSocket on the console's host,
+  ephemeral port), names its client by a token only that client's page was given, receives
+  each frame as one binary message (frame_message: colour and depth JPEGs), decodes it off
+  the main thread (createImageBitmap) into the client's two canvases (feed_canvas_html), and
+  sends back the running count of frames done.
+- Per client, FlowWindow lets at most ``max_in_flight`` frames be sent but not yet drawn. A
+  frame the page cannot take yet is not queued anywhere: the next push sends the then-newest
   frame. So a slow page shows fewer frames, never older ones.
-- A frame whose load is never reported is written off after ``ack_timeout_s`` (a safety net;
-  a hidden Live tab needs none, see FlowConfig).
-- A page whose agent never connects (say a future viser sanitises HTML) is fed without flow
-  control after ``agent_grace_s`` — viser's own behaviour — and the feed line says so.
+- A frame whose drawing is never reported is written off after ``ack_timeout_s`` (a safety net).
+- A page whose agent never connects (say a future viser sanitises HTML) is fed through viser's
+  own image elements without flow control after ``agent_grace_s`` — viser's own behaviour —
+  and the feed line says so.
 
-The acknowledgement channel is separate from viser's websocket because viser 1.1.1 offers no
-client-to-server message a page can send per frame: GUI updates from the page go through a
-50 ms throttle that keeps only the newest message (client/src/WebsocketUtils.ts).
+Why a socket and canvases rather than viser's image elements: in headless Chromium on this
+2-core machine, a 640x480 JPEG pair shown as <img> elements (viser's way: a Blob, an object
+URL, an image load through the browser process per image) cost ~23 ms of Chromium CPU per
+frame; the same pair decoded by createImageBitmap into canvases ~15 ms (a bare page, 30 fps,
+load ~12; the console's own figures are in scripts/bench.py --only console). And viser 1.1.1
+offers no client-to-server message a page can send per frame: GUI updates from the page go
+through a 50 ms throttle that keeps only the newest message (client/src/WebsocketUtils.ts).
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ from __future__ import annotations
 import html
 import logging
 import secrets
+import struct
 import threading
 import time
 from collections import deque
@@ -146,19 +154,22 @@ class FlowWindow:
         return 1000.0 * values[len(values) // 2]
 
 
-class AckServer:
-    """The acknowledgement socket: a WebSocket server on ``host`` (ephemeral port) that reads
-    "<token> <count>" lines from page agents. ``on_ack(token, count, hello)`` runs on the
-    connection's thread; ``on_gone(token)`` when the page's socket closes."""
+class FeedSocket:
+    """The feed socket: a WebSocket server on ``host`` (ephemeral port). Page agents send
+    "<token> <count>" lines (``on_ack(token, count, hello)`` runs on the connection's thread;
+    ``on_gone(token)`` when the page's socket closes); ``send(token, data)`` sends a binary
+    message to the page that announced ``token`` (one sending thread at a time)."""
 
     def __init__(self, host: str, on_ack: Callable[[str, int, bool], None],
                  on_gone: Callable[[str], None]) -> None:
         from websockets.sync.server import serve  # viser's own dependency
 
         self._on_ack, self._on_gone = on_ack, on_gone
+        self._conns: dict[str, object] = {}  # token -> the page's connection
+        self._lock = threading.Lock()
         self._server = serve(self._handle, host, 0, compression=None, max_size=256)
         self.port = int(self._server.socket.getsockname()[1])
-        self._thread = threading.Thread(target=self._server.serve_forever, name="feed-ack", daemon=True)
+        self._thread = threading.Thread(target=self._server.serve_forever, name="feed-socket", daemon=True)
         self._thread.start()
 
     def _handle(self, ws) -> None:  # noqa: ANN001 - websockets.sync.server.ServerConnection
@@ -171,17 +182,49 @@ class AckServer:
                 except ValueError:
                     continue
                 hello = token not in tokens
-                tokens.add(token)
+                if hello:
+                    tokens.add(token)
+                    with self._lock:
+                        self._conns[token] = ws
                 self._on_ack(token, n, hello)
         except Exception:  # noqa: BLE001 - a page closing mid-message is normal
-            log.debug("feed ack connection ended", exc_info=True)
+            log.debug("feed socket connection ended", exc_info=True)
         finally:
+            with self._lock:
+                for token in tokens:
+                    if self._conns.get(token) is ws:
+                        del self._conns[token]
             for token in tokens:
                 self._on_gone(token)
+
+    def send(self, token: str, data: bytes) -> bool:
+        """Send ``data`` to the page of ``token``; False if it has no open connection."""
+        with self._lock:
+            ws = self._conns.get(token)
+        if ws is None:
+            return False
+        try:
+            ws.send(data)  # type: ignore[attr-defined]
+        except Exception:  # noqa: BLE001 - the page just closed; on_gone follows
+            log.debug("feed send failed", exc_info=True)
+            return False
+        return True
 
     def stop(self) -> None:
         self._server.shutdown()
         self._thread.join(timeout=3.0)
+
+
+AckServer = FeedSocket  # the name it had while it only read acknowledgements
+
+# One frame on the feed socket: a little-endian header (frame index, colour bytes, depth bytes)
+# and the two JPEGs; an image that did not change since the last frame sent is left out (0 bytes).
+FRAME_HEADER = struct.Struct("<III")
+
+
+def frame_message(index: int, colour_jpeg: bytes | None, depth_jpeg: bytes | None) -> bytes:
+    c, d = colour_jpeg or b"", depth_jpeg or b""
+    return b"".join((FRAME_HEADER.pack(index & 0xFFFFFFFF, len(c), len(d)), c, d))
 
 
 def new_token() -> str:
@@ -189,30 +232,51 @@ def new_token() -> str:
 
 
 # The page agent. Runs in the page (from agent_html's <img onerror>) with `el` = that <img>.
-# Idempotent: a viser reconnect re-creates the element with a new token; the one load
-# listener stays, the count restarts and a new acknowledgement socket opens.
+# Idempotent: a viser reconnect re-creates the element with a new token; the agent restarts
+# its count and opens a new feed socket. Each frame message is decoded off the main thread
+# (createImageBitmap) and drawn into this client's canvases (looked up per frame: a hidden Live
+# tab unmounts them, and a frame for no canvas is acknowledged without decoding). Frames that
+# finish decoding out of order are not drawn over newer ones. After drawing, a 'woz-feed-drawn'
+# event (detail: frame index, colour canvas) lets a test or benchmark read what is on screen.
 AGENT_JS = r"""
-const a = window.__wozFeedAgent || (window.__wozFeedAgent = {count: 0, ws: null, listening: false});
-a.token = el.dataset.token; a.port = el.dataset.port; a.count = 0;
+const a = window.__wozFeedAgent || (window.__wozFeedAgent = {count: 0, ws: null, drawn: {colour: 0, depth: 0}});
+a.token = el.dataset.token; a.port = el.dataset.port; a.count = 0; a.last = {colour: -1, depth: -1};
 const send = () => { if (a.ws && a.ws.readyState === 1) a.ws.send(a.token + ' ' + a.count); };
+const canvasOf = (kind) => document.querySelector('canvas[data-woz-feed="' + kind + '"][data-token="' + a.token + '"]');
+const draw = async (kind, index, bytes) => {
+  const cv = canvasOf(kind);
+  if (!cv || !bytes.byteLength) return null;
+  const bm = await createImageBitmap(new Blob([bytes], {type: 'image/jpeg'}));
+  try {
+    if (index < a.last[kind]) return null;
+    a.last[kind] = index;
+    if (cv.width !== bm.width || cv.height !== bm.height) { cv.width = bm.width; cv.height = bm.height; }
+    cv.getContext('2d').drawImage(bm, 0, 0);
+    a.drawn[kind]++;
+    return cv;
+  } finally { bm.close(); }
+};
+const onFrame = async (buf) => {
+  const h = new DataView(buf, 0, 12);
+  const index = h.getUint32(0, true), nc = h.getUint32(4, true), nd = h.getUint32(8, true);
+  try {
+    const [colour] = await Promise.all([draw('colour', index, new Uint8Array(buf, 12, nc)),
+                                        draw('depth', index, new Uint8Array(buf, 12 + nc, nd))]);
+    if (colour) document.dispatchEvent(new CustomEvent('woz-feed-drawn', {detail: {index: index, canvas: colour}}));
+  } catch (err) { console.warn('woz feed frame not drawn', err); }
+  a.count++;
+  send();
+};
 const open = () => {
   if (a.ws) { a.ws.onclose = null; try { a.ws.close(); } catch (e) {} }
   const host = location.hostname.includes(':') ? '[' + location.hostname + ']' : location.hostname;
   const ws = new WebSocket('ws://' + host + ':' + a.port + '/');
+  ws.binaryType = 'arraybuffer';
   a.ws = ws;
   ws.onopen = send;
+  ws.onmessage = (ev) => { if (a.ws === ws && ev.data instanceof ArrayBuffer) onFrame(ev.data); };
   ws.onclose = () => { if (a.ws === ws) setTimeout(open, 1000); };
 };
-if (!a.listening) {
-  a.listening = true;
-  // Load events do not bubble; a capturing listener on the document sees every <img> load.
-  document.addEventListener('load', (ev) => {
-    const t = ev.target;
-    if (!(t instanceof HTMLImageElement) || !t.src.startsWith('blob:') || t.closest('[role=dialog]')) return;
-    a.count++;
-    send();
-  }, true);
-}
 open();
 """
 
@@ -226,6 +290,13 @@ def agent_html(token: str, port: int) -> str:
             f"<img src='data:,' alt='' style='display:none' data-testid='feed-agent' data-token='{html.escape(token)}'"
             f" data-port='{int(port)}' onerror=\"new Function('el', document.getElementById('{src_id}')"
             f".textContent)(this)\">")
+
+
+def feed_canvas_html(token: str, kind: str, label: str, *, width: int = 640, height: int = 480) -> str:
+    """A feed's label and canvas (laid out like viser's own image element), drawn by the agent."""
+    return (f"<div style='padding:0 10px 0.5em'><div style='font-size:14px'>{html.escape(label)}</div>"
+            f"<canvas data-woz-feed='{html.escape(kind)}' data-token='{html.escape(token)}' width='{int(width)}'"
+            f" height='{int(height)}' style='display:block;width:100%;height:auto;background:#000'></canvas></div>")
 
 
 def now_s() -> float:

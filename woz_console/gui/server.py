@@ -12,7 +12,8 @@ import viser
 
 from woz_console.gui import feeds as feeds_mod
 from woz_console.gui.accessibility_panel import AccessibilityPanel
-from woz_console.gui.feed_flow import AckServer, FlowConfig, FlowWindow, agent_html, new_token, now_s
+from woz_console.gui.feed_flow import (FeedSocket, FlowConfig, FlowWindow, agent_html, feed_canvas_html,
+                                       frame_message, new_token, now_s)
 from woz_console.gui.observer import (OBSERVER_WS_PATH, Roles, add_observer_banner, limit_send_buffer,
                                       websocket_path)
 from woz_console.gui.operator_panel import Controller, OperatorConfig, OperatorPanel
@@ -50,11 +51,17 @@ class GuiConfig:
     environment_map: bool = False
 
 
+COLOUR_LABEL = "Colour + body parts"
+DEPTH_LABEL = "Depth (near = red, person outlined)"
+
+
 @dataclass
 class _FeedClient:
-    """One browser's own feed images and its flow window (guarded by ConsoleGui._lock)."""
+    """One browser's feed canvases, flow window and, only while it is fed without its page agent,
+    viser image elements (guarded by ConsoleGui._lock)."""
 
     client: Any
+    canvases: tuple[Any, ...]
     color: Any
     depth: Any
     token: str
@@ -88,12 +95,12 @@ class ConsoleGui:
         self._feed_by_token: dict[str, _FeedClient] = {}
         self._encoded: tuple[int, int, bytes, bytes] | None = None  # (frame index, result index, colour, depth)
         self.on_ack: Callable[[], None] | None = None  # the composition root's "push now" wake-up
-        self._ack_server: AckServer | None = None
+        self._ack_server: FeedSocket | None = None
         if config.flow.enabled:
             try:
-                self._ack_server = AckServer(config.host, self._on_ack, self._on_agent_gone)
-            except OSError as exc:  # no flow control rather than no console
-                log.error("feed acknowledgement socket could not open (%s): feeds without flow control", exc)
+                self._ack_server = FeedSocket(config.host, self._on_ack, self._on_agent_gone)
+            except OSError as exc:  # viser's image elements without flow control rather than no console
+                log.error("feed socket could not open (%s): feeds without flow control", exc)
 
         self.server = viser.ViserServer(host=config.host, port=config.port, verbose=False)
         self.port = self.server.get_port()
@@ -107,8 +114,8 @@ class ConsoleGui:
         self._blank = feeds_mod.colorize_depth(_blank_depth(), config.feed)
         self._live_tab = self._feed_panel.add_tab("Live", viser.Icon.VIDEO)
         with self._live_tab:
-            # The two feed images are per client (added on connect, orders 1 and 3): each browser
-            # gets frames at the pace it loads them (gui.feed_flow).
+            # The two feeds are per client (added on connect, orders 1 and 3): each browser gets
+            # frames over the feed socket at the pace it draws them (gui.feed_flow).
             self._feed_info = gui.add_html(_feed_info_html(None, None, 0.0), order=2)
             self._status = StatusPanel(gui, order=4)
             self._skeleton_box = None
@@ -180,22 +187,41 @@ class ConsoleGui:
     # --- per-client feeds and their flow control ---
     def _add_feeds(self, client: viser.ClientHandle) -> None:
         cfg = self._config
-        q = cfg.feed.jpeg_quality
+        token = new_token()
+        canvases: tuple[Any, ...] = ()
         with self._live_tab:  # client elements inside the shared tab (viser allows that nesting)
-            color = client.gui.add_image(self._blank, label="Colour + body parts", format="jpeg",
-                                         jpeg_quality=q, order=1)
-            depth = client.gui.add_image(self._blank, label="Depth (near = red, person outlined)", format="jpeg",
-                                         jpeg_quality=q, order=3)
-            token = new_token()
             if self._ack_server is not None:
+                canvases = (client.gui.add_html(feed_canvas_html(token, "colour", COLOUR_LABEL), order=1),
+                            client.gui.add_html(feed_canvas_html(token, "depth", DEPTH_LABEL), order=3))
                 client.gui.add_html(agent_html(token, self._ack_server.port), order=99)
         flow = FlowWindow(cfg.flow if self._ack_server is not None else FlowConfig(enabled=False),
                           t_connect_s=now_s())
-        feed = _FeedClient(client=client, color=color, depth=depth, token=token, flow=flow)
+        feed = _FeedClient(client=client, canvases=canvases, color=None, depth=None, token=token, flow=flow)
         with self._lock:
             self._feeds[client.client_id] = feed
             self._feed_by_token[token] = feed
         self._wake()
+
+    def _viser_images(self, feed: _FeedClient, on: bool) -> None:
+        """Feed a page whose agent is not there through viser's own image elements (added on
+        first need, removed once its agent connects), as viser itself would."""
+        if on and feed.color is None:
+            q = self._config.feed.jpeg_quality
+            with self._live_tab:
+                feed.color = feed.client.gui.add_image(self._blank, label=COLOUR_LABEL, format="jpeg",
+                                                       jpeg_quality=q, order=1.5)
+                feed.depth = feed.client.gui.add_image(self._blank, label=DEPTH_LABEL, format="jpeg",
+                                                       jpeg_quality=q, order=3.5)
+            for h in feed.canvases:
+                h.visible = False
+            feed.last_color = feed.last_depth = None
+        elif not on and feed.color is not None:
+            feed.color.remove()
+            feed.depth.remove()
+            feed.color = feed.depth = None
+            for h in feed.canvases:
+                h.visible = True
+            feed.last_color = feed.last_depth = None
 
     def _on_ack(self, token: str, count: int, hello: bool) -> None:
         with self._lock:
@@ -314,21 +340,37 @@ class ConsoleGui:
         if not ready:
             return False
         index, color_jpeg, depth_jpeg = self._encode(view)
+        sent_any = False
         for feed in ready:
-            n_images = int(color_jpeg != feed.last_color) + int(depth_jpeg != feed.last_depth)
+            mode = feed.flow.mode(now)
+            if mode == "starting":  # its page agent has not connected yet: nowhere to draw
+                continue
             try:
-                with feed.client.atomic():  # colour and depth of one frame arrive together
-                    if color_jpeg != feed.last_color:
-                        _set_jpeg(feed.color, color_jpeg)
-                    if depth_jpeg != feed.last_depth:
-                        _set_jpeg(feed.depth, depth_jpeg)
-                feed.client.flush()  # no 1/60 s window wait: the flow window already paces it
+                self._viser_images(feed, on=mode == "unthrottled")
+                new_color = color_jpeg if color_jpeg != feed.last_color else None
+                new_depth = depth_jpeg if depth_jpeg != feed.last_depth else None
+                if feed.color is not None:
+                    with feed.client.atomic():  # colour and depth of one frame arrive together
+                        if new_color is not None:
+                            _set_jpeg(feed.color, new_color)
+                        if new_depth is not None:
+                            _set_jpeg(feed.depth, new_depth)
+                    feed.client.flush()  # no 1/60 s window wait
+                    n_images = int(new_color is not None) + int(new_depth is not None)
+                else:
+                    # One message per frame, one acknowledgement per frame drawn.
+                    if not self._ack_server.send(feed.token, frame_message(index, new_color, new_depth)):  # type: ignore[union-attr]
+                        continue
+                    n_images = 1
             except Exception:  # noqa: BLE001 - a client that just closed
                 log.debug("feed push to client %d failed", feed.client.client_id, exc_info=True)
                 continue
             with self._lock:
                 feed.last_index, feed.last_color, feed.last_depth = index, color_jpeg, depth_jpeg
                 feed.flow.sent(now, n_images)
+            sent_any = True
+        if not sent_any:
+            return False
         wall = time.time()
         self._push_times.append(wall)
         if len(self._push_times) > 60:
