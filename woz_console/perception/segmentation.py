@@ -44,10 +44,13 @@ def boxes_from_labels(labels: np.ndarray, within: Box | None = None) -> dict[str
     """One Box per part name (None where the part has no pixels); ``within`` limits the search."""
     x0, y0 = (within.x0, within.y0) if within is not None else (0, 0)
     crop = labels[within.y0:within.y1, within.x0:within.x1] if within is not None else labels
+    if crop.dtype != np.uint8:
+        crop = crop.astype(np.uint8)
     out: dict[str, Box | None] = {}
     for name, label in _PART_INTS:
-        b = mask_box(crop == label)
-        out[name] = None if b is None else Box(b.x0 + x0, b.y0 + y0, b.x1 + x0, b.y1 + y0)
+        # (cv2.compare's 0/255 mask: cheaper than numpy's == and no bool view needed)
+        x, y, w, h = cv2.boundingRect(cv2.compare(crop, label, cv2.CMP_EQ))
+        out[name] = Box(x + x0, y + y0, x + w + x0, y + h + y0) if w > 0 else None
     return out
 
 
@@ -61,7 +64,7 @@ def _midline_px(fg_crop: np.ndarray, skin_crop: np.ndarray, heights: np.ndarray,
     body = fg_crop & ~skin_crop
     if init is not None:
         band = body & np.isfinite(heights) & (heights > init.waist_height_m) & (heights < init.shoulder_height_m)
-        if band.sum() > 20:
+        if np.count_nonzero(band) > 20:
             return _median_column(band) + x0
     cols = np.nonzero(body)[1]
     return float(np.median(cols)) + x0 if cols.size else float(x0 + fg_crop.shape[1] / 2)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import cv2
 import numpy as np
 
@@ -15,10 +17,15 @@ def _ycrcb(rgb: np.ndarray) -> np.ndarray:
     return cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2YCrCb)
 
 
-def _chai_ngan(ycrcb: np.ndarray, config: SkinConfig) -> np.ndarray:
+def _chai_ngan_u8(ycrcb: np.ndarray, config: SkinConfig) -> np.ndarray:
+    """Chai & Ngan's box as cv2.inRange gives it: (H, W) uint8 0/255."""
     lo = np.array([0, config.cr_min, config.cb_min], np.uint8)
     hi = np.array([255, config.cr_max, config.cb_max], np.uint8)
-    return cv2.inRange(ycrcb, lo, hi) > 0
+    return cv2.inRange(ycrcb, lo, hi)
+
+
+def _chai_ngan(ycrcb: np.ndarray, config: SkinConfig) -> np.ndarray:
+    return _chai_ngan_u8(ycrcb, config) > 0
 
 
 def skin_map(rgb: np.ndarray, *, config: SkinConfig) -> np.ndarray:
@@ -26,21 +33,28 @@ def skin_map(rgb: np.ndarray, *, config: SkinConfig) -> np.ndarray:
     return _chai_ngan(_ycrcb(rgb), config)
 
 
-def _clean(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
-    m = mask.astype(np.uint8)
+_KERNEL_3X3 = np.ones((3, 3), np.uint8)
+
+
+def _clean_u8(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
+    """(H, W) 0/1 uint8 mask -> opened by open_px, then closed by close_px (0/1 uint8)."""
+    m = mask
     if config.open_px > 1:
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
     if config.close_px > 1:
         m = cv2.morphologyEx(m, cv2.MORPH_CLOSE, np.ones((config.close_px, config.close_px), np.uint8))
-    return m > 0
+    return m
 
 
 def _rg(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(..., 3) uint8 RGB -> normalised chromaticity r = R/S, g = G/S and the sum S = R+G+B (float32)."""
-    f = rgb.astype(np.float32)
-    s = f.sum(axis=-1)
+    # (the sum of three integers <= 255 is exact in float32 in any order: three adds instead of
+    # a reduction over the short last axis, ~5x dearer; uint8 x float32 is formed in float32)
+    s = rgb[..., 0].astype(np.float32)
+    s += rgb[..., 1]
+    s += rgb[..., 2]
     inv = 1.0 / np.maximum(s, 1.0)
-    return f[..., 0] * inv, f[..., 1] * inv, s
+    return rgb[..., 0] * inv, rgb[..., 1] * inv, s
 
 
 def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfig) -> tuple[float, ...]:
@@ -74,16 +88,35 @@ def within_skin_model(rgb: np.ndarray, model: tuple[float, ...], *, config: Skin
     return _within_model(rgb, model, config)
 
 
+@functools.lru_cache(maxsize=8)
+def _model_cov(model: tuple[float, ...]) -> np.ndarray:
+    """The face model's covariance (its stored inverse inverted), once per model."""
+    return np.linalg.inv(np.array([[model[2], model[3]], [model[3], model[4]]]))
+
+
 def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
     """Mahalanobis test against the face model, its covariance widened per pixel by the sensor's
     noise carried into r, g (sigma_r ~ noise_counts * sqrt(2) / S: a dark pixel's chromaticity is
     noisy, a bright one's is not)."""
     r, g, s = _rg(rgb)
     dr, dg = r - model[0], g - model[1]
-    cov = np.linalg.inv(np.array([[model[2], model[3]], [model[3], model[4]]]))
+    cov = _model_cov(tuple(model))
     extra = (config.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
     a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
-    m2 = (c * dr * dr - 2.0 * b * dr * dg + a * dg * dg) / (a * c - b * b)
+    # m2 = (c dr dr - 2 b dr dg + a dg dg) / (a c - b b), each product in float64 in that order,
+    # in place (the plain expression's dozen float64 temporaries cost more than its arithmetic)
+    dr, dg = dr.astype(np.float64), dg.astype(np.float64)
+    m2 = np.multiply(c, dr)
+    m2 *= dr
+    t = np.multiply(2.0 * b, dr)
+    t *= dg
+    m2 -= t
+    np.multiply(a, dg, out=t)
+    t *= dg
+    m2 += t
+    np.multiply(a, c, out=t)
+    t -= b * b
+    m2 /= t
     return m2 <= config.face_model_sigmas ** 2
 
 
@@ -115,17 +148,20 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
         if box is None:
             return out
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
-    ycrcb = _ycrcb(frame.rgb[sl])
-    skin = _chai_ngan(ycrcb, config.skin) & fg[sl]
+    rgb = np.ascontiguousarray(frame.rgb[sl])  # one copy of the box, for the map and the model
+    fg_u8 = fg[sl].view(np.uint8) if fg.dtype == bool else (fg[sl] != 0).view(np.uint8)
+    # (Chai & Ngan's 0/255 AND the foreground's 0/1: 0/1 uint8, seen as bool)
+    skin = cv2.bitwise_and(_chai_ngan_u8(_ycrcb(rgb), config.skin), fg_u8).view(bool)
     if model:
         # Only the Chai & Ngan pixels need the model's test. A region's rim pixels mix skin
         # with what lies behind it and fail the model while still in the Chai & Ngan box: a
         # one-pixel ring of those around model pixels is kept (not more: a shirt in the box
         # touching the neck would come back).
-        vs, us = np.nonzero(skin)
-        own = np.zeros_like(skin)
-        own[vs, us] = _within_model(frame.rgb[sl][vs, us], model, config.skin)
-        ring = cv2.dilate(own.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
-        skin &= own | ring
-    out[sl] = _clean(skin, config.skin) & fg[sl]
+        idx = np.flatnonzero(skin)
+        own = np.zeros(skin.shape, np.uint8)
+        # (np.take: ~5x cheaper than fancy indexing for rows of 3 bytes)
+        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin)
+        ring = cv2.dilate(own, _KERNEL_3X3)  # own plus its ring, 0/1
+        skin &= ring.view(bool)
+    out[sl] = cv2.bitwise_and(_clean_u8(skin.view(np.uint8), config.skin), fg_u8).view(bool)
     return out

@@ -67,9 +67,11 @@ def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]
 
 
 def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
+    """The box of a full-frame mask, as a contiguous copy (each later operation on a strided
+    view of the frame costs ~2x one on the copy; the masks are each used several times)."""
     if mask is None:
         return np.zeros((box.height, box.width), bool)
-    return mask[box.y0:box.y1, box.x0:box.x1]
+    return np.ascontiguousarray(mask[box.y0:box.y1, box.x0:box.x1])
 
 
 def _median(values: np.ndarray) -> float | None:
@@ -100,14 +102,14 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     areas[0] = 0
     keep = areas >= cfg.lower_body_min_fraction * areas.max()
     keep[0] = False
-    out[y0:y1, x0:x1] = keep[comp] & sub
+    out[y0:y1, x0:x1] = keep.take(comp) & sub  # (take: ~3x cheaper than keep[comp])
     return out
 
 
-def _neck_lateral(head: np.ndarray, hts: np.ndarray, latc: np.ndarray, finite: np.ndarray,
-                  fraction: float) -> float | None:
-    """Lateral position of the neck: median lateral of the head skin's lowest `fraction` of height."""
-    sel = head & finite
+def _neck_lateral(sel: np.ndarray, hts: np.ndarray, latc: np.ndarray, fraction: float) -> float | None:
+    """Lateral position of the neck: median lateral of the head skin's lowest `fraction` of height.
+
+    sel: the head skin's pixels with a height (head & finite)."""
     if np.count_nonzero(sel) < 20:
         return None
     h, lat = hts[sel], latc[sel]
@@ -133,34 +135,59 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
     squares and refitted on the points not in front of it (arm points only ever lie in front,
     so the trimming is one-sided). Returns (N,) bool: in front by more than the threshold.
     """
-    none = np.zeros(len(z), bool)
-    if len(z) < 60:
+    n = len(z)
+    none = np.zeros(n, bool)
+    if n < 60:
         return none
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
-    zc = float(np.partition(z, len(z) // 2)[len(z) // 2])  # the median depth (upper middle)
+    zc = float(np.partition(z, n // 2)[n // 2])  # the median depth (upper middle)
     thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
-    step = -(-len(z) // max(1, cfg.front_fit_max_samples))  # a lattice subsample: plenty for six coefficients
+    step = -(-n // max(1, cfg.front_fit_max_samples))  # a lattice subsample: plenty for six coefficients
     sa, sb, sz = a[::step], b[::step], z[::step]
-    As = np.stack([np.ones_like(sa), sa, sb, sa * sa, sb * sb, sa * sb], axis=1)
-    keep = np.ones(len(sz), bool)
+    # the design matrix [1, a, b, a^2, b^2, a b], its columns written in place
+    As = np.empty((len(sz), 6))
+    As[:, 0] = 1.0
+    As[:, 1] = sa
+    As[:, 2] = sb
+    np.multiply(sa, sa, out=As[:, 3])
+    np.multiply(sb, sb, out=As[:, 4])
+    np.multiply(sa, sb, out=As[:, 5])
+    keep = None  # (the first fit: every sample, no copy)
     coef = None
     for _ in range(cfg.front_fit_iterations):
-        if keep.sum() < 30:
+        if (len(sz) if keep is None else np.count_nonzero(keep)) < 30:
             return none
-        M = As[keep]
+        if keep is None:
+            M, y = As, sz
+        else:
+            M, y = As.compress(keep, axis=0), sz.compress(keep)  # (~4x cheaper than As[keep])
         try:  # the 6x6 normal equations (centred coordinates keep them well conditioned)
-            coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
+            coef = np.linalg.solve(M.T @ M, M.T @ y)
         except np.linalg.LinAlgError:
-            coef, *_ = np.linalg.lstsq(M, sz[keep], rcond=None)
+            coef, *_ = np.linalg.lstsq(M, y, rcond=None)
         new_keep = sz - As @ coef >= -thr
-        if np.array_equal(new_keep, keep):
+        if new_keep.all() if keep is None else np.array_equal(new_keep, keep):
             break
         keep = new_keep
     if coef is None:
         return none
-    resid = z - (coef[0] + coef[1] * a + coef[2] * b + coef[3] * a * a + coef[4] * b * b + coef[5] * a * b)
-    return resid < -thr
+    # resid = z - (c0 + c1 a + c2 b + c3 a a + c4 b b + c5 a b): that sum, in that order, in place
+    s = coef[1] * a
+    s += coef[0]
+    t = coef[2] * b
+    s += t
+    np.multiply(coef[3], a, out=t)
+    t *= a
+    s += t
+    np.multiply(coef[4], b, out=t)
+    t *= b
+    s += t
+    np.multiply(coef[5], a, out=t)
+    t *= b
+    s += t
+    np.subtract(z, s, out=s)
+    return s < -thr
 
 
 def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg) -> np.ndarray:
@@ -207,15 +234,20 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     remaining region with the lowest centroid (with everything else below the hips), and
     the remaining regions either side of the midline are the upper arms.
 
+    geometry: body_geometry of the foreground mask's bounding box (computed here when None).
     Returns (labels (H, W) uint8, notes).
     """
     cfg = config.trunks
     H, W = foreground_mask.shape
     labels = np.zeros((H, W), np.uint8)
     notes: list[str] = []
-    x, y, w, h = cv2.boundingRect(foreground_mask.view(np.uint8) if foreground_mask.dtype == bool
-                                  else foreground_mask.astype(np.uint8))
-    if w == 0:
+    if geometry is not None:  # (of the mask's bounding box: its crop is the box)
+        h, w = geometry.heights_m.shape
+        x, y = geometry.x0, geometry.y0
+    else:
+        x, y, w, h = cv2.boundingRect(foreground_mask.view(np.uint8) if foreground_mask.dtype == bool
+                                      else foreground_mask.astype(np.uint8))
+    if w == 0 or h == 0:
         return labels, ("no foreground",)
     box = Box(x, y, x + w, y + h)
     geo = geometry or body_geometry(frame, box, initialisation.up_cam)
@@ -256,10 +288,11 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         mid_u = mid_l
     if mid_l is None:
         mid_l = mid_u
-    neck_lat = _neck_lateral(head, hts, latc, finite, cfg.neck_fraction)
+    head_f = head & finite
+    neck_lat = _neck_lateral(head_f, hts, latc, cfg.neck_fraction)
     # Head: its skin plus data above the shoulders within the head's lateral extent (hair).
     if head.any():
-        hl = latc[head & finite]
+        hl = latc[head_f]
         hl = hl[:: max(1, hl.size // 3000)]
         if hl.size:
             lo, hi = np_percentile(hl, 2, weak=False), np_percentile(hl, 98, weak=False)
@@ -290,8 +323,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     rest = unlabelled & ~low  # (= fg & (lab == 0) & ~dropped: the legs are labelled now)
     n_lab, comp = cv2.connectedComponents(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
-        zs = depth_f[np.flatnonzero(fg & finite)]
-        z = max(0.5, float(np_median(zs[:: max(1, zs.size // 2000)]))) if zs.size else 2.0
+        at = np.flatnonzero(fg & finite)  # (only the subsample's depths are gathered)
+        z = max(0.5, float(np_median(depth_f[at[:: max(1, at.size // 2000)]]))) if at.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         flat = comp.ravel()
         fin = finite.ravel()
@@ -325,9 +358,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
             lut[cand_mask & (comp_l > mid_u)] = PartLabel.LEFT_UPPER_ARM
             lut[cand_mask & (comp_l <= mid_u)] = PartLabel.RIGHT_UPPER_ARM
         if lut.any():
-            arm = lut[comp]  # (0 outside rest: component 0 keeps lut 0)
-            sel = arm > 0
-            lab[sel] = arm[sel]
+            arm = lut.take(comp)  # (0 outside rest: component 0 keeps lut 0; take ~3x cheaper than lut[comp])
+            np.copyto(lab, arm, where=arm > 0)
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
     gaps = fg & (lab == 0) & ~dropped
