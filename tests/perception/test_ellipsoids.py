@@ -236,3 +236,33 @@ def test_trunk_yaw_is_the_weighted_mean_of_moments_and_front_profile():
     assert yaws[0.5] == pytest.approx(0.5 * (yaws[0.0] + yaws[1.0]), abs=1e-6)
     truth = trunk_yaw_deg(facing_normal(ut, up)[0], ut.center_m, up)
     assert abs(yaws[0.5] - truth) < 2.0
+
+
+@pytest.mark.parametrize("yaw", [0.0, 12.0, 35.0])
+def test_anthropometric_depth_of_a_turned_section_keeps_its_yaw(yaw):
+    # The lower trunk's depth is always depth_ratio x breadth. Seen turned, its projected
+    # breadth shrinks and its depth slope grows: the fallback must be the turned section's
+    # (ellipsoids._section_depth2), or a lower trunk turned 35 deg reads ~25 deg.
+    from woz_console.perception.ellipsoids import EllipsoidConfig, _section_depth2
+    from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
+
+    up = np.array([0.0, -1.0, 0.0])
+    rng = np.random.default_rng(int(yaw))
+    # breadth 0.155, depth 0.78 x 0.155 (the default lower-trunk ratio); half-height 0.2, so that
+    # the vertical axis is not confused with the others
+    e = trunk((0.0, 0.2, 3.0), yaw, radii=(0.2, 0.155, 0.78 * 0.155))
+    depth, lab = render([(3, e, "cylinder")])
+    depth = kinect_noise(depth, rng)
+    # every pixel: a lattice subsample drops or keeps the steep receding flank's last column,
+    # which moves a turned section's depth slope (~15 % at 35 deg here)
+    pts, mask = part_points(depth, lab, 3, INTR, max_points=100000)
+    f = fit_ellipsoid(pts, noise_var_m2=depth_noise_var(depth, mask), part="lower_trunk", up_cam=up)
+    n, _ = facing_normal(f, up)
+    # (the projected-breadth fallback read 23 deg at 35)
+    assert abs(abs(trunk_yaw_deg(n, f.center_m, up)) - yaw) < (2.5 if yaw < 20 else 6.0)
+    # the closed form: an unturned section is ratio^2 x its breadth^2; a turned one is A^2 B^2 / q
+    assert _section_depth2(0.02, 0.0, 0.78) == pytest.approx(0.78 ** 2 * 0.02)
+    t = np.radians(35.0)
+    q = np.cos(t) ** 2 + 0.78 ** 2 * np.sin(t) ** 2
+    k = (1 - 0.78 ** 2) * np.sin(t) * np.cos(t) / q
+    assert _section_depth2(q, k, 0.78) == pytest.approx(0.78 ** 2 / q)

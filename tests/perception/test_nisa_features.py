@@ -193,3 +193,43 @@ def test_trunk_frame_up_is_the_lean_axis_not_a_round_section_axis():
     assert abs(fr.R_cam_trunk[:, 2] @ up) < 1e-9  # forward horizontal
     tilted = trunk_frame(e, up)  # the ellipsoid's own axis: tilted with it
     assert abs(tilted.R_cam_trunk[:, 2] @ up) > 0.3
+
+
+def _features(yaw_u, yaw_l, arm_l, arm_r="N"):
+    from woz_console.perception.nisa_features import combined_arms
+    from woz_console.perception.types import Feature, NisaFeatures
+
+    left, right = Feature(arm_l, measure_m=0.05), Feature(arm_r, measure_m=0.0)
+    up = orientation_from_yaw(yaw_u) if yaw_u is not None else Feature(UNKNOWN, reason="round")
+    return NisaFeatures(upper_trunk=up, lower_trunk=orientation_from_yaw(yaw_l),
+                        lean=Feature("upright", measure_deg=0.0), arm_left=left, arm_right=right,
+                        arms=combined_arms(left, right))
+
+
+def test_combine_fits_median_yaw_median_lean_axis_and_arm_vote():
+    from woz_console.perception.nisa_features import combine_fits
+
+    def model(lean_fwd_m):
+        # upper trunk 0.35 m above the lower, its centre lean_fwd_m nearer the camera (forward)
+        return EllipsoidModel(parts={"upper_trunk": _trunk([0.0, -0.05, 2.0 - lean_fwd_m], 0.0),
+                                     "lower_trunk": _trunk([0.0, 0.3, 2.0], 0.0)})
+
+    # three frames of one hold: the detection frame (last) alone would read the upper trunk N
+    # (3.4 deg), a forward lean (one mis-measured centre) and the left arm N
+    fits = [(_features(2.0, 1.0, "T"), model(0.0)), (_features(2.6, 4.0, "T"), model(0.01)),
+            (_features(3.4, 2.0, "N"), model(0.2))]
+    f = combine_fits(fits, up_cam=UP)
+    assert f.upper_trunk.value == "T" and f.upper_trunk.measure_deg == pytest.approx(2.6)
+    assert f.lower_trunk.value == "T" and f.lower_trunk.measure_deg == pytest.approx(2.0)
+    assert f.lean.value == "upright"  # median axis: 1 cm forward over 0.35 m
+    assert lean_from_centres(fits[-1][1].parts["upper_trunk"].center_m,
+                             fits[-1][1].parts["lower_trunk"].center_m, UP).value == "forward"  # guard
+    assert f.arm_left.value == "T" and f.arms.value == "T"
+    # one fit: itself; a feature known on fewer than half the fits: the detection frame's
+    assert combine_fits(fits[-1:], up_cam=UP) is fits[-1][0]
+    few = [(_features(None, 1.0, "N"), model(0.0)), (_features(None, 1.0, "N"), model(0.0)),
+           (_features(9.0, 1.0, "N"), model(0.0))]
+    assert combine_fits(few, up_cam=UP).upper_trunk.measure_deg == pytest.approx(9.0)
+    # an arm tie: the detection frame's class
+    tie = [(_features(0.0, 0.0, "T"), model(0.0)), (_features(0.0, 0.0, "N"), model(0.0))]
+    assert combine_fits(tie, up_cam=UP).arm_left.value == "N"

@@ -152,3 +152,26 @@ def test_start_pose_held_5_s_is_a_static_pose_from_its_start():
     assert len(poses) == 1
     assert poses[0].t_start < 0.5 and 4.0 <= poses[0].t_detected < 4.6
     assert poses[0].accessibility.known
+
+
+def test_static_pose_combines_fits_of_the_holds_earlier_frames(monkeypatch):
+    # PipelineSettings.pose_fits: the hold's frames at held 1, 2, 3 s are fitted too and the
+    # pose is classified from all four fits (nisa_features.combine_fits); pose_fits = 1: one fit.
+    import woz_console.perception.pipeline as pl
+
+    seen = []
+    real = pl.combine_fits
+    monkeypatch.setattr(pl, "combine_fits", lambda fits, **kw: (seen.append(len(fits)), real(fits, **kw))[1])
+    for n in (4, 1):
+        cfg = PipelineConfig(pipeline=PipelineSettings(segmentation="oracle", pose_fits=n))
+        pipe = Pipeline(cfg)
+        fitted_at = []
+        for f in _sequence([(person(2.0, 0.0, "at_sides"), 4.5)], fps=5.0):
+            r = pipe.process(f)
+            if "fit_classify_ms" in r.timings_ms:
+                fitted_at.append(round(r.held_s, 1))
+        assert seen[-1] == n
+        assert fitted_at == ([1.0, 2.0, 3.0, 4.0] if n == 4 else [4.0])
+        assert pipe.current_static_pose.accessibility.level == "IV"
+    with pytest.raises(InputError, match="pose_fits"):
+        PipelineConfig.from_dict({"pipeline": {"pose_fits": 0}})

@@ -17,7 +17,9 @@ where C is the points' covariance in a frame whose third axis v is the line of s
 their mean and Q = R diag(r^2) R'. (A solid ellipsoid's moments, as used by [17] on voxels,
 would give r = sqrt(5) sigma; a front surface seen per pixel gives r = 2 sigma laterally.)
 The depth extent d is the one quantity the camera measures poorly (a few centimetres of sensor
-noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below).
+noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below), as
+the depth extent of a section of that depth/breadth ratio turned as the measured slope C_pv says
+(_section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
 The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
 profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
 trunk by degrees wherever its surface is not an ellipsoid's.
@@ -240,19 +242,23 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
     lo, hi = config.depth_ratio_ranges.get(part, config.depth_ratio_range)
     shape = config.shapes.get(part, "ellipsoid")
     breadth_var = float(lat_eig[0])
+    across = np.linalg.eigh(Cpp)[1][:, 0]
     if up_cam is not None and part in config.vertical_parts:
         # the breadth across the vertical, in the view plane
         u = W[:, :2].T @ np.asarray(up_cam, float)
         if np.linalg.norm(u) > 1e-3:
             across = np.array([-u[1], u[0]]) / np.linalg.norm(u)
             breadth_var = float(across @ Cpp @ across)
+    # the depth's slope against the across direction (the section's turn, see _section_depth2)
+    slope = float(across @ Cpv) / breadth_var
     h = 0.0
     for _ in range(4):  # perspective: the cap ends at h = d / distance in front of the centre
         kappa, mu_w, var_w = _cap_moments(h, shape)
         r_lat_min = float(np.sqrt(breadth_var / kappa))
         depth2 = resid / var_w
         if part in config.anthropometric_depth_parts or not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
-            depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2  # anthropometric fallback
+            # anthropometric fallback
+            depth2 = _section_depth2(r_lat_min ** 2, slope, config.depth_ratio.get(part, 1.0))
         d = float(np.sqrt(depth2))
         dist = float(np.linalg.norm(mean)) + mu_w * d
         h_new = min(d / dist, 0.5)
@@ -266,6 +272,28 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
     Q = W @ Q_local @ W.T
     center = mean + mu_w * d * v
     return center, Q
+
+
+def _section_depth2(q_across: float, slope: float, ratio: float) -> float:
+    """The depth extent d^2 (Schur complement) of a section of depth/breadth `ratio` seen with this across-variance and slope.
+
+    A section of semi-axes A (breadth) and B = ratio A turned by theta about the vertical is
+    seen with q = A^2 (c^2 + ratio^2 s^2), slope k = (1 - ratio^2) t / (1 + ratio^2 t^2)
+    (t = tan theta) and d^2 = det Q / q = A^2 B^2 / q. Solving for t (the root with |t| below
+    1 / ratio: the breadth, not the depth, across the view) gives d^2 = ratio^2 q (1 + t^2)^2
+    / (1 + ratio^2 t^2)^2; at theta = 0 that is the plain ratio^2 q. (ratio^2 q alone, the
+    projected breadth times the ratio, under-reads a section turned by 35 deg as ~25 deg.)
+    """
+    r2 = ratio * ratio
+    k = slope
+    if abs(1.0 - r2) < 1e-9 or abs(k) < 1e-12:
+        t = 0.0 if abs(1.0 - r2) < 1e-9 else k / (1.0 - r2)
+    else:
+        disc = (1.0 - r2) ** 2 - 4.0 * k * k * r2
+        # beyond the largest slope such a section can show (|k| = (1 - r^2) / 2r, at t = 1/r): t = 1/r
+        t = ((1.0 - r2) - np.sqrt(disc)) / (2.0 * k * r2) if disc > 0 else np.sign(k) / ratio
+    g = (1.0 + t * t) / (1.0 + r2 * t * t)
+    return float(r2 * q_across * g * g)
 
 
 def _view_basis(v: np.ndarray) -> np.ndarray:

@@ -8,7 +8,10 @@ Vertical = ``up_cam`` (gravity, from Initialisation), never the camera's y axis.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
+from typing import Sequence
+
 import numpy as np
 
 from kinect_io.body import Ellipsoid
@@ -314,15 +317,70 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         else:
             arms[side] = Feature(UNKNOWN, reason=f"{side} lower arm not visible")
     left, right = arms["left"], arms["right"]
-    if left.known and right.known:
-        combined = Feature(str(combine_arms(left.value, right.value)),
-                           margin=_combined_margin(left, right))
-    elif Orientation.T in (left.value, right.value):
-        combined = Feature(str(Orientation.T), reason="one arm unknown; the other is T")
-    else:
-        combined = Feature(UNKNOWN, reason="; ".join(f.reason for f in (left, right) if not f.known))
     return NisaFeatures(upper_trunk=upper, lower_trunk=lower, lean=lean, arm_left=left, arm_right=right,
-                        arms=combined)
+                        arms=combined_arms(left, right))
+
+
+def combined_arms(left: Feature, right: Feature) -> Feature:
+    """The arms' combined pattern (table_ii.combine_arms); with one arm unknown, T if the other is T."""
+    if left.known and right.known:
+        return Feature(str(combine_arms(left.value, right.value)), margin=_combined_margin(left, right))
+    if Orientation.T in (left.value, right.value):
+        return Feature(str(Orientation.T), reason="one arm unknown; the other is T")
+    return Feature(UNKNOWN, reason="; ".join(f.reason for f in (left, right) if not f.known))
+
+
+# --- one static pose measured on several frames ------------------------------------------------
+
+def combine_fits(fits: Sequence[tuple[NisaFeatures, EllipsoidModel]], *, up_cam: np.ndarray,
+                 config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
+    """The features of one static pose from several frames' fits (the last = the detection frame's).
+
+    A static pose is held (paper II-E), so its frames measure the same pose: what differs between
+    their fits is measurement noise (sensor noise, a few mixed pixels, sway). Trunk yaws: the
+    median of the fits' yaws, classified (orientation_from_yaw); lean: the median hip centre and
+    hip -> shoulder axis (lean_from_centres); each arm: the most frequent class (a tie: the
+    detection frame's). A feature known on fewer than half of the fits is the detection frame's.
+    """
+    if not fits:
+        raise ValueError("combine_fits needs at least one fit")
+    last = fits[-1][0]
+    if len(fits) == 1:
+        return last
+    up = _unit(np.asarray(up_cam, float))
+    need = 0.5 * len(fits)
+
+    def yaw(name: str) -> Feature:
+        known = [getattr(f, name).measure_deg for f, _ in fits
+                 if getattr(f, name).known and getattr(f, name).measure_deg is not None]
+        return orientation_from_yaw(float(np.median(known)), config) if len(known) >= need else getattr(last, name)
+
+    axes, hips = [], []
+    for _, model in fits:
+        ut, lt = model.parts.get("upper_trunk"), model.parts.get("lower_trunk")
+        if ut is not None and lt is not None and not ut.estimated and not lt.estimated:
+            axes.append(ut.center_m - lt.center_m)
+            hips.append(lt.center_m)
+    lean = last.lean
+    if len(axes) >= need:
+        hip = np.median(np.asarray(hips), axis=0)
+        lean = lean_from_centres(hip + np.median(np.asarray(axes), axis=0), hip, up, config=config)
+
+    def vote(name: str) -> Feature:
+        known = [getattr(f, name) for f, _ in fits if getattr(f, name).known]
+        if len(known) < need:
+            return getattr(last, name)
+        counts = Counter(f.value for f in known)
+        ranked = counts.most_common()
+        mine = getattr(last, name)
+        if len(ranked) > 1 and ranked[0][1] == ranked[1][1] and mine.known and counts[mine.value] == ranked[0][1]:
+            return mine
+        value = ranked[0][0]
+        return mine if mine.value == value else next(f for f in reversed(known) if f.value == value)
+
+    left, right = vote("arm_left"), vote("arm_right")
+    return NisaFeatures(upper_trunk=yaw("upper_trunk"), lower_trunk=yaw("lower_trunk"), lean=lean,
+                        arm_left=left, arm_right=right, arms=combined_arms(left, right))
 
 
 def _combined_margin(left: Feature, right: Feature) -> float | None:

@@ -3,7 +3,8 @@
 `Pipeline(config).process(frame)` is the one stateful wrapper around the pure steps; it works on
 any source. Segmentation (steps 1-6) comes from foreground / initialisation / segmentation; with
 ``segmentation = "oracle"`` the ground-truth labels of synthetic frames replace them (to measure
-steps 7-9 alone, scripts/evaluate.py).
+steps 7-9 alone, scripts/evaluate.py). A static pose is classified from several frames of its
+hold (PipelineSettings.pose_fits; its model is the detection frame's).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from woz_console.perception.foreground import FloorTrack, extract_foreground, tr
 from woz_console.perception.initialisation import InitialisationTracker, estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
-from woz_console.perception.nisa_features import ArmMemory, nisa_features, update_arm_memory
+from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_features, update_arm_memory
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, NisaFeatures, StaticPose)
 
@@ -40,6 +41,16 @@ class PipelineSettings:
     segmentation: str = "paper"
     # points sent to the 3D view per frame (subsampled person pixels)
     display_points: int = 5000
+    # Fits per static pose: the detection frame's and up to pose_fits - 1 earlier frames of the
+    # same hold, one every pose_fit_interval_s of held time (held 1, 2, 3 s: the frames of a
+    # static pose all show that pose, paper II-E), combined by nisa_features.combine_fits
+    # (median yaws and lean axis, arm votes). Ours: a fit's yaw varies by ~1.5 deg (sd) from frame
+    # to frame of a hold (sensor noise, sway), against class bands 3 deg wide; /tmp diagnostic,
+    # oracle labels, tuning seeds 1-6, 8-11 (360 holds): level 90.8 % on the detection frame
+    # alone, 93.1 % with 4 fits. Each fit costs one detection fit's CPU (fit_classify_ms) on its
+    # frame. 1 = the detection frame only.
+    pose_fits: int = 4
+    pose_fit_interval_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -67,6 +78,9 @@ class PipelineConfig:
         if settings.segmentation not in ("paper", "oracle"):
             raise InputError(f"{origin} [pipeline] segmentation must be \"paper\" or \"oracle\", "
                              f"got {settings.segmentation!r}")
+        if settings.pose_fits < 1 or not settings.pose_fit_interval_s > 0:
+            raise InputError(f"{origin} [pipeline] pose_fits must be >= 1 and pose_fit_interval_s > 0, got "
+                             f"{settings.pose_fits} and {settings.pose_fit_interval_s}")
         ell = data.get("ellipsoids")
         if ell is not None:
             ell = {k: (dict(v) if k == "depth_ratio" else v) for k, v in ell.items()}
@@ -137,6 +151,9 @@ class Pipeline:
         self._arm_memory = ArmMemory()
         self._prior_model: EllipsoidModel | None = None
         self._current: StaticPose | None = None
+        # fits on the current hold's earlier frames (features, model), and the hold's start
+        self._hold_fits: list[tuple[NisaFeatures, EllipsoidModel]] = []
+        self._hold_t0: float | None = None
         self._next_pose_id = getattr(self, "_next_pose_id", 0)
         self._init_tracker = InitialisationTracker(self._seg_config)
         self._floor_track = FloorTrack()  # the Kinect is fixed during a session: fit, then re-check
@@ -172,6 +189,8 @@ class Pipeline:
             ended = dataclasses.replace(self._current, t_end=upd.t_end)
             self._current = None
         fit_init = init if init is not None else self._segment_init
+        if not upd.detected:
+            self._sample_hold(frame, parts, fit_init, upd, timings)
         if upd.detected and parts is not None and fit_init is not None:
             t0 = cv2.getTickCount()
             new_pose = self._static_pose(frame, parts, fit_init, upd)
@@ -271,14 +290,46 @@ class Pipeline:
             rel = float(np.median(z)) - trunk_z if z.size >= 5 else None
             self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s)
 
+    def _sample_hold(self, frame: RGBDFrame, parts: BodyParts | None, init: Initialisation | None,
+                     upd: sp.StaticUpdate, timings: dict[str, float]) -> None:
+        """While a hold is building up to a static pose, fit every pose_fit_interval_s of it (see PipelineSettings)."""
+        settings = self.config.pipeline
+        if upd.t_start is None or upd.t_start != self._hold_t0:  # no hold, or a new one
+            self._hold_fits, self._hold_t0 = [], upd.t_start
+        # not while a static pose is held, nor on a frame that differs from the hold's reference
+        # (a glitch the hold tolerates: max_glitch_s)
+        if self._current is not None or parts is None or init is None or upd.t_start is None \
+                or self._static_state.glitch_frames > 0:
+            return
+        n = len(self._hold_fits)
+        if n >= settings.pose_fits - 1 or upd.held_s < settings.pose_fit_interval_s * (n + 1) - 1e-6:
+            return
+        t0 = cv2.getTickCount()
+        self._hold_fits.append(self._fit(frame, parts, init))
+        timings["fit_classify_ms"] = _ms(t0)
+
+    def _fit(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation) -> tuple[NisaFeatures, EllipsoidModel]:
+        """One frame's model (occluded parts estimated from the prior model) and its features."""
+        up = np.array(init.up_cam)
+        model, points = fit_model_on_frame(frame, parts.labels, up_cam=up, previous=self._prior_model,
+                                           config=self.config.ellipsoids)
+        features = features_of_fit(model, points, up_cam=up, arm_memory=self._arm_memory, t_s=frame.t_s,
+                                   config=self.config.classification)
+        return features, model
+
     def _static_pose(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation,
                      upd: sp.StaticUpdate) -> StaticPose:
-        """Paper II-F, II-G: fit the model on the frame the pose turned static, then classify."""
-        model, points = fit_model_on_frame(frame, parts.labels, up_cam=np.array(init.up_cam),
-                                           previous=self._prior_model, config=self.config.ellipsoids)
+        """Paper II-F, II-G: fit the model on the frame the pose turned static, then classify.
+
+        The features combine this fit with the hold's earlier fits (_sample_hold; combine_fits);
+        the model is this frame's.
+        """
+        features, model = self._fit(frame, parts, init)
         self._prior_model = _merge_prior(self._prior_model, model)
-        features = features_of_fit(model, points, up_cam=np.array(init.up_cam), arm_memory=self._arm_memory,
-                                   t_s=frame.t_s, config=self.config.classification)
+        earlier = self._hold_fits if self._hold_t0 == upd.t_start else []
+        features = combine_fits(earlier + [(features, model)], up_cam=np.array(init.up_cam),
+                                config=self.config.classification)
+        self._hold_fits, self._hold_t0 = [], None
         acc = accessibility(features)
         pose = StaticPose(pose_id=self._next_pose_id, t_start=float(upd.t_start), t_detected=float(upd.t_detected),
                           t_end=None, model=model, features=features, accessibility=acc,
