@@ -256,9 +256,15 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
         kappa, mu_w, var_w = _cap_moments(h, shape)
         r_lat_min = float(np.sqrt(breadth_var / kappa))
         depth2 = resid / var_w
-        if part in config.anthropometric_depth_parts or not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
-            # anthropometric fallback
+        if part in config.anthropometric_depth_parts:
+            # never measured: the depth of a section of the anthropometric ratio, turned as its slope says
             depth2 = _section_depth2(r_lat_min ** 2, slope, config.depth_ratio.get(part, 1.0))
+        elif not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
+            # implausible (an arm or mixed pixels behind one side): the slope is suspect as well, so
+            # the ratio x the projected breadth, which does not turn the section further (the
+            # turned section's depth read upper trunks with an arm across them 20-25 deg too far
+            # turned: /tmp diagnostic, oracle labels, tuning seeds 1-3)
+            depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2
         d = float(np.sqrt(depth2))
         dist = float(np.linalg.norm(mean)) + mu_w * d
         h_new = min(d / dist, 0.5)
