@@ -203,16 +203,23 @@ def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfi
     if m < max(50, need):
         return None
     pts = intr.backproject(uu[ok], vv[ok], sub[ok]).astype(np.float64)
-    pix = np.stack([uu[ok], vv[ok]], axis=1)
     rng = np.random.default_rng(config.seed + 1)
     # local triples: a random point and two more within wall_neighbourhood_px in the image
-    # (three points of one surface far more often than three anywhere)
+    # (three points of one surface far more often than three anywhere): grid offsets drawn at
+    # random, kept where both land on a reading
+    index = np.full(sub.shape, -1, np.intp)
+    index[ok] = np.arange(m)
+    rows, cols = np.nonzero(ok)
     i0 = rng.integers(0, m, size=config.wall_iterations)
-    r = config.wall_neighbourhood_px
-    near = [np.flatnonzero(np.abs(pix - pix[i]).max(axis=1) <= r) for i in i0]
-    trip = np.array([(i, *rng.choice(nb, 2, replace=False)) for i, nb in zip(i0, near) if nb.size >= 3], np.intp)
-    if not len(trip):
+    r = max(1, config.wall_neighbourhood_px // step)
+    off = rng.integers(-r, r + 1, size=(config.wall_iterations, 2, 2))
+    rr = np.clip(rows[i0, None] + off[:, :, 0], 0, sub.shape[0] - 1)
+    cc = np.clip(cols[i0, None] + off[:, :, 1], 0, sub.shape[1] - 1)
+    j = index[rr, cc]
+    use = (j >= 0).all(axis=1) & (j[:, 0] != j[:, 1]) & (j[:, 0] != i0) & (j[:, 1] != i0)
+    if not use.any():
         return None
+    trip = np.column_stack([i0[use], j[use]])
     a, b, c = pts[trip[:, 0]], pts[trip[:, 1]], pts[trip[:, 2]]
     n = np.cross(b - a, c - a)
     norm = np.linalg.norm(n, axis=1)
