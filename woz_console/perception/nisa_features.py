@@ -4,6 +4,19 @@ The measuring functions take geometric primitives (a trunk's facing normal and c
 and hip centres, points in the upper trunk's frame), not ellipsoids, so that the skeleton
 baseline (12 joints) can reuse them; `nisa_features` wires them to the ellipsoid model.
 Vertical = ``up_cam`` (gravity, from Initialisation), never the camera's y axis.
+
+What the trunk features are computed from (docs/nisa_definitions.md: a trunk's yaw is "the
+normal of its frontal plane, e.g. from the ellipsoid's thin axis or the shoulder / hip line"; the
+lean is the hip centre -> shoulder centre axis):
+- yaw of each trunk: the thin horizontal axis of its fitted ellipsoid (paper II-F, ellipsoids.py),
+  which the fit has turned about the vertical to the mean of the moments' own yaw and the
+  trunk's front-profile yaw (trunk_facing.py, slices bounded by the trunk's own contour; within
+  20 deg only). The lower trunk's depth extent is anthropometric (its section's depth/breadth
+  ratio, turned as its measured depth slope says); the pixels of arms in front of a trunk are
+  filled or clipped symmetric (part_points.py) before the moments.
+- lean: the line through the two trunk ellipsoids' centres.
+- per static pose: the median of these over several frames of the hold (combine_fits;
+  PipelineSettings.pose_fits in pipeline.py), the arms by a vote.
 """
 
 from __future__ import annotations
