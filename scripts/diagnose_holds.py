@@ -56,6 +56,19 @@ def _replay(frames: list[dict], cfg) -> tuple[float, list[tuple[float, list[str]
     return best, breaks
 
 
+def _cause(frames: list[dict], hold, cfg) -> str:
+    """One line: why a missed hold was missed (most frames without parts: their reason; else
+    the part that broke the static-pose runs most often)."""
+    no_parts = Counter(f["status"] for f in frames if f["measure"] is None)
+    if sum(no_parts.values()) > len(frames) / 2:
+        why = no_parts.most_common(1)[0][0]
+        # (numbers in the reason vary frame to frame: keep its words)
+        return why.split(":")[0] + (": " + why.split(":")[1].strip()[:60] if ":" in why else "")
+    _, breaks = _replay(frames, cfg)
+    parts = Counter(ch.split(":")[0] for _, chs in breaks for ch in chs)
+    return f"box jitter ({', '.join(p for p, _ in parts.most_common(2))})" if parts else "segmented but no run of 4 s"
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=101)
@@ -98,6 +111,15 @@ def main() -> int:
         if k % 100 == 0:
             sys.stderr.write(f"\rdiagnose: frame {k + 1}/{len(source)}")
     sys.stderr.write("\n")
+    tally: Counter = Counter()
+    for hid, frames in per_hold.items():
+        if hid in found or (args.hold and hid not in args.hold):
+            continue
+        tally[_cause(frames, holds[hid], cfg)] += 1
+    n_holds = len([h for h in per_hold if not args.hold or h in args.hold])
+    print(f"holds found: {n_holds - sum(tally.values())} of {n_holds}; missed by cause:")
+    for why, n in tally.most_common():
+        print(f"  {n:3d}  {why}")
     print(f"init phase changes: {len(init_changes)}")
     for t, ph, st in init_changes[:60]:
         print(f"  t={t:7.2f} {ph:8s} {st[:90]}")
