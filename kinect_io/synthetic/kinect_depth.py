@@ -62,11 +62,21 @@ def quantise(z_m: np.ndarray, cfg: KinectDepthConfig = DEFAULT_KINECT) -> np.nda
     m = cfg.model
     z = np.asarray(z_m, dtype=np.float32)
     ok = np.isfinite(z) & (z > 0)
+    # raw = rint((1 / z - b) / a); zq = 1 / (a raw + b): the same float32 operations in the same
+    # order as the plain expression, computed in one buffer (speed only; bit-identical).
+    t = np.where(ok, z, np.float32(1.0))
     with np.errstate(divide="ignore", invalid="ignore"):
-        raw = np.rint((1.0 / np.where(ok, z, 1.0) - m.b) / m.a)
-        zq = 1.0 / (m.a * raw + m.b)
-    zq = np.where(ok & (zq >= m.min_depth_m) & (zq <= m.max_depth_m), zq, 0.0)
-    return zq.astype(np.float32)
+        np.divide(1.0, t, out=t)
+        np.subtract(t, m.b, out=t)
+        np.divide(t, m.a, out=t)
+        np.rint(t, out=t)
+        np.multiply(m.a, t, out=t)
+        np.add(t, m.b, out=t)
+        np.divide(1.0, t, out=t)
+    ok &= t >= m.min_depth_m
+    ok &= t <= m.max_depth_m
+    np.copyto(t, np.float32(0.0), where=~ok)
+    return t
 
 
 def projector_shadow(z_m: np.ndarray, cfg: KinectDepthConfig = DEFAULT_KINECT,
@@ -132,20 +142,27 @@ def prepare_sensor(z_true: np.ndarray, *, cfg: KinectDepthConfig = DEFAULT_KINEC
 def sensor_depth_prepared(prep: SensorPrep, noise_std: np.ndarray, uniform: tuple[np.ndarray, np.ndarray], *,
                           dark: np.ndarray | None = None, cfg: KinectDepthConfig = DEFAULT_KINECT) -> np.ndarray:
     """sensor_depth's per-frame part: this frame's noise and dropouts on a prepared surface."""
-    z = prep.zt + noise_std * prep.sigma_m
-    out = quantise(np.where(prep.valid, z, 0), cfg)
+    z = noise_std * prep.sigma_m
+    z += prep.zt  # zt + noise * sigma (float addition commutes exactly)
+    np.copyto(z, np.float32(0.0), where=~prep.valid)
+    out = quantise(z, cfg)
     # noise pushing a just-in-range surface out of range: keep its noise-free reading
-    out = np.where((out == 0) & prep.in_range, prep.zq_clean, out)
+    np.copyto(out, prep.zq_clean, where=(out == 0) & prep.in_range)
     u1, u2 = uniform
-    lost = prep.lost_static | (prep.edges & (u1 < cfg.edge_drop_p))
+    lost = u1 < cfg.edge_drop_p
+    lost &= prep.edges
+    lost |= prep.lost_static
     # Random holes: seeds dilated into small blobs (speckle / IR dropouts).
-    seeds = (u2 < cfg.hole_rate).astype(np.uint8)
+    seeds = (u2 < cfg.hole_rate).view(np.uint8)
     if dark is not None:
-        seeds |= (dark & (u2 > 1.0 - cfg.dark_material_drop_p)).astype(np.uint8)
-    holes = cv2.dilate(seeds, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))) > 0
-    lost |= holes
-    out[lost] = 0.0
+        seeds = seeds | (dark & (u2 > 1.0 - cfg.dark_material_drop_p)).view(np.uint8)
+    holes = cv2.dilate(seeds, _HOLE_KERNEL)
+    lost |= holes.view(bool)
+    np.copyto(out, np.float32(0.0), where=lost)
     return out
+
+
+_HOLE_KERNEL = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))
 
 
 def sensor_depth(z_true: np.ndarray, rng: np.random.Generator, *, dark: np.ndarray | None = None,
