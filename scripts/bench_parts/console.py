@@ -270,6 +270,13 @@ def _measure(*, send_buffer_bytes: int, dpr: float | None, duration_s: float, li
     if source_fps > 0:
         out["console_cpu_ms_per_source_frame"] = {k: round(10.0 * v / source_fps, 1)
                                                   for k, v in out["console_cpu_pct"].items()}
+    # The browser's work scales with the frames it shows, not with the source's: on a loaded
+    # machine a page that shows fewer frames looks cheaper per source frame. Chromium's CPU per
+    # frame shown in the window compares set-ups at different fps.
+    shown_fps = len(seen) / (t1 - t0)  # window.__seen was emptied as the window began
+    if shown_fps > 0:
+        out["console_chromium_cpu_ms_per_shown_frame"] = {
+            k: round(10.0 * v / shown_fps, 1) for k, v in out["console_cpu_pct"].items() if k.startswith("chromium")}
     if live and hasattr(v1, "frames_analysed"):
         analysed = v1.frames_analysed - v0.frames_analysed
         skipped = v1.frames_skipped - v0.frames_skipped

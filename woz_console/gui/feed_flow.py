@@ -50,13 +50,13 @@ class FlowConfig:
     """Flow-control settings (measured with scripts/bench.py --only console)."""
 
     enabled: bool = True
-    # Two frames in flight keep 30 fps when one round trip (push, decode, load, ack) takes up to
+    # Two frames in flight keep 30 fps when one round trip (push, decode, draw, ack) takes up to
     # ~66 ms, while bounding what can wait in the page to two frames.
     max_in_flight: int = 2
-    # Only a safety net: a frame the page never loads (a lost load) is written off after this.
-    # Images the page does not show (the Live tab is closed: unmounted) need none: remounting
-    # them loads the newest data, which acknowledges what is outstanding. A short timeout is
-    # harmful: the written-off frames are not lost but queued in a busy page, shown late.
+    # Only a safety net: a frame the page never reports drawn is written off after this. A
+    # closed Live tab needs none: the agent acknowledges a frame that has no canvas to go to
+    # without decoding it. A short timeout is harmful: the written-off frames are not lost but
+    # queued in a busy page, shown late.
     ack_timeout_s: float = 5.0
     agent_grace_s: float = 30.0  # a page loads in 20 s on a loaded 2-core machine
 
@@ -64,9 +64,9 @@ class FlowConfig:
 class FlowWindow:
     """One client's unacknowledged frames. Not thread-safe: the caller holds a lock.
 
-    ``sent(now, n_images)`` records a frame of ``n_images`` changed images (the page loads
-    one <img> per changed image); ``acked(count, now)`` takes the page's running count of
-    loaded images. Extra loads (an expanded image loads twice) are ignored.
+    ``sent(now, n_images)`` records a frame the page will count ``n_images`` times when done
+    (the feed socket: 1 per frame message); ``acked(count, now)`` takes the page's running
+    count. Extra counts only empty the window.
     """
 
     def __init__(self, config: FlowConfig = FlowConfig(), *, t_connect_s: float) -> None:

@@ -329,8 +329,9 @@ class ConsoleGui:
     def push_frame(self, view: ConsoleView) -> bool:
         """Send the newest frame to every client that can take it now. True if any client got it.
 
-        A client whose page has not loaded the previous frames yet is skipped, not queued: the
-        next call sends it the then-newest frame (gui.feed_flow)."""
+        A client whose page has not drawn the previous frames yet is skipped, not queued: the
+        next call sends it the then-newest frame (gui.feed_flow). Frames go over the feed socket
+        to the page's canvases; a page whose agent never connected gets viser image elements."""
         frame, result = view.frame, view.result
         if frame is None:
             return False
