@@ -305,7 +305,7 @@ def feed_encode_cpu_ms(n_frames: int = 90) -> float:
         fg = f.ground_truth.labels > 0
         color = feeds.draw_analysis_age(feeds.draw_part_boxes(f.rgb, boxes, cfg), f.index - 2, 2, 66.0)
         feeds.encode_jpeg(color, cfg.jpeg_quality)
-        feeds.encode_jpeg(feeds.colorize_depth(f.depth_m, cfg, fg), cfg.jpeg_quality)
+        feeds.encode_jpeg_bgr(feeds.colorize_depth_bgr(f.depth_m, cfg, fg), cfg.jpeg_quality)
     return 1000.0 * (time.thread_time() - t0) / len(frames)
 
 

@@ -49,6 +49,11 @@ def test_depth_colour_map_matches_the_plain_turbo_lookup_pixel_for_pixel():
     assert np.array_equal(colorize_depth(depth), expected)
     outlined = colorize_depth(depth, foreground=fg)
     assert tuple(outlined[100, 350]) == (255, 255, 255) and np.array_equal(outlined[300:], expected[300:])
+    # The feed encodes the BGR twin directly: the same picture, the same JPEG bytes.
+    from woz_console.gui.feeds import colorize_depth_bgr, encode_jpeg, encode_jpeg_bgr
+    bgr = colorize_depth_bgr(depth, foreground=fg)
+    assert np.array_equal(bgr[..., ::-1], outlined)
+    assert encode_jpeg_bgr(bgr, 75) == encode_jpeg(outlined, 75)
 
 
 def test_stamp_survives_jpeg():

@@ -57,20 +57,31 @@ def colorize_depth(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
     ``foreground`` (H, W bool), when given, is outlined in white so the operator sees what the
     pipeline took to be the person.
     """
+    return cv2.cvtColor(colorize_depth_bgr(depth_m, config, foreground), cv2.COLOR_BGR2RGB)
+
+
+def colorize_depth_bgr(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
+                       foreground: np.ndarray | None = None) -> np.ndarray:
+    """colorize_depth in OpenCV's BGR order, what the JPEG encoder takes (no conversion there and back)."""
     z = np.asarray(depth_m, dtype=np.float32)
     span = config.depth_far_m - config.depth_near_m
-    scaled = np.clip((config.depth_far_m - z) / span, 0.0, 1.0)  # near -> 1 -> red end of TURBO
-    u8 = (scaled * 255.0).astype(np.uint8)
-    bgr = cv2.applyColorMap(u8, cv2.COLORMAP_TURBO)
-    rgb = cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB)
-    # No reading -> black. A masked AND, not rgb[z <= 0] = 0: the boolean fancy index took
+    # clip((far - z) / span, 0, 1) * 255, truncated: near -> 255 -> the red end of TURBO. The
+    # same float32 operations as the plain expression, in one buffer.
+    scaled = np.subtract(config.depth_far_m, z)
+    np.divide(scaled, span, out=scaled)
+    np.clip(scaled, 0.0, 1.0, out=scaled)
+    np.multiply(scaled, 255.0, out=scaled)
+    bgr = cv2.applyColorMap(scaled.astype(np.uint8), cv2.COLORMAP_TURBO)
+    # No reading -> black. A masked AND, not bgr[z <= 0] = 0: the boolean fancy index took
     # ~4.4 ms a frame (about half the pixels of a room have no reading), this ~0.3 ms.
     keep = np.logical_not(z <= 0).view(np.uint8)
-    rgb = cv2.bitwise_and(rgb, rgb, mask=keep)
+    bgr = cv2.bitwise_and(bgr, bgr, mask=keep)
     if foreground is not None and foreground.any():
-        contours, _ = cv2.findContours(foreground.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        cv2.drawContours(rgb, contours, -1, (255, 255, 255), 1)
-    return rgb
+        fg = np.ascontiguousarray(foreground)
+        fg = fg.view(np.uint8) if fg.dtype == np.bool_ else fg.astype(np.uint8)
+        contours, _ = cv2.findContours(fg, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(bgr, contours, -1, (255, 255, 255), 1)
+    return bgr
 
 
 def draw_analysis_age(rgb: np.ndarray, result_index: int, behind_frames: int, age_ms: float | None) -> np.ndarray:
@@ -88,8 +99,12 @@ def draw_analysis_age(rgb: np.ndarray, result_index: int, behind_frames: int, ag
 
 def encode_jpeg(rgb: np.ndarray, quality: int) -> bytes:
     """(H, W, 3) uint8 RGB -> JPEG bytes (what viser's image element would make of it)."""
-    ok, buf = cv2.imencode(".jpg", cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR),
-                           [int(cv2.IMWRITE_JPEG_QUALITY), int(quality)])
+    return encode_jpeg_bgr(cv2.cvtColor(np.ascontiguousarray(rgb), cv2.COLOR_RGB2BGR), quality)
+
+
+def encode_jpeg_bgr(bgr: np.ndarray, quality: int) -> bytes:
+    """(H, W, 3) uint8 BGR -> JPEG bytes."""
+    ok, buf = cv2.imencode(".jpg", bgr, [int(cv2.IMWRITE_JPEG_QUALITY), int(quality)])
     if not ok:
         raise ValueError("JPEG encoding failed")
     return buf.tobytes()

@@ -321,9 +321,9 @@ class ConsoleGui:
         fg = result.foreground.mask if (result is not None and result.foreground.found) else None
         if fg is not None and fg.shape != frame.depth_m.shape:
             fg = None
-        depth = feeds_mod.colorize_depth(frame.depth_m, self._config.feed, fg)
+        depth_bgr = feeds_mod.colorize_depth_bgr(frame.depth_m, self._config.feed, fg)
         q = self._config.feed.jpeg_quality
-        self._encoded = (frame.index, r_index, feeds_mod.encode_jpeg(color, q), feeds_mod.encode_jpeg(depth, q))
+        self._encoded = (frame.index, r_index, feeds_mod.encode_jpeg(color, q), feeds_mod.encode_jpeg_bgr(depth_bgr, q))
         return self._encoded[0], self._encoded[2], self._encoded[3]
 
     def push_frame(self, view: ConsoleView) -> bool:
