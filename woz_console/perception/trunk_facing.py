@@ -56,6 +56,12 @@ class FacingConfig:
     # Rows whose slope lies beyond this many robust standard deviations (MAD) of the median
     # are dropped (a row crossing a hand or a hem).
     outlier_mad: float = 3.5
+    # An arm pixel beyond a slice's end counts as hiding the trunk's contour only when it is not
+    # more than this farther than the slice's end pixel (an arm hanging beside or behind the
+    # trunk hides nothing; None = every arm pixel hides). Ours: 0.03 m, about one Kinect v1 depth
+    # quantisation step at 3 m (~2.85e-3 z^2 m: Khoshelham & Elberink 2012), so that an arm at the
+    # rim's own depth still counts as hiding it.
+    occluder_behind_m: float | None = 0.03
     # Beyond this yaw the small-yaw relation fails (the visible surface wraps onto one flank):
     # the caller keeps the moment fit. Paper II-A's classes change at 3 and 15 deg.
     max_yaw_deg: float = 20.0
@@ -153,13 +159,16 @@ class _Slices:
 
 
 def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
-            axis_px: tuple[float, float] = (0.0, -1.0)) -> _Slices | None:
+            axis_px: tuple[float, float] = (0.0, -1.0), depth_m: np.ndarray | None = None,
+            behind_m: float | None = None) -> _Slices | None:
     """Bin a part's pixels into slices perpendicular to axis_px (its image axis, (du, dv) pointing up).
 
     A slice's end is the part's silhouette when the pixel just beyond it (and, for slices
     oblique to the rows, the next one: a slanted slice's neighbour may be a staircase step of
     the part's own outline) is neither an occluder (an arm in front of the trunk hides its true
-    contour there) nor off the image.
+    contour there) nor off the image. With depth_m and behind_m, an occluder pixel more than
+    behind_m farther than the slice's end pixel is behind the part there (an arm hanging beside
+    or behind the trunk): it hides nothing, so that end is the part's own silhouette.
     """
     H, W = labels.shape
     a = np.asarray(axis_px, float)
@@ -186,13 +195,22 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
     s_c = s_top - np.arange(nb, dtype=np.float64)
     clean = has.copy()
     for end, sign in ((lo, -1.0), (hi, 1.0)):
+        if depth_m is not None and behind_m is not None:
+            t_e = np.where(has, end, 0.0)
+            ue = np.clip(np.rint(s_c * a[0] + t_e * p[0]).astype(np.int64), 0, W - 1)
+            ve = np.clip(np.rint(s_c * a[1] + t_e * p[1]).astype(np.int64), 0, H - 1)
+            z_end = depth_m[ve, ue]
         for step in ((1.0,) if abs(a[0]) < 1e-9 else (1.0, 2.0)):
             t_n = np.where(has, end, 0.0) + sign * step
             un = np.rint(s_c * a[0] + t_n * p[0]).astype(np.int64)
             vn = np.rint(s_c * a[1] + t_n * p[1]).astype(np.int64)
             inside = (un >= 0) & (un < W) & (vn >= 0) & (vn < H)
-            lab_n = labels[np.clip(vn, 0, H - 1), np.clip(un, 0, W - 1)]
-            clean &= inside & ~np.isin(lab_n, occluders)
+            un, vn = np.clip(un, 0, W - 1), np.clip(vn, 0, H - 1)
+            hides = np.isin(labels[vn, un], occluders)
+            if depth_m is not None and behind_m is not None:
+                z_n = depth_m[vn, un]
+                hides &= ~((z_end > 0) & (z_n > z_end + behind_m))
+            clean &= inside & ~hides
     t_mid = 0.5 * (np.where(has, lo, 0.0) + np.where(has, hi, 0.0))
     mid = np.stack([s_c * a[0] + t_mid * p[0], s_c * a[1] + t_mid * p[1]], axis=1)
     width = np.where(has, np.where(has, hi, 0.0) - np.where(has, lo, 0.0) + 1.0, 0.0)
@@ -226,7 +244,9 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
             image rows would cross its end caps asymmetrically). Default: the image rows.
     """
     up = _unit(np.asarray(up_cam, float))
-    sl = _slices(labels, label, occluders, axis_px if axis_px is not None else (0.0, -1.0))
+    sl = _slices(labels, label, occluders, axis_px if axis_px is not None else (0.0, -1.0),
+                 depth_m=depth_m if config.occluder_behind_m is not None else None,
+                 behind_m=config.occluder_behind_m)
     if sl is None:
         return FacingFailure("part not in the image")
     n_rows = len(sl.clean)
