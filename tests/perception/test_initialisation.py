@@ -88,7 +88,7 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     seen = []
     seq = [(0.0, dict(arms="crossed"))] + [(0.2 + 0.25 * i, dict(arms="sides", dist_m=2.4)) for i in range(7)]
     seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3)),
-            (2.6, dict(arms="sides", dist_m=3.3)), (2.95, dict(arms="sides", dist_m=3.3))]
+            (2.5, dict(arms="sides", dist_m=3.3)), (2.7, dict(arms="sides", dist_m=3.3))]
     for t, fr, fg in _frames(seq):
         st, init = tr.update(st, fr, fg, t)
         seen.append((t, st.phase, init))
@@ -105,7 +105,7 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert seen[9][1] == "lost" and seen[9][2] is init
     assert seen[10][1] == "lost" and seen[10][2] is init
     # ...but staying there for new_person_confirm_s is a new person: back to waiting.
-    assert 2.95 - 2.4 >= CFG.initialisation.new_person_confirm_s
+    assert 2.5 - 2.4 < CFG.initialisation.new_person_confirm_s <= 2.7 - 2.4
     assert seen[11][1] == "waiting" and seen[11][2] is None
     assert "new person" in st.reason
     st = tr.request_reinitialise(st)

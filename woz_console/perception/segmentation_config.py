@@ -230,8 +230,9 @@ class InitialisationConfig:
     # new_person_confirm_s (the next person walks in; ours): a foreground that picks a piece of
     # furniture for a frame or two, then the person again, is the same person (tuning seed 11:
     # two single frames 0.2 s apart at a cabinet 1.4 m to the side reset the initialisation and
-    # lost all of that person's later holds).
-    new_person_confirm_s: float = 0.5
+    # lost all of that person's later holds). Short: a new person's start pose may begin the
+    # moment they appear (tuning seed 23: 0.5 s cost person 2's 5 s start-pose hold its 4 s run).
+    new_person_confirm_s: float = 0.15
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
@@ -418,6 +419,21 @@ class SeparationConfig:
     # are searched where both sides keep upper_arm_min_side_fraction of the area. The piece must
     # not hang below the rest (the upper arm runs up from the elbow to the shoulder; a forearm
     # bent down from a hand laid on the head is kept whole).
+    # A Case 3b region away from the head (no piece of it near where the head is) with a head
+    # elsewhere is two lower arms touching (hands clasped): a person's two lower arms are the
+    # same size, so it is cut at the neck dividing it most evenly (ours; II-E needs the same cut
+    # on every frame of a still pose, and several necks of about the same concavity competed).
+    two_arms_even_split: bool = True
+    # A Case 3b region reaching the head whose head piece is larger than any head (head_max_*)
+    # or whose lower-arm piece is larger than any lower arm (TableIConfig.lower_arm_area_max_m2)
+    # holds three parts: it is cut once more, as Case 4 (ours; see separation.separate_regions).
+    case_4_from_3b: bool = True
+    # Left/right of two lower arms when exactly one reaches the head (within hand_at_head_gap_m
+    # of the head's pixels: the cut between them, a few pixels of skin-map noise): its elbow is
+    # its end away from the head, on its own side; the other forearm takes the other side (ours;
+    # separation.separate_regions).
+    hand_at_head_sides: bool = True
+    hand_at_head_gap_m: float = 0.02
     upper_arm_trim: bool = True
     upper_arm_min_side_fraction: float = 0.05
     upper_arm_max_fraction: float = 0.4
