@@ -73,6 +73,23 @@ def test_boxes_from_labels():
     assert boxes_from_labels(labels, Box(4, 2, 30, 40))["head"] == Box(7, 5, 20, 10)
 
 
+def test_boxes_from_labels_are_each_parts_mask_box():
+    from woz_console.perception.segmentation import PART_NAMES
+
+    rng = np.random.default_rng(4)
+    labels = np.zeros((120, 90), np.uint8)
+    for name in PART_NAMES[:-2]:  # two parts left absent
+        y, x = rng.integers(0, 100), rng.integers(0, 70)
+        labels[y:y + rng.integers(1, 20), x:x + rng.integers(1, 20)] = PART_LABELS[name]
+    within = Box(3, 2, 88, 117)
+    boxes = boxes_from_labels(labels, within)
+    crop = np.zeros_like(labels)
+    crop[2:117, 3:88] = labels[2:117, 3:88]
+    assert boxes == {n: Box.from_mask(crop == PART_LABELS[n]) for n in PART_NAMES}
+    assert boxes[PART_NAMES[-1]] is None and boxes[PART_NAMES[-2]] is None
+    assert sum(b is not None for b in boxes.values()) >= 4
+
+
 # --- seeded synthetic round trips (kinect_io.synthetic, engineer B) -------------------------------
 # Skipped until the synthetic scene is importable. Targets (issue 3 brief): IoU >= 0.8 for head,
 # trunks and lower arms where those are visible and separate from each other.

@@ -117,3 +117,55 @@ def test_detect_skin_with_the_face_model_keeps_matching_skin_and_drops_the_rest(
     # A model of some other chromaticity (r 0.30, g 0.40: greenish, tight): nothing of this person matches it.
     other = (0.30, 0.40, 1e5, 0.0, 1e5)
     assert not detect_skin(frame, fg, config=CFG, model=other).any()
+
+
+def _within_model_plain(rgb, model, cfg):
+    """The face-model test as first written (float arithmetic in numpy's default order)."""
+    f = rgb.astype(np.float32)
+    s = f.sum(axis=-1)
+    inv = 1.0 / np.maximum(s, 1.0)
+    r, g = f[..., 0] * inv, f[..., 1] * inv
+    dr, dg = r - model[0], g - model[1]
+    cov = np.linalg.inv(np.array([[model[2], model[3]], [model[3], model[4]]]))
+    extra = (cfg.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
+    a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
+    m2 = (c * dr * dr - 2.0 * b * dr * dg + a * dg * dg) / (a * c - b * b)
+    return m2 <= cfg.face_model_sigmas ** 2
+
+
+def test_face_model_test_is_its_plain_formula_to_the_bit():
+    from woz_console.perception.skin import face_skin_model, within_skin_model
+
+    rng = np.random.default_rng(11)
+    cfg = SkinConfig()
+    skin = np.array([190.0, 130.0, 105.0])
+    face = np.clip(skin * rng.uniform(0.5, 1.0, (500, 1)) + rng.normal(0, 3, (500, 3)), 0, 255).astype(np.uint8)[None]
+    model = face_skin_model(face, np.ones(face.shape[:2], bool), config=cfg)
+    # every kind of pixel: near the model (the decision boundary), dark, black, saturated
+    near = np.clip(skin * rng.uniform(0.05, 1.3, (4000, 1)) + rng.normal(0, 12, (4000, 3)), 0, 255)
+    rgb = np.concatenate([near, rng.integers(0, 256, (4000, 3)), [[0, 0, 0], [255, 255, 255]]]).astype(np.uint8)
+    got = within_skin_model(rgb[None], model, config=cfg)[0]
+    want = _within_model_plain(rgb[None], model, cfg)[0]
+    assert 0.05 < want.mean() < 0.95  # the sample straddles the boundary
+    assert np.array_equal(got, want)
+
+
+def test_detect_skin_is_map_and_foreground_cleaned_as_plain_numpy():
+    import cv2 as _cv2
+
+    frame, _ = person_frame(dist_m=2.0)
+    fg = extract_foreground(frame, config=CFG)
+    got = detect_skin(frame, fg, config=CFG)
+    # plain: on the person's box, Chai & Ngan AND foreground, opened, closed, AND foreground
+    (b,) = fg.person_boxes
+    sl = (slice(b.y0, b.y1), slice(b.x0, b.x1))
+    m = (skin_map(frame.rgb[sl], config=CFG.skin) & fg.mask[sl]).astype(np.uint8)
+    k = CFG.skin
+    if k.open_px > 1:
+        m = _cv2.morphologyEx(m, _cv2.MORPH_OPEN, np.ones((k.open_px, k.open_px), np.uint8))
+    if k.close_px > 1:
+        m = _cv2.morphologyEx(m, _cv2.MORPH_CLOSE, np.ones((k.close_px, k.close_px), np.uint8))
+    want = np.zeros_like(fg.mask)
+    want[sl] = (m > 0) & fg.mask[sl]
+    assert got.dtype == bool and got.any()
+    assert np.array_equal(got, want)

@@ -172,3 +172,46 @@ def test_partial_sort_quantiles_are_numpys_to_the_bit():
             assert c == d and type(c) is type(d), (n, q, x.dtype)
         m, mm = np.median(x), np_median(x)
         assert m == mm and type(m) is type(mm)
+
+
+def _front_points_plain(z, a, b, cfg):
+    """trunks._front_points as first written (stacked design matrix, boolean-indexed refits)."""
+    none = np.zeros(len(z), bool)
+    if len(z) < 60:
+        return none
+    a, b = a - a.mean(), b - b.mean()
+    zc = float(np.partition(z, len(z) // 2)[len(z) // 2])
+    thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
+    step = -(-len(z) // max(1, cfg.front_fit_max_samples))
+    sa, sb, sz = a[::step], b[::step], z[::step]
+    As = np.stack([np.ones_like(sa), sa, sb, sa * sa, sb * sb, sa * sb], axis=1)
+    keep = np.ones(len(sz), bool)
+    coef = None
+    for _ in range(cfg.front_fit_iterations):
+        if keep.sum() < 30:
+            return none
+        M = As[keep]
+        coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
+        new_keep = sz - As @ coef >= -thr
+        if np.array_equal(new_keep, keep):
+            break
+        keep = new_keep
+    resid = z - (coef[0] + coef[1] * a + coef[2] * b + coef[3] * a * a + coef[4] * b * b + coef[5] * a * b)
+    return resid < -thr
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_front_surface_test_is_its_plain_formulation_to_the_bit(seed):
+    from woz_console.perception.trunks import _front_points
+
+    rng = np.random.default_rng(seed)
+    cfg = CFG.trunks
+    n = int(rng.integers(3000, 9000))
+    lat = rng.uniform(-0.18, 0.18, n)
+    hgt = rng.uniform(1.0, 1.45, n)
+    z = 2.2 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.006, n)  # a curved chest
+    arm = (np.abs(hgt - 1.2) < 0.05) & (lat > -0.1)  # a forearm across it, 8 cm in front
+    z[arm] -= 0.08
+    got = _front_points(z, lat, hgt, cfg)
+    assert np.array_equal(got, _front_points_plain(z, lat, hgt, cfg))
+    assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01

@@ -57,8 +57,7 @@ def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]
     z = np.ascontiguousarray(frame.depth_m[box.y0:box.y1, box.x0:box.x1])
     up_ray, lat_ray = _ray_grids(frame.depth_m.shape, frame.intrinsics, up_cam)
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
-    zz = z.astype(np.float32)
-    np.copyto(zz, np.float32(np.nan), where=~(z > 0))
+    zz = np.where(z > 0, z, np.float32(np.nan)).astype(np.float32, copy=False)  # (one pass: NaN where no depth)
     # (the rays' coefficients are float64 numbers: each product is formed in float64, then
     # rounded to float32 -- written straight into the float32 result)
     heights = np.multiply(zz, up_ray[sl], out=np.empty(zz.shape, np.float32), casting="unsafe")
@@ -326,17 +325,20 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         at = np.flatnonzero(fg & finite)  # (only the subsample's depths are gathered)
         z = max(0.5, float(np_median(depth_f[at[:: max(1, at.size // 2000)]]))) if at.size else 2.0
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
-        flat = comp.ravel()
-        fin = finite.ravel()
-        okf = fin & (flat > 0)
-        lab_ok = flat[okf]
+        # (rest's pixels in image order, so each component's sums run in the same order as
+        # over the whole crop; the crop-sized temporaries are gone)
+        ri = np.flatnonzero(rest)
+        lab_r = comp.ravel().take(ri)
+        fin_r = finite.ravel().take(ri)
+        ok_at = ri[fin_r]
+        lab_ok = lab_r[fin_r]
         n_ok = np.bincount(lab_ok, minlength=n_lab)
         cnt = n_ok.astype(float)
-        sh = np.bincount(lab_ok, weights=hts_f[okf], minlength=n_lab)
-        sl = np.bincount(lab_ok, weights=lat_f[okf], minlength=n_lab)
+        sh = np.bincount(lab_ok, weights=hts_f.take(ok_at), minlength=n_lab)
+        sl = np.bincount(lab_ok, weights=lat_f.take(ok_at), minlength=n_lab)
         # each component's area: its pixels with a height (counted above) plus those without
         # (few: no reading) -- cv2's stats area, without its pass over the crop
-        areas = n_ok + np.bincount(flat[~fin & (flat > 0)], minlength=n_lab)
+        areas = n_ok + np.bincount(lab_r[~fin_r], minlength=n_lab)
         has = cnt > 0
         comp_h = np.where(has, sh / np.maximum(cnt, 1), np.nan)
         comp_l = np.where(has, sl / np.maximum(cnt, 1), np.nan)
@@ -358,8 +360,9 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
             lut[cand_mask & (comp_l > mid_u)] = PartLabel.LEFT_UPPER_ARM
             lut[cand_mask & (comp_l <= mid_u)] = PartLabel.RIGHT_UPPER_ARM
         if lut.any():
-            arm = lut.take(comp)  # (0 outside rest: component 0 keeps lut 0; take ~3x cheaper than lut[comp])
-            np.copyto(lab, arm, where=arm > 0)
+            arm = lut.take(lab_r)  # (take: ~3x cheaper than lut[...])
+            sel = arm > 0
+            lab_f[ri[sel]] = arm[sel]
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
     gaps = fg & (lab == 0) & ~dropped
