@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import breadth_first_order, dijkstra
+from scipy.sparse.csgraph import breadth_first_order, connected_components, dijkstra
 from scipy.spatial import Delaunay
 
 from woz_console.perception.segmentation_config import SeparationConfig
@@ -32,7 +32,8 @@ def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
     return crop, x - pad, y - pad
 
 
-def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+def split_delaunay(mask: np.ndarray, *, config: SeparationConfig, even: bool = False
+                   ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
     """Case 3(b): split two touching parts at the narrowest neck (after McColl, Zhang & Nejat 2011 [11]).
 
     The region's outline is sampled every contour_step_px and triangulated (Delaunay); triangles
@@ -42,11 +43,15 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig) -> tuple[np.nd
     are the most concave points of the outline (the notches where two parts meet: a neck),
     among chords that leave both sides at least min_side_fraction of
     the area. The region is cut along that chord.
+
+    even: two parts of the same size (a person's two lower arms touching): among the necks
+    (chords scoring at least min_neck_concavity) the one dividing the area most evenly, so the
+    choice between necks of about the same concavity does not follow pixel noise.
     """
     outline = _outline(mask, config)
     if not outline:
         return outline
-    return _split_outline(mask, outline, config)
+    return _split_outline(mask, outline, config, even=even)
 
 
 @dataclass(frozen=True, eq=False)
@@ -98,7 +103,7 @@ def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFail
     return _Outline(crop, ox, oy, pts, depth)
 
 
-def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
+def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False
                    ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
     """split_delaunay from the triangulation on."""
     crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
@@ -139,6 +144,13 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     graph = _symmetric_csr(rows, cols, w, m)
     start = int(np.nonzero(inside)[0][0])
     d0 = dijkstra(graph, indices=start)
+    if 2 * int(np.isfinite(d0).sum()) <= int(inside.sum()):
+        # The first inside triangle is cut off from most of the others (all its links span a
+        # notch): start in the largest connected set of inside triangles instead.
+        _, comp = connected_components(graph, directed=False)
+        sizes = np.bincount(comp[inside])
+        start = int(np.nonzero(inside & (comp == int(np.argmax(sizes))))[0][0])
+        d0 = dijkstra(graph, indices=start)
     d0[~np.isfinite(d0)] = -1
     a = int(np.argmax(d0))
     da, pred = dijkstra(graph, indices=a, return_predecessors=True)
@@ -174,6 +186,9 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     best_score = float(score[best])
     if not best_score > 0.0 or best_score < config.min_neck_concavity:
         return SplitFailure("no neck between two parts")
+    if even:
+        necks = score >= config.min_neck_concavity
+        best = int(np.argmin(np.where(necks, np.abs(frac - 0.5), np.inf)))
     e = (int(c0[best]), int(c1[best]))
     p0, p1 = pts[e[0]], pts[e[1]]
     d = (p1 - p0) / max(1e-6, np.linalg.norm(p1 - p0))

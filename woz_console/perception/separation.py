@@ -278,6 +278,27 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
+def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float) -> bool:
+    """Some of mask lies within gap_px of other."""
+    x, y, w, h = cv2.boundingRect(_u8(other))
+    g = int(math.ceil(gap_px)) + 1
+    y0, x0 = max(0, y - g), max(0, x - g)
+    sub_o = other[y0:y + h + g, x0:x + w + g]
+    sub_m = mask[y0:y + h + g, x0:x + w + g]
+    if not sub_m.any():
+        return False
+    dist = cv2.distanceTransform((~sub_o).view(np.uint8), cv2.DIST_L2, 3)
+    return bool((dist[sub_m] <= gap_px).any())
+
+
+def _end_away_from(mask: np.ndarray, other: np.ndarray) -> float:
+    """Image x of the end of mask (along its major axis) farther from other's centroid."""
+    e0, e1 = _ends(mask)
+    ys, xs = _nonzero(other)
+    c = np.array([xs.mean(), ys.mean()])
+    return float(e0[0] if np.hypot(*(e0 - c)) > np.hypot(*(e1 - c)) else e1[0])
+
+
 def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float) -> float:
     """Lower is more head-like: round (low eccentricity), large, and near where the head should be.
 
@@ -372,6 +393,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
     heads: list[np.ndarray] = []
     arms: list[tuple[np.ndarray, bool]] = []  # (mask, from crossed arms)
     doubtful: set[int] = set()  # ids of arm masks taken from head-like regions away from the head
+    split_once: set[int] = set()  # ids of head candidates that are already a Case 3b/4 piece
 
     def headness(m: np.ndarray) -> float:
         return _headness(m, expected_head_px, px_per_m)
@@ -426,14 +448,47 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             notes.append("Case 3a split into two forearm strips")
         elif r.case in ("two_touching", "all_three"):
             label = "3b" if r.case == "two_touching" else "4"
-            # (unsplittable: one part after all, judged with the head candidates below)
-            pieces = head_and_arms(r.mask, 1 if label == "3b" else 2)
+            pieces = split_3b(r.mask, 1 if label == "3b" else 2)
+            away = expected_head_px is not None and min(headness(p) for p in pieces) > 2.0
+            if len(pieces) == 2 and away and cfg.two_arms_even_split:
+                # No piece of it is near the head: two lower arms touching (hands clasped).
+                # Cut at the neck dividing it most evenly (the wrist, the hands' meeting point
+                # and a re-joined gap are all necks of about the same concavity; the first best
+                # one changed from frame to frame).
+                res = split_delaunay(r.mask, config=cfg, even=True)
+                if res:
+                    pieces = [res[0], res[1]]
+            pieces.sort(key=headness)
+            if label == "3b" and len(pieces) == 2 and not away and cfg.case_4_from_3b:
+                # Table I's area bounds between Cases 3b and 4 are one region's pixels at its
+                # median depth, which a forearm held in front pulls nearer: a face, a hand at the
+                # chin and the other forearm under it can pass as 3b. A head piece larger than
+                # any head, or a lower-arm piece larger than any lower arm (Case 2's own area
+                # bound), is two parts: cut once more (Case 4).
+                ppm_r = intrinsics.fx / max(r.depth_m, 0.3)
+                head_p, arm_p = pieces
+                if _too_big_for_a_head(head_p, ppm_r, cfg):
+                    more = split_3b(head_p, 1)
+                    if len(more) == 2:
+                        pieces = more + [arm_p]
+                        label = "4"
+                elif int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r:
+                    more = split_3b(arm_p, 1)
+                    if len(more) == 2:
+                        pieces = [head_p] + more
+                        label = "4"
+                pieces.sort(key=headness)
+            heads.append(pieces[0])  # (unsplittable: one part after all, judged with the head candidates below)
+            arms.extend((p, False) for p in pieces[1:])
             if len(pieces) == 1:
                 continue
-            if expected_head_px is not None and headness(pieces[0]) > 2.0:
-                # no piece of it is near the head: not a face with a hand, but two skin
-                # regions elsewhere (knees, skin-coloured cloth) -- doubtful lower arms
+            if away:
+                # not a face with a hand, but two lower arms touching or skin elsewhere (knees,
+                # skin-coloured cloth) -- doubtful lower arms. Its head-like piece is already one
+                # of the parts Table I counts: it is not split again below (a second neck search
+                # on a piece of two clasped forearms found a neck on some frames, none on others).
                 doubtful.update(id(p) for p in pieces[1:])
+                split_once.add(id(pieces[0]))
             notes.append(f"Case {label} split into {len(pieces)} parts")
     head = None
     if heads:
@@ -446,7 +501,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
         for extra in heads[1:]:
             # A second head-like region is not the head: two lower arms touching (hands
             # clasped) or one lower arm.
-            pieces = split_3b(extra, 1)
+            pieces = [extra] if id(extra) in split_once else split_3b(extra, 1)
             arms += [(p, False) for p in pieces]
             doubtful.update(id(p) for p in pieces)
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
@@ -487,6 +542,18 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
         sided = [(e, m if id(m) in crossed_ids else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg))
                  for e, m in sided]
     left = right = None
+    if len(sided) == 2 and head is not None and cfg.hand_at_head_sides and not any(c for _, c in arms):
+        at_head = [_touches(m, head, cfg.hand_at_head_gap_m * px_per_m) for _, m in sided]
+        if at_head[0] != at_head[1]:
+            # One hand is at the head (chin, cheek, crown): that forearm's elbow is its end
+            # away from the head, on its own side of the body, below the shoulder it hangs
+            # from. The other forearm can lie across the body, its hand tucked beyond its own
+            # elbow (hand to chin with the other arm under the elbow), where "the more lateral
+            # end is the elbow" picks the hand: it takes the other side.
+            k = 0 if at_head[0] else 1
+            e = _end_away_from(sided[k][1], head) - midline_x_px
+            sided[k] = (e, sided[k][1])
+            sided[1 - k] = (-e, sided[1 - k][1])
     if len(sided) == 2:
         sided.sort(key=lambda t: t[0])
         right, left = sided[0][1], sided[1][1]  # image left = person's right

@@ -1,0 +1,122 @@
+"""Hands clasped in front (a Case 3b region away from the head): the same two lower arms on every frame of a still pose."""
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from kinect_io.frames import KINECT_V1_INTRINSICS as K
+from woz_console.perception.delaunay_split import split_delaunay
+from woz_console.perception.segmentation_config import SegmentationConfig
+from woz_console.perception.separation import separate_regions
+from woz_console.perception.types import Box, SkinRegion, SkinRegions
+
+CFG = SegmentationConfig()
+DATA = Path(__file__).resolve().parent / "data"
+# Skin regions of three frames of one held pose (tuning seed 11, hold 33, 1.4 m): the person's
+# right forearm lies across the belly, the left one hangs down, the hands meet below; the left
+# forearm's upper piece was re-joined across a gap. Crops at (290, 300) of the 640x480 frame.
+FRAMES = ("f7340", "f7367", "f7369")
+
+
+def _region(name: str) -> SkinRegion:
+    crop = cv2.imread(str(DATA / f"clasped_forearms_s11_{name}.png"), cv2.IMREAD_GRAYSCALE) > 0
+    m = np.zeros((480, 640), bool)
+    m[300:300 + crop.shape[0], 290:290 + crop.shape[1]] = crop
+    x, y, w, h = cv2.boundingRect(m.astype(np.uint8))
+    return SkinRegion(m, int(m.sum()), 0.0, 0.9, 1.14, Box(x, y, x + w, y + h), "two_touching")
+
+
+def _head() -> SkinRegion:
+    m = np.zeros((480, 640), np.uint8)
+    cv2.ellipse(m, (369, 119), (30, 60), 0, 0, 360, 1, -1)
+    m = m > 0
+    return SkinRegion(m, int(m.sum()), 0.0, 0.6, 1.26, Box(339, 59, 400, 180), "head")
+
+
+def _box(mask):
+    x, y, w, h = cv2.boundingRect(mask.astype(np.uint8))
+    return np.array([x, y, x + w, y + h], float)
+
+
+def test_clasped_forearms_split_the_same_way_on_every_frame_of_a_still_pose():
+    boxes = []
+    for name in FRAMES:
+        region = _region(name)
+        sep = separate_regions(SkinRegions(region.mask | _head().mask, (region, _head())), midline_x_px=365.0,
+                               depth_m=1.264, intrinsics=K, config=CFG, expected_head_px=(365.0, 122.1))
+        assert sep.head is not None and sep.left_lower_arm is not None and sep.right_lower_arm is not None, name
+        # the person's right forearm (image left, across the belly) and left one (image right)
+        assert sep.right_lower_arm[330:360, 300:330].any() and not sep.left_lower_arm[330:360, 300:330].any()
+        assert sep.left_lower_arm[320:340, 440:478].any() and not sep.right_lower_arm[320:340, 440:478].any()
+        # every pixel of the region is one of the two lower arms (none ignored as an extra)
+        assert ((sep.left_lower_arm | sep.right_lower_arm) == region.mask).all()
+        boxes.append((_box(sep.left_lower_arm), _box(sep.right_lower_arm)))
+    # II-E: a still pose's boxes stay within 2.5 % of the image (16 px across, 12 px down)
+    tol = np.array([16, 12, 16, 12])
+    for left, right in boxes[1:]:
+        assert (np.abs(left - boxes[0][0]) <= tol).all() and (np.abs(right - boxes[0][1]) <= tol).all()
+
+
+def test_delaunay_split_starts_in_the_largest_set_of_connected_triangles():
+    # On this frame the first triangle inside the region had all its links across a notch of
+    # the outline: the path search started there and found no path.
+    res = split_delaunay(_region("f7369").mask, config=CFG.separation)
+    assert res, res
+    a, b = res
+    assert min(a.sum(), b.sum()) > 0.15 * (a.sum() + b.sum())
+
+
+def _mask(shapes):
+    m = np.zeros((480, 640), np.uint8)
+    for kind, args in shapes:
+        if kind == "ellipse":
+            cv2.ellipse(m, *args, 0, 0, 360, 1, -1)
+        else:
+            cv2.line(m, *args[:2], 1, thickness=args[2])
+    return m > 0
+
+
+def _skin_region(m, case, depth_m=2.0):
+    x, y, w, h = cv2.boundingRect(m.astype(np.uint8))
+    return SkinRegion(m, int(m.sum()), 0.0, 0.95, depth_m, Box(x, y, x + w, y + h), case)
+
+
+def test_hand_at_the_chin_gives_the_sides_of_both_lower_arms():
+    # Hand to chin, the other forearm under its elbow (tuning seed 23 hold 11, 2 m): the person's
+    # left hand at the chin (image right of the midline), its elbow low on its own side; the
+    # right forearm lies across the body, its hand beyond the left elbow -- farther from the
+    # midline than its own elbow, so "the more lateral end is the elbow" reads it as a left arm.
+    import dataclasses
+    head = _mask([("ellipse", ((360, 250), (18, 34)))])
+    raised = _mask([("line", ((412, 340), (376, 286), 12))])  # elbow (412, 340) -> hand at the chin
+    across = _mask([("line", ((326, 352), (424, 354), 12))])  # right elbow (326) -> hand past the left elbow
+    regs = (_skin_region(head, "head"), _skin_region(raised, "lower_arm"), _skin_region(across, "lower_arm"))
+    args = dict(midline_x_px=360.0, depth_m=2.0, intrinsics=K, expected_head_px=(360.0, 250.0))
+    sep = separate_regions(SkinRegions(head | raised | across, regs), config=CFG, **args)
+    assert sep.left_lower_arm is not None and (sep.left_lower_arm == raised).all()
+    assert sep.right_lower_arm is not None and (sep.right_lower_arm == across).all()
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_sides=False))
+    sep = separate_regions(SkinRegions(head | raised | across, regs), config=off, **args)
+    assert (sep.left_lower_arm == across).all()  # the lateral-end rule alone swaps them
+
+
+def test_a_case_3b_region_with_more_than_one_lower_arm_in_its_arm_piece_is_cut_as_case_4():
+    # Face, a hand at the chin and the other forearm under that elbow, all one skin region at
+    # 1.3 m that Table I's area bounds let pass as Case 3b: after the head is cut off, the rest
+    # is larger than any lower arm (Case 2's own bound), so it is cut once more.
+    import dataclasses
+    head = _mask([("ellipse", ((400, 110), (30, 46)))])
+    raised = _mask([("line", ((335, 330), (378, 160), 32))])  # the person's right forearm
+    across = _mask([("line", ((322, 352), (482, 356), 30))])  # the left one, under its elbow
+    m = head | raised | across
+    region = _skin_region(m, "two_touching", 1.3)
+    args = dict(midline_x_px=400.0, depth_m=1.3, intrinsics=K, expected_head_px=(400.0, 112.0))
+    sep = separate_regions(SkinRegions(m, (region,)), config=CFG, **args)
+    assert sep.head is not None and (sep.head & head).sum() > 0.9 * sep.head.sum()
+    assert sep.left_lower_arm is not None and sep.right_lower_arm is not None
+    assert (sep.left_lower_arm & across).sum() > 0.8 * sep.left_lower_arm.sum()
+    assert (sep.right_lower_arm & raised).sum() > 0.8 * sep.right_lower_arm.sum()
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, case_4_from_3b=False))
+    sep = separate_regions(SkinRegions(m, (region,)), config=off, **args)
+    assert sep.right_lower_arm is None  # Table I's Case 3b alone: both forearms one lower arm
