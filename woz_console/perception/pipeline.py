@@ -47,8 +47,9 @@ class PipelineSettings:
     # (median yaws and lean axis, arm votes). Ours: a fit's yaw varies by ~1.5 deg (sd) from frame
     # to frame of a hold (sensor noise, sway), against class bands 3 deg wide; /tmp diagnostic,
     # oracle labels, tuning seeds 1-6, 8-11 (360 holds): level 90.8 % on the detection frame
-    # alone, 93.1 % with 4 fits. Each fit costs one detection fit's CPU (fit_classify_ms) on its
-    # frame. 1 = the detection frame only.
+    # alone, 93.1 % with 4 fits; scripts/evaluate.py --oracle-only --seed 3 / --seed 12 (36 holds
+    # each; with session 4's fit changes): level 86.1 -> 91.7 % on both. Each fit costs one
+    # detection fit's CPU (fit_classify_ms) on its frame, 1 s apart. 1 = the detection frame only.
     pose_fits: int = 4
     pose_fit_interval_s: float = 1.0
 
