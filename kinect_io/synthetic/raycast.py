@@ -140,6 +140,52 @@ def _intersect(p: Primitive, xn: np.ndarray, yn: np.ndarray):
     return t.astype(np.float32), a0, a1, a2, bb, zc
 
 
+def _depth_only(p: Primitive, xn: np.ndarray, yn: np.ndarray) -> np.ndarray:
+    """_intersect's t alone (the first pass needs nothing else): the same float32 operations
+    in the same order, without the outputs it would drop and without copies (bit-identical)."""
+    M = (p.R / p.scale_m[None, :]).T.astype(np.float32)  # S^-1 R^T
+    bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
+    a0 = M[0, 0] * xn + M[0, 1] * yn + M[0, 2]
+    a1 = M[1, 0] * xn + M[1, 1] * yn + M[1, 2]
+    a2 = M[2, 0] * xn + M[2, 1] * yn + M[2, 2]
+    h = np.float32(p.half_len)
+    A2 = a0 * a0
+    A2 += a1 * a1
+    B = a0 * bb[0]
+    B += a1 * bb[1]
+    C = bb[0] ** 2 + bb[1] ** 2 - 1.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if h > 0:
+            disc = B * B
+            disc -= A2 * C
+            np.sqrt(disc, out=disc)
+            tc = B - disc
+            tc /= A2                 # NaN where the infinite cylinder is missed
+            zl = tc * a2
+            zl -= bb[2]
+            s = np.clip(zl, -h, h)
+            s[np.isnan(s)] = 0
+            b2 = bb[2] + s
+        else:
+            b2 = bb[2] + np.float32(0.0)
+        A3 = A2 + a2 * a2
+        B3 = a2 * b2
+        B3 += B                      # B + a2 * b2 (addition commutes exactly)
+        C3 = b2 * b2
+        C3 += C                      # C + b2 * b2
+        disc3 = B3 * B3
+        disc3 -= A3 * C3
+        np.sqrt(disc3, out=disc3)
+        ts = B3 - disc3
+        ts /= A3
+        if h > 0:
+            t = np.where(np.abs(zl) <= h, tc, ts)
+        else:
+            t = ts
+        t[~(t > 0)] = np.inf         # NaN compares False -> inf
+    return t
+
+
 def raycast(prims: list[Primitive], intr: CameraIntrinsics) -> RayHits | None:
     """Cast one ray per pixel through the primitives' union box; nearest hit wins.
 
@@ -163,46 +209,78 @@ def raycast(prims: list[Primitive], intr: CameraIntrinsics) -> RayHits | None:
         v0, v1, u0, u1 = b
         xn = xn_all[u0 - U0:u1 - U0][None, :]
         yn = yn_all[v0 - V0:v1 - V0][:, None]
-        t = _intersect(p, xn, yn)[0]
+        t = _depth_only(p, xn, yn)
         sub_d = depth[v0 - V0:v1 - V0, u0 - U0:u1 - U0]
         win = t < sub_d
         np.copyto(sub_d, t, where=win)
         np.copyto(winner[v0 - V0:v1 - V0, u0 - U0:u1 - U0], np.int16(i), where=win)
-    label = np.full((H, W), 255, np.uint8)
-    material = np.full((H, W), 255, np.uint8)
-    owner = np.full((H, W), 255, np.uint8)
-    normal = np.zeros((H, W, 3), np.float32)
-    # Second pass on each primitive's visible pixels only (gathered): labels, materials, normals.
-    flat_label, flat_mat, flat_owner = label.reshape(-1), material.reshape(-1), owner.reshape(-1)
-    flat_n = normal.reshape(-1, 3)
-    flat_t = depth.reshape(-1)
-    for i, (p, b) in enumerate(zip(prims, boxes)):
-        if b is None:
-            continue
-        v0, v1, u0, u1 = b
-        rr, cc = np.nonzero(winner[v0 - V0:v1 - V0, u0 - U0:u1 - U0] == i)
-        if rr.size == 0:
-            continue
-        rr += v0 - V0
-        cc += u0 - U0
-        idx = rr * W + cc
-        t = flat_t[idx]
-        x, y = xn_all[cc], yn_all[rr]
-        M = (p.R / p.scale_m[None, :]).T.astype(np.float32)
-        bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
-        q0 = t * (M[0, 0] * x + M[0, 1] * y + M[0, 2]) - bb[0]
-        q1 = t * (M[1, 0] * x + M[1, 1] * y + M[1, 2]) - bb[1]
-        q2 = t * (M[2, 0] * x + M[2, 1] * y + M[2, 2]) - bb[2]
-        flat_label[idx] = p.label
-        flat_owner[idx] = p.owner
-        if p.mat_hi >= 0:
-            flat_mat[idx] = np.where(q2 * p.scale_m[2] >= p.split_m, p.mat_hi, p.mat_lo)
-        else:
-            flat_mat[idx] = p.mat_lo
-        # normal = R S^-1 (hit - nearest axis point), the gradient of the scaled distance
-        zc = np.clip(q2, -p.half_len, p.half_len)
-        nl = np.stack([q0, q1, q2 - zc], axis=1) / p.scale_m.astype(np.float32)
-        n = nl @ p.R.T.astype(np.float32)
-        n /= np.linalg.norm(n, axis=1, keepdims=True) + 1e-12
-        flat_n[idx] = n
+    label, material, owner, normal = _surface(prims, depth, winner, xn_all, yn_all)
     return RayHits(V0, U0, depth, label, material, owner, normal)
+
+
+def _surface(prims: list[Primitive], depth: np.ndarray, winner: np.ndarray, xn_all: np.ndarray,
+             yn_all: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Labels, materials, owners and unit normals of the winning primitives' hits.
+
+    Bit-identical to evaluating each primitive's expressions on its own gathered pixels: the
+    hits are grouped by primitive with a stable sort (each group stays in image order), each
+    primitive's coefficients are repeated over its group, and the same float32 (float64 for
+    the material split) element-wise operations run on all hits at once. Only the 3x3
+    rotation of the normals is a per-primitive matmul, on exactly the rows it had before.
+    """
+    H, W = depth.shape
+    label = np.full(H * W, 255, np.uint8)
+    material = np.full(H * W, 255, np.uint8)
+    owner = np.full(H * W, 255, np.uint8)
+    normal = np.zeros((H * W, 3), np.float32)
+    flat_win = winner.reshape(-1)
+    hit = np.flatnonzero(flat_win >= 0)
+    if hit.size:
+        win = flat_win[hit]
+        order = np.argsort(win, kind="stable")
+        idx = hit[order]            # grouped by primitive, each group in image order
+        counts = np.bincount(win, minlength=len(prims))
+        bounds = np.concatenate(([0], np.cumsum(counts)))
+        t = depth.reshape(-1)[idx]
+        rows, cols = np.divmod(idx, W)
+        x, y = xn_all[cols], yn_all[rows]
+        n_p = len(prims)
+        coef = np.empty((n_p, 18), np.float32)  # M (9, row-major), bb (3), 1/scale (3), h, -h
+        big = np.empty((n_p, 2), np.float64)    # scale_z, split_m
+        codes = np.empty((n_p, 4), np.int64)    # label, owner, mat_lo, mat_hi
+        for i, p in enumerate(prims):
+            if counts[i] == 0:
+                continue
+            M = (p.R / p.scale_m[None, :]).T.astype(np.float32)
+            coef[i, 0:9] = M.reshape(-1)
+            coef[i, 9:12] = (M @ p.center_m.astype(np.float32)).astype(np.float32)
+            coef[i, 12:15] = p.scale_m.astype(np.float32)
+            coef[i, 15], coef[i, 16] = -p.half_len, p.half_len
+            big[i] = p.scale_m[2], p.split_m
+            codes[i] = p.label, p.owner, p.mat_lo, p.mat_hi
+        c = np.repeat(coef.T, counts, axis=1)        # (18, n): row k = coefficient k per hit
+        q0 = t * (c[0] * x + c[1] * y + c[2]) - c[9]
+        q1 = t * (c[3] * x + c[4] * y + c[5]) - c[10]
+        q2 = t * (c[6] * x + c[7] * y + c[8]) - c[11]
+        cd = np.repeat(codes.T, counts, axis=1)
+        bg = np.repeat(big.T, counts, axis=1)
+        label[idx] = cd[0]
+        owner[idx] = cd[1]
+        material[idx] = np.where((cd[3] >= 0) & (q2 * bg[0] >= bg[1]), cd[3], cd[2])
+        # normal = R S^-1 (hit - nearest axis point), the gradient of the scaled distance
+        zc = np.minimum(np.maximum(q2, c[15]), c[16])   # = np.clip (finite values)
+        nl = np.empty((idx.size, 3), np.float32)
+        np.divide(q0, c[12], out=nl[:, 0])
+        np.divide(q2 - zc, c[14], out=nl[:, 2])
+        np.divide(q1, c[13], out=nl[:, 1])
+        nrm = np.empty_like(nl)
+        for i, p in enumerate(prims):
+            s, e = bounds[i], bounds[i + 1]
+            if e > s:
+                nrm[s:e] = nl[s:e] @ p.R.T.astype(np.float32)
+        # unit length: the sum of squares in np.linalg.norm's order ((x2 + y2) + z2), all at once
+        n0, n1, n2 = nrm[:, 0], nrm[:, 1], nrm[:, 2]
+        nrm /= (np.sqrt((n0 * n0 + n1 * n1) + n2 * n2) + 1e-12)[:, None]
+        px = np.dtype((np.void, 12))  # one normal as 12 raw bytes: a single-item scatter
+        normal.view(px).reshape(-1)[idx] = nrm.view(px).reshape(-1)
+    return (label.reshape(H, W), material.reshape(H, W), owner.reshape(H, W), normal.reshape(H, W, 3))

@@ -147,7 +147,7 @@ class SceneRenderer:
         for o, table in tables.items():
             lut[o * 8:(o + 1) * 8] = table
         code = np.where(finite, hits.owner.astype(np.int32) * 8 + np.minimum(hits.material, 7), n_own * 8)
-        albedo = lut[code]
+        albedo = np.take(lut, code, axis=0)  # = lut[code], a faster gather
         rgb = albedo * (shade * 255.0)[..., None] * self.wb
         luma = albedo @ np.array([0.299, 0.587, 0.114], np.float32)
         dark = finite & (luma < _DARK_MATERIALS_LUMA) & (hits.material != SKIN)
@@ -263,7 +263,7 @@ class SceneRenderer:
         dark[inner] = layer.dark & vis[inner]
         # Colour: clean background + body, softened (the frame adds fresh sensor noise).
         col = self.bg_rgb[R0:R1, C0:C1].copy()
-        np.copyto(col[inner], layer.rgb, where=vis[inner][..., None])
+        np.copyto(_pixels(col)[inner], _pixels(layer.rgb), where=vis[inner])
         col = cv2.GaussianBlur(col, (0, 0), self.cfg.blur_sigma_px)
         labels = np.where(vis[inner] & (hits.owner == 0), hits.label, 0).astype(np.uint8)
         for a in (zt, dark, col, labels):
@@ -316,6 +316,13 @@ class SceneRenderer:
 _BACKGROUNDS: OrderedDict = OrderedDict()
 _BACKGROUNDS_LOCK = threading.Lock()
 _BACKGROUNDS_MAX = 3
+
+
+def _pixels(img: np.ndarray) -> np.ndarray:
+    """(h, w, c) C-contiguous image as an (h, w) view of c-channel pixels (raw bytes): a
+    masked copy moves whole pixels at once instead of broadcasting the mask over channels."""
+    assert img.flags.c_contiguous, "pixel view needs a C-contiguous image"
+    return img.view(np.dtype((np.void, img.shape[-1] * img.itemsize)))[..., 0]
 
 
 def _shift_image(img: np.ndarray, dx: int, dy: int) -> np.ndarray:
