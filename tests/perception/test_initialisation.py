@@ -100,14 +100,12 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert init is not None and init.stature_m == pytest.approx(1.75, abs=0.04)
     # Once done, other poses keep the initialisation (same person)...
     assert seen[8][1] == "done" and seen[8][2] is init
-    # ...a jump of 0.9 m in depth is not yet a new person (the foreground may have picked
-    # furniture for a frame): the initialisation is kept while it is unconfirmed...
-    assert seen[9][1] == "lost" and seen[9][2] is init
-    assert seen[10][1] == "lost" and seen[10][2] is init
-    # ...but staying there for new_person_confirm_s is a new person: back to waiting.
-    assert 2.5 - 2.4 < CFG.initialisation.new_person_confirm_s <= 2.7 - 2.4
-    assert seen[11][1] == "waiting" and seen[11][2] is None
-    assert "new person" in st.reason
+    # ...but a jump of 0.9 m in depth is a new person: back to waiting at once, and staying
+    # there (nobody back at the person's place) keeps it so.
+    assert seen[9][1] == "waiting" and seen[9][2] is None
+    # (the new person stands in the start pose: they start holding it)
+    assert seen[10][1] == "holding" and seen[10][2] is None
+    assert seen[11][1] == "holding" and seen[11][2] is None
     st = tr.request_reinitialise(st)
     assert st.phase == "waiting" and "re-initialisation" in st.reason
 
@@ -126,8 +124,16 @@ def test_tracker_keeps_the_person_through_a_one_frame_jump_of_the_foreground():
         phases.append((st.phase, init))
     first = phases[1][1]
     assert phases[1][0] == "done" and first is not None
-    assert [p for p, _ in phases[2:]] == ["lost", "done", "lost", "done", "done"]
-    assert all(i is first for _, i in phases[2:])
+    assert [p for p, _ in phases[2:]] == ["waiting", "done", "waiting", "done", "done"]
+    assert [i is first for _, i in phases[2:]] == [False, True, False, True, True]
+    # ...but back at the person's place only after new_person_confirm_s is a new person
+    tr2 = InitialisationTracker(CFG)
+    st = tr2.initial_state()
+    late = 1.3 + CFG.initialisation.new_person_confirm_s + 0.2
+    for t, fr, fg in _frames([(0.0, dict(arms="sides")), (1.2, dict(arms="sides")),
+                              (1.3, dict(arms="crossed", dist_m=3.3)), (late, dict(arms="crossed"))]):
+        st, init = tr2.update(st, fr, fg, t)
+    assert st.phase == "waiting" and init is None
 
 
 def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():

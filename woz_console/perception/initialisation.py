@@ -477,12 +477,11 @@ class InitTrackerState:
     last_lateral_m: float | None = None
     last_seen_t_s: float | None = None
     reason: str = "waiting for the start pose: stand facing the robot, arms hanging"
-    # A foreground that jumped away from the tracked person (new_person_depth_m /
-    # new_person_lateral_m): where it jumped to and since when, until it is confirmed as a new
-    # person (new_person_confirm_s) or the tracked person is seen again.
-    jump_depth_m: float | None = None
-    jump_lateral_m: float | None = None
-    jump_since_t_s: float | None = None
+    # After a jump of the foreground reset the tracker ("a new person appeared"): the tracked
+    # person's state and when it jumped, so the initialisation comes back if the foreground is
+    # at the person's place again within new_person_confirm_s (a glitch, not a new person).
+    previous: "InitTrackerState | None" = None
+    jump_t_s: float | None = None
 
 
 def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
@@ -512,7 +511,30 @@ class InitialisationTracker:
 
     def update(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
                t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
-        """Advance by one frame. Returns the new state and the confirmed Initialisation (None until then)."""
+        """Advance by one frame. Returns the new state and the confirmed Initialisation (None until then).
+
+        A jump of the foreground resets at once (a new person's start pose may begin the moment
+        they appear), but for new_person_confirm_s the person's state is kept: a foreground back
+        at the person's place within that time was a glitch (it picked furniture for a frame or
+        two) and the person's initialisation returns.
+        """
+        cfg = self.config.initialisation
+        prev, jump_t = state.previous, state.jump_t_s
+        if prev is not None:
+            if jump_t is None or not (0.0 <= t_s - jump_t <= cfg.new_person_confirm_s):
+                prev = None
+            elif foreground.found and prev.last_depth_m is not None:
+                depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
+                if not _jumped(depth, lateral, prev.last_depth_m, prev.last_lateral_m or 0.0, cfg):
+                    return replace(prev, phase="done", last_depth_m=depth, last_lateral_m=lateral,
+                                   last_seen_t_s=t_s, reason=""), prev.initialisation
+        new, init = self._update(replace(state, previous=None, jump_t_s=None), frame, foreground, t_s)
+        if prev is not None and new.previous is None and new.phase in ("waiting", "holding"):
+            new = replace(new, previous=prev, jump_t_s=jump_t)
+        return new, init
+
+    def _update(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
+                t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
         cfg = self.config.initialisation
         if state.phase in ("done", "lost"):
             if not foreground.found:
@@ -523,20 +545,11 @@ class InitialisationTracker:
             depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
             if state.last_depth_m is not None and _jumped(depth, lateral, state.last_depth_m,
                                                           state.last_lateral_m or 0.0, cfg):
-                # Someone (or something) else where the person was: a new person only once it
-                # stays there for new_person_confirm_s; a frame or two of the foreground picking
-                # furniture, then the person again, is the same person.
-                if (state.jump_since_t_s is not None and state.jump_depth_m is not None
-                        and not _jumped(depth, lateral, state.jump_depth_m, state.jump_lateral_m or 0.0, cfg)):
-                    if t_s - state.jump_since_t_s >= cfg.new_person_confirm_s:
-                        return InitTrackerState(reason="a new person appeared: waiting for the start pose"), None
-                    return replace(state, phase="lost", jump_depth_m=depth, jump_lateral_m=lateral,
-                                   reason="someone else in view: is it a new person?"), state.initialisation
-                return replace(state, phase="lost", jump_depth_m=depth, jump_lateral_m=lateral, jump_since_t_s=t_s,
-                               reason="someone else in view: is it a new person?"), state.initialisation
+                # (the person's state is kept for new_person_confirm_s: see update)
+                return InitTrackerState(reason="a new person appeared: waiting for the start pose",
+                                        previous=state, jump_t_s=t_s), None
             return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
-                           last_seen_t_s=t_s, reason="", jump_depth_m=None, jump_lateral_m=None,
-                           jump_since_t_s=None), state.initialisation
+                           last_seen_t_s=t_s, reason=""), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
         if not det:
             # One frame's dropout (a foreground or skin glitch) does not undo a hold in progress:

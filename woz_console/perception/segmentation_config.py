@@ -226,13 +226,13 @@ class InitialisationConfig:
     new_person_depth_m: float = 0.5
     new_person_lateral_m: float = 0.4
     lost_s: float = 2.0
-    # ... and a jump is a new person only when the foreground stays at the new place for
-    # new_person_confirm_s (the next person walks in; ours): a foreground that picks a piece of
-    # furniture for a frame or two, then the person again, is the same person (tuning seed 11:
-    # two single frames 0.2 s apart at a cabinet 1.4 m to the side reset the initialisation and
-    # lost all of that person's later holds). Short: a new person's start pose may begin the
-    # moment they appear (tuning seed 23: 0.5 s cost person 2's 5 s start-pose hold its 4 s run).
-    new_person_confirm_s: float = 0.15
+    # ... but a foreground back at the person's place within new_person_confirm_s of a jump was
+    # a glitch (it picked a piece of furniture for a frame or two), and the person's
+    # initialisation returns (tuning seed 11: two single frames 0.2 s apart at a cabinet 1.4 m
+    # to the side reset the initialisation and lost all of that person's later holds; ours).
+    # The reset itself is immediate: the next person may take the start pose the moment they
+    # appear (tuning seed 23: waiting 0.5 s first cost person 2's 5 s start-pose hold).
+    new_person_confirm_s: float = 0.5
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
