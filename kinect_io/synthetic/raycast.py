@@ -78,15 +78,16 @@ _CORNERS = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in 
 def _project_box(p: Primitive, intr: CameraIntrinsics) -> tuple[int, int, int, int] | None:
     """Image box (v0, v1, u0, u1) of the primitive's oriented bounding box, clipped."""
     ext = np.array([p.scale_m[0], p.scale_m[1], p.scale_m[2] * (1.0 + p.half_len)])
-    pts = p.center_m + (_CORNERS * ext) @ p.R.T
-    z = pts[:, 2]
-    if z.max() < 0.05:
+    pts = (p.center_m + (_CORNERS * ext) @ p.R.T).tolist()
+    # Eight corners: plain float arithmetic (the same IEEE double operations as numpy's, in
+    # the same order, without a dozen tiny array calls).
+    if max(q[2] for q in pts) < 0.05:
         return None
-    z = np.maximum(z, 0.05)
-    us = intr.cx + intr.fx * pts[:, 0] / z
-    vs = intr.cy + intr.fy * pts[:, 1] / z
-    u0, u1 = int(us.min()), int(us.max()) + 2
-    v0, v1 = int(vs.min()), int(vs.max()) + 2
+    fx, fy, cx, cy = intr.fx, intr.fy, intr.cx, intr.cy
+    us = [cx + fx * x / max(z, 0.05) for x, _, z in pts]
+    vs = [cy + fy * y / max(z, 0.05) for _, y, z in pts]
+    u0, u1 = int(min(us)), int(max(us)) + 2
+    v0, v1 = int(min(vs)), int(max(vs)) + 2
     u0, v0 = max(u0, 0), max(v0, 0)
     u1, v1 = min(u1, intr.width), min(v1, intr.height)
     if u1 <= u0 or v1 <= v0:
@@ -229,11 +230,12 @@ def _surface(prims: list[Primitive], depth: np.ndarray, winner: np.ndarray, xn_a
     rotation of the normals is a per-primitive matmul, on exactly the rows it had before.
     """
     H, W = depth.shape
-    label = np.full(H * W, 255, np.uint8)
-    material = np.full(H * W, 255, np.uint8)
-    owner = np.full(H * W, 255, np.uint8)
-    normal = np.zeros((H * W, 3), np.float32)
     flat_win = winner.reshape(-1)
+    # label / owner per primitive, looked up by winner (-1, no hit, takes the last entry: 255)
+    label = np.array([p.label for p in prims] + [255], np.uint8)[flat_win]
+    owner = np.array([p.owner for p in prims] + [255], np.uint8)[flat_win]
+    material = np.full(H * W, 255, np.uint8)
+    normal = np.zeros((H * W, 3), np.float32)
     hit = np.flatnonzero(flat_win >= 0)
     if hit.size:
         win = flat_win[hit]
@@ -264,8 +266,6 @@ def _surface(prims: list[Primitive], depth: np.ndarray, winner: np.ndarray, xn_a
         q2 = t * (c[6] * x + c[7] * y + c[8]) - c[11]
         cd = np.repeat(codes.T, counts, axis=1)
         bg = np.repeat(big.T, counts, axis=1)
-        label[idx] = cd[0]
-        owner[idx] = cd[1]
         material[idx] = np.where((cd[3] >= 0) & (q2 * bg[0] >= bg[1]), cd[3], cd[2])
         # normal = R S^-1 (hit - nearest axis point), the gradient of the scaled distance
         zc = np.minimum(np.maximum(q2, c[15]), c[16])   # = np.clip (finite values)

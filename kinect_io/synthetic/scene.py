@@ -121,7 +121,7 @@ class SceneRenderer:
         h, w = hits.depth_m.shape
         v0, v1, u0, u1 = hits.box
         finite = np.isfinite(hits.depth_m)
-        z = np.where(finite, hits.depth_m, 0).astype(np.float32)
+        z = np.where(finite, hits.depth_m, 0).astype(np.float32, copy=False)
         xs = ((np.arange(u0, u1, dtype=np.float32) - self.intr.cx) / self.intr.fx)[None, :]
         ys = ((np.arange(v0, v1, dtype=np.float32) - self.intr.cy) / self.intr.fy)[:, None]
         lx, ly, lz = (float(c) for c in self._light_cam)
@@ -137,7 +137,7 @@ class SceneRenderer:
         zmed = float(z.sum() / max(int(finite.sum()), 1)) if finite.any() else 2.0  # mean depth
         k = int(max(1.0, 0.02 * self.intr.fx / zmed)) * 2 + 1
         mask = finite.astype(np.float32)
-        num = cv2.stackBlur(shade.astype(np.float32), (k, k))
+        num = cv2.stackBlur(shade.astype(np.float32, copy=False), (k, k))
         den = cv2.stackBlur(mask, (k, k))
         shade = (0.35 * shade + 0.65 * num / np.maximum(den, 1e-3)) * self._texture[v0:v1, u0:u1]
         # albedo lookup: (owner, material) -> RGB
@@ -148,10 +148,12 @@ class SceneRenderer:
             lut[o * 8:(o + 1) * 8] = table
         code = np.where(finite, hits.owner.astype(np.int32) * 8 + np.minimum(hits.material, 7), n_own * 8)
         albedo = np.take(lut, code, axis=0)  # = lut[code], a faster gather
-        rgb = albedo * (shade * 255.0)[..., None] * self.wb
         luma = albedo @ np.array([0.299, 0.587, 0.114], np.float32)
         dark = finite & (luma < _DARK_MATERIALS_LUMA) & (hits.material != SKIN)
-        return BodyLayer(hits, rgb.astype(np.float32), dark)
+        rgb = albedo  # albedo * (shade * 255) * wb, in its buffer (the same products in order)
+        rgb *= (shade * 255.0)[..., None]
+        rgb *= self.wb
+        return BodyLayer(hits, rgb.astype(np.float32, copy=False), dark)
 
     # --- ground truth ------------------------------------------------------------------------
     def _truth(self, st: ActorState, get_body, labels: np.ndarray, n_people: int) -> GroundTruth:
