@@ -136,6 +136,18 @@ def test_tracker_keeps_the_person_through_a_one_frame_jump_of_the_foreground():
     assert st.phase == "waiting" and init is None
 
 
+def test_a_taller_person_stepping_in_after_a_jump_is_a_new_person():
+    # Tuning seed 11: person 2 (1.87 m) appeared where person 1 (1.75 m) had stood just after a
+    # jump of the foreground; taking them for person 1 gave them person 1's initialisation.
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    seq = [(0.0, dict(arms="sides")), (1.2, dict(arms="sides")), (1.3, dict(arms="crossed", dist_m=3.3)),
+           (1.4, dict(arms="crossed", stature_m=1.87))]
+    for t, fr, fg in _frames(seq):
+        st, init = tr.update(st, fr, fg, t)
+    assert st.phase == "waiting" and init is None
+
+
 def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():
     tr = InitialisationTracker(CFG)
     st = tr.initial_state()

@@ -482,6 +482,7 @@ class InitTrackerState:
     # at the person's place again within new_person_confirm_s (a glitch, not a new person).
     previous: "InitTrackerState | None" = None
     jump_t_s: float | None = None
+    last_top_m: float | None = None  # camera y of the foreground's top at its depth (_top_m)
 
 
 def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
@@ -489,6 +490,14 @@ def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
     if box is None:
         return 0.0
     return (box.centroid_px[0] - frame.intrinsics.cx) * fg.person_depth_m / frame.intrinsics.fx
+
+
+def _top_m(frame: RGBDFrame, fg: Foreground) -> float:
+    """Camera-frame y (metres, down) of the foreground's top row at the person's depth."""
+    box = fg.person_boxes[0] if fg.person_boxes else None
+    if box is None:
+        return 0.0
+    return (box.y0 - frame.intrinsics.cy) * fg.person_depth_m / frame.intrinsics.fy
 
 
 def _jumped(depth_m: float, lateral_m: float, ref_depth_m: float, ref_lateral_m: float, cfg) -> bool:
@@ -525,9 +534,12 @@ class InitialisationTracker:
                 prev = None
             elif foreground.found and prev.last_depth_m is not None:
                 depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
-                if not _jumped(depth, lateral, prev.last_depth_m, prev.last_lateral_m or 0.0, cfg):
+                # (and as tall: the next person may step in where the last one stood)
+                top = _top_m(frame, foreground)
+                same_top = prev.last_top_m is None or abs(top - prev.last_top_m) <= cfg.new_person_top_m
+                if same_top and not _jumped(depth, lateral, prev.last_depth_m, prev.last_lateral_m or 0.0, cfg):
                     return replace(prev, phase="done", last_depth_m=depth, last_lateral_m=lateral,
-                                   last_seen_t_s=t_s, reason=""), prev.initialisation
+                                   last_seen_t_s=t_s, last_top_m=top, reason=""), prev.initialisation
         new, init = self._update(replace(state, previous=None, jump_t_s=None), frame, foreground, t_s)
         if prev is not None and new.previous is None and new.phase in ("waiting", "holding"):
             new = replace(new, previous=prev, jump_t_s=jump_t)
@@ -549,7 +561,7 @@ class InitialisationTracker:
                 return InitTrackerState(reason="a new person appeared: waiting for the start pose",
                                         previous=state, jump_t_s=t_s), None
             return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
-                           last_seen_t_s=t_s, reason=""), state.initialisation
+                           last_seen_t_s=t_s, last_top_m=_top_m(frame, foreground), reason=""), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
         if not det:
             # One frame's dropout (a foreground or skin glitch) does not undo a hold in progress:
@@ -574,7 +586,7 @@ class InitialisationTracker:
                        hip_height_m=floor_h + anth.HIP_HEIGHT_RATIO * stature)
         return InitTrackerState(phase="done", initialisation=init, last_depth_m=foreground.person_depth_m,
                                 last_lateral_m=_lateral_m(frame, foreground), last_seen_t_s=t_s,
-                                reason=""), init
+                                last_top_m=_top_m(frame, foreground), reason=""), init
 
     def _same_hold(self, ref: Initialisation, det: Initialisation) -> bool:
         cfg = self.config.initialisation

@@ -233,6 +233,10 @@ class InitialisationConfig:
     # The reset itself is immediate: the next person may take the start pose the moment they
     # appear (tuning seed 23: waiting 0.5 s first cost person 2's 5 s start-pose hold).
     new_person_confirm_s: float = 0.5
+    # ... if the foreground's top is then within new_person_top_m of the person's own top just
+    # before the jump (a crown moves ~1-2 cm in a still pose; statures of two adults differ by
+    # more: tuning seed 11's person 2, 1.87 m, stepped in where person 1, 1.75 m, stood).
+    new_person_top_m: float = 0.06
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
