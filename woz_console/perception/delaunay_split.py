@@ -7,6 +7,8 @@ chin) is the separation point. Used by separation.py (Cases 3b/4 and the short-s
 
 from __future__ import annotations
 
+from contextlib import contextmanager
+from contextvars import ContextVar
 from dataclasses import dataclass
 
 import cv2
@@ -25,8 +27,43 @@ class SplitFailure:
         return False
 
 
+# Bounding boxes of the masks seen during one separate_regions call (id -> (mask, rect)): its
+# full-frame masks are measured by several steps each, and a full-frame cv2.boundingRect is
+# ~60 us. Only within rect_cache(), whose masks are not changed after they are made.
+_RECTS: ContextVar[dict | None] = ContextVar("separation_rects", default=None)
+
+
+@contextmanager
+def rect_cache():
+    """Remember each mask's bounding box (_rect) until the block ends."""
+    token = _RECTS.set({})
+    try:
+        yield
+    finally:
+        _RECTS.reset(token)
+
+
+def _rect(mask: np.ndarray) -> tuple[int, int, int, int]:
+    """cv2.boundingRect of a mask (x, y, w, h), remembered within rect_cache()."""
+    cache = _RECTS.get()
+    if cache is None:
+        return cv2.boundingRect(_u8(mask))
+    hit = cache.get(id(mask))
+    if hit is not None and hit[0] is mask:
+        return hit[1]
+    r = cv2.boundingRect(_u8(mask))
+    cache[id(mask)] = (mask, r)  # (the mask kept alive: its id is not reused meanwhile)
+    return r
+
+
+def _remember_rect(mask: np.ndarray, rect: tuple[int, int, int, int]) -> None:
+    cache = _RECTS.get()
+    if cache is not None:
+        cache[id(mask)] = (mask, rect)
+
+
 def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
     crop[pad:pad + h, pad:pad + w] = mask[y:y + h, x:x + w]
     return crop, x - pad, y - pad
@@ -240,7 +277,12 @@ def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.nda
     h, w = part.shape
     y0, x0 = max(0, oy), max(0, ox)
     y1, x1 = min(shape[0], oy + h), min(shape[1], ox + w)
-    out[y0:y1, x0:x1] = part[y0 - oy:y1 - oy, x0 - ox:x1 - ox]
+    inner = part[y0 - oy:y1 - oy, x0 - ox:x1 - ox]
+    out[y0:y1, x0:x1] = inner
+    if _RECTS.get() is not None:
+        # its bounding box from the crop's (the same pixels, offset): no full-frame scan later
+        bx, by, bw, bh = cv2.boundingRect(_u8(np.ascontiguousarray(inner)))
+        _remember_rect(out, (bx + x0, by + y0, bw, bh) if bw else (0, 0, 0, 0))
     return out
 
 

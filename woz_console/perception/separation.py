@@ -10,7 +10,8 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.delaunay_split import _outline, _split_outline, _u8, split_delaunay, two_largest_sum
+from woz_console.perception.delaunay_split import (_outline, _rect, _remember_rect, _split_outline, _u8, rect_cache,
+                                                   split_delaunay, two_largest_sum)
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
@@ -37,11 +38,18 @@ def split_major_axis(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)  # major-axis direction
     nx, ny = -math.sin(theta), math.cos(theta)  # its normal
     side = dx * nx + dy * ny >= 0
-    a = np.zeros_like(mask, dtype=bool)
-    b = np.zeros_like(mask, dtype=bool)
-    a[ys[side], xs[side]] = True
-    b[ys[~side], xs[~side]] = True
-    return a, b
+    return _pixels_mask(mask, ys, xs, side), _pixels_mask(mask, ys, xs, ~side)
+
+
+def _pixels_mask(like: np.ndarray, ys: np.ndarray, xs: np.ndarray, sel: np.ndarray) -> np.ndarray:
+    """A bool mask shaped like `like` of the pixels (ys, xs)[sel] (its bounding box remembered)."""
+    out = np.zeros_like(like, dtype=bool)
+    py, px = ys[sel], xs[sel]
+    out[py, px] = True
+    if py.size:
+        x0, y0 = int(px.min()), int(py.min())
+        _remember_rect(out, (x0, y0, int(px.max()) - x0 + 1, int(py.max()) - y0 + 1))
+    return out
 
 
 def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
@@ -56,12 +64,20 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
     d += np.multiply.outer(ny, ys)
     lo = np.floor(d.min()).astype(int)
     d -= lo
-    bins = d.astype(int)
-    n_bins = int(bins.max()) + 1
     w = max(1, int(round(2 * half_width_px)))
-    flat = bins.copy()
-    flat += (np.arange(len(angles)) * (n_bins + w))[:, None]
-    hist = np.bincount(flat.ravel(), minlength=len(angles) * (n_bins + w)).reshape(len(angles), n_bins + w)
+    # Bins by truncation, as astype(int) does, in 16 bits (d spans the region: < 65536 px), and
+    # their counts by cv2.calcHist on the integer bin numbers (exact: unit-width bins from 0;
+    # ~4x np.bincount's time) while all (angle, bin) cells fit in 16 bits.
+    bins = d.astype(np.uint16) if d.max() < 65535.0 else d.astype(np.int64)
+    n_bins = int(bins.max()) + 1
+    n_cells = len(angles) * (n_bins + w)
+    flat = bins + (np.arange(len(angles), dtype=bins.dtype) * (n_bins + w))[:, None] \
+        if n_cells <= 65535 else bins.astype(np.int64) + (np.arange(len(angles)) * (n_bins + w))[:, None]
+    if flat.dtype == np.uint16:
+        hist = cv2.calcHist([flat.reshape(1, -1)], [0], None, [n_cells], [0, n_cells]).astype(np.int64)
+    else:
+        hist = np.bincount(flat.ravel(), minlength=n_cells)
+    hist = hist.reshape(len(angles), n_bins + w)
     csum = np.cumsum(hist, axis=1)
     win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
     k, b = np.unravel_index(int(np.argmax(win)), win.shape)
@@ -159,16 +175,12 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
         t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
         segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
-    a = np.zeros_like(mask, dtype=bool)
-    b = np.zeros_like(mask, dtype=bool)
-    a[ys[one], xs[one]] = True
-    b[ys[~one], xs[~one]] = True
-    return a, b
+    return _pixels_mask(mask, ys, xs, one), _pixels_mask(mask, ys, xs, ~one)
 
 
 def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """np.nonzero of a full-frame mask, searching only its bounding box."""
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     ys, xs = np.nonzero(mask[y:y + h, x:x + w])
     return ys + y, xs + x
 
@@ -176,7 +188,7 @@ def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray]:
     """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %);
     offset_px: where mask's (0, 0) lies in the frame (a crop)."""
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     sub = mask[y:y + h, x:x + w]
     x, y = x + offset_px[0], y + offset_px[1]
     mo = cv2.moments(sub.astype(np.uint8), binaryImage=True)
@@ -211,21 +223,22 @@ def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
 
 
 def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
-                        cfg: SeparationConfig) -> np.ndarray:
+                        cfg: SeparationConfig, *, elbow_px: np.ndarray | None = None) -> np.ndarray:
     """A lower-arm region without the upper-arm skin above the elbow (short sleeves, ours).
 
     Below a short sleeve the upper arm's skin joins the forearm's into one skin region, which
     Table I calls a lower arm; the elbow between them is a neck of the region (the bent joint's
     notch). Cut at that neck (split_delaunay, Case 3b's method) when the piece cut off lies at
     the elbow end and is no longer than the bare upper arm below a sleeve can be; the pixels
-    left over go to the upper arm in step 6 (the remaining 3D data).
+    left over go to the upper arm in step 6 (the remaining 3D data). elbow_px: elbow_end(mask,
+    midline_x_px, px_per_m) when the caller has it.
     """
     # Worked on the region's bounding box (every step below is translation invariant).
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     if w == 0:
         return mask
     sub = mask[y:y + h, x:x + w]
-    kept = _trim_crop(sub, (x, y), midline_x_px, px_per_m, cfg)
+    kept = _trim_crop(sub, (x, y), midline_x_px, px_per_m, cfg, elbow_px)
     if kept is sub:
         return mask
     out = np.zeros_like(mask)
@@ -234,7 +247,7 @@ def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
 
 
 def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float, px_per_m: float,
-               cfg: SeparationConfig) -> np.ndarray:
+               cfg: SeparationConfig, elbow_px: np.ndarray | None = None) -> np.ndarray:
     """trim_upper_arm_skin on a crop at offset_px (mask itself when nothing is cut off); positions
     are compared in frame coordinates (integer offsets added first: the same numbers as uncropped)."""
     ox, oy = offset_px
@@ -243,7 +256,8 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     # convex forearm outline) -- split_delaunay would fail, so skip its triangulation.
     if not outline or outline.max_neck_concavity() < cfg.min_neck_concavity:
         return mask
-    elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px)
+    # (on the crop at its offset: the same numbers as on the frame, so the caller's may be used)
+    elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px) if elbow_px is None else elbow_px
     # Then the same at the elbow end: a cut is only kept when the piece cut off is the short
     # upper-arm skin there, so both ends of its chord lie within upper_arm_neck_reach_m of the
     # elbow end (+ the 2 px the cut runs past them); when no two outline points there turn
@@ -280,7 +294,7 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
 
 def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float) -> bool:
     """Some of mask lies within gap_px of other."""
-    x, y, w, h = cv2.boundingRect(_u8(other))
+    x, y, w, h = _rect(other)
     g = int(math.ceil(gap_px)) + 1
     y0, x0 = max(0, y - g), max(0, x - g)
     sub_o = other[y0:y + h + g, x0:x + w + g]
@@ -305,7 +319,7 @@ def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px
     expected_head_px: image (x, y) of the head's centre predicted from the person's top and
     body midline; a piece 0.25 m away from it scores +1 (more than any shape difference).
     """
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     sub = mask[y:y + h, x:x + w]
     n, _, ecc = region_shape(sub)
     score = ecc - 0.05 * math.log(max(n, 1))
@@ -326,18 +340,21 @@ def _contains(mask: np.ndarray, point_px: tuple[float, float], px_per_m: float, 
 
 def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig) -> bool:
     """The region's minimum-area rectangle is broader or longer than any head skin region."""
-    x, y, w, h = cv2.boundingRect(_u8(mask))
-    pts = cv2.findNonZero(mask[y:y + h, x:x + w].astype(np.uint8))
-    if pts is None or len(pts) < 5:
+    x, y, w, h = _rect(mask)
+    sub = mask[y:y + h, x:x + w].astype(np.uint8)
+    if cv2.countNonZero(sub) < 5:
         return False
-    short, long_ = sorted(cv2.minAreaRect(pts)[1])
+    # The rectangle of the outer outlines' points: minAreaRect works on the points' convex hull,
+    # which the outlines span (the same rectangle as of all pixels, tested; ~3x less work).
+    contours, _ = cv2.findContours(sub, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    short, long_ = sorted(cv2.minAreaRect(np.concatenate(contours))[1])
     return short > cfg.head_max_breadth_m * px_per_m or long_ > cfg.head_max_length_m * px_per_m
 
 
 def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
     if expected_head_px is None:
         return False
-    x, y, w, h = cv2.boundingRect(_u8(mask))
+    x, y, w, h = _rect(mask)
     return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
 
 
@@ -387,6 +404,12 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             regions or pieces could be the head, the one nearest this point is (hands clasped
             in front can look like a face by size and shape alone).
     """
+    with rect_cache():
+        return _separate_regions(regions, midline_x_px, depth_m, intrinsics, config, expected_head_px)
+
+
+def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float, intrinsics: CameraIntrinsics,
+                      config: SegmentationConfig, expected_head_px: tuple[float, float] | None) -> HeadAndLowerArms:
     cfg = config.separation
     px_per_m = intrinsics.fx / max(depth_m, 0.3)
     notes: list[str] = []
@@ -395,8 +418,13 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
     doubtful: set[int] = set()  # ids of arm masks taken from head-like regions away from the head
     split_once: set[int] = set()  # ids of head candidates that are already a Case 3b/4 piece
 
+    scores: dict[int, tuple[np.ndarray, float]] = {}  # id -> (mask, headness): pieces are sorted repeatedly
+
     def headness(m: np.ndarray) -> float:
-        return _headness(m, expected_head_px, px_per_m)
+        hit = scores.get(id(m))
+        if hit is None or hit[0] is not m:
+            hit = scores[id(m)] = (m, _headness(m, expected_head_px, px_per_m))
+        return hit[1]
 
     def split_3b(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         pieces = [mask]
@@ -519,6 +547,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
     pair = [m for m, crossed in arms if crossed]
     reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction) if len(pair) == 2 else {}
     sided = []
+    elbows: dict[int, np.ndarray] = {}
     for m, crossed in arms:
         if crossed and id(m) in reach:
             # (see below) the forearm holding more of the region's image-right end is the
@@ -535,11 +564,13 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             xs = _nonzero(m)[1]
             ex = -(0.5 * (xs.min() + xs.max()) - midline_x_px) + midline_x_px
         else:
-            ex, _ = elbow_end(m, midline_x_px, px_per_m)
+            elbows[id(m)] = elbow_end(m, midline_x_px, px_per_m)
+            ex = elbows[id(m)][0]
         sided.append((ex - midline_x_px, m))
     if cfg.upper_arm_trim:
         crossed_ids = {id(m) for m, crossed in arms if crossed}
-        sided = [(e, m if id(m) in crossed_ids else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg))
+        sided = [(e, m if id(m) in crossed_ids
+                  else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg, elbow_px=elbows.get(id(m))))
                  for e, m in sided]
     left = right = None
     if len(sided) == 2 and head is not None and cfg.hand_at_head_sides and not any(c for _, c in arms):
