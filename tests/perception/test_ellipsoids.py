@@ -266,3 +266,55 @@ def test_anthropometric_depth_of_a_turned_section_keeps_its_yaw(yaw):
     q = np.cos(t) ** 2 + 0.78 ** 2 * np.sin(t) ** 2
     k = (1 - 0.78 ** 2) * np.sin(t) * np.cos(t) / q
     assert _section_depth2(q, k, 0.78) == pytest.approx(0.78 ** 2 / q)
+
+
+def test_trunk_block_means_read_the_yaw_of_every_pixel_wherever_the_lattice_falls():
+    # The trunks' points beyond max_points are s x s block means (ellipsoids.block_points): a
+    # pixel lattice keeps or drops the receding flank's edge columns depending on where the
+    # grid falls; the block means give every pixel's fit for any image position.
+    from woz_console.perception.ellipsoids import block_points
+    from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
+
+    up = np.array([0.0, -1.0, 0.0])
+
+    def yaw(pts, counts=None):
+        f = fit_ellipsoid(pts, part="lower_trunk", up_cam=up, counts=counts)
+        return trunk_yaw_deg(facing_normal(f, up)[0], f.center_m, up)
+
+    lattice_dev = []
+    for dx in np.arange(0.0, 0.012, 0.002):  # sub-block shifts across the image (s = 4 here)
+        e = trunk((dx, 0.2, 1.5), 12.0, radii=(0.2, 0.155, 0.78 * 0.155))
+        depth, lab = render([(3, e, "cylinder")])
+        every, mask = part_points(depth, lab, 3, INTR, max_points=10 ** 6)
+        assert len(every) > 10000
+        pts, counts = block_points(depth, mask, (0, 0), INTR, 1500)
+        assert len(pts) <= 1500 * 1.2 and counts.sum() == len(every)
+        assert yaw(pts, counts) == pytest.approx(yaw(every), abs=0.2)
+        lattice, _ = part_points(depth, lab, 3, INTR, max_points=1500)
+        lattice_dev.append(abs(yaw(lattice) - yaw(every)))
+    assert max(lattice_dev) > 1.0  # guard: the lattice alone does move the yaw
+    # a crop's offset does not change the blocks (they tile the image, not the crop)
+    y0, x0 = np.nonzero(mask)[0].min() - 3, np.nonzero(mask)[1].min() - 5
+    crop_pts, crop_counts = block_points(depth[y0:, x0:], mask[y0:, x0:], (x0, y0), INTR, 1500)
+    assert np.allclose(crop_pts, pts) and np.array_equal(crop_counts, counts)
+
+
+def test_block_means_carry_a_share_of_the_depth_noise():
+    # A block mean of n pixels has 1/n of a pixel's noise variance: the fit subtracts that, so a
+    # noisy trunk's depth extent is the same from block means as from every pixel.
+    from woz_console.perception.ellipsoids import block_points
+
+    rng = np.random.default_rng(5)
+    e = trunk((0.0, 0.1, 2.0), 10.0, radii=(0.2, 0.17, 0.12))
+    depth, lab = render([(2, e, "cylinder")])
+    depth = kinect_noise(depth, rng, sigma_at_1m=0.004)
+    every, mask = part_points(depth, lab, 2, INTR, max_points=10 ** 6)
+    noise = depth_noise_var(depth, mask)
+    f_all = fit_ellipsoid(every, noise_var_m2=noise, part="upper_trunk")
+    pts, counts = block_points(depth, mask, (0, 0), INTR, 1500)
+    f_blk = fit_ellipsoid(pts, noise_var_m2=noise, part="upper_trunk", counts=counts)
+    assert f_blk.radii_m == pytest.approx(f_all.radii_m, abs=0.01)
+    # guard: taken as pixels (a whole pixel's noise subtracted from each block mean) they read
+    # the trunk >1 cm too shallow
+    f_raw = fit_ellipsoid(pts, noise_var_m2=noise, part="upper_trunk")
+    assert f_all.radii_m[2] - f_raw.radii_m[2] > 0.01

@@ -30,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Mapping
 
+import cv2
 import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
@@ -150,6 +151,15 @@ class EllipsoidConfig:
     # short lower trunk).
     facing_profile_weight: float = 0.5
     facing: FacingConfig = field(default_factory=FacingConfig)
+    # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
+    # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a
+    # lattice keeps or drops a silhouette's edge columns depending on where the grid falls (the
+    # same for every frame of a still pose, so the median of a hold's fits keeps the error), and
+    # those columns are where a turned trunk's surface curves away, which carries its yaw (a
+    # cylinder turned 35 deg at 2 m read 29.5 deg from all pixels, 24.5 on the lattice). Block
+    # means use every pixel at the lattice's cost. Oracle labels, /tmp diagnostic, tuning seeds
+    # 1-3 (108 holds x 5 frames): see the commit message.
+    block_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
 
     def __post_init__(self) -> None:
         if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]
@@ -160,7 +170,8 @@ class EllipsoidConfig:
 
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
                   config: EllipsoidConfig = EllipsoidConfig(),
-                  up_cam: np.ndarray | None = None) -> Ellipsoid | FitFailure:
+                  up_cam: np.ndarray | None = None,
+                  counts: np.ndarray | None = None) -> Ellipsoid | FitFailure:
     """Fit one part's visible-surface points with the iterative moment method.
 
     Args:
@@ -169,11 +180,15 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
         part: the part's name (selects the anthropometric depth ratio).
         up_cam: the vertical; for config.vertical_parts the depth ratio is checked against
             the breadth across it (without it, against the smaller lateral extent).
+        counts: (N,) pixels each point stands for (block_points' block means; default one
+            each): its weight, and its depth noise is noise_var_m2 / count.
     Returns:
         The ellipsoid (axes ordered by decreasing radius, R right-handed) or a FitFailure.
     """
     pts = np.asarray(points_cam_m, dtype=np.float64).reshape(-1, 3)
-    pts = pts[np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0)]
+    good = np.isfinite(pts).all(axis=1) & (pts[:, 2] > 0)
+    pts = pts[good]
+    n_px = None if counts is None else np.asarray(counts, np.float64)[good]
     if len(pts) < config.min_points:
         return FitFailure(f"too few points ({len(pts)} < {config.min_points})")
     keep = np.ones(len(pts), dtype=bool)
@@ -181,7 +196,8 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
     for _ in range(config.max_iterations):
         if keep.sum() < config.min_points:
             break
-        result = _moment_fit(pts[keep], noise_var_m2, part, config, up_cam)
+        result = _moment_fit(pts[keep], noise_var_m2, part, config, up_cam,
+                             None if n_px is None else n_px[keep])
         if isinstance(result, FitFailure):
             return result
         center, Q = result
@@ -222,11 +238,15 @@ def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, floa
 
 
 def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: EllipsoidConfig,
-                up_cam: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
+                up_cam: np.ndarray | None = None,
+                counts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
     # A pixel covers an area ~ z^2 of the surface's projection: weighting by z^2 makes the
     # perspective samples uniform over the projected disc, as the cap moments assume.
-    weights = pts[:, 2] ** 2
+    weights = pts[:, 2] ** 2 if counts is None else counts * pts[:, 2] ** 2
     weights = weights / weights.sum()
+    if counts is not None:
+        # a block mean of n pixels carries 1/n of a pixel's depth noise
+        noise_var_m2 = noise_var_m2 * float(weights @ (1.0 / counts))
     mean = weights @ pts
     v = mean / np.linalg.norm(mean)
     W = _view_basis(v)
@@ -336,24 +356,28 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         fill_from = OCCLUDERS.get(name, ())
         crop = _PartCrop.of(depth_m, labels, label, fill_from)
         if crop is None:
-            pts = np.zeros((0, 3))
+            pts, counts = np.zeros((0, 3)), None
         else:
             mask = crop.mask
             if fill_from and midline is not None and name in config.vertical_parts:
                 if fill_from not in occluders_full:
                     occluders_full[fill_from] = np.isin(labels, fill_from)
-                mask = clip_symmetric(mask, occluders_full[fill_from], (crop.x, crop.y), midline)
-            pts = crop.points(mask, intrinsics, config.max_points_per_part)
+                clipped = clip_symmetric(mask, occluders_full[fill_from], (crop.x, crop.y), midline)
+                if not np.array_equal(clipped, mask):
+                    mask = clipped
+            pts, counts = _points(crop, mask, intrinsics, config, name)
         noise = 0.0
         if config.correct_noise and len(pts):
             # from the part's own pixels (filled ones are interpolated, noise free)
             noise = crop.noise_var_m2(depth_m)
-        fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
-        if midline is not None and name in config.vertical_parts:
+        fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam, counts=counts)
+        if midline is not None and name in config.vertical_parts and crop is not None and mask is not crop.mask:
             # The clipped slice gives the orientation; its centre would sit too near (a slice
             # narrower than the trunk shows less of its depth), so the centre is the full fit's.
-            full_pts = crop.points(crop.mask, intrinsics, config.max_points_per_part) if crop is not None else pts
-            full = fit_ellipsoid(full_pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam)
+            # (Where no row was clipped the two fits are the same: not repeated.)
+            full_pts, full_counts = _points(crop, crop.mask, intrinsics, config, name)
+            full = fit_ellipsoid(full_pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam,
+                                 counts=full_counts)
             if isinstance(full, Ellipsoid) and isinstance(fit, Ellipsoid):
                 fit = Ellipsoid(full.center_m, fit.radii_m, fit.R, fit.estimated)
             elif isinstance(full, Ellipsoid):
@@ -369,6 +393,50 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
                 fits[name] = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]), intrinsics,
                                                up, name, config, axis)
     return fits, points
+
+
+def _points(crop: _PartCrop, mask: np.ndarray, intrinsics: CameraIntrinsics, config: EllipsoidConfig,
+            name: str) -> tuple[np.ndarray, np.ndarray | None]:
+    """A part's points and the pixels each stands for: block means for config.block_parts, else the lattice."""
+    if name in config.block_parts:
+        return block_points(crop.depth_m, mask, (crop.x, crop.y), intrinsics, config.max_points_per_part)
+    return crop.points(mask, intrinsics, config.max_points_per_part), None
+
+
+def block_points(depth_m: np.ndarray, mask: np.ndarray, origin: tuple[int, int], intrinsics: CameraIntrinsics,
+                 max_points: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """((M, 3) points_cam_m, (M,) pixel counts): mask's pixels, as the 3D means of s x s pixel blocks when they are more than max_points.
+
+    The blocks tile the image from its origin (s = ceil(sqrt(n / max_points))), so the result
+    does not depend on the crop; each block's mean is its pixels' exact 3D centroid (the
+    backprojection is linear in u z, v z and z). A block cut by the silhouette stands for the
+    pixels it holds (its count), so edge columns count as much as with every pixel.
+    depth_m, mask: the part's crop at image offset origin (x, y). counts None: one per pixel.
+    """
+    n = int(np.count_nonzero(mask))
+    x0, y0 = origin
+    if n <= max_points:
+        vs, us = np.nonzero(mask)
+        return intrinsics.backproject(us + x0, vs + y0, depth_m[vs, us]), None
+    s = int(np.ceil(np.sqrt(n / max_points)))
+    # the crop padded to whole blocks of the image's tiling; per block: pixels, sum z, u z, v z
+    h, w = mask.shape
+    ph, pw = y0 % s, x0 % s
+    nr, nc = -(-(h + ph) // s), -(-(w + pw) // s)
+    # 4 channels (pixel, z, u z, v z); cv2's area resampling by a whole factor is the block mean
+    stack = np.zeros((nr * s, nc * s, 4), np.float32)
+    z = np.where(mask, depth_m, 0.0).astype(np.float32)
+    stack[ph:ph + h, pw:pw + w, 0] = mask
+    stack[ph:ph + h, pw:pw + w, 1] = z
+    stack[ph:ph + h, pw:pw + w, 2] = z * np.arange(x0, x0 + w, dtype=np.float32)[None, :]
+    stack[ph:ph + h, pw:pw + w, 3] = z * np.arange(y0, y0 + h, dtype=np.float32)[:, None]
+    means = cv2.resize(stack, (nc, nr), interpolation=cv2.INTER_AREA).reshape(-1, 4).astype(np.float64)
+    held = means[:, 0] > 0.5 / (s * s)
+    cnt = np.rint(means[held, 0] * (s * s))
+    sz, suz, svz = (means[held, k] for k in (1, 2, 3))  # each / s^2: the ratios below do not mind
+    pts = np.stack([(suz - intrinsics.cx * sz) / intrinsics.fx, (svz - intrinsics.cy * sz) / intrinsics.fy, sz],
+                   axis=1) / means[held, :1]
+    return pts, cnt
 
 
 def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
