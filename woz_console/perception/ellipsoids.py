@@ -20,6 +20,8 @@ The depth extent d is the one quantity the camera measures poorly (a few centime
 noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below), as
 the depth extent of a section of that depth/breadth ratio turned as the measured slope C_pv says
 (_section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
+Beyond max_points_per_part a trunk's points are block means, each weighted by its pixels
+(block_points), so the sampling stays one point per pixel in effect.
 The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
 profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
 trunk by degrees wherever its surface is not an ellipsoid's.
@@ -157,8 +159,10 @@ class EllipsoidConfig:
     # same for every frame of a still pose, so the median of a hold's fits keeps the error), and
     # those columns are where a turned trunk's surface curves away, which carries its yaw (a
     # cylinder turned 35 deg at 2 m read 29.5 deg from all pixels, 24.5 on the lattice). Block
-    # means use every pixel at the lattice's cost. Oracle labels, /tmp diagnostic, tuning seeds
-    # 1-3 (108 holds x 5 frames): see the commit message.
+    # means use every pixel at about the lattice's cost. Oracle labels, /tmp diagnostic, tuning
+    # seeds 1-3 (108 holds x 5 frames): upper-trunk yaw sd within a hold 1.67 -> 1.03 deg, holds
+    # whose median upper yaw is off by > 3 deg 23 -> 19 %, level over all frames 87.2 -> 89.1 %
+    # (every pixel: 88.5 %).
     block_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
 
     def __post_init__(self) -> None:

@@ -13,7 +13,8 @@ lean is the hip centre -> shoulder centre axis):
   trunk's front-profile yaw (trunk_facing.py, slices bounded by the trunk's own contour; within
   20 deg only). The lower trunk's depth extent is anthropometric (its section's depth/breadth
   ratio, turned as its measured depth slope says); the pixels of arms in front of a trunk are
-  filled or clipped symmetric (part_points.py) before the moments.
+  filled or clipped symmetric (part_points.py) before the moments, and every pixel counts (beyond
+  max_points_per_part as the means of pixel blocks, ellipsoids.block_points).
 - lean: the line through the two trunk ellipsoids' centres.
 - per static pose: the median of these over several frames of the hold (combine_fits;
   PipelineSettings.pose_fits in pipeline.py), the arms by a vote.
