@@ -202,7 +202,9 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     # Area on a's side of each path chord: triangles reached from a without crossing it.
     # The inside triangles' dual graph is a tree for a simply connected region; use BFS order
     # from a and subtree sums.
-    order, parent = breadth_first_order(graph, a, directed=False, return_predecessors=True)
+    # (directed: the graph holds both directions of every link, so the order and parents are
+    # those of the undirected traversal, without scipy building the graph's transpose first)
+    order, parent = breadth_first_order(graph, a, directed=True, return_predecessors=True)
     sub = _subtree_sums(order, parent, areas, m)
     total = sub[a]
     pu, pv = np.array(path[:-1]), np.array(path[1:])

@@ -68,7 +68,9 @@ def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
     # Bins by truncation, as astype(int) does, in 16 bits (d spans the region: < 65536 px), and
     # their counts by cv2.calcHist on the integer bin numbers (exact: unit-width bins from 0;
     # ~4x np.bincount's time) while all (angle, bin) cells fit in 16 bits.
-    bins = d.astype(np.uint16) if d.max() < 65535.0 else d.astype(np.int64)
+    # (every projection of the centred points lies within +-r of 0, so d - lo <= 2 r + 1)
+    r = math.hypot(float(np.abs(xs).max()), float(np.abs(ys).max())) if xs.size else 0.0
+    bins = d.astype(np.uint16) if 2.0 * r + 2.0 < 65535.0 else d.astype(np.int64)
     n_bins = int(bins.max()) + 1
     n_cells = len(angles) * (n_bins + w)
     flat = bins + (np.arange(len(angles), dtype=bins.dtype) * (n_bins + w))[:, None] \
@@ -106,16 +108,20 @@ def _line_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray)
 def _two_lines(xs: np.ndarray, ys: np.ndarray, lines: list, iterations: int):
     """Two-line k-means from a start: each pixel to the nearer line, each line refitted (PCA) to
     its pixels. Returns (lines, pixels of line one, mean squared distance to the nearer line)."""
+    n = xs.size
     one = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
+    n_one = np.count_nonzero(one)
     for _ in range(iterations):
-        if min(one.sum(), (~one).sum()) < 10:
+        if min(n_one, n - n_one) < 10:
             break
-        lines = [_pca_line(xs[one], ys[one]), _pca_line(xs[~one], ys[~one])]
+        other = ~one
+        lines = [_pca_line(xs[one], ys[one]), _pca_line(xs[other], ys[other])]
         new = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
-        if (new == one).all():
+        if np.array_equal(new, one):
             break
         one = new
-    if min(one.sum(), (~one).sum()) < 10:
+        n_one = np.count_nonzero(one)
+    if min(n_one, n - n_one) < 10:
         return lines, one, float("inf")
     d = np.minimum(_line_distance(xs, ys, *lines[0]), _line_distance(xs, ys, *lines[1]))
     return lines, one, float((d * d).mean())
@@ -191,7 +197,7 @@ def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0)) -> tuple[np.nda
     x, y, w, h = _rect(mask)
     sub = mask[y:y + h, x:x + w]
     x, y = x + offset_px[0], y + offset_px[1]
-    mo = cv2.moments(sub.astype(np.uint8), binaryImage=True)
+    mo = cv2.moments(_u8(sub), binaryImage=True)
     if mo["m00"] == 0:
         c = np.array([x, y], float)
         return c, c
