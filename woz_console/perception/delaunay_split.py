@@ -150,7 +150,10 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
         return SplitFailure(f"triangulation failed ({type(exc).__name__})")
     simp = tri.simplices
     cen = pts[simp].mean(axis=1)
-    ci = np.clip(np.round(cen).astype(int), 0, [crop.shape[1] - 1, crop.shape[0] - 1])
+    # (clipped to the crop by maximum/minimum: np.clip with list bounds costs ~0.3 ms in dtype checks)
+    ci = np.round(cen).astype(int)
+    np.maximum(ci, 0, out=ci)
+    np.minimum(ci, np.array([crop.shape[1] - 1, crop.shape[0] - 1]), out=ci)
     p = pts[simp]
     areas = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                          - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
@@ -194,8 +197,9 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     da[~np.isfinite(da)] = -1
     b = int(np.argmax(da))
     path = [b]
-    while path[-1] != a and pred[path[-1]] >= 0:
-        path.append(int(pred[path[-1]]))
+    pred_l = pred.tolist()  # (Python ints: the walk indexes it once per step)
+    while path[-1] != a and pred_l[path[-1]] >= 0:
+        path.append(pred_l[path[-1]])
     path.reverse()
     if len(path) < 4:
         return SplitFailure("no path through the region")

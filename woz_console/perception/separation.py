@@ -298,6 +298,19 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
+def _remember_region_rect(mask: np.ndarray, box) -> None:
+    """A skin region's box as its mask's bounding box, when it is that (every pixel inside it,
+    each of its edges touched: two full-frame counts cost a fraction of a full boundingRect)."""
+    x0, y0, x1, y1 = box.x0, box.y0, box.x1, box.y1
+    if not (0 <= x0 < x1 <= mask.shape[1] and 0 <= y0 < y1 <= mask.shape[0]):
+        return
+    crop = mask[y0:y1, x0:x1]
+    n = np.count_nonzero(crop)
+    if n and n == np.count_nonzero(mask) and crop[0].any() and crop[-1].any() \
+            and crop[:, 0].any() and crop[:, -1].any():
+        _remember_rect(mask, (x0, y0, x1 - x0, y1 - y0))
+
+
 def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float) -> bool:
     """Some of mask lies within gap_px of other."""
     x, y, w, h = _rect(other)
@@ -452,6 +465,9 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         return pieces
 
     regs = list(regions.regions)
+    for r in regs:
+        if r.case != "noise":  # (noise regions are not looked at)
+            _remember_region_rect(r.mask, r.box)
     if expected_head_px is not None and not any(r.case == "head" for r in regs):
         # No region looks like a head on its own, but one reaches where the head is: a hand
         # at the face (Fig. 4a/b) made face + lower arm one elongated region. Separate it.
