@@ -104,14 +104,21 @@ def primitives_box(prims: list[Primitive], intr: CameraIntrinsics, boxes=None) -
             min(b[2] for b in boxes), max(b[3] for b in boxes))
 
 
-def _intersect(p: Primitive, xn: np.ndarray, yn: np.ndarray):
-    """Dense ray-primitive intersection over a box: (t, a0, a1, a2, bb, zc); t = inf on a miss."""
+def _ray_frame(p: Primitive, xn: np.ndarray, yn: np.ndarray):
+    """The rays in the primitive's unit frame: (bb, a0, a1, a2, h) -- the centre and the ray
+    directions mapped by S^-1 R^T, and the half length (float32 throughout)."""
     M = (p.R / p.scale_m[None, :]).T.astype(np.float32)  # S^-1 R^T
     bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
     a0 = M[0, 0] * xn + M[0, 1] * yn + M[0, 2]
     a1 = M[1, 0] * xn + M[1, 1] * yn + M[1, 2]
     a2 = M[2, 0] * xn + M[2, 1] * yn + M[2, 2]
     h = np.float32(p.half_len)
+    return bb, a0, a1, a2, h
+
+
+def _intersect(p: Primitive, xn: np.ndarray, yn: np.ndarray):
+    """Dense ray-primitive intersection over a box: (t, a0, a1, a2, bb, zc); t = inf on a miss."""
+    bb, a0, a1, a2, h = _ray_frame(p, xn, yn)
     A2 = a0 * a0 + a1 * a1
     B = a0 * bb[0] + a1 * bb[1]
     C = bb[0] ** 2 + bb[1] ** 2 - 1.0
@@ -144,12 +151,7 @@ def _intersect(p: Primitive, xn: np.ndarray, yn: np.ndarray):
 def _depth_only(p: Primitive, xn: np.ndarray, yn: np.ndarray) -> np.ndarray:
     """_intersect's t alone (the first pass needs nothing else): the same float32 operations
     in the same order, without the outputs it would drop and without copies (bit-identical)."""
-    M = (p.R / p.scale_m[None, :]).T.astype(np.float32)  # S^-1 R^T
-    bb = (M @ p.center_m.astype(np.float32)).astype(np.float32)
-    a0 = M[0, 0] * xn + M[0, 1] * yn + M[0, 2]
-    a1 = M[1, 0] * xn + M[1, 1] * yn + M[1, 2]
-    a2 = M[2, 0] * xn + M[2, 1] * yn + M[2, 2]
-    h = np.float32(p.half_len)
+    bb, a0, a1, a2, h = _ray_frame(p, xn, yn)
     A2 = a0 * a0
     A2 += a1 * a1
     B = a0 * bb[0]
