@@ -339,3 +339,66 @@ def test_upper_arm_trim_triangulates_only_with_a_neck_near_the_elbow(monkeypatch
                 assert fast.sum() < m.sum()  # still cut
             if name == "hand at the wrist" and mid == 200.0:
                 assert n_fast == 0 and len(calls) == 1  # the wrist is too far from the elbow
+
+
+def test_strip_fit_histogram_and_min_area_rect_match_their_plain_formulations(monkeypatch):
+    # split_crossed's Hough histogram (cv2.calcHist on 16-bit bin numbers) gives bincount's
+    # strip; _too_big_for_a_head's rectangle from the outer outlines is minAreaRect of all pixels.
+    import woz_console.perception.separation as sep_mod
+    rng = np.random.default_rng(11)
+    angles = np.deg2rad(np.arange(0.0, 180.0, 3.0))
+    for _ in range(20):
+        n = int(rng.integers(50, 3000))
+        xs = rng.integers(0, 300, n) - 150.4
+        ys = rng.integers(0, 120, n) - 60.6
+        hw = float(rng.uniform(1.5, 12.0))
+        c, u, inl = sep_mod._strip_fit(xs, ys, hw, angles)
+        # the plain formulation: int64 bins and np.bincount
+        d = np.multiply.outer(-np.sin(angles), xs) + np.multiply.outer(np.cos(angles), ys)
+        bins = (d - np.floor(d.min())).astype(int)
+        n_bins, w = int(bins.max()) + 1, max(1, int(round(2 * hw)))
+        flat = bins + (np.arange(len(angles)) * (n_bins + w))[:, None]
+        hist = np.bincount(flat.ravel(), minlength=len(angles) * (n_bins + w)).reshape(len(angles), -1)
+        csum = np.cumsum(hist, axis=1)
+        k, b = np.unravel_index(int(np.argmax(csum[:, w:] - csum[:, :-w])), (len(angles), csum.shape[1] - w))
+        ref_c, ref_u = sep_mod._pca_line(xs[(bins[k] > b) & (bins[k] <= b + w)], ys[(bins[k] > b) & (bins[k] <= b + w)])
+        assert np.array_equal(c, ref_c) and np.array_equal(u, ref_u)
+    cfg = CFG.separation
+    for _ in range(200):
+        m = np.zeros((120, 160), np.uint8)
+        for _ in range(int(rng.integers(1, 4))):
+            cv2.ellipse(m, (int(rng.integers(20, 140)), int(rng.integers(20, 100))),
+                        (int(rng.integers(2, 40)), int(rng.integers(1, 25))), float(rng.uniform(0, 180)), 0, 360, 1, -1)
+        pts = cv2.findNonZero(m)
+        if pts is None or len(pts) < 5:
+            continue
+        short, long_ = sorted(cv2.minAreaRect(pts)[1])
+        for ppm in (200.0, 400.0):
+            plain = short > cfg.head_max_breadth_m * ppm or long_ > cfg.head_max_length_m * ppm
+            assert sep_mod._too_big_for_a_head(m > 0, ppm, cfg) == plain
+        x, y, w, h = cv2.boundingRect(m)
+        contours, _ = cv2.findContours(m[y:y + h, x:x + w].copy(), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        assert sorted(cv2.minAreaRect(np.concatenate(contours))[1]) == [short, long_]
+
+
+def test_bounding_boxes_remembered_within_a_separation_are_the_masks_own():
+    # rect_cache: a remembered box is the mask's cv2.boundingRect (pieces pasted from crops,
+    # region boxes primed only when they are the mask's box), and nothing is remembered outside it.
+    from woz_console.perception import delaunay_split as ds
+    from woz_console.perception.separation import _remember_region_rect
+    drawn, _ = _draw([("ellipse", ((160, 60), (20, 26))), ("line", ((170, 80), (200, 170), 16))])
+    m = np.zeros((480, 640), bool)
+    m[100:340, 200:520] = drawn
+    with ds.rect_cache():
+        res = split_delaunay(m, config=CFG.separation)
+        assert res
+        for piece in res:
+            assert ds._rect(piece) == cv2.boundingRect(piece.view(np.uint8))
+        x, y, w, h = cv2.boundingRect(m.view(np.uint8))
+        loose = Box(x - 1, y, x + w, y + h)
+        _remember_region_rect(m, loose)  # not the mask's box: not remembered
+        assert ds._rect(m) == (x, y, w, h)
+        other = m.copy()
+        _remember_region_rect(other, Box(x, y, x + w, y + h))
+        assert ds._rect(other) == (x, y, w, h)
+    assert ds._RECTS.get() is None

@@ -27,7 +27,7 @@ def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
     the second central moments' eigenvalues (0 = circle, -> 1 = line).
     """
     m = mask.astype(np.uint8)
-    n = int(m.sum())
+    n = cv2.countNonZero(m)
     if n == 0:
         return 0, 0.0, 0.0
     inner = cv2.erode(m, _CROSS, borderType=cv2.BORDER_CONSTANT, borderValue=0)
@@ -124,11 +124,16 @@ def skin_components(skin_mask: np.ndarray) -> SkinComponents:
 def _fill_holes(mask: np.ndarray) -> np.ndarray:
     """The region with its holes filled: eyes, mouth, highlights and glasses inside a face (or
     a watch on a wrist) are part of the body part; P_i is the outer perimeter."""
-    m = cv2.copyMakeBorder(mask.astype(np.uint8), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    m = cv2.copyMakeBorder(_u8(mask), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     filled = np.zeros_like(m)
     cv2.drawContours(filled, contours, -1, 1, thickness=cv2.FILLED)
-    return filled[1:-1, 1:-1] > 0
+    return filled[1:-1, 1:-1].view(bool)  # (0/1 bytes: the same mask as > 0, no pass)
+
+
+def _u8(mask: np.ndarray) -> np.ndarray:
+    """A bool mask seen as uint8 without a copy."""
+    return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)
 
 
 def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
