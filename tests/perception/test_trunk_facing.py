@@ -102,3 +102,31 @@ def test_a_trunk_leaning_sideways_is_cut_across_its_own_axis(yaw):
     est = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17,
                             axis_px=(d[0] / np.linalg.norm(d), d[1] / np.linalg.norm(d)))
     assert est and abs(est.yaw_deg - truth) < 1.5, (est, truth)
+
+
+def _hide_flank_except(depth, lab, keep_rows):
+    # an arm (label 5) in front of the trunk's left image flank on every trunk row but keep_rows
+    depth, lab = depth.copy(), lab.copy()
+    for r in np.nonzero((lab == 2).any(axis=1))[0]:
+        if r in keep_rows:
+            continue
+        c = int(np.nonzero(lab[r] == 2)[0][0])
+        lab[r, c - 3:c] = 5
+        depth[r, c - 3:c] = depth[r, c] - 0.05
+    return depth, lab
+
+
+def test_three_clean_rows_give_a_profile_two_do_not():
+    # FacingConfig.min_rows = 3: the fewest rows whose median slope rejects one outlying row.
+    # Arms across the chest (grasping the other elbow) leave a trunk 3-4 rows bounded by its own
+    # contour; their profile is still far better than the moments alone.
+    depth, lab, ut = _scene(9.0, 2.0, seed=3)
+    truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
+    rows = np.nonzero((lab == 2).any(axis=1))[0]
+    mid = int(rows[len(rows) // 2])
+    d3, l3 = _hide_flank_except(depth, lab, {mid - 20, mid, mid + 20})
+    est = front_profile_yaw(d3, l3, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
+    assert est and est.n_rows == 3 and abs(est.yaw_deg - truth) < 3.0, (est, truth)
+    d2, l2 = _hide_flank_except(depth, lab, {mid - 20, mid + 20})
+    est2 = front_profile_yaw(d2, l2, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
+    assert not est2 and "rows" in est2.reason

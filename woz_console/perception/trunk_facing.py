@@ -44,8 +44,15 @@ class FacingConfig:
     # A row must hold at least this many trunk pixels with depth (fewer: its slope is noise);
     # at 3.5 m a chest 0.33 m broad spans ~50 px, a lower trunk ~45 px.
     min_row_px: int = 10
-    # At least this many usable rows (a lower trunk at 3.5 m spans ~20 rows), else no estimate.
-    min_rows: int = 5
+    # At least this many usable rows, else no estimate: 3, the fewest whose median slope (the
+    # outlier_mad test) rejects one outlying row. Arms across the chest (grasping the other
+    # elbow, a hand to the chin) leave an upper trunk only 3-4 rows bounded by its own contour,
+    # where the moments alone read it 5-12 deg off (was 5; oracle labels, /tmp diagnostic,
+    # tuning seeds 1-3, 108 holds x 5 frames: the 7 holds that changed all moved nearer the
+    # truth, holds whose median upper yaw is off by > 3 deg 19 -> 17 %, level over all frames
+    # 89.1 -> 90.2 %; confirmed on seeds 4-6, not used to choose it: > 3 deg 19 -> 16 %, level
+    # 94.3 -> 94.8 %).
+    min_rows: int = 3
     # The slope is fitted over the central share of each row's half-width: the flanks hold the
     # silhouette's mixed pixels and, on a real Kinect, its lost readings (Khoshelham &
     # Elberink 2012: edge readings are the least reliable).
