@@ -402,3 +402,12 @@ def test_bounding_boxes_remembered_within_a_separation_are_the_masks_own():
         _remember_region_rect(other, Box(x, y, x + w, y + h))
         assert ds._rect(other) == (x, y, w, h)
     assert ds._RECTS.get() is None
+
+
+def test_outline_roll_is_np_roll():
+    from woz_console.perception.delaunay_split import _roll_rows
+    rng = np.random.default_rng(2)
+    for n in (1, 2, 3, 8, 50):
+        a = rng.random((n, 2))
+        for k in (-60, -9, -3, -1, 0, 1, 3, 9, 60):
+            assert np.array_equal(_roll_rows(a, k), np.roll(a, k, axis=0)), (n, k)

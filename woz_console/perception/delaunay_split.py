@@ -130,7 +130,7 @@ def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFail
     # 0 where straight or convex). Two parts meet at such notches, so the separation chord
     # joins concave points.
     k = max(2, config.notch_span_px // step)
-    before, after = np.roll(pts, k, axis=0), np.roll(pts, -k, axis=0)
+    before, after = _roll_rows(pts, k), _roll_rows(pts, -k)
     va, vb = pts - before, after - pts
     turn = np.arctan2(va[:, 0] * vb[:, 1] - va[:, 1] * vb[:, 0], (va * vb).sum(axis=1))
     orient = np.sign(cv2.contourArea(pts.astype(np.float32), oriented=True)) or 1.0
@@ -138,6 +138,13 @@ def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFail
     # then has a positive cross product, so concave = the opposite sign.
     depth = np.clip(-turn * orient, 0.0, None)
     return _Outline(crop, ox, oy, pts, depth)
+
+
+def _roll_rows(a: np.ndarray, shift: int) -> np.ndarray:
+    """np.roll(a, shift, axis=0) by one concatenation (np.roll's generic path costs ~4x as much)."""
+    n = len(a)
+    s = shift % n if n else 0
+    return np.concatenate((a[n - s:], a[:n - s]))
 
 
 def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False
