@@ -207,13 +207,36 @@ _EVAL_CACHE: dict = {}
 CFG_CLOTHES = dataclasses.replace(CFG, initialisation=dataclasses.replace(CFG.initialisation, skin_coloured_clothes=True))
 
 
-def test_skin_coloured_clothes_fallback_is_off_by_default():
-    # The paper's behaviour: a shirt of the skin's own chromaticity (seed 1 person 3, salmon on
-    # light skin) does not initialise unless InitialisationConfig.skin_coloured_clothes is on.
-    frame, _ = _eval_frame(1, 12, 1.0)
+@pytest.mark.parametrize("seed,hold_id,later_hold_id", [
+    (1, 12, 14),  # salmon shirt on light skin
+    (17, 12, 15),  # beige shirt and bare arms at 2.3 m: face, neck and shirt one Chai & Ngan region
+])
+def test_a_shirt_of_the_skins_colour_gets_its_own_model_and_is_not_skin_later(seed, hold_id, later_hold_id):
+    # The shirt's r, g lie within the face model's spread (session 3: "no face visible" for the
+    # whole start pose). Sampled on the trunk in the start pose, it becomes a clothes model:
+    # the person initialises with the default config, and in a later hold the shirt is not skin.
+    from kinect_io.body import PartLabel
+    from woz_console.perception.skin import detect_skin
+
+    frame, hold = _eval_frame(seed, hold_id, 1.0)
+    assert hold.pose_name == "init"
     fg = extract_foreground(frame, config=CFG)
-    assert not detect_initialisation(frame, fg, config=CFG)
-    assert detect_initialisation(frame, fg, config=CFG_CLOTHES)
+    init = detect_initialisation(frame, fg, config=CFG)
+    assert init, init
+    assert len(init.skin_rg) in (10, 15)  # skin + shirt (+ trousers)
+    assert abs(init.stature_m - hold.stature_m) < 0.04, (init.stature_m, hold.stature_m)
+    later, lhold = _eval_frame(seed, later_hold_id, 2.0)
+    assert lhold.person_seed == hold.person_seed
+    lfg = extract_foreground(later, config=CFG)
+    labels = later.ground_truth.labels
+    shirt = np.isin(labels, [PartLabel.UPPER_TRUNK, PartLabel.LOWER_TRUNK])
+    skin = np.isin(labels, [PartLabel.HEAD, PartLabel.LEFT_LOWER_ARM, PartLabel.RIGHT_LOWER_ARM])
+    plain = detect_skin(later, lfg, config=CFG)
+    face_only = detect_skin(later, lfg, config=CFG, model=init.skin_rg[:5])
+    own = detect_skin(later, lfg, config=CFG, model=init.skin_rg)
+    assert (face_only & shirt).sum() > 0.5 * (plain & shirt).sum() > 500  # the face model alone keeps it
+    assert (own & shirt).sum() < 0.1 * (plain & shirt).sum()  # (specks, and rims where arms cross it)
+    assert (own & skin).sum() > 0.8 * (face_only & skin).sum()
 
 
 def _eval_frame(seed: int, hold_id: int, dt_s: float):

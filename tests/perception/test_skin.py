@@ -169,3 +169,41 @@ def test_detect_skin_is_map_and_foreground_cleaned_as_plain_numpy():
     want[sl] = (m > 0) & fg.mask[sl]
     assert got.dtype == bool and got.any()
     assert np.array_equal(got, want)
+
+
+def test_a_clothes_model_separates_a_shirt_within_the_face_models_spread():
+    # Beige shirt vs the face: r equal, g 0.012 higher (tuning seed 17 person 2 measures 0.315 vs
+    # 0.327): within the face model's 3 sigma, so the face model alone calls the shirt skin.
+    from woz_console.perception.skin import face_skin_model, with_clothes_model, within_skin_model
+
+    rng = np.random.default_rng(3)
+    cfg = SkinConfig()
+
+    def patch(r, g, s, shade):  # 40 x 40 px of chromaticity (r, g), brightness s, shaded, 3-count noise
+        base = s * np.array([r, g, 1.0 - r - g])
+        img = base * rng.uniform(*shade, (40, 40, 1)).repeat(3, axis=2) + rng.normal(0, 3, (40, 40, 3))
+        return np.clip(img, 0, 255).astype(np.uint8)
+
+    face = patch(0.400, 0.315, 360, (0.85, 1.0))
+    shirt = patch(0.402, 0.327, 450, (0.85, 1.0))
+    full = np.ones(face.shape[:2], bool)
+    skin_model = face_skin_model(face, full, config=cfg)
+    clothes = face_skin_model(shirt, full, config=cfg)
+    assert within_skin_model(shirt, skin_model, config=cfg).mean() > 0.9  # the failure it fixes
+    both = with_clothes_model(skin_model, clothes)
+    assert len(both) == 10 and both[:5] == skin_model
+    assert within_skin_model(shirt, both, config=cfg).mean() < 0.05
+    assert within_skin_model(face, both, config=cfg).mean() > 0.9
+    # other arm skin of the person, shaded (r, g unchanged), still skin
+    assert within_skin_model(patch(0.400, 0.315, 300, (0.7, 1.0)), both, config=cfg).mean() > 0.9
+    # detect_skin applies it: a face above a shirt, one foreground
+    img = np.zeros((480, 640, 3), np.uint8)
+    img[200:240, 300:340], img[240:280, 300:340] = face, shirt
+    fg_mask = np.zeros((480, 640), bool)
+    fg_mask[200:280, 300:340] = True
+    frame = RGBDFrame(img, np.full((480, 640), 2.0, np.float32), 0.0, 0)
+    fg = Foreground(fg_mask, True)
+    got = detect_skin(frame, fg, config=CFG, model=both)
+    assert got[202:238, 302:338].mean() > 0.9 and got[244:280, 300:340].mean() < 0.02
+    assert detect_skin(frame, fg, config=CFG, model=skin_model)[244:278, 302:338].mean() > 0.9
+    assert with_clothes_model(skin_model, ()) == skin_model

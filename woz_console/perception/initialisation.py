@@ -11,7 +11,8 @@ from kinect_io.frames import RGBDFrame
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.foreground import FloorPlane, fit_floor_plane
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
-from woz_console.perception.skin import detect_skin, face_skin_model
+from woz_console.perception.skin import (MODEL_LEN, detect_skin, face_skin_model, skin_map,
+                                         with_clothes_model, within_skin_model)
 from woz_console.perception.skin_regions import classify_skin_regions
 from woz_console.perception.types import Box, Foreground, Initialisation, SkinRegion
 
@@ -225,6 +226,10 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
                                                       anth.HEAD_TOP_TO_CHIN_RATIO * stature),
                                 config=config.skin)
     if model:
+        # A shirt of (nearly) the skin's own colour passes that model too and would join face,
+        # neck and arms in this and every later frame: the person's clothes get a model of their
+        # own, and skin must then lie nearer the face's chromaticity than the shirt's.
+        model = _with_clothes(frame, foreground, up, head_top, stature, model, config)
         regions = skin_regions(model)
         heads = faces(regions)
     arms = [r for r in regions.regions if r.case == "lower_arm"]
@@ -412,6 +417,42 @@ def _fingertip_height(frame: RGBDFrame, foreground: Foreground, region: SkinRegi
     v = float(bottom)
     u = 0.5 * (x0 + x1)
     return float(frame.intrinsics.backproject(np.array([u]), np.array([v]), np.array([z]))[0] @ np.asarray(up, float))
+
+
+def _with_clothes(frame: RGBDFrame, foreground: Foreground, up: np.ndarray, head_top_m: float,
+                  stature_m: float, model: tuple[float, ...], config: SegmentationConfig) -> tuple[float, ...]:
+    """The face model, with a model of each garment added (skin.with_clothes_model) whose pixels
+    stray into the skin test and whose colour can be told apart (InitialisationConfig.clothes_*):
+    the shirt on the trunk, the trousers on the thighs."""
+    cfg = config.initialisation
+    if len(model) != MODEL_LEN:
+        return model
+    vs, us = np.nonzero(foreground.mask & (frame.depth_m > 0))
+    if vs.size < 100:
+        return model
+    p = frame.intrinsics.backproject(us, vs, frame.depth_m[vs, us])
+    h = p @ np.asarray(up, float)
+    floor_h = head_top_m - stature_m
+    # The body's centre line: the person's points within a head-top-to-chin band (the face).
+    face = h >= head_top_m - anth.HEAD_TOP_TO_CHIN_RATIO * stature_m
+    if not face.any():
+        return model
+    central = np.abs(p[:, 0] - float(np.median(p[face, 0]))) <= cfg.clothes_half_breadth_ratio * stature_m
+    garments = []
+    for lo, hi in (cfg.clothes_band_ratios, cfg.trousers_band_ratios):
+        sel = central & (h >= floor_h + lo * stature_m) & (h <= floor_h + hi * stature_m)
+        if sel.sum() < config.skin.face_model_min_px:
+            continue
+        rgb = frame.rgb[vs[sel], us[sel]][None]
+        passes = skin_map(rgb, config=config.skin)[0] & within_skin_model(rgb, model, config=config.skin)[0]
+        if passes.mean() < cfg.clothes_min_skin_fraction:
+            continue
+        worn = np.zeros(foreground.mask.shape, bool)
+        worn[vs[sel], us[sel]] = True  # the whole garment's colour, not only its strays
+        clothes = face_skin_model(frame.rgb, worn, config=config.skin)
+        if clothes and math.hypot(clothes[0] - model[0], clothes[1] - model[1]) >= cfg.clothes_min_separation_rg:
+            garments.append(clothes)
+    return with_clothes_model(model, *garments)
 
 
 def _shoulder_row(frame: RGBDFrame, foreground: Foreground, cfg) -> int | None:

@@ -281,6 +281,22 @@ class InitialisationConfig:
     # Following a hanging hand down to its fingertips: a gap of up to wrist_gap_px rows in the
     # skin (a narrow or shaded wrist, a watch strap) is bridged.
     wrist_gap_px: int = 4
+    # Clothes near the skin's colour (skin.with_clothes_model): in the start pose the shirt is
+    # sampled on the trunk between clothes_band_ratios x H (0.65-0.78 H: below the collar and the
+    # neck's skin at >= 0.82 H, above the elbows at 0.630 H, Drillis & Contini), the trousers on
+    # the thighs between trousers_band_ratios x H (0.40-0.50 H: below the crotch ~0.52 H, above
+    # the hanging fingertips at 0.377 H), both within clothes_half_breadth_ratio x H of the face's
+    # centre line (half the chest breadth 0.174 H, x 0.8: the hanging arms, bare when
+    # sleeveless, lie outside). A garment gets a model when at least clothes_min_skin_fraction
+    # of its pixels there pass the person's skin test (it would be skin, or speckle, in every
+    # later frame) and its median r, g lies at least clothes_min_separation_rg from the face's
+    # (3 sigma of a 3 x 3 mean's sensor noise at mid brightness, SkinConfig.clothes_mean_px:
+    # nearer, skin and garment cannot be told apart, and bare skin there is never a garment).
+    clothes_band_ratios: tuple[float, float] = (0.65, 0.78)
+    trousers_band_ratios: tuple[float, float] = (0.40, 0.50)
+    clothes_half_breadth_ratio: float = 0.07
+    clothes_min_skin_fraction: float = 0.1
+    clothes_min_separation_rg: float = 0.006
 
 
 @dataclass(frozen=True)
@@ -311,6 +327,13 @@ class SkinConfig:
     # The face's covariance from its inner face_model_keep fraction (by Mahalanobis distance
     # after a first estimate): eyes, lips, brows and hair at the rim would widen it.
     face_model_keep: float = 0.9
+    # With clothes models (skin.with_clothes_model: the person's garments measured at
+    # initialisation), skin vs garment is decided on each pixel's clothes_mean_px-square mean
+    # colour: a 3 x 3 mean has a third of one pixel's chromaticity noise (0.006 -> 0.002 at mid
+    # brightness, see face_model_floor_rg), below a beige shirt's distance from the skin (~0.012,
+    # tuning seed 17). 5 x 5 removes more of dark trousers' speckle but its means at the face's
+    # rim mix in the background and thin the face (tuning seed 1 person 3: head -> lower arm).
+    clothes_mean_px: int = 3
 
 
 @dataclass(frozen=True)

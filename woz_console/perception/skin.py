@@ -83,9 +83,37 @@ def face_skin_model(rgb: np.ndarray, face_mask: np.ndarray, *, config: SkinConfi
     return (float(mu[0]), float(mu[1]), float(inv[0, 0]), float(inv[0, 1]), float(inv[1, 1]))
 
 
+def with_clothes_model(skin_model: tuple[float, ...], *clothes_models: tuple[float, ...]) -> tuple[float, ...]:
+    """One model tuple (Initialisation.skin_rg) holding the person's skin AND their clothes.
+
+    Each is a face_skin_model tuple (5 floats): the result has 5 + 5 k floats, the skin's
+    first. A pixel is then skin only if it also lies nearer (Mahalanobis) the skin's
+    chromaticity than every garment's (a per-person test: a beige shirt, or brown trousers
+    whose noisy pixels stray into the skin's spread). Empty garment models are left out.
+    """
+    if len(skin_model) != MODEL_LEN:
+        return tuple(skin_model)
+    out = tuple(skin_model)
+    for c in clothes_models:
+        if len(c) == MODEL_LEN:
+            out += tuple(c)
+    return out
+
+
+MODEL_LEN = 5  # floats of one face_skin_model
+
+
 def within_skin_model(rgb: np.ndarray, model: tuple[float, ...], *, config: SkinConfig) -> np.ndarray:
-    """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chromaticity."""
-    return _within_model(rgb, model, config)
+    """(H, W, 3) uint8 RGB -> (H, W) bool: within face_model_sigmas of the face's chromaticity
+    (and, with clothes models, nearer the skin than every garment)."""
+    mean = _local_mean(rgb, config) if len(model) >= 2 * MODEL_LEN else None
+    return _within_model(rgb, model, config, mean)
+
+
+def _local_mean(rgb: np.ndarray, config: SkinConfig) -> np.ndarray:
+    """Each pixel's clothes_mean_px x clothes_mean_px mean colour (uint8, edges replicated)."""
+    k = max(1, int(config.clothes_mean_px))
+    return cv2.blur(np.ascontiguousarray(rgb), (k, k), borderType=cv2.BORDER_REPLICATE) if k > 1 else rgb
 
 
 @functools.lru_cache(maxsize=8)
@@ -94,13 +122,13 @@ def _model_cov(model: tuple[float, ...]) -> np.ndarray:
     return np.linalg.inv(np.array([[model[2], model[3]], [model[3], model[4]]]))
 
 
-def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
-    """Mahalanobis test against the face model, its covariance widened per pixel by the sensor's
-    noise carried into r, g (sigma_r ~ noise_counts * sqrt(2) / S: a dark pixel's chromaticity is
-    noisy, a bright one's is not)."""
+def _m2(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
+    """Squared Mahalanobis distance of each pixel's r, g from one model, its covariance widened
+    per pixel by the sensor's noise carried into r, g (sigma_r ~ noise_counts * sqrt(2) / S: a
+    dark pixel's chromaticity is noisy, a bright one's is not)."""
     r, g, s = _rg(rgb)
     dr, dg = r - model[0], g - model[1]
-    cov = _model_cov(tuple(model))
+    cov = _model_cov(tuple(model[:MODEL_LEN]))
     extra = (config.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
     a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
     # m2 = (c dr dr - 2 b dr dg + a dg dg) / (a c - b b), each product in float64 in that order,
@@ -117,7 +145,22 @@ def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig)
     np.multiply(a, c, out=t)
     t -= b * b
     m2 /= t
-    return m2 <= config.face_model_sigmas ** 2
+    return m2
+
+
+def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
+                  mean_rgb: np.ndarray | None = None) -> np.ndarray:
+    """Mahalanobis test against the face model; with clothes models (with_clothes_model), the
+    pixels' local mean colours (mean_rgb, same shape as rgb) must also lie nearer the skin than
+    each garment: a single pixel's chromaticity noise (~0.006 at mid brightness) is of the order of
+    a beige shirt's distance from the skin (~0.012 in g), a 3 x 3 mean's is a third of it."""
+    ok = _m2(rgb, model[:MODEL_LEN], config) <= config.face_model_sigmas ** 2
+    if len(model) >= 2 * MODEL_LEN:
+        src = mean_rgb if mean_rgb is not None else rgb
+        own = _m2(src, model[:MODEL_LEN], config)
+        for k in range(MODEL_LEN, len(model) - MODEL_LEN + 1, MODEL_LEN):
+            ok &= own < _m2(src, model[k:k + MODEL_LEN], config)
+    return ok
 
 
 def _mask_box(foreground: Foreground) -> Box | None:
@@ -160,7 +203,10 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
         idx = np.flatnonzero(skin)
         own = np.zeros(skin.shape, np.uint8)
         # (np.take: ~5x cheaper than fancy indexing for rows of 3 bytes)
-        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin)
+        mean = None
+        if len(model) >= 2 * MODEL_LEN:  # the skin-vs-clothes test on 3 x 3 means
+            mean = np.take(_local_mean(rgb, config.skin).reshape(-1, 3), idx, axis=0)
+        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin, mean)
         ring = cv2.dilate(own, _KERNEL_3X3)  # own plus its ring, 0/1
         skin &= ring.view(bool)
     out[sl] = cv2.bitwise_and(_clean_u8(skin.view(np.uint8), config.skin), fg_u8).view(bool)

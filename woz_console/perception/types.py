@@ -84,7 +84,8 @@ class Initialisation:
     vertical_source: str  # "floor" | "accelerometer" | "init_pose" | "camera_y"
     # The person's own skin chroma, measured on the face at initialisation (skin.face_skin_model):
     # (median r, median g of the normalised rg chromaticity, inverse covariance [[a, b], [b, c]]
-    # as a, b, c); () = Chai & Ngan only.
+    # as a, b, c); () = Chai & Ngan only. Then 5 more per garment of a colour near the skin's
+    # (skin.with_clothes_model: skin must lie nearer the face's chroma than each garment's).
     skin_rg: tuple[float, ...] = ()
     # The upper trunk's half-breadth measured in the start pose (initialisation.py: silhouette
     # at chest height minus the hanging upper arm); None = not measured (anthropometry then).
