@@ -601,7 +601,7 @@ def _label_mask(labels: np.ndarray, labs) -> np.ndarray:
         return labels == labs[0]
     lut = np.zeros(max(int(labels.max(initial=0)), max(labs, default=0)) + 1, bool)
     lut[labs] = True
-    return lut[labels]
+    return lut.take(labels)  # (lut[labels]'s result; take is ~3x faster on a 2-D index array)
 
 
 def _union_component(seed: _Component, members: list[_Component], labels: np.ndarray) -> tuple[_Component, np.ndarray]:
