@@ -301,10 +301,11 @@ def test_fallbacks_do_not_take_other_poses_for_the_start_pose(seed, hold_id):
     assert not det, (hold.arm_config, det)
 
 
-def test_tracker_confirms_a_skin_coloured_shirt_within_3_s():
+@pytest.mark.parametrize("config", [CFG, CFG_CLOTHES], ids=["clothes_models", "clothes_fallback"])
+def test_tracker_confirms_a_skin_coloured_shirt_within_3_s(config):
     ev_frame, hold = _eval_frame(1, 12, 0.0)
     ev, src = _EVAL_CACHE[1]
-    tracker = InitialisationTracker(CFG_CLOTHES)
+    tracker = InitialisationTracker(config)
     state = tracker.initial_state()
     fps = ev.scenario.fps
     start = int(round(hold.t_start_s * fps))

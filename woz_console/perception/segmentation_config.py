@@ -265,7 +265,9 @@ class InitialisationConfig:
     # behaviour: its skin step assumes clothes of other colours). Off by default until the
     # segmentation separates such a shirt from the head and arms in later frames: on, seed 7's
     # skin-shirted person initialises but then segments badly (session 3, init engineer's
-    # report: found 50 -> 58 %, level 100 -> 86 %, head IoU .97 -> .37).
+    # report: found 50 -> 58 %, level 100 -> 86 %, head IoU .97 -> .37). A shirt whose rg differs
+    # from the face's by >= clothes_min_separation_rg no longer needs it: it gets a clothes model
+    # (clothes_* below) and is not skin at initialisation nor later (seed 7 found 50 -> 83 %).
     skin_coloured_clothes: bool = False
     # Stature when the floor plane is not trusted (initialisation._floor_height): a far floor
     # strip counts only as a horizontal surface (its lowest points spread over at least
