@@ -126,7 +126,12 @@ def _m2(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.nda
     """Squared Mahalanobis distance of each pixel's r, g from one model, its covariance widened
     per pixel by the sensor's noise carried into r, g (sigma_r ~ noise_counts * sqrt(2) / S: a
     dark pixel's chromaticity is noisy, a bright one's is not)."""
-    r, g, s = _rg(rgb)
+    return _m2_rgs(*_rg(rgb), model, config)
+
+
+def _m2_rgs(r: np.ndarray, g: np.ndarray, s: np.ndarray, model: tuple[float, ...],
+            config: SkinConfig) -> np.ndarray:
+    """_m2 from the pixels' r, g and R+G+B (_rg), so several models share one conversion."""
     dr, dg = r - model[0], g - model[1]
     cov = _model_cov(tuple(model[:MODEL_LEN]))
     extra = (config.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
@@ -156,10 +161,17 @@ def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
     a beige shirt's distance from the skin (~0.012 in g), a 3 x 3 mean's is a third of it."""
     ok = _m2(rgb, model[:MODEL_LEN], config) <= config.face_model_sigmas ** 2
     if len(model) >= 2 * MODEL_LEN:
-        src = mean_rgb if mean_rgb is not None else rgb
-        own = _m2(src, model[:MODEL_LEN], config)
+        # (only the pixels that passed need the garments' test)
+        src = (mean_rgb if mean_rgb is not None else rgb).reshape(-1, 3)
+        flat = ok.reshape(-1)
+        idx = np.flatnonzero(flat)
+        rgs = _rg(np.take(src, idx, axis=0))
+        own = _m2_rgs(*rgs, model[:MODEL_LEN], config)
+        keep = np.ones(idx.size, bool)
         for k in range(MODEL_LEN, len(model) - MODEL_LEN + 1, MODEL_LEN):
-            ok &= own < _m2(src, model[k:k + MODEL_LEN], config)
+            keep &= own < _m2_rgs(*rgs, model[k:k + MODEL_LEN], config)
+        flat[idx] = keep
+        ok = flat.reshape(ok.shape)
     return ok
 
 
