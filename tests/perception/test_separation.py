@@ -382,26 +382,25 @@ def test_strip_fit_histogram_and_min_area_rect_match_their_plain_formulations(mo
 
 
 def test_bounding_boxes_remembered_within_a_separation_are_the_masks_own():
-    # rect_cache: a remembered box is the mask's cv2.boundingRect (pieces pasted from crops,
-    # region boxes primed only when they are the mask's box), and nothing is remembered outside it.
-    from woz_console.perception import delaunay_split as ds
+    # RectCache: a remembered box is the mask's cv2.boundingRect (pieces pasted from crops,
+    # region boxes primed only when they are the mask's box).
+    from woz_console.perception.delaunay_split import RectCache
     from woz_console.perception.separation import _remember_region_rect
     drawn, _ = _draw([("ellipse", ((160, 60), (20, 26))), ("line", ((170, 80), (200, 170), 16))])
     m = np.zeros((480, 640), bool)
     m[100:340, 200:520] = drawn
-    with ds.rect_cache():
-        res = split_delaunay(m, config=CFG.separation)
-        assert res
-        for piece in res:
-            assert ds._rect(piece) == cv2.boundingRect(piece.view(np.uint8))
-        x, y, w, h = cv2.boundingRect(m.view(np.uint8))
-        loose = Box(x - 1, y, x + w, y + h)
-        _remember_region_rect(m, loose)  # not the mask's box: not remembered
-        assert ds._rect(m) == (x, y, w, h)
-        other = m.copy()
-        _remember_region_rect(other, Box(x, y, x + w, y + h))
-        assert ds._rect(other) == (x, y, w, h)
-    assert ds._RECTS.get() is None
+    rects = RectCache()
+    res = split_delaunay(m, config=CFG.separation, rects=rects)
+    assert res and all(id(p) in rects._boxes for p in res)
+    for piece in res:
+        assert rects.rect(piece) == cv2.boundingRect(piece.view(np.uint8))
+    x, y, w, h = cv2.boundingRect(m.view(np.uint8))
+    rects = RectCache()
+    _remember_region_rect(m, Box(x - 1, y, x + w, y + h), rects)  # not the mask's box: not remembered
+    assert id(m) not in rects._boxes and rects.rect(m) == (x, y, w, h)
+    other = m.copy()
+    _remember_region_rect(other, Box(x, y, x + w, y + h), rects)
+    assert id(other) in rects._boxes and rects.rect(other) == (x, y, w, h)
 
 
 def test_outline_roll_is_np_roll():

@@ -7,8 +7,6 @@ chin) is the separation point. Used by separation.py (Cases 3b/4 and the short-s
 
 from __future__ import annotations
 
-from contextlib import contextmanager
-from contextvars import ContextVar
 from dataclasses import dataclass
 
 import cv2
@@ -27,50 +25,41 @@ class SplitFailure:
         return False
 
 
-# Bounding boxes of the masks seen during one separate_regions call (id -> (mask, rect)): its
-# full-frame masks are measured by several steps each, and a full-frame cv2.boundingRect is
-# ~60 us. Only within rect_cache(), whose masks are not changed after they are made.
-_RECTS: ContextVar[dict | None] = ContextVar("separation_rects", default=None)
+class RectCache:
+    """Bounding boxes of the masks seen during one separate_regions call (id -> (mask, rect)): its
+    full-frame masks are measured by several steps each, and a full-frame cv2.boundingRect is
+    ~60-170 us. Made per call and passed along (rects=); its masks are not changed after they
+    are made. The mask is kept with its box, so its id is not reused meanwhile."""
+
+    def __init__(self) -> None:
+        self._boxes: dict[int, tuple[np.ndarray, tuple[int, int, int, int]]] = {}
+
+    def rect(self, mask: np.ndarray) -> tuple[int, int, int, int]:
+        hit = self._boxes.get(id(mask))
+        if hit is not None and hit[0] is mask:
+            return hit[1]
+        r = cv2.boundingRect(_u8(mask))
+        self._boxes[id(mask)] = (mask, r)
+        return r
+
+    def remember(self, mask: np.ndarray, rect: tuple[int, int, int, int]) -> None:
+        self._boxes[id(mask)] = (mask, rect)
 
 
-@contextmanager
-def rect_cache():
-    """Remember each mask's bounding box (_rect) until the block ends."""
-    token = _RECTS.set({})
-    try:
-        yield
-    finally:
-        _RECTS.reset(token)
+def _rect(mask: np.ndarray, rects: RectCache | None = None) -> tuple[int, int, int, int]:
+    """cv2.boundingRect of a mask (x, y, w, h), remembered in rects when given."""
+    return cv2.boundingRect(_u8(mask)) if rects is None else rects.rect(mask)
 
 
-def _rect(mask: np.ndarray) -> tuple[int, int, int, int]:
-    """cv2.boundingRect of a mask (x, y, w, h), remembered within rect_cache()."""
-    cache = _RECTS.get()
-    if cache is None:
-        return cv2.boundingRect(_u8(mask))
-    hit = cache.get(id(mask))
-    if hit is not None and hit[0] is mask:
-        return hit[1]
-    r = cv2.boundingRect(_u8(mask))
-    cache[id(mask)] = (mask, r)  # (the mask kept alive: its id is not reused meanwhile)
-    return r
-
-
-def _remember_rect(mask: np.ndarray, rect: tuple[int, int, int, int]) -> None:
-    cache = _RECTS.get()
-    if cache is not None:
-        cache[id(mask)] = (mask, rect)
-
-
-def _crop(mask: np.ndarray, pad: int = 2) -> tuple[np.ndarray, int, int]:
-    x, y, w, h = _rect(mask)
+def _crop(mask: np.ndarray, pad: int = 2, rects: RectCache | None = None) -> tuple[np.ndarray, int, int]:
+    x, y, w, h = _rect(mask, rects)
     crop = np.zeros((h + 2 * pad, w + 2 * pad), np.uint8)
     crop[pad:pad + h, pad:pad + w] = mask[y:y + h, x:x + w]
     return crop, x - pad, y - pad
 
 
-def split_delaunay(mask: np.ndarray, *, config: SeparationConfig, even: bool = False
-                   ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+def split_delaunay(mask: np.ndarray, *, config: SeparationConfig, even: bool = False,
+                   rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
     """Case 3(b): split two touching parts at the narrowest neck (after McColl, Zhang & Nejat 2011 [11]).
 
     The region's outline is sampled every contour_step_px and triangulated (Delaunay); triangles
@@ -85,10 +74,10 @@ def split_delaunay(mask: np.ndarray, *, config: SeparationConfig, even: bool = F
     (chords scoring at least min_neck_concavity) the one dividing the area most evenly, so the
     choice between necks of about the same concavity does not follow pixel noise.
     """
-    outline = _outline(mask, config)
+    outline = _outline(mask, config, rects)
     if not outline:
         return outline
-    return _split_outline(mask, outline, config, even=even)
+    return _split_outline(mask, outline, config, even=even, rects=rects)
 
 
 @dataclass(frozen=True, eq=False)
@@ -116,8 +105,8 @@ def two_largest_sum(values: np.ndarray) -> float:
     return float(two[0] + two[1])
 
 
-def _outline(mask: np.ndarray, config: SeparationConfig) -> _Outline | SplitFailure:
-    crop, ox, oy = _crop(mask)
+def _outline(mask: np.ndarray, config: SeparationConfig, rects: RectCache | None = None) -> _Outline | SplitFailure:
+    crop, ox, oy = _crop(mask, rects=rects)
     contours, _ = cv2.findContours(crop, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
     if not contours:
         return SplitFailure("empty region")
@@ -147,8 +136,8 @@ def _roll_rows(a: np.ndarray, shift: int) -> np.ndarray:
     return np.concatenate((a[n - s:], a[:n - s]))
 
 
-def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False
-                   ) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False,
+                   rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
     """split_delaunay from the triangulation on."""
     crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
     try:
@@ -255,7 +244,7 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     dist_b = cv2.distanceTransform((lab != big[1]).astype(np.uint8), cv2.DIST_L2, 3)
     part_a = (crop > 0) & (dist_a <= dist_b)
     part_b = (crop > 0) & ~part_a
-    return _paste(part_a, ox, oy, mask.shape), _paste(part_b, ox, oy, mask.shape)
+    return _paste(part_a, ox, oy, mask.shape, rects), _paste(part_b, ox, oy, mask.shape, rects)
 
 
 def _symmetric_csr(rows: np.ndarray, cols: np.ndarray, w: np.ndarray, m: int) -> csr_matrix:
@@ -284,7 +273,7 @@ def _subtree_sums(order: np.ndarray, parent: np.ndarray, areas: np.ndarray, m: i
     return np.array(sub)
 
 
-def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.ndarray:
+def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int], rects: RectCache | None = None) -> np.ndarray:
     """A crop (at offset ox, oy; may overhang the frame by its padding) -> full-frame mask."""
     out = np.zeros(shape, bool)
     h, w = part.shape
@@ -292,10 +281,10 @@ def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int]) -> np.nda
     y1, x1 = min(shape[0], oy + h), min(shape[1], ox + w)
     inner = part[y0 - oy:y1 - oy, x0 - ox:x1 - ox]
     out[y0:y1, x0:x1] = inner
-    if _RECTS.get() is not None:
+    if rects is not None:
         # its bounding box from the crop's (the same pixels, offset): no full-frame scan later
         bx, by, bw, bh = cv2.boundingRect(_u8(np.ascontiguousarray(inner)))
-        _remember_rect(out, (bx + x0, by + y0, bw, bh) if bw else (0, 0, 0, 0))
+        rects.remember(out, (bx + x0, by + y0, bw, bh) if bw else (0, 0, 0, 0))
     return out
 
 

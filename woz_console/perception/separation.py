@@ -10,8 +10,8 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.delaunay_split import (_outline, _rect, _remember_rect, _split_outline, _u8, rect_cache,
-                                                   split_delaunay, two_largest_sum)
+from woz_console.perception.delaunay_split import (RectCache, _outline, _rect, _split_outline, _u8, split_delaunay,
+                                                   two_largest_sum)
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
@@ -29,26 +29,27 @@ class HeadAndLowerArms:
     notes: tuple[str, ...] = ()
 
 
-def split_major_axis(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def split_major_axis(mask: np.ndarray, rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Case 3(a): cut a region along the major axis of its moment ellipse (through the centroid)."""
-    ys, xs = _nonzero(mask)
+    ys, xs = _nonzero(mask, rects)
     cx, cy = xs.mean(), ys.mean()
     dx, dy = xs - cx, ys - cy
     mu20, mu02, mu11 = (dx * dx).mean(), (dy * dy).mean(), (dx * dy).mean()
     theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)  # major-axis direction
     nx, ny = -math.sin(theta), math.cos(theta)  # its normal
     side = dx * nx + dy * ny >= 0
-    return _pixels_mask(mask, ys, xs, side), _pixels_mask(mask, ys, xs, ~side)
+    return _pixels_mask(mask, ys, xs, side, rects), _pixels_mask(mask, ys, xs, ~side, rects)
 
 
-def _pixels_mask(like: np.ndarray, ys: np.ndarray, xs: np.ndarray, sel: np.ndarray) -> np.ndarray:
+def _pixels_mask(like: np.ndarray, ys: np.ndarray, xs: np.ndarray, sel: np.ndarray,
+                 rects: RectCache | None = None) -> np.ndarray:
     """A bool mask shaped like `like` of the pixels (ys, xs)[sel] (its bounding box remembered)."""
     out = np.zeros_like(like, dtype=bool)
     py, px = ys[sel], xs[sel]
     out[py, px] = True
-    if py.size:
+    if py.size and rects is not None:
         x0, y0 = int(px.min()), int(py.min())
-        _remember_rect(out, (x0, y0, int(px.max()) - x0 + 1, int(py.max()) - y0 + 1))
+        rects.remember(out, (x0, y0, int(px.max()) - x0 + 1, int(py.max()) - y0 + 1))
     return out
 
 
@@ -134,8 +135,8 @@ def _segment_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarr
     return np.hypot(xs - (c[0] + t * u[0]), ys - (c[1] + t * u[1]))
 
 
-def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
-                  ) -> tuple[np.ndarray, np.ndarray]:
+def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig,
+                  rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Case 3(a), refined: the two forearms as the two straight strips that cover the region.
 
     The paper cuts along the ellipse's major axis, which is right when the forearms lie
@@ -149,17 +150,17 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
     is too small to be a forearm the major-axis split is kept.
     """
-    ys, xs = _nonzero(mask)
+    ys, xs = _nonzero(mask, rects)
     hw = max(1.5, config.crossed_strip_half_width_m * px_per_m)
     if xs.size < 20:
-        return split_major_axis(mask)
+        return split_major_axis(mask, rects)
     ox, oy = xs.mean(), ys.mean()
     fx, fy = (xs - ox).astype(np.float64), (ys - oy).astype(np.float64)
     angles = np.deg2rad(np.arange(0.0, 180.0, config.crossed_angle_step_deg))
     c1, u1, in1 = _strip_fit(fx, fy, hw, angles)
     rest = ~in1
     if rest.sum() < config.crossed_min_rest_fraction * xs.size:
-        return split_major_axis(mask)
+        return split_major_axis(mask, rects)
     c2, u2, _ = _strip_fit(fx[rest], fy[rest], hw, angles)
     # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
     # where a strip of a forearm's width can also lie diagonally across both).
@@ -181,20 +182,21 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
         t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
         segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
-    return _pixels_mask(mask, ys, xs, one), _pixels_mask(mask, ys, xs, ~one)
+    return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)
 
 
-def _nonzero(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def _nonzero(mask: np.ndarray, rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
     """np.nonzero of a full-frame mask, searching only its bounding box."""
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     ys, xs = np.nonzero(mask[y:y + h, x:x + w])
     return ys + y, xs + x
 
 
-def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0)) -> tuple[np.ndarray, np.ndarray]:
+def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0),
+          rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
     """The two ends (image x, y) of a region along its major axis (mean of the extreme 5 %);
     offset_px: where mask's (0, 0) lies in the frame (a crop)."""
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     sub = mask[y:y + h, x:x + w]
     x, y = x + offset_px[0], y + offset_px[1]
     mo = cv2.moments(_u8(sub), binaryImage=True)
@@ -214,14 +216,15 @@ def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0)) -> tuple[np.nda
 
 
 def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
-              lateral_tie_m: float = 0.08, offset_px: tuple[int, int] = (0, 0)) -> np.ndarray:
+              lateral_tie_m: float = 0.08, offset_px: tuple[int, int] = (0, 0),
+              rects: RectCache | None = None) -> np.ndarray:
     """The end of a lower arm nearer the elbow (image x, y).
 
     The elbow is the more lateral end (farther from the body midline): the hand reaches in
     towards the head, chin, other arm or lap. When both ends are about equally lateral (arm
     hanging) the elbow is the upper end. (Crossed arms: see separate_regions.)
     """
-    e0, e1 = _ends(mask, offset_px)
+    e0, e1 = _ends(mask, offset_px, rects)
     lat0, lat1 = abs(e0[0] - midline_x_px), abs(e1[0] - midline_x_px)
     if abs(lat0 - lat1) > lateral_tie_m * px_per_m:
         return e0 if lat0 > lat1 else e1
@@ -229,7 +232,8 @@ def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
 
 
 def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
-                        cfg: SeparationConfig, *, elbow_px: np.ndarray | None = None) -> np.ndarray:
+                        cfg: SeparationConfig, *, elbow_px: np.ndarray | None = None,
+                        rects: RectCache | None = None) -> np.ndarray:
     """A lower-arm region without the upper-arm skin above the elbow (short sleeves, ours).
 
     Below a short sleeve the upper arm's skin joins the forearm's into one skin region, which
@@ -240,7 +244,7 @@ def trim_upper_arm_skin(mask: np.ndarray, midline_x_px: float, px_per_m: float,
     midline_x_px, px_per_m) when the caller has it.
     """
     # Worked on the region's bounding box (every step below is translation invariant).
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     if w == 0:
         return mask
     sub = mask[y:y + h, x:x + w]
@@ -298,7 +302,7 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
-def _remember_region_rect(mask: np.ndarray, box) -> None:
+def _remember_region_rect(mask: np.ndarray, box, rects: RectCache) -> None:
     """A skin region's box as its mask's bounding box, when it is that (every pixel inside it,
     each of its edges touched: two full-frame counts cost a fraction of a full boundingRect)."""
     x0, y0, x1, y1 = box.x0, box.y0, box.x1, box.y1
@@ -308,12 +312,12 @@ def _remember_region_rect(mask: np.ndarray, box) -> None:
     n = np.count_nonzero(crop)
     if n and n == np.count_nonzero(mask) and crop[0].any() and crop[-1].any() \
             and crop[:, 0].any() and crop[:, -1].any():
-        _remember_rect(mask, (x0, y0, x1 - x0, y1 - y0))
+        rects.remember(mask, (x0, y0, x1 - x0, y1 - y0))
 
 
-def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float) -> bool:
+def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float, rects: RectCache | None = None) -> bool:
     """Some of mask lies within gap_px of other."""
-    x, y, w, h = _rect(other)
+    x, y, w, h = _rect(other, rects)
     g = int(math.ceil(gap_px)) + 1
     y0, x0 = max(0, y - g), max(0, x - g)
     sub_o = other[y0:y + h + g, x0:x + w + g]
@@ -324,21 +328,22 @@ def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float) -> bool:
     return bool((dist[sub_m] <= gap_px).any())
 
 
-def _end_away_from(mask: np.ndarray, other: np.ndarray) -> float:
+def _end_away_from(mask: np.ndarray, other: np.ndarray, rects: RectCache | None = None) -> float:
     """Image x of the end of mask (along its major axis) farther from other's centroid."""
-    e0, e1 = _ends(mask)
-    ys, xs = _nonzero(other)
+    e0, e1 = _ends(mask, rects=rects)
+    ys, xs = _nonzero(other, rects)
     c = np.array([xs.mean(), ys.mean()])
     return float(e0[0] if np.hypot(*(e0 - c)) > np.hypot(*(e1 - c)) else e1[0])
 
 
-def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float) -> float:
+def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float,
+              rects: RectCache | None = None) -> float:
     """Lower is more head-like: round (low eccentricity), large, and near where the head should be.
 
     expected_head_px: image (x, y) of the head's centre predicted from the person's top and
     body midline; a piece 0.25 m away from it scores +1 (more than any shape difference).
     """
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     sub = mask[y:y + h, x:x + w]
     n, _, ecc = region_shape(sub)
     score = ecc - 0.05 * math.log(max(n, 1))
@@ -357,9 +362,10 @@ def _contains(mask: np.ndarray, point_px: tuple[float, float], px_per_m: float, 
     return bool(sub.any())
 
 
-def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig) -> bool:
+def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
+                        rects: RectCache | None = None) -> bool:
     """The region's minimum-area rectangle is broader or longer than any head skin region."""
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     sub = mask[y:y + h, x:x + w].astype(np.uint8)
     if cv2.countNonZero(sub) < 5:
         return False
@@ -370,14 +376,15 @@ def _too_big_for_a_head(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig
     return short > cfg.head_max_breadth_m * px_per_m or long_ > cfg.head_max_length_m * px_per_m
 
 
-def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None) -> bool:
+def _reaches_head(mask: np.ndarray, expected_head_px: tuple[float, float] | None,
+                  rects: RectCache | None = None) -> bool:
     if expected_head_px is None:
         return False
-    x, y, w, h = _rect(mask)
+    x, y, w, h = _rect(mask, rects)
     return y <= expected_head_px[1] and x <= expected_head_px[0] <= x + w
 
 
-def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float) -> dict[int, float]:
+def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float, rects: RectCache | None = None) -> dict[int, float]:
     """How much more of the crossed region's image-right end than of its image-left end each of
     its two forearm pieces holds (id(mask) -> share right - share left, in [-1, 1]).
 
@@ -386,7 +393,7 @@ def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float) -> dict[int, f
     with the same box (each spans the whole region) and a box-centre rule then flips between
     frames; who holds the extreme ends does not.
     """
-    xa, xb = _nonzero(a)[1], _nonzero(b)[1]
+    xa, xb = _nonzero(a, rects)[1], _nonzero(b, rects)[1]
     if xa.size == 0 or xb.size == 0:
         return {}
     xs = np.concatenate([xa, xb])
@@ -398,9 +405,9 @@ def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float) -> dict[int, f
     return out
 
 
-def _lies_across(mask: np.ndarray, midline_x_px: float, reach_px: float) -> bool:
+def _lies_across(mask: np.ndarray, midline_x_px: float, reach_px: float, rects: RectCache | None = None) -> bool:
     """Wider than tall and reaching reach_px past the midline on both sides (crossed forearms)."""
-    ys, xs = _nonzero(mask)
+    ys, xs = _nonzero(mask, rects)
     if xs.size == 0:
         return False
     width, height = xs.max() - xs.min() + 1, ys.max() - ys.min() + 1
@@ -423,8 +430,7 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             regions or pieces could be the head, the one nearest this point is (hands clasped
             in front can look like a face by size and shape alone).
     """
-    with rect_cache():
-        return _separate_regions(regions, midline_x_px, depth_m, intrinsics, config, expected_head_px)
+    return _separate_regions(regions, midline_x_px, depth_m, intrinsics, config, expected_head_px)
 
 
 def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float, intrinsics: CameraIntrinsics,
@@ -432,6 +438,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
     cfg = config.separation
     px_per_m = intrinsics.fx / max(depth_m, 0.3)
     notes: list[str] = []
+    rects = RectCache()  # (each mask's bounding box, measured once)
     heads: list[np.ndarray] = []
     arms: list[tuple[np.ndarray, bool]] = []  # (mask, from crossed arms)
     doubtful: set[int] = set()  # ids of arm masks taken from head-like regions away from the head
@@ -442,14 +449,14 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
     def headness(m: np.ndarray) -> float:
         hit = scores.get(id(m))
         if hit is None or hit[0] is not m:
-            hit = scores[id(m)] = (m, _headness(m, expected_head_px, px_per_m))
+            hit = scores[id(m)] = (m, _headness(m, expected_head_px, px_per_m, rects))
         return hit[1]
 
     def split_3b(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         pieces = [mask]
         for _ in range(n_cuts):
             pieces.sort(key=lambda m: -int(m.sum()))
-            res = split_delaunay(pieces[0], config=cfg)
+            res = split_delaunay(pieces[0], config=cfg, rects=rects)
             if not res:
                 notes.append(f"Case {'3b' if n_cuts == 1 else '4'}: {res.reason}")
                 break
@@ -467,17 +474,17 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
     regs = list(regions.regions)
     for r in regs:
         if r.case != "noise":  # (noise regions are not looked at)
-            _remember_region_rect(r.mask, r.box)
+            _remember_region_rect(r.mask, r.box, rects)
     if expected_head_px is not None and not any(r.case == "head" for r in regs):
         # No region looks like a head on its own, but one reaches where the head is: a hand
         # at the face (Fig. 4a/b) made face + lower arm one elongated region. Separate it.
         for i, r in enumerate(regs):
-            if r.case == "lower_arm" and _reaches_head(r.mask, expected_head_px) \
+            if r.case == "lower_arm" and _reaches_head(r.mask, expected_head_px, rects) \
                     and _contains(r.mask, expected_head_px, px_per_m):
                 regs[i] = dataclasses.replace(r, case="two_touching")
                 notes.append("lower-arm region covers the head position: separated as Case 3b")
     for r in regs:
-        if r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg):
+        if r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects):
             # Table I's Case 1 bounds area, outline and elongation only; a hand laid on the head
             # or at the cheek with the forearm foreshortened can meet all three. Wider or longer
             # than any head skin region: separate it as Case 3b (ours).
@@ -487,13 +494,13 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             heads.append(r.mask)
         elif r.case == "lower_arm":
             arms.append((r.mask, False))
-        elif r.case == "crossed_arms" and _reaches_head(r.mask, expected_head_px):
+        elif r.case == "crossed_arms" and _reaches_head(r.mask, expected_head_px, rects):
             # Crossed arms lie below the shoulders; a Case 3a region that reaches up to the head
             # is a hand at the face resting on the other arm (Fig. 4a): separate it as 3b twice.
             pieces = head_and_arms(r.mask, 2)
             notes.append(f"Case 3a region reaches the head: separated as 3b into {len(pieces)} parts")
         elif r.case == "crossed_arms":
-            a, b = split_crossed(r.mask, px_per_m, config=cfg)
+            a, b = split_crossed(r.mask, px_per_m, config=cfg, rects=rects)
             arms += [(a, True), (b, True)]
             notes.append("Case 3a split into two forearm strips")
         elif r.case in ("two_touching", "all_three"):
@@ -505,7 +512,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                 # Cut at the neck dividing it most evenly (the wrist, the hands' meeting point
                 # and a re-joined gap are all necks of about the same concavity; the first best
                 # one changed from frame to frame).
-                res = split_delaunay(r.mask, config=cfg, even=True)
+                res = split_delaunay(r.mask, config=cfg, even=True, rects=rects)
                 if res:
                     pieces = [res[0], res[1]]
             pieces.sort(key=headness)
@@ -517,7 +524,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                 # bound), is two parts: cut once more (Case 4).
                 ppm_r = intrinsics.fx / max(r.depth_m, 0.3)
                 head_p, arm_p = pieces
-                if _too_big_for_a_head(head_p, ppm_r, cfg):
+                if _too_big_for_a_head(head_p, ppm_r, cfg, rects):
                     more = split_3b(head_p, 1)
                     if len(more) == 2:
                         pieces = more + [arm_p]
@@ -555,8 +562,9 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             arms += [(p, False) for p in pieces]
             doubtful.update(id(p) for p in pieces)
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
-    if len(arms) == 1 and not arms[0][1] and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m):
-        a, b = split_crossed(arms[0][0], px_per_m, config=cfg)
+    if len(arms) == 1 and not arms[0][1] \
+            and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m, rects):
+        a, b = split_crossed(arms[0][0], px_per_m, config=cfg, rects=rects)
         arms = [(a, True), (b, True)]
         notes.append("lone lower-arm region across the body: crossed arms, Case 3a split into two forearm strips")
     if len(arms) > 2:
@@ -567,7 +575,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
         arms = arms[:2]
     pair = [m for m, crossed in arms if crossed]
-    reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction) if len(pair) == 2 else {}
+    reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction, rects) if len(pair) == 2 else {}
     sided = []
     elbows: dict[int, np.ndarray] = {}
     for m, crossed in arms:
@@ -583,20 +591,20 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             # RIGHT one (it is mirrored below). Seen on every crossed / grasp-elbow hold of the
             # synthetic sets (seeds 7, 23); the halves of the paper's major-axis cut gave no
             # consistent answer (the session-1 rule, the reverse, was wrong on all of them).
-            xs = _nonzero(m)[1]
+            xs = _nonzero(m, rects)[1]
             ex = -(0.5 * (xs.min() + xs.max()) - midline_x_px) + midline_x_px
         else:
-            elbows[id(m)] = elbow_end(m, midline_x_px, px_per_m)
+            elbows[id(m)] = elbow_end(m, midline_x_px, px_per_m, rects=rects)
             ex = elbows[id(m)][0]
         sided.append((ex - midline_x_px, m))
     if cfg.upper_arm_trim:
         crossed_ids = {id(m) for m, crossed in arms if crossed}
         sided = [(e, m if id(m) in crossed_ids
-                  else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg, elbow_px=elbows.get(id(m))))
+                  else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg, elbow_px=elbows.get(id(m)), rects=rects))
                  for e, m in sided]
     left = right = None
     if len(sided) == 2 and head is not None and cfg.hand_at_head_sides and not any(c for _, c in arms):
-        at_head = [_touches(m, head, cfg.hand_at_head_gap_m * px_per_m) for _, m in sided]
+        at_head = [_touches(m, head, cfg.hand_at_head_gap_m * px_per_m, rects) for _, m in sided]
         if at_head[0] != at_head[1]:
             # One hand is at the head (chin, cheek, crown): that forearm's elbow is its end
             # away from the head, on its own side of the body, below the shoulder it hangs
@@ -604,7 +612,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             # elbow (hand to chin with the other arm under the elbow), where "the more lateral
             # end is the elbow" picks the hand: it takes the other side.
             k = 0 if at_head[0] else 1
-            e = _end_away_from(sided[k][1], head) - midline_x_px
+            e = _end_away_from(sided[k][1], head, rects) - midline_x_px
             sided[k] = (e, sided[k][1])
             sided[1 - k] = (-e, sided[1 - k][1])
     if len(sided) == 2:
