@@ -162,7 +162,11 @@ class EllipsoidConfig:
     # means use every pixel at about the lattice's cost. Oracle labels, /tmp diagnostic, tuning
     # seeds 1-3 (108 holds x 5 frames): upper-trunk yaw sd within a hold 1.67 -> 1.03 deg, holds
     # whose median upper yaw is off by > 3 deg 23 -> 19 %, level over all frames 87.2 -> 89.1 %
-    # (every pixel: 88.5 %).
+    # (every pixel: 88.5 %); seed 12, not used to choose it, with FacingConfig.min_rows = 3:
+    # upper yaw sd per hold 4.32 -> 3.53 deg, level over all frames 83.9 -> 90.8 %. evaluate.py
+    # --oracle-only --poses 30 (one pooled pose per hold): seeds 3 and 12 lose one hold each
+    # (91.7 -> 88.9 %; a yaw 0.1 deg past the 3 deg threshold, a 3.5 m hold whose lattice fits
+    # scattered -19..+12 deg and now +2..+7), seed 9 unchanged (97.2 %). () = the lattice.
     block_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
 
     def __post_init__(self) -> None:
