@@ -69,15 +69,29 @@ class FloorFailure:
         return False
 
 
+def kinect_axial_sigma_m(z_m):
+    """A Kinect v1 reading's axial noise (sd) at depth z: 0.0012 + 0.0019 (z - 0.4)^2 m
+    (Nguyen, Izadi & Lovell 2012); the dtype of z (an array, or a float)."""
+    sigma = np.asarray(z_m) - 0.4
+    sigma = np.square(sigma, out=sigma) if isinstance(sigma, np.ndarray) else np.square(sigma)
+    sigma *= 0.0019
+    sigma += 0.0012
+    return sigma
+
+
+def kinect_disparity_step_m(z_m, cfg: ForegroundConfig):
+    """One disparity step of a Kinect v1 at depth z: z^2 / (8 f b) (1/8-pixel disparity units,
+    Khoshelham & Elberink 2012; f, b from ForegroundConfig); the dtype of z."""
+    step = np.square(z_m)
+    step /= 8.0 * cfg.ir_focal_px * cfg.baseline_m
+    return step
+
+
 def kinect_edge_threshold_m(z_m: np.ndarray, cfg: ForegroundConfig) -> np.ndarray:
     """Largest depth step between neighbours on one surface (see ForegroundConfig.edge_sigmas)."""
     z = np.asarray(z_m)
-    sigma = z - 0.4
-    np.square(sigma, out=sigma)
-    sigma *= 0.0019
-    sigma += 0.0012
-    step = np.square(z)
-    step /= 8.0 * cfg.ir_focal_px * cfg.baseline_m
+    sigma = kinect_axial_sigma_m(z)
+    step = kinect_disparity_step_m(z, cfg)
     step += sigma
     step *= cfg.edge_sigmas
     return np.maximum(step, cfg.edge_min_m, out=step)
@@ -231,7 +245,7 @@ def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfi
         return None
     n, a = n[vertical], a[vertical]
     fg_cfg = ForegroundConfig()
-    tol = config.inlier_tol_m + pts[:, 2] ** 2 / (8.0 * fg_cfg.ir_focal_px * fg_cfg.baseline_m)
+    tol = config.inlier_tol_m + kinect_disparity_step_m(pts[:, 2], fg_cfg)
     resid = np.abs(pts @ n.T - np.einsum("ij,ij->i", n, a)[None, :])
     counts = (resid < tol[:, None]).sum(axis=0)
     best = int(np.argmax(counts))
@@ -411,7 +425,7 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     normal = np.linalg.eigh(c.T @ c)[1][:, 0]
     res = np.abs(c @ normal)
     # axial noise and the disparity quantisation's own spread (uniform: step / sqrt(12))
-    sigma = math.hypot(0.0012 + 0.0019 * (z - 0.4) ** 2, z * z / (8.0 * cfg.ir_focal_px * cfg.baseline_m) / math.sqrt(12))
+    sigma = math.hypot(kinect_axial_sigma_m(z), kinect_disparity_step_m(z, cfg) / math.sqrt(12))
     seen_here = floor is not None and floor.support_near_z_m <= z + cfg.floor_top_extrapolation_m
     if seen_here and floor.depth_spread_m >= cfg.floor_spread_for_top_m:
         # A standing (or seated) person's head is >= person_min_top_m above the floor.
