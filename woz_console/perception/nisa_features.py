@@ -385,12 +385,11 @@ def combine_fits(fits: Sequence[tuple[NisaFeatures, EllipsoidModel]], *, up_cam:
         if len(known) < need:
             return getattr(last, name)
         counts = Counter(f.value for f in known)
-        ranked = counts.most_common()
+        (value, top), = counts.most_common(1)
         mine = getattr(last, name)
-        if len(ranked) > 1 and ranked[0][1] == ranked[1][1] and mine.known and counts[mine.value] == ranked[0][1]:
+        if mine.known and counts[mine.value] == top:  # the detection frame's class wins a tie
             return mine
-        value = ranked[0][0]
-        return mine if mine.value == value else next(f for f in reversed(known) if f.value == value)
+        return next(f for f in reversed(known) if f.value == value)
 
     left, right = vote("arm_left"), vote("arm_right")
     return NisaFeatures(upper_trunk=yaw("upper_trunk"), lower_trunk=yaw("lower_trunk"), lean=lean,
