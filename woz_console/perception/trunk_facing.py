@@ -202,13 +202,13 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
     s_c = s_top - np.arange(nb, dtype=np.float64)
     clean = has.copy()
     for end, sign in ((lo, -1.0), (hi, 1.0)):
+        t_e = np.where(has, end, 0.0)
         if depth_m is not None and behind_m is not None:
-            t_e = np.where(has, end, 0.0)
             ue = np.clip(np.rint(s_c * a[0] + t_e * p[0]).astype(np.int64), 0, W - 1)
             ve = np.clip(np.rint(s_c * a[1] + t_e * p[1]).astype(np.int64), 0, H - 1)
             z_end = depth_m[ve, ue]
         for step in ((1.0,) if abs(a[0]) < 1e-9 else (1.0, 2.0)):
-            t_n = np.where(has, end, 0.0) + sign * step
+            t_n = t_e + sign * step
             un = np.rint(s_c * a[0] + t_n * p[0]).astype(np.int64)
             vn = np.rint(s_c * a[1] + t_n * p[1]).astype(np.int64)
             inside = (un >= 0) & (un < W) & (vn >= 0) & (vn < H)
