@@ -15,6 +15,7 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import breadth_first_order, connected_components, dijkstra
 from scipy.spatial import Delaunay
 
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.segmentation_config import SeparationConfig
 
 @dataclass(frozen=True)
@@ -38,7 +39,7 @@ class RectCache:
         hit = self._boxes.get(id(mask))
         if hit is not None and hit[0] is mask:
             return hit[1]
-        r = cv2.boundingRect(_u8(mask))
+        r = cv2.boundingRect(as_u8(mask))
         self._boxes[id(mask)] = (mask, r)
         return r
 
@@ -48,7 +49,7 @@ class RectCache:
 
 def _rect(mask: np.ndarray, rects: RectCache | None = None) -> tuple[int, int, int, int]:
     """cv2.boundingRect of a mask (x, y, w, h), remembered in rects when given."""
-    return cv2.boundingRect(_u8(mask)) if rects is None else rects.rect(mask)
+    return cv2.boundingRect(as_u8(mask)) if rects is None else rects.rect(mask)
 
 
 def _crop(mask: np.ndarray, pad: int = 2, rects: RectCache | None = None) -> tuple[np.ndarray, int, int]:
@@ -283,11 +284,6 @@ def _paste(part: np.ndarray, ox: int, oy: int, shape: tuple[int, int], rects: Re
     out[y0:y1, x0:x1] = inner
     if rects is not None:
         # its bounding box from the crop's (the same pixels, offset): no full-frame scan later
-        bx, by, bw, bh = cv2.boundingRect(_u8(np.ascontiguousarray(inner)))
+        bx, by, bw, bh = cv2.boundingRect(as_u8(np.ascontiguousarray(inner)))
         rects.remember(out, (bx + x0, by + y0, bw, bh) if bw else (0, 0, 0, 0))
     return out
-
-
-def _u8(mask: np.ndarray) -> np.ndarray:
-    """A bool mask seen as uint8 without a copy (a full-frame astype is most of a boundingRect)."""
-    return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)

@@ -10,8 +10,9 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.delaunay_split import (RectCache, _outline, _rect, _split_outline, _u8, split_delaunay,
+from woz_console.perception.delaunay_split import (RectCache, _outline, _rect, _split_outline, split_delaunay,
                                                    two_largest_sum)
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
@@ -199,7 +200,7 @@ def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0),
     x, y, w, h = _rect(mask, rects)
     sub = mask[y:y + h, x:x + w]
     x, y = x + offset_px[0], y + offset_px[1]
-    mo = cv2.moments(_u8(sub), binaryImage=True)
+    mo = cv2.moments(as_u8(sub), binaryImage=True)
     if mo["m00"] == 0:
         c = np.array([x, y], float)
         return c, c

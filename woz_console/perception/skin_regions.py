@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_median
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig, TableIConfig
 from woz_console.perception.types import Box, SkinRegion, SkinRegions
@@ -124,16 +125,11 @@ def skin_components(skin_mask: np.ndarray) -> SkinComponents:
 def _fill_holes(mask: np.ndarray) -> np.ndarray:
     """The region with its holes filled: eyes, mouth, highlights and glasses inside a face (or
     a watch on a wrist) are part of the body part; P_i is the outer perimeter."""
-    m = cv2.copyMakeBorder(_u8(mask), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
+    m = cv2.copyMakeBorder(as_u8(mask), 1, 1, 1, 1, cv2.BORDER_CONSTANT, value=0)
     contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     filled = np.zeros_like(m)
     cv2.drawContours(filled, contours, -1, 1, thickness=cv2.FILLED)
     return filled[1:-1, 1:-1].view(bool)  # (0/1 bytes: the same mask as > 0, no pass)
-
-
-def _u8(mask: np.ndarray) -> np.ndarray:
-    """A bool mask seen as uint8 without a copy."""
-    return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)
 
 
 def _region_depth(depth_crop: np.ndarray, mask_crop: np.ndarray, fallback_m: float) -> float:
