@@ -9,6 +9,7 @@ import cv2
 import numpy as np
 
 from kinect_io.body import PART_COLORS_RGB
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.types import Box
 
 # Short on-image tags so the operator can tell left from right at a glance (the person's sides).
@@ -77,9 +78,8 @@ def colorize_depth_bgr(depth_m: np.ndarray, config: FeedConfig = FeedConfig(),
     keep = np.logical_not(z <= 0).view(np.uint8)
     bgr = cv2.bitwise_and(bgr, bgr, mask=keep)
     if foreground is not None and foreground.any():
-        fg = np.ascontiguousarray(foreground)
-        fg = fg.view(np.uint8) if fg.dtype == np.bool_ else fg.astype(np.uint8)
-        contours, _ = cv2.findContours(fg, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        contours, _ = cv2.findContours(as_u8(np.ascontiguousarray(foreground)), cv2.RETR_EXTERNAL,
+                                       cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(bgr, contours, -1, (255, 255, 255), 1)
     return bgr
 
