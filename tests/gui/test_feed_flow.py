@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from woz_console.gui.feed_flow import AGENT_JS, AckServer, FlowConfig, FlowWindow, agent_html
+from woz_console.gui.feed_flow import AGENT_JS, FeedSocket, FlowConfig, FlowWindow, agent_html
 
 pytestmark = pytest.mark.timeout(60)
 
@@ -86,7 +86,7 @@ def test_ack_server_reads_counts_from_a_real_websocket_client():
         gone.append(token)
         closed.set()
 
-    server = AckServer("127.0.0.1", lambda t, n, hello: got.append((t, n, hello)), on_gone)
+    server = FeedSocket("127.0.0.1", lambda t, n, hello: got.append((t, n, hello)), on_gone)
     try:
         with connect(f"ws://127.0.0.1:{server.port}/") as ws:
             ws.send("abc 0")

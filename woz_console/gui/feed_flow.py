@@ -215,8 +215,6 @@ class FeedSocket:
         self._thread.join(timeout=3.0)
 
 
-AckServer = FeedSocket  # the name it had while it only read acknowledgements
-
 # One frame on the feed socket: a little-endian header (frame index, colour bytes, depth bytes)
 # and the two JPEGs; an image that did not change since the last frame sent is left out (0 bytes).
 FRAME_HEADER = struct.Struct("<III")
