@@ -8,6 +8,7 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.mask_views import as_u8
 
 def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
     """Depth-noise variance (m^2) of a part, from second differences along rows inside it.
@@ -15,7 +16,7 @@ def depth_noise_var(depth_m: np.ndarray, mask: np.ndarray) -> float:
     For a smooth surface the second difference d(u-1) - 2 d(u) + d(u+1) is almost pure noise,
     with variance 6 sigma^2; steps (silhouettes, mixed pixels) are excluded by a robust clip.
     """
-    x, y, w, h = cv2.boundingRect(mask.view(np.uint8) if mask.dtype == bool else mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(as_u8(mask))
     if w < 3:
         return 0.0
     return depth_noise_var_crop(depth_m[y:y + h, x:x + w], mask[y:y + h, x:x + w])

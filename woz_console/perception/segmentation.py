@@ -8,6 +8,7 @@ import numpy as np
 from kinect_io.body import MODEL_PARTS, PART_LABELS, PartLabel
 from kinect_io.frames import RGBDFrame
 from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.separation import separate_regions
 from woz_console.perception.skin import detect_skin
@@ -24,7 +25,7 @@ _CASE_NAMES = {"head": "Case 1", "lower_arm": "Case 2", "crossed_arms": "Case 3a
 
 def mask_box(mask: np.ndarray) -> Box | None:
     """Box.from_mask, but through cv2.boundingRect (much faster on full frames)."""
-    x, y, w, h = cv2.boundingRect(mask.view(np.uint8) if mask.dtype == bool else mask.astype(np.uint8))
+    x, y, w, h = cv2.boundingRect(as_u8(mask))
     return Box(x, y, x + w, y + h) if w > 0 else None
 
 

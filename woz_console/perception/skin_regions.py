@@ -113,7 +113,7 @@ class SkinComponents:
 
 
 def skin_components(skin_mask: np.ndarray) -> SkinComponents:
-    m = skin_mask.view(np.uint8) if skin_mask.dtype == np.bool_ else skin_mask.astype(np.uint8)
+    m = as_u8(skin_mask)
     x, y, w, h = cv2.boundingRect(m)
     if w == 0:
         return SkinComponents((x, y, w, h), 0, None, None)

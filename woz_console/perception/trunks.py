@@ -9,6 +9,7 @@ import numpy as np
 
 from kinect_io.body import PartLabel
 from kinect_io.frames import RGBDFrame
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_median, np_percentile
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms
@@ -244,8 +245,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         h, w = geometry.heights_m.shape
         x, y = geometry.x0, geometry.y0
     else:
-        x, y, w, h = cv2.boundingRect(foreground_mask.view(np.uint8) if foreground_mask.dtype == bool
-                                      else foreground_mask.astype(np.uint8))
+        x, y, w, h = cv2.boundingRect(as_u8(foreground_mask))
     if w == 0 or h == 0:
         return labels, ("no foreground",)
     box = Box(x, y, x + w, y + h)
