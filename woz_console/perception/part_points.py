@@ -127,19 +127,30 @@ def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[in
         return mask
     x, y = origin
     out = mask.copy()
-    H, W = occluder_full.shape
-    for r in np.nonzero(mask.any(axis=1))[0]:
-        cols = np.nonzero(mask[r])[0]
-        lo, hi = int(cols[0]), int(cols[-1])
-        row = r + y
-        mid = c0 + (row - r0) * (c1 - c0) / (r1 - r0) - x
-        left_occ = lo + x - 1 >= 0 and occluder_full[row, lo + x - 1]
-        right_occ = hi + x + 1 < W and occluder_full[row, hi + x + 1]
-        dl, dr = mid - lo, hi - mid
-        if left_occ and not right_occ and 0 < dl < dr:
-            out[r, int(np.floor(mid + dl)) + 1:] = False
-        elif right_occ and not left_occ and 0 < dr < dl:
-            out[r, :max(0, int(np.ceil(mid - dr)))] = False
+    W = occluder_full.shape[1]
+    rows = np.nonzero(mask.any(axis=1))[0]
+    if len(rows) == 0:
+        return out
+    # all rows at once (was a loop per row; the same float64 operations in the same order)
+    sub = mask[rows]
+    w = mask.shape[1]
+    lo = np.argmax(sub, axis=1)
+    hi = w - 1 - np.argmax(sub[:, ::-1], axis=1)
+    row = rows + y
+    mid = c0 + (row - r0) * (c1 - c0) / (r1 - r0) - x
+    left_i, right_i = lo + x - 1, hi + x + 1
+    left_occ = (left_i >= 0) & occluder_full[row, np.clip(left_i, 0, W - 1)]
+    right_occ = (right_i < W) & occluder_full[row, np.clip(right_i, 0, W - 1)]
+    dl, dr = mid - lo, hi - mid
+    cut_right = left_occ & ~right_occ & (0 < dl) & (dl < dr)  # keep up to the mirrored left end
+    cut_left = right_occ & ~left_occ & (0 < dr) & (dr < dl)
+    cols = np.arange(w)
+    if cut_right.any():
+        start = np.floor(mid + dl).astype(np.int64) + 1  # >= 1: dl > 0 and mid > lo >= 0
+        out[rows[cut_right]] &= cols[None, :] < start[cut_right][:, None]
+    if cut_left.any():
+        end = np.ceil(mid - dr).astype(np.int64)
+        out[rows[cut_left]] &= cols[None, :] >= end[cut_left][:, None]
     return out
 
 
