@@ -87,8 +87,9 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert st.phase == "waiting"
     seen = []
     seq = [(0.0, dict(arms="crossed"))] + [(0.2 + 0.25 * i, dict(arms="sides", dist_m=2.4)) for i in range(7)]
-    seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3)),
-            (2.5, dict(arms="sides", dist_m=3.3)), (2.7, dict(arms="sides", dist_m=3.3))]
+    # (the new person is taller: the same person walking there would be re-identified)
+    seq += [(2.2, dict(arms="crossed", dist_m=2.4)), (2.4, dict(arms="sides", dist_m=3.3, stature_m=1.9)),
+            (2.5, dict(arms="sides", dist_m=3.3, stature_m=1.9)), (2.7, dict(arms="sides", dist_m=3.3, stature_m=1.9))]
     for t, fr, fg in _frames(seq):
         st, init = tr.update(st, fr, fg, t)
         seen.append((t, st.phase, init))
@@ -126,14 +127,20 @@ def test_tracker_keeps_the_person_through_a_one_frame_jump_of_the_foreground():
     assert phases[1][0] == "done" and first is not None
     assert [p for p, _ in phases[2:]] == ["waiting", "done", "waiting", "done", "done"]
     assert [i is first for _, i in phases[2:]] == [False, True, False, True, True]
-    # ...but back at the person's place only after new_person_confirm_s is a new person
-    tr2 = InitialisationTracker(CFG)
-    st = tr2.initial_state()
+    # ...back only after new_person_confirm_s, someone of another skin colour is a new person,
+    # while the person themselves (same stature, skin and clothes) is re-identified
     late = 1.3 + CFG.initialisation.new_person_confirm_s + 0.2
-    for t, fr, fg in _frames([(0.0, dict(arms="sides")), (1.2, dict(arms="sides")),
-                              (1.3, dict(arms="crossed", dist_m=3.3)), (late, dict(arms="crossed"))]):
-        st, init = tr2.update(st, fr, fg, t)
-    assert st.phase == "waiting" and init is None
+    for back, expect in ((dict(arms="crossed", skin=(95, 60, 45)), None), (dict(arms="crossed"), "first")):
+        tr2 = InitialisationTracker(CFG)
+        st = tr2.initial_state()
+        for t, fr, fg in _frames([(0.0, dict(arms="sides")), (1.2, dict(arms="sides")),
+                                  (1.3, dict(arms="crossed", dist_m=3.3)), (late, back)]):
+            st, init = tr2.update(st, fr, fg, t)
+            first = init if t == 1.2 else first
+        if expect is None:
+            assert st.phase == "waiting" and init is None
+        else:
+            assert st.phase == "done" and init is first
 
 
 def test_a_taller_person_stepping_in_after_a_jump_is_a_new_person():

@@ -14,6 +14,7 @@ from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONF
 from woz_console.perception.skin import (MODEL_LEN, detect_skin, face_skin_model, skin_map,
                                          with_clothes_model, within_skin_model)
 from woz_console.perception.skin_regions import classify_skin_regions
+from woz_console.perception import reidentify as reid
 from woz_console.perception.types import Box, Foreground, Initialisation, SkinRegion
 
 
@@ -524,6 +525,11 @@ class InitTrackerState:
     previous: "InitTrackerState | None" = None
     jump_t_s: float | None = None
     last_top_m: float | None = None  # camera y of the foreground's top at its depth (_top_m)
+    # The person's look in the confirmed start pose (reidentify.look_of: stature, face skin,
+    # shirt, trousers), and the last person initialised before this state's (their "done"
+    # state) while nobody else has been: restored when they are in view again (reidentify).
+    look: "reid.PersonLook | None" = None
+    known: "InitTrackerState | None" = None
 
 
 def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
@@ -549,7 +555,12 @@ def _jumped(depth_m: float, lateral_m: float, ref_depth_m: float, ref_lateral_m:
 
 @dataclass(frozen=True)
 class InitialisationTracker:
-    """Confirms the start pose once held for hold_s of source time; resets for a new person or on request."""
+    """Confirms the start pose once held for hold_s of source time; resets for a new person or on request.
+
+    A person lost longer than lost_s, or replaced by a jump of the foreground, is remembered
+    (InitTrackerState.known) and restored when re-identified (reidentify.py: stature, face skin,
+    clothes); a person coming back within lost_s who is clearly someone else is a new person.
+    """
 
     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG
 
@@ -566,7 +577,8 @@ class InitialisationTracker:
         A jump of the foreground resets at once (a new person's start pose may begin the moment
         they appear), but for new_person_confirm_s the person's state is kept: a foreground back
         at the person's place within that time was a glitch (it picked furniture for a frame or
-        two) and the person's initialisation returns.
+        two) and the person's initialisation returns. Later, the person is restored only when
+        re-identified (_reidentified).
         """
         cfg = self.config.initialisation
         prev, jump_t = state.previous, state.jump_t_s
@@ -581,29 +593,62 @@ class InitialisationTracker:
                 if same_top and not _jumped(depth, lateral, prev.last_depth_m, prev.last_lateral_m or 0.0, cfg):
                     return replace(prev, phase="done", last_depth_m=depth, last_lateral_m=lateral,
                                    last_seen_t_s=t_s, last_top_m=top, reason=""), prev.initialisation
+        back = self._reidentified(state, frame, foreground, t_s)
+        if back is not None:
+            return back, back.initialisation
         new, init = self._update(replace(state, previous=None, jump_t_s=None), frame, foreground, t_s)
         if prev is not None and new.previous is None and new.phase in ("waiting", "holding"):
             new = replace(new, previous=prev, jump_t_s=jump_t)
         return new, init
 
+    def _reidentified(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
+                      t_s: float) -> InitTrackerState | None:
+        """The known person's state, in view again (same stature and colours, a reachable place), or None."""
+        known = state.known
+        if (known is None or state.phase not in ("waiting", "holding") or not foreground.found
+                or known.initialisation is None or known.look is None):
+            return None
+        cfg = self.config.initialisation
+        depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
+        seen = known.last_seen_t_s if known.last_seen_t_s is not None else t_s
+        if not reid.reachable(t_s - seen, depth, lateral, known.last_depth_m, known.last_lateral_m, config=cfg):
+            return None
+        look = reid.look_of(frame, foreground, known.initialisation, config=cfg, skin=self.config.skin)
+        if look is None or reid.compare(known.initialisation, known.look, look, config=cfg,
+                                        skin=self.config.skin) != "same":
+            return None
+        return replace(known, phase="done", last_depth_m=depth, last_lateral_m=lateral, last_seen_t_s=t_s,
+                       last_top_m=_top_m(frame, foreground), reason="")
+
     def _update(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
                 t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
         cfg = self.config.initialisation
         if state.phase in ("done", "lost"):
+            person = replace(state, previous=None, jump_t_s=None, known=None)
             if not foreground.found:
                 seen = state.last_seen_t_s if state.last_seen_t_s is not None else t_s
                 if t_s - seen > cfg.lost_s:
-                    return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose"), None
+                    return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose",
+                                            known=person), None
                 return replace(state, phase="lost", reason=foreground.reason), state.initialisation
             depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
             if state.last_depth_m is not None and _jumped(depth, lateral, state.last_depth_m,
                                                           state.last_lateral_m or 0.0, cfg):
                 # (the person's state is kept for new_person_confirm_s: see update)
                 return InitTrackerState(reason="a new person appeared: waiting for the start pose",
-                                        previous=state, jump_t_s=t_s), None
+                                        previous=state, jump_t_s=t_s, known=person), None
+            if state.phase == "lost" and state.initialisation is not None and state.look is not None:
+                # Back after a short loss at about the same place: the next person may have
+                # stepped in where this one left.
+                look = reid.look_of(frame, foreground, state.initialisation, config=cfg, skin=self.config.skin)
+                if look is not None and reid.compare(state.initialisation, state.look, look, config=cfg,
+                                                     skin=self.config.skin) == "other":
+                    return InitTrackerState(reason="another person appeared: waiting for the start pose",
+                                            known=person), None
             return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
                            last_seen_t_s=t_s, last_top_m=_top_m(frame, foreground), reason=""), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
+        known = state.known
         if not det:
             # One frame's dropout (a foreground or skin glitch) does not undo a hold in progress:
             # the hold survives gaps up to hold_gap_s (re-init churn otherwise, see
@@ -611,10 +656,10 @@ class InitialisationTracker:
             if (state.phase == "holding" and state.last_seen_t_s is not None
                     and t_s - state.last_seen_t_s <= cfg.hold_gap_s):
                 return replace(state, reason=f"start pose seen: hold still ({det.reason})"), None
-            return InitTrackerState(reason=det.reason), None
+            return InitTrackerState(reason=det.reason, known=known), None
         if state.phase != "holding" or state.ref is None or not self._same_hold(state.ref, det):
             return InitTrackerState(phase="holding", hold_start_t_s=t_s, ref=det, statures_m=(det.stature_m,),
-                                    last_seen_t_s=t_s, reason="start pose seen: hold still"), None
+                                    last_seen_t_s=t_s, reason="start pose seen: hold still", known=known), None
         statures = state.statures_m + (det.stature_m,)
         start = state.hold_start_t_s if state.hold_start_t_s is not None else t_s
         if t_s - start < cfg.hold_s:
@@ -625,9 +670,11 @@ class InitialisationTracker:
                        shoulder_height_m=floor_h + anth.SHOULDER_HEIGHT_RATIO * stature,
                        waist_height_m=floor_h + anth.WAIST_HEIGHT_RATIO * stature,
                        hip_height_m=floor_h + anth.HIP_HEIGHT_RATIO * stature)
+        # (the person now known is this one: whoever was known before is forgotten)
+        look = reid.look_of(frame, foreground, init, config=cfg, skin=self.config.skin)
         return InitTrackerState(phase="done", initialisation=init, last_depth_m=foreground.person_depth_m,
                                 last_lateral_m=_lateral_m(frame, foreground), last_seen_t_s=t_s,
-                                last_top_m=_top_m(frame, foreground), reason=""), init
+                                last_top_m=_top_m(frame, foreground), reason="", look=look), init
 
     def _same_hold(self, ref: Initialisation, det: Initialisation) -> bool:
         cfg = self.config.initialisation

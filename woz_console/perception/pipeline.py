@@ -148,6 +148,7 @@ class Pipeline:
     def _reset(self) -> None:
         self._initialisation: Initialisation | None = None
         self._segment_init: Initialisation | None = None  # confirmed, or the held start pose's first measurement
+        self._person: Initialisation | None = None  # the last confirmed initialisation (whose model / arm memory)
         self._static_state = sp.StaticTrackerState()
         self._arm_memory = ArmMemory()
         self._prior_model: EllipsoidModel | None = None
@@ -244,9 +245,12 @@ class Pipeline:
         timings["foreground_ms"] = _ms(t0)
         t1 = cv2.getTickCount()
         self._init_state, init = self._init_tracker.update(self._init_state, frame, fg, frame.t_s)
-        if init is not self._initialisation:
-            self._prior_model = None  # a new person / re-initialised: forget them
+        if init is not None and init is not self._person:
+            # a new person / re-initialised: forget them (not when the tracker restores the
+            # person after a glitch or a re-identification: the same Initialisation returns)
+            self._prior_model = None
             self._arm_memory = ArmMemory()
+            self._person = init
         self._initialisation = init
         init_phase = self._init_state.phase
         timings["initialisation_ms"] = _ms(t1)

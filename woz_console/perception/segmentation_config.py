@@ -113,6 +113,16 @@ class ForegroundConfig:
     # Components are labelled on a grid downsampled by this factor (exactness not needed to
     # find people; the mask is then refined at full resolution by depth agreement).
     downsample: int = 2
+    # ... and the person then grown at full resolution by the same edge rule: full-resolution
+    # pixels connected to the person's silhouette through neighbours on one surface (steps
+    # below the edge threshold above) are the person's. A hand or forearm seen edge-on is
+    # 0.03-0.05 m thick (ANSUR II hand thickness ~0.03 m, forearm ~0.07 m): 4-8 px at 2-3 m,
+    # i.e. 2-4 cells of the downsampled grid, which its edge test erodes away depending on
+    # the depth noise (tuning seed 17: a hanging hand present on alternate frames). The growth
+    # looks up to grow_margin_m beyond the silhouette's box: a hand's length, 0.108 H at
+    # H = 1.75 m (Drillis & Contini 1966) ~0.19 m, projected at the person's depth.
+    grow_full_resolution: bool = True
+    grow_margin_m: float = 0.19
 
 
 @dataclass(frozen=True)
@@ -237,6 +247,19 @@ class InitialisationConfig:
     # before the jump (a crown moves ~1-2 cm in a still pose; statures of two adults differ by
     # more: tuning seed 11's person 2, 1.87 m, stepped in where person 1, 1.75 m, stood).
     new_person_top_m: float = 0.06
+    # Re-identification (reidentify.py) after a loss longer than lost_s, or after a jump that
+    # was no glitch: the person in view is the one initialised before when their top lies
+    # within [-reid_top_below_m, +new_person_top_m] of their start pose's head top (leaning
+    # forward 20-30 deg lowers the crown of a 1.5-1.95 m person by 0.06-0.15 m: H x (1 - cos)),
+    # the skin near the top is within the face's skin model (SkinConfig.face_model_sigmas), and
+    # the shirt's (and trousers') median r, g lie within reid_clothes_rg of the start pose's
+    # (ours: 3 x the clothes' noise floor clothes_min_separation_rg, for the shading's and the
+    # arms' share of a band's median); any of them clearly different is another person. And
+    # the place must be reachable: within new_person_lateral_m + reid_walk_speed_mps x the time
+    # since last seen (1.5 m/s, a brisk walk; Bohannon 1997, comfortable gait 1.3-1.5 m/s).
+    reid_top_below_m: float = 0.15
+    reid_clothes_rg: float = 0.018
+    reid_walk_speed_mps: float = 1.5
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
@@ -463,6 +486,11 @@ class SeparationConfig:
     # separation.separate_regions).
     hand_at_head_sides: bool = True
     hand_at_head_gap_m: float = 0.02
+    # ... unless that end lies in front of the chest -- within the smallest chest's half
+    # breadth of the midline (anthropometry CHEST_BREADTH_RATIO 0.174 H / 2 at STATURE_MIN_M
+    # 1.40 m = 0.12 m), where a forearm raised to the chin can bring its elbow from either side
+    # -- and the other forearm's elbow end lies beside the chest: then that one decides (ours).
+    hand_at_head_elbow_outside_m: float = round(0.5 * anth.CHEST_BREADTH_RATIO * anth.STATURE_MIN_M, 3)
     upper_arm_trim: bool = True
     upper_arm_min_side_fraction: float = 0.05
     upper_arm_max_fraction: float = 0.4
@@ -514,11 +542,27 @@ class TrunkConfig:
     # depth noise above (~6 mm at 2 m) fix the surface at the trunk's points to ~1 mm
     # (sigma sqrt(6 / n)), far inside the 3.5 cm threshold. (Session 2 used 3000-6000 points.)
     front_fit_max_samples: int = 1500
+    # The refits leave out points more than front_fit_trim_m + 1 sigma(z) in front of the
+    # current surface (the trunk's own scatter about a quadratic: chest curvature < 2 cm plus
+    # the depth noise); only the final test uses the arm threshold above. Trimmed at the arm
+    # threshold, arms covering a quarter of the chest (grasping an elbow, crossed) pulled the
+    # first least-squares surface ~1-2 cm forward and kept themselves in: tuning seeds 7 and 23,
+    # GT upper-arm pixels labelled upper trunk lay a median 4.2 cm in front of the chest's own
+    # surface. 0 trims at the arm threshold (session 4's behaviour).
+    front_fit_trim_m: float = 0.015
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
     # static poses (scripts/diagnose_holds.py); a visible upper arm is far above this one.
     min_part_area_m2: float = 0.012
+    # Above the chest the upper trunk is the shoulder girdle: its lateral limit widens
+    # linearly from the chest half-breadth at the nipple line (0.720 H, Drillis & Contini) to
+    # half the biacromial breadth (0.259 H / 2) less a hanging upper arm's radius (0.054 H / 2,
+    # ANSUR II biceps girth) at the shoulder line -- i.e. to the hanging arm's axis. With the
+    # chest's limit all the way up, tuning seeds 7 and 23 (arms at the sides) lost 6 % of the
+    # upper trunk's pixels to the upper arms, half of them in its top fifth. 0: no widening.
+    shoulder_half_width_ratio: float = round(anth.SHOULDER_BREADTH_RATIO / 2 - 0.054 / 2, 4)
+    chest_height_ratio: float = 0.720
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
     fill_gap_px: int = 2
