@@ -318,3 +318,96 @@ def test_block_means_carry_a_share_of_the_depth_noise():
     # the trunk >1 cm too shallow
     f_raw = fit_ellipsoid(pts, noise_var_m2=noise, part="upper_trunk")
     assert f_all.radii_m[2] - f_raw.radii_m[2] > 0.01
+
+
+@pytest.mark.parametrize("yaw", [0.0, 10.0])
+def test_lower_trunk_with_hidden_flanks_keeps_its_centre(yaw):
+    # Hands clasped in front of the belly: forearms from the elbows beside the lower trunk's
+    # top down to the hands below its middle hide both flanks on most rows, leaving the middle
+    # of its front. Its lateral spread then under-reads the breadth (so the anthropometric
+    # depth) and the visible mean is the front's nearest part: the cap moments put the centre
+    # too near (a lean read as "back"). With the widest rows' measured width and each point's
+    # own front-surface depth (EllipsoidConfig.hidden_flank_share) it stays within ~1.5 cm.
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+    from woz_console.perception.part_points import _PartCrop, hidden_flank_breadth
+
+    rng = np.random.default_rng(int(yaw) + 3)
+    z = 2.0
+    lt = trunk((0.0, 0.26, z), yaw, radii=(0.1, 0.155, 0.78 * 0.155))
+    arms = []
+    for s in (-1.0, 1.0):
+        elbow, hand = np.array([s * 0.21, 0.12]), np.array([s * 0.02, 0.44])
+        d = np.r_[hand - elbow, 0.0]
+        length = float(np.linalg.norm(d))
+        d /= length
+        R = np.stack([d, np.array([0.0, 0.0, 1.0]), np.cross(d, [0.0, 0.0, 1.0])], 1)
+        arms.append(Ellipsoid(np.r_[0.5 * (elbow + hand), z - 0.17], np.array([0.5 * length, 0.04, 0.04]), R))
+    depth, lab = render([(3, lt, "cylinder"), (6, arms[0]), (7, arms[1])])
+    depth = kinect_noise(depth, rng)
+    # below the forearms the segmentation reads the lower body (hips and thighs), as on a person
+    # (the hips' line runs under the hands): no trunk pixels enclose the forearms there
+    under = np.maximum.accumulate(np.isin(lab, (6, 7)), axis=0) & (lab == 3)
+    lab = np.where(under, 8, lab).astype(np.uint8)
+    up = np.array([0.0, -1.0, 0.0])
+    crop = _PartCrop.of(depth, lab, 3, (4, 5, 6, 7))
+    share, hb = hidden_flank_breadth(crop, lab, (4, 5, 6, 7), depth, INTR.fx)
+    assert share > 0.6
+    # the widest visible rows (above the forearms): the projected half-breadth, 0.155 at yaw 0
+    assert hb == pytest.approx(0.155 * np.cos(np.radians(yaw)), abs=0.012)
+    errs = []
+    for share_cfg in (0.5, None):
+        fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(hidden_flank_share=share_cfg), up_cam=up)
+        errs.append(float(fits["lower_trunk"].center_m[2] - lt.center_m[2]))
+    # measured: -0.7 / -0.9 cm with it, -4.0 / -4.0 cm (too near) without
+    assert abs(errs[0]) < 0.015
+    assert errs[1] < -0.025  # guard: the cap moments alone do put it too near
+
+
+def test_hidden_flank_breadth_counts_only_arms_in_front():
+    # An arm hanging beside the lower trunk but well behind its edge hides nothing.
+    from woz_console.perception.part_points import _PartCrop, hidden_flank_breadth
+
+    z = 2.0
+    lt = trunk((0.0, 0.3, z), 0.0, radii=(0.14, 0.155, 0.78 * 0.155))
+    R = np.stack([np.array([0, -1.0, 0]), np.array([1.0, 0, 0]), np.array([0, 0, 1.0])], 1)
+    behind = [Ellipsoid(np.array([s * 0.19, 0.3, z + 0.12]), np.array([0.2, 0.04, 0.04]), R) for s in (-1.0, 1.0)]
+    depth, lab = render([(3, lt, "cylinder"), (6, behind[0]), (7, behind[1])])
+    crop = _PartCrop.of(depth, lab, 3, (4, 5, 6, 7))
+    share, hb = hidden_flank_breadth(crop, lab, (4, 5, 6, 7), depth, INTR.fx)
+    assert share < 0.1
+    assert hb == pytest.approx(0.155, abs=0.01)
+    share_all, _ = hidden_flank_breadth(crop, lab, (4, 5, 6, 7), depth, INTR.fx, behind_m=None)
+    assert share_all > 0.9  # guard: the arms do touch the trunk's contour in the image
+
+
+@pytest.mark.parametrize("yaw", [8.0, 14.0])
+def test_middle_of_a_turned_section_with_its_measured_breadth_keeps_yaw_and_centre(yaw):
+    # Only the middle half of a turned lower trunk's front is visible (its flanks hidden). The
+    # moments of the middle alone read a narrow section (its depth slope then means a larger
+    # turn, and its centre sits too near); given the section's measured half-breadth
+    # (fit_ellipsoid's section_half_breadth_m) the fit is a section of that breadth.
+    from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
+
+    up = np.array([0.0, -1.0, 0.0])
+    rng = np.random.default_rng(int(yaw))
+    e = trunk((0.0, 0.2, 2.0), yaw, radii=(0.1, 0.155, 0.78 * 0.155))
+    depth, lab = render([(3, e, "cylinder")])
+    depth = kinect_noise(depth, rng)
+    cols = np.nonzero((lab == 3).any(axis=0))[0]
+    c_mid, half_px = 0.5 * (cols[0] + cols[-1]), 0.5 * (cols[-1] - cols[0] + 1)
+    u = np.arange(lab.shape[1])
+    lab[:, np.abs(u - c_mid) > 0.5 * half_px] = 0  # the middle half of the projected width
+    pts, mask = part_points(depth, lab, 3, INTR, max_points=100000)
+    half_breadth_m = half_px * 2.0 / INTR.fx  # the projected half-breadth at 2 m
+    got = {}
+    for hb in (half_breadth_m, None):
+        f = fit_ellipsoid(pts, noise_var_m2=depth_noise_var(depth, mask), part="lower_trunk", up_cam=up,
+                          section_half_breadth_m=hb)
+        got[hb] = (abs(trunk_yaw_deg(facing_normal(f, up)[0], f.center_m, up)), float(f.center_m[2] - e.center_m[2]))
+    with_hb, without = got[half_breadth_m], got[None]
+    # measured (yaw deg, centre depth error m): 8 deg -> (7.3, -0.001) with, (6.8, -0.072) without;
+    # 14 deg -> (13.5, -0.000) with, (12.6, -0.072) without
+    assert abs(with_hb[0] - yaw) < 1.5
+    assert abs(with_hb[0] - yaw) < abs(without[0] - yaw)
+    assert abs(with_hb[1]) < 0.015
+    assert without[1] < -0.03  # guard: the middle's own moments put the centre too near

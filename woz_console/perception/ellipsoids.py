@@ -22,6 +22,10 @@ the depth extent of a section of that depth/breadth ratio turned as the measured
 (_section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
 Beyond max_points_per_part a trunk's points are block means, each weighted by its pixels
 (block_points), so the sampling stays one point per pixel in effect.
+Where arms in front hide most of the lower trunk's flanks (hands clasped in front of the belly),
+the cap moments' assumption of a whole visible front fails: the section is then as broad as its
+widest measured rows, and its centre lies behind each visible point by that section's front
+surface there (EllipsoidConfig.hidden_flank_share; _hidden_flank_quadric, _hidden_flank_centre).
 The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
 profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
 trunk by degrees wherever its surface is not an ellipsoid's.
@@ -37,7 +41,7 @@ import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.part_points import _PartCrop, clip_symmetric
+from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
 from woz_console.perception.trunk_facing import (FacingConfig, facing_normal, front_profile_yaw,
                                                  rotate_about_vertical, trunk_yaw_deg)
 from woz_console.perception.types import EllipsoidModel
@@ -138,6 +142,29 @@ class EllipsoidConfig:
     # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
     # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
     anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
+    # Hidden flanks (part_points.hidden_flank_breadth): when at least this share of such a part's
+    # rows has an end hidden by an arm in front (hands clasped in front of the belly, hands on
+    # the hips), its visible pixels are only the middle of its front surface: their lateral
+    # spread under-reads its breadth (so its anthropometric depth), and their mean lies nearer
+    # than a whole front's (the cap moments' mu_w). The centre is then placed behind each visible
+    # point by the depth of the section's front surface at that point's lateral offset, for a
+    # section as broad as the given percentile of its rows' measured widths (a row's extent
+    # between its outermost own pixels is a lower bound of the section's width there), of the
+    # anthropometric depth ratio and turned as its measured slope says (_hidden_flank_centre).
+    # Only when the visible spread is also narrower than those rows by more than a whole band's
+    # own variation: its lateral RMS x sqrt 3 (the moments' half-breadth) over the widest rows
+    # is ~0.9 for a band from waist to hips (ANSUR II waist / hip breadth ~ 0.31 / 0.36; measured
+    # 0.89-0.94 on fully visible lower trunks, oracle labels, tuning seeds 1-3; hands on the hips,
+    # which hide the flanks' edges only, 0.87-0.88; hands clasped in front 0.73-0.86).
+    # Ours: a half of the rows, the share past which the visible spread is more hidden than seen;
+    # the 90th percentile, the widest rows without one stray row; 0.85, below a whole band's
+    # spread. None = off.
+    hidden_flank_share: float | None = 0.5
+    hidden_flank_percentile: float = 90.0
+    hidden_flank_spread_max: float = 0.85
+    # With hidden flanks, the ellipsoid's shape (so the lower trunk's yaw) is also that of a
+    # section of the measured breadth (_hidden_flank_quadric), not of the visible middle's spread.
+    hidden_flank_section: bool = True
     # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
     symmetric_trunks: bool = True
     # docs/nisa_definitions.md: a trunk's yaw is "the normal of its frontal plane, e.g. from the
@@ -179,7 +206,8 @@ class EllipsoidConfig:
 def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: str = "",
                   config: EllipsoidConfig = EllipsoidConfig(),
                   up_cam: np.ndarray | None = None,
-                  counts: np.ndarray | None = None) -> Ellipsoid | FitFailure:
+                  counts: np.ndarray | None = None,
+                  section_half_breadth_m: float | None = None) -> Ellipsoid | FitFailure:
     """Fit one part's visible-surface points with the iterative moment method.
 
     Args:
@@ -190,6 +218,9 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
             the breadth across it (without it, against the smaller lateral extent).
         counts: (N,) pixels each point stands for (block_points' block means; default one
             each): its weight, and its depth noise is noise_var_m2 / count.
+        section_half_breadth_m: for config.anthropometric_depth_parts, the section's measured
+            half-breadth when its flanks are hidden (EllipsoidConfig.hidden_flank_share): the
+            centre is placed behind the visible points by that section's front surface.
     Returns:
         The ellipsoid (axes ordered by decreasing radius, R right-handed) or a FitFailure.
     """
@@ -204,6 +235,7 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
     for _ in range(config.max_iterations):
         if keep.sum() < config.min_points:
             break
+        used = keep
         result = _moment_fit(pts[keep], noise_var_m2, part, config, up_cam,
                              None if n_px is None else n_px[keep])
         if isinstance(result, FitFailure):
@@ -219,6 +251,13 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
             break
     if isinstance(result, FitFailure):
         return result
+    if section_half_breadth_m is not None:
+        # the hidden-flank centre once, on the points the moments settled on (the gate above
+        # tests each point against the moments' own centre and quadric, which agree)
+        result = _moment_fit(pts[used], noise_var_m2, part, config, up_cam,
+                             None if n_px is None else n_px[used], section_half_breadth_m)
+        if isinstance(result, FitFailure):
+            return result
     center, Q = result
     return _ellipsoid_from_quadric(center, Q)
 
@@ -247,7 +286,8 @@ def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, floa
 
 def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: EllipsoidConfig,
                 up_cam: np.ndarray | None = None,
-                counts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
+                counts: np.ndarray | None = None,
+                section_half_breadth_m: float | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
     # A pixel covers an area ~ z^2 of the surface's projection: weighting by z^2 makes the
     # perspective samples uniform over the projected disc, as the cap moments assume.
     weights = pts[:, 2] ** 2 if counts is None else counts * pts[:, 2] ** 2
@@ -305,7 +345,66 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
     Q_local[2, 2] = depth2 + explained / kappa
     Q = W @ Q_local @ W.T
     center = mean + mu_w * d * v
+    if (section_half_breadth_m is not None and part in config.anthropometric_depth_parts
+            and r_lat_min < config.hidden_flank_spread_max * section_half_breadth_m):
+        ratio = config.depth_ratio.get(part, 1.0)
+        if config.hidden_flank_section:
+            Q = W @ _hidden_flank_quadric(Cpp / kappa, Cpv / kappa, across, slope, section_half_breadth_m,
+                                          ratio) @ W.T
+        behind = _hidden_flank_centre(local, weights, across, slope, section_half_breadth_m, ratio)
+        center = mean + behind * v
     return center, Q
+
+
+def _hidden_flank_quadric(Q_ll: np.ndarray, Q_lv: np.ndarray, across: np.ndarray, slope: float,
+                          half_breadth_m: float, ratio: float) -> np.ndarray:
+    """The local quadric (view basis) of a section whose flanks are hidden: as broad as measured across the view.
+
+    The visible middle's lateral spread under-reads the breadth (Q_ll across), but the depth's
+    slope against the across direction over any middle symmetric about the centre is the whole
+    section's (the front surface is a sheared half-ellipse, k x - d sqrt(1 - x^2 / A^2): its even
+    part adds no slope). So the across variance becomes A^2 = half_breadth_m^2, its covariances
+    scale with it (the slope k and the lateral correlation kept), and the depth extent is the
+    turned section's (_section_depth2), as for a fully visible part.
+    """
+    E = np.stack([across, np.array([-across[1], across[0]])], axis=1)  # (a, b) <- (across, perp)
+    ll = E.T @ Q_ll @ E
+    lv = E.T @ Q_lv
+    scale = half_breadth_m / float(np.sqrt(ll[0, 0]))
+    ll[0, :] *= scale
+    ll[:, 0] *= scale
+    lv[0] = slope * half_breadth_m ** 2
+    Q_ll, Q_lv = E @ ll @ E.T, E @ lv
+    d2 = _section_depth2(half_breadth_m ** 2, slope, ratio)
+    Q_local = np.empty((3, 3))
+    Q_local[:2, :2] = Q_ll
+    Q_local[:2, 2] = Q_local[2, :2] = Q_lv
+    Q_local[2, 2] = d2 + float(Q_lv @ np.linalg.solve(Q_ll, Q_lv))
+    return Q_local
+
+
+def _hidden_flank_centre(local: np.ndarray, weights: np.ndarray, across: np.ndarray, slope: float,
+                         half_breadth_m: float, ratio: float) -> float:
+    """How far behind the points' mean (along the line of sight) a section's centre lies, from each visible point.
+
+    The section: projected half-breadth A = half_breadth_m across the view, depth/breadth
+    `ratio`, turned as the depth's slope against the across direction says (_section_depth2):
+    in the (across, depth) plane its shape matrix is [[A^2, k A^2], [k A^2, d^2 + k^2 A^2]]. Its
+    front surface at lateral offset x from the centre lies g(x) (< 0) in front of it, so each
+    visible point at (x_i, z_i) puts the centre at z_i - g(x_i); their weighted mean is the
+    answer. The lateral centre is the points' mean (flanks hidden on both sides alike: hands
+    clasped in front, hands on both hips). For a whole front sampled uniformly this is the cap
+    moments' mu_w d; for the middle of a front alone it is larger (the middle is the nearest part).
+    local: (N, 3) points minus their mean in the view basis (lateral a, lateral b, depth).
+    """
+    q = half_breadth_m * half_breadth_m
+    d2 = _section_depth2(q, slope, ratio)
+    Q2 = np.array([[q, slope * q], [slope * q, d2 + slope * slope * q]])
+    P = np.linalg.inv(Q2)
+    x = np.clip(local[:, :2] @ across, -0.98 * half_breadth_m, 0.98 * half_breadth_m)
+    disc = np.maximum((P[0, 1] * x) ** 2 - P[1, 1] * (P[0, 0] * x * x - 1.0), 0.0)
+    g = (-P[0, 1] * x - np.sqrt(disc)) / P[1, 1]
+    return float(weights @ (local[:, 2] - g))
 
 
 def _section_depth2(q_across: float, slope: float, ratio: float) -> float:
@@ -374,18 +473,27 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
                 if not np.array_equal(clipped, mask):
                     mask = clipped
             pts, counts = _points(crop, mask, intrinsics, config, name)
+        section_hb = None
+        if crop is not None and fill_from and name in config.anthropometric_depth_parts \
+                and config.hidden_flank_share is not None:
+            share, hb = hidden_flank_breadth(crop, labels, fill_from, depth_m, intrinsics.fx,
+                                             behind_m=config.facing.occluder_behind_m,
+                                             percentile=config.hidden_flank_percentile)
+            if share >= config.hidden_flank_share and hb > 0:
+                section_hb = hb
         noise = 0.0
         if config.correct_noise and len(pts):
             # from the part's own pixels (filled ones are interpolated, noise free)
             noise = crop.noise_var_m2(depth_m)
-        fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam, counts=counts)
+        fit = fit_ellipsoid(pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam, counts=counts,
+                            section_half_breadth_m=section_hb)
         if midline is not None and name in config.vertical_parts and crop is not None and mask is not crop.mask:
             # The clipped slice gives the orientation; its centre would sit too near (a slice
             # narrower than the trunk shows less of its depth), so the centre is the full fit's.
             # (Where no row was clipped the two fits are the same: not repeated.)
             full_pts, full_counts = _points(crop, crop.mask, intrinsics, config, name)
             full = fit_ellipsoid(full_pts, noise_var_m2=noise, part=name, config=config, up_cam=up_cam,
-                                 counts=full_counts)
+                                 counts=full_counts, section_half_breadth_m=section_hb)
             if isinstance(full, Ellipsoid) and isinstance(fit, Ellipsoid):
                 fit = Ellipsoid(full.center_m, fit.radii_m, fit.R, fit.estimated)
             elif isinstance(full, Ellipsoid):

@@ -14,7 +14,10 @@ lean is the hip centre -> shoulder centre axis):
   20 deg only). The lower trunk's depth extent is anthropometric (its section's depth/breadth
   ratio, turned as its measured depth slope says); the pixels of arms in front of a trunk are
   filled or clipped symmetric (part_points.py) before the moments, and every pixel counts (beyond
-  max_points_per_part as the means of pixel blocks, ellipsoids.block_points).
+  max_points_per_part as the means of pixel blocks, ellipsoids.block_points). A lower trunk whose
+  flanks are mostly hidden by arms in front is fitted as a section of its widest measured rows,
+  centred behind each visible point by that section's front surface (ellipsoids,
+  EllipsoidConfig.hidden_flank_share): its visible middle alone read it narrow and too near.
 - lean: the line through the two trunk ellipsoids' centres.
 - per static pose: the median of these over several frames of the hold (combine_fits;
   PipelineSettings.pose_fits in pipeline.py), the arms by a vote.

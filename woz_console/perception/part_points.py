@@ -185,3 +185,50 @@ def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray)
     out_d = d.copy()
     out_d[filled] = total[filled] / count[filled]
     return out_d.astype(depth_m.dtype), mask | filled
+
+
+def hidden_flank_breadth(crop: _PartCrop, labels: np.ndarray, occluders: tuple[int, ...], depth_m: np.ndarray,
+                         fx: float, *, behind_m: float | None = 0.03,
+                         percentile: float = 90.0) -> tuple[float, float]:
+    """(share of the part's rows with an end hidden by an occluder, a high percentile of its rows' half-widths in metres).
+
+    A row's end is hidden when the pixel just beyond it is an occluder (an arm in front of the
+    trunk: hands clasped in front of the belly, hands on the hips) not more than behind_m
+    behind the row's end pixel (an arm beside or behind the trunk hides nothing; the same test
+    as trunk_facing's slices). Where most rows have a hidden end, the visible pixels' lateral
+    spread is not the part's breadth (the flanks are under the arms); each row's extent
+    between its outermost own pixels is a lower bound of the section's width there, so a high
+    percentile of them is the best measured breadth. Widths are pixels x the row's mean depth / fx.
+    """
+    own = crop.own
+    h, w = own.shape
+    if h == 0 or w == 0:
+        return 0.0, 0.0
+    lo = np.argmax(own, axis=1)
+    hi = w - 1 - np.argmax(own[:, ::-1], axis=1)
+    filled = own[np.arange(h), lo]  # rows holding any of the part's pixels
+    if not filled.any():
+        return 0.0, 0.0
+    W = labels.shape[1]
+    v = np.arange(crop.y, crop.y + h)
+    is_occluder = np.zeros(256, bool)
+    is_occluder[list(occluders)] = True
+    hidden = np.zeros(h, bool)
+    for end, step in ((lo, -1), (hi, 1)):
+        u_end = end + crop.x
+        u_n = u_end + step
+        inside = (u_n >= 0) & (u_n < W)
+        u_n = np.clip(u_n, 0, W - 1)
+        hides = is_occluder[labels[v, u_n]] & inside
+        if behind_m is not None:
+            z_end, z_n = depth_m[v, u_end], depth_m[v, u_n]
+            hides &= ~((z_end > 0) & (z_n > z_end + behind_m))
+        hidden |= hides
+    # the crop's depth at the part's own pixels is the frame's (only occluder pixels are filled)
+    z = np.where(own, crop.depth_m, 0.0)
+    cnt = np.count_nonzero(z > 0, axis=1)
+    zrow = z.sum(axis=1) / np.maximum(cnt, 1)  # the row's mean depth
+    ok = filled & (cnt > 0)
+    half_m = 0.5 * (hi - lo + 1)[ok] * zrow[ok] / fx
+    share = float(np.count_nonzero(hidden & filled)) / float(np.count_nonzero(filled))
+    return share, float(np.percentile(half_m, percentile)) if len(half_m) else 0.0
