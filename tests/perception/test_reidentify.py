@@ -102,12 +102,19 @@ def test_back_within_lost_s_at_the_same_place(kw, same):
     tr = InitialisationTracker(CFG)
     st, init, fr = _initialised(tr)
     st, _ = _lose(tr, st, fr, 1.5)
-    fr2, fg2 = _frame(2.5, arms="sides", **kw)
+    fr2, fg2 = _frame(2.5, arms="crossed", **kw)
     st, back = tr.update(st, fr2, fg2, 2.5)
     if same:
         assert st.phase == "done" and back is init
     else:
         assert st.phase == "waiting" and back is None and "another person" in st.reason
+        # (in the start pose, the new person's hold begins on that very frame)
+        tr = InitialisationTracker(CFG)
+        st, init, fr = _initialised(tr)
+        st, _ = _lose(tr, st, fr, 1.5)
+        fr2, fg2 = _frame(2.5, arms="sides", **kw)
+        st, back = tr.update(st, fr2, fg2, 2.5)
+        assert st.phase == "holding" and back is None and st.hold_start_t_s == 2.5
 
 
 def test_an_unreachable_place_is_not_the_person():

@@ -643,8 +643,11 @@ class InitialisationTracker:
                 look = reid.look_of(frame, foreground, state.initialisation, config=cfg, skin=self.config.skin)
                 if look is not None and reid.compare(state.initialisation, state.look, look, config=cfg,
                                                      skin=self.config.skin) == "other":
-                    return InitTrackerState(reason="another person appeared: waiting for the start pose",
-                                            known=person), None
+                    # (their start pose may begin on this very frame)
+                    new, _ = self._update(InitTrackerState(known=person), frame, foreground, t_s)
+                    if new.phase == "waiting":
+                        new = replace(new, reason=f"another person appeared: {new.reason}")
+                    return new, None
             return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
                            last_seen_t_s=t_s, last_top_m=_top_m(frame, foreground), reason=""), state.initialisation
         det = detect_initialisation(frame, foreground, config=self.config)
