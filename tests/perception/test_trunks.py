@@ -182,6 +182,7 @@ def _front_points_plain(z, a, b, cfg):
     a, b = a - a.mean(), b - b.mean()
     zc = float(np.partition(z, len(z) // 2)[len(z) // 2])
     thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
+    trim = min(thr, cfg.front_fit_trim_m + 1.5e-3 * zc * zc) if cfg.front_fit_trim_m > 0 else thr
     step = -(-len(z) // max(1, cfg.front_fit_max_samples))
     sa, sb, sz = a[::step], b[::step], z[::step]
     As = np.stack([np.ones_like(sa), sa, sb, sa * sa, sb * sb, sa * sb], axis=1)
@@ -192,7 +193,7 @@ def _front_points_plain(z, a, b, cfg):
             return none
         M = As[keep]
         coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
-        new_keep = sz - As @ coef >= -thr
+        new_keep = sz - As @ coef >= -trim
         if np.array_equal(new_keep, keep):
             break
         keep = new_keep
@@ -215,3 +216,25 @@ def test_front_surface_test_is_its_plain_formulation_to_the_bit(seed):
     got = _front_points(z, lat, hgt, cfg)
     assert np.array_equal(got, _front_points_plain(z, lat, hgt, cfg))
     assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01
+
+
+def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
+    # Grasping an elbow / arms crossed: upper arms over ~30 % of the chest, 6 cm in front of
+    # it. Trimmed only at the arm threshold, the first least-squares surface sits ~1.8 cm in
+    # front of the chest and the arms stay "trunk"; trimmed at the chest's own scatter, they go.
+    from dataclasses import replace
+    from woz_console.perception.trunks import _front_points
+
+    rng = np.random.default_rng(11)
+    n = 8000
+    lat = rng.uniform(-0.17, 0.17, n)
+    hgt = rng.uniform(1.0, 1.45, n)
+    z = 2.0 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.006, n)
+    arm = (np.abs(lat) > 0.07) & (hgt < 1.3) & (hgt > 1.05)
+    assert 0.25 < arm.mean() < 0.35
+    z[arm] -= 0.06
+    got = _front_points(z, lat, hgt, CFG.trunks)
+    assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01
+    old = _front_points(z, lat, hgt, replace(CFG.trunks, front_fit_trim_m=0.0))
+    assert old[arm].mean() < 0.5  # the behaviour this replaces (the test can tell them apart)
+

@@ -121,7 +121,11 @@ class ForegroundConfig:
     # the depth noise (tuning seed 17: a hanging hand present on alternate frames). The growth
     # looks up to grow_margin_m beyond the silhouette's box: a hand's length, 0.108 H at
     # H = 1.75 m (Drillis & Contini 1966) ~0.19 m, projected at the person's depth.
-    grow_full_resolution: bool = True
+    # OFF by default for now (session 5): on, it keeps the hand on every frame and tuning seed
+    # 17's start-pose holds 0, 6, 24, 30 are found (29 -> 31 of 36: scripts/diagnose_holds.py
+    # --seed 17 --poses 30), but holds whose arm labels already flicker left/right were then
+    # lost on seeds 7 / 23 (evaluate --quick: found 83.3 -> 75.0 %, 100 -> 75 %, 1 phantom).
+    grow_full_resolution: bool = False
     grow_margin_m: float = 0.19
 
 
@@ -548,21 +552,17 @@ class TrunkConfig:
     # threshold, arms covering a quarter of the chest (grasping an elbow, crossed) pulled the
     # first least-squares surface ~1-2 cm forward and kept themselves in: tuning seeds 7 and 23,
     # GT upper-arm pixels labelled upper trunk lay a median 4.2 cm in front of the chest's own
-    # surface. 0 trims at the arm threshold (session 4's behaviour).
+    # surface. evaluate --quick (paper segmentation): seed 7 upper-trunk agreement 90 -> 100 %,
+    # level/finer/kappa/found unchanged (100/100/1.000/83.3 %), IoU upper trunk .87 -> .85,
+    # upper arms .73/.55 -> .67/.63; seed 23 row unchanged (91.7/91.7/0.846/100 %), IoU upper
+    # trunk .89 -> .88, lower .91 -> .90, upper arms .62/.60 -> .65/.60.
+    # 0 trims at the arm threshold (session 4's behaviour).
     front_fit_trim_m: float = 0.015
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
     # static poses (scripts/diagnose_holds.py); a visible upper arm is far above this one.
     min_part_area_m2: float = 0.012
-    # Above the chest the upper trunk is the shoulder girdle: its lateral limit widens
-    # linearly from the chest half-breadth at the nipple line (0.720 H, Drillis & Contini) to
-    # half the biacromial breadth (0.259 H / 2) less a hanging upper arm's radius (0.054 H / 2,
-    # ANSUR II biceps girth) at the shoulder line -- i.e. to the hanging arm's axis. With the
-    # chest's limit all the way up, tuning seeds 7 and 23 (arms at the sides) lost 6 % of the
-    # upper trunk's pixels to the upper arms, half of them in its top fifth. 0: no widening.
-    shoulder_half_width_ratio: float = round(anth.SHOULDER_BREADTH_RATIO / 2 - 0.054 / 2, 4)
-    chest_height_ratio: float = 0.720
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
     fill_gap_px: int = 2

@@ -142,7 +142,10 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
     zc = float(np.partition(z, n // 2)[n // 2])  # the median depth (upper middle)
-    thr = cfg.front_min_m + cfg.front_noise_sigmas * 1.5e-3 * zc * zc
+    sigma = 1.5e-3 * zc * zc  # Kinect v1 depth noise at the trunk's depth (TrunkConfig)
+    thr = cfg.front_min_m + cfg.front_noise_sigmas * sigma
+    # the refits' one-sided trim: the trunk's own scatter, not the arm threshold
+    trim = min(thr, cfg.front_fit_trim_m + sigma) if cfg.front_fit_trim_m > 0 else thr
     step = -(-n // max(1, cfg.front_fit_max_samples))  # a lattice subsample: plenty for six coefficients
     sa, sb, sz = a[::step], b[::step], z[::step]
     # the design matrix [1, a, b, a^2, b^2, a b], its columns written in place
@@ -166,7 +169,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
             coef = np.linalg.solve(M.T @ M, M.T @ y)
         except np.linalg.LinAlgError:
             coef, *_ = np.linalg.lstsq(M, y, rcond=None)
-        new_keep = sz - As @ coef >= -thr
+        new_keep = sz - As @ coef >= -trim
         if new_keep.all() if keep is None else np.array_equal(new_keep, keep):
             break
         keep = new_keep
