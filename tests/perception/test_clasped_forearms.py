@@ -101,6 +101,26 @@ def test_hand_at_the_chin_gives_the_sides_of_both_lower_arms():
     assert (sep.left_lower_arm == across).all()  # the lateral-end rule alone swaps them
 
 
+def test_hand_at_the_chin_with_its_elbow_in_front_of_the_chest_takes_its_side_from_the_other_arm():
+    # Hand to chin, the elbow resting on the other hand (tuning seed 7 hold 1, 2.1 m): the
+    # person's right hand at the chin, its elbow drawn in just image-right of the midline (in
+    # front of the chest, where either arm's elbow can be); the left forearm lies under it, from
+    # its elbow beside the chest (image right) to the hand below the right elbow. The elbow
+    # beside the chest decides: the raised forearm is the person's right one.
+    import dataclasses
+    head = _mask([("ellipse", ((360, 250), (18, 34)))])
+    raised = _mask([("line", ((368, 340), (370, 282), 12))])  # right elbow (368, 340) -> hand at the chin
+    across = _mask([("line", ((440, 358), (380, 358), 12))])  # left elbow (440) -> hand under the right elbow
+    regs = (_skin_region(head, "head"), _skin_region(raised, "lower_arm"), _skin_region(across, "lower_arm"))
+    args = dict(midline_x_px=360.0, depth_m=2.0, intrinsics=K, expected_head_px=(360.0, 250.0))
+    sep = separate_regions(SkinRegions(head | raised | across, regs), config=CFG, **args)
+    assert sep.right_lower_arm is not None and (sep.right_lower_arm == raised).all()
+    assert sep.left_lower_arm is not None and (sep.left_lower_arm == across).all()
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_elbow_outside_m=0.0))
+    sep = separate_regions(SkinRegions(head | raised | across, regs), config=off, **args)
+    assert (sep.left_lower_arm == raised).all()  # its own end away from the head alone swaps them
+
+
 def test_a_case_3b_region_with_more_than_one_lower_arm_in_its_arm_piece_is_cut_as_case_4():
     # Face, a hand at the chin and the other forearm under that elbow, all one skin region at
     # 1.3 m that Table I's area bounds let pass as Case 3b: after the head is cut off, the rest

@@ -614,6 +614,14 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             # end is the elbow" picks the hand: it takes the other side.
             k = 0 if at_head[0] else 1
             e = _end_away_from(sided[k][1], head, rects) - midline_x_px
+            e_other = sided[1 - k][0]
+            outside_px = cfg.hand_at_head_elbow_outside_m * px_per_m
+            if abs(e) < outside_px <= abs(e_other):
+                # That end lies in front of the chest, where a forearm raised to the chin can
+                # bring its elbow from either side (resting on the other hand, it crosses the
+                # midline); the other forearm's elbow end lies beside the chest, where only its
+                # own upper arm hangs: that one decides.
+                e = -e_other
             sided[k] = (e, sided[k][1])
             sided[1 - k] = (-e, sided[1 - k][1])
     if len(sided) == 2:
