@@ -252,3 +252,81 @@ def test_a_headless_person_sized_object_beside_a_person_is_not_a_second_person()
     sc2.rect(-1.6, -0.8, 0.0, 1.8, 3.0, (150, 100, 60), 0, round_m=0.2)
     fg2 = extract_foreground(sc2.frame(), config=CFG)
     assert fg2.n_people == 2  # no component has a head: all stay, reported as several
+
+
+@pytest.mark.parametrize("dist_m", [2.0, 2.8])
+def test_a_thin_hand_past_a_reading_gap_stays_the_persons(dist_m):
+    """A hand hanging below the forearm, 3 px thin, joined to it across a row with no readings
+    (the Kinect loses a wrist seen edge-on): on the downsampled grid it is eroded away by the edge
+    test; the full-resolution growth keeps it, and takes neither the wall behind nor the floor."""
+    from kinect_io.body import PartLabel
+
+    sc = Scene()
+    sc.room(wall_m=3.6)
+    person(sc, dist_m=dist_m, arms="sides")
+    H = 1.75
+    xs = 0.10 * H + 0.045 * H * 0.55  # the left forearm's centre line (person(), arms="sides")
+    wrist = 0.630 * H - 0.254 * H + 0.02 * H
+    hand = np.zeros(sc.depth.shape, bool)
+    u = int(round(sc.project(xs, wrist, dist_m)[0]))
+    v0 = int(round(sc.project(xs, wrist, dist_m)[1]))
+    v1 = int(round(sc.project(xs, wrist - 0.10 * H, dist_m)[1]))
+    hand[v0 + 1:v1, u - 1:u + 2] = True
+    sc._paint(hand, dist_m - 0.01, (200, 140, 110), PartLabel.LEFT_LOWER_ARM)
+    gap = np.zeros_like(hand)
+    gap[v0 + 1, :] = True
+    gap &= sc.labels == PartLabel.LEFT_LOWER_ARM
+    assert gap.any()
+    sc.depth[gap] = 0.0  # no reading at the wrist
+    hand &= ~gap
+    frame = sc.frame(noise_m=0.002, seed=3)
+    from dataclasses import replace
+    on = replace(CFG, foreground=replace(CFG.foreground, grow_full_resolution=True))
+    fg = extract_foreground(frame, config=on)
+    assert fg.found, fg.reason
+    assert fg.mask[hand].mean() > 0.9
+    truth = sc.labels > 0
+    assert (fg.mask & ~truth & (frame.depth_m > 0)).sum() < 0.02 * truth.sum()  # no wall, no floor
+    # (without the growth the hand is lost: the test can fail)
+    off = replace(CFG, foreground=replace(CFG.foreground, grow_full_resolution=False))
+    assert extract_foreground(frame, config=off).mask[hand].mean() < 0.5
+
+
+@pytest.mark.parametrize("dist_m", [1.2, 3.4])
+def test_the_full_resolution_growth_takes_neither_floor_nor_wall(dist_m):
+    from dataclasses import replace
+    on = replace(CFG, foreground=replace(CFG.foreground, grow_full_resolution=True))
+    frame, truth = person_frame(dist_m=dist_m, noise_m=0.002)
+    fg = extract_foreground(frame, config=on)
+    assert fg.found and fg.n_people == 1, fg.reason
+    assert _iou(fg.mask, truth > 0) > 0.9
+    assert (fg.mask & (truth == 0)).sum() < 0.03 * (truth > 0).sum()
+
+
+def test_near_side_free_cuts_only_the_far_side_of_each_edge():
+    """_near_side_free = valid pixels none of whose valid 4-neighbours is nearer across a depth
+    edge (the edge rule of _edge_free, formulated directly), and its same-surface pairs are the
+    valid pairs with no edge."""
+    from woz_console.perception.foreground import _edge_free, _near_side_free, kinect_edge_threshold_m
+
+    cfg = CFG.foreground
+    for seed in range(5):
+        z = _stepped_depth(seed)
+        valid = (z > cfg.min_depth_m) & (z < cfg.max_depth_m)
+        thr = kinect_edge_threshold_m(z.copy(), cfg).astype(np.float64)
+        zz = z.astype(np.float64)
+        want = valid.copy()
+        pairs = []
+        for axis in (1, 0):
+            a = (slice(None), slice(1, None)) if axis == 1 else (slice(1, None), slice(None))
+            b = (slice(None), slice(None, -1)) if axis == 1 else (slice(None, -1), slice(None))
+            pair = valid[a] & valid[b]
+            edge = (np.abs(zz[a] - zz[b]) > np.minimum(thr[a], thr[b])) & pair
+            want[a] &= ~(edge & (zz[a] > zz[b]))
+            want[b] &= ~(edge & (zz[b] > zz[a]))
+            pairs.append(pair & ~edge)
+        got, same = _near_side_free(z, valid, cfg, with_same=True)
+        assert got.dtype == bool and np.array_equal(got, want), seed
+        assert all(np.array_equal(s[2], p) for s, p in zip(same, pairs)), seed
+        # the near side keeps its border pixels: more survive than under the two-sided rule
+        assert _edge_free(z, valid, cfg).sum() < got.sum() < valid.sum()
