@@ -356,12 +356,15 @@ def _rays(shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> tuple[np.n
 
 def _edge_free(z: np.ndarray, valid: np.ndarray, cfg: ForegroundConfig) -> np.ndarray:
     """valid pixels none of whose 4-neighbours is across a depth edge."""
-    thr = kinect_edge_threshold_m(z, cfg)
+    # (the threshold grows with depth, so min(thr_a, thr_b) is the nearer side's: an edge is
+    # z_a > z_b + thr(z_b) or z_b > z_a + thr(z_a) -- two compares, no differences)
+    reach = kinect_edge_threshold_m(z, cfg)
+    reach += z
     out = valid.copy()
-    # (cv2.absdiff is |a - b| in float32 like np.abs(np.diff(...)); in place, no temporaries)
     for a, b in (((slice(None), slice(1, None)), (slice(None), slice(None, -1))),
                  ((slice(1, None), slice(None)), (slice(None, -1), slice(None)))):
-        edge = cv2.absdiff(z[a], z[b]) > np.minimum(thr[a], thr[b])
+        edge = z[a] > reach[b]
+        edge |= z[b] > reach[a]
         edge &= valid[a]
         edge &= valid[b]
         np.logical_not(edge, out=edge)
