@@ -478,7 +478,8 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
                 and config.hidden_flank_share is not None:
             share, hb = hidden_flank_breadth(crop, labels, fill_from, depth_m, intrinsics.fx,
                                              behind_m=config.facing.occluder_behind_m,
-                                             percentile=config.hidden_flank_percentile)
+                                             percentile=config.hidden_flank_percentile,
+                                             min_share=config.hidden_flank_share)
             if share >= config.hidden_flank_share and hb > 0:
                 section_hb = hb
         noise = 0.0

@@ -189,7 +189,7 @@ def fill_occlusions(depth_m: np.ndarray, mask: np.ndarray, occluder: np.ndarray)
 
 def hidden_flank_breadth(crop: _PartCrop, labels: np.ndarray, occluders: tuple[int, ...], depth_m: np.ndarray,
                          fx: float, *, behind_m: float | None = 0.03,
-                         percentile: float = 90.0) -> tuple[float, float]:
+                         percentile: float = 90.0, min_share: float = 0.0) -> tuple[float, float]:
     """(share of the part's rows with an end hidden by an occluder, a high percentile of its rows' half-widths in metres).
 
     A row's end is hidden when the pixel just beyond it is an occluder (an arm in front of the
@@ -199,6 +199,8 @@ def hidden_flank_breadth(crop: _PartCrop, labels: np.ndarray, occluders: tuple[i
     spread is not the part's breadth (the flanks are under the arms); each row's extent
     between its outermost own pixels is a lower bound of the section's width there, so a high
     percentile of them is the best measured breadth. Widths are pixels x the row's mean depth / fx.
+    A share below min_share returns (share, 0.0) without measuring the widths (the caller does
+    not use them then).
     """
     own = crop.own
     h, w = own.shape
@@ -224,11 +226,13 @@ def hidden_flank_breadth(crop: _PartCrop, labels: np.ndarray, occluders: tuple[i
             z_end, z_n = depth_m[v, u_end], depth_m[v, u_n]
             hides &= ~((z_end > 0) & (z_n > z_end + behind_m))
         hidden |= hides
+    share = float(np.count_nonzero(hidden & filled)) / float(np.count_nonzero(filled))
+    if share < min_share:
+        return share, 0.0
     # the crop's depth at the part's own pixels is the frame's (only occluder pixels are filled)
     z = np.where(own, crop.depth_m, 0.0)
     cnt = np.count_nonzero(z > 0, axis=1)
     zrow = z.sum(axis=1) / np.maximum(cnt, 1)  # the row's mean depth
     ok = filled & (cnt > 0)
     half_m = 0.5 * (hi - lo + 1)[ok] * zrow[ok] / fx
-    share = float(np.count_nonzero(hidden & filled)) / float(np.count_nonzero(filled))
     return share, float(np.percentile(half_m, percentile)) if len(half_m) else 0.0
