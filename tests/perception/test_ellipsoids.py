@@ -242,8 +242,9 @@ def test_trunk_yaw_is_the_weighted_mean_of_moments_and_front_profile():
 def test_anthropometric_depth_of_a_turned_section_keeps_its_yaw(yaw):
     # The lower trunk's depth is always depth_ratio x breadth. Seen turned, its projected
     # breadth shrinks and its depth slope grows: the fallback must be the turned section's
-    # (ellipsoids._section_depth2), or a lower trunk turned 35 deg reads ~25 deg.
-    from woz_console.perception.ellipsoids import EllipsoidConfig, _section_depth2
+    # (section_geometry.section_depth2), or a lower trunk turned 35 deg reads ~25 deg.
+    from woz_console.perception.ellipsoids import EllipsoidConfig
+    from woz_console.perception.section_geometry import section_depth2
     from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
 
     up = np.array([0.0, -1.0, 0.0])
@@ -261,11 +262,11 @@ def test_anthropometric_depth_of_a_turned_section_keeps_its_yaw(yaw):
     # (the projected-breadth fallback read 23 deg at 35)
     assert abs(abs(trunk_yaw_deg(n, f.center_m, up)) - yaw) < (2.5 if yaw < 20 else 6.0)
     # the closed form: an unturned section is ratio^2 x its breadth^2; a turned one is A^2 B^2 / q
-    assert _section_depth2(0.02, 0.0, 0.78) == pytest.approx(0.78 ** 2 * 0.02)
+    assert section_depth2(0.02, 0.0, 0.78) == pytest.approx(0.78 ** 2 * 0.02)
     t = np.radians(35.0)
     q = np.cos(t) ** 2 + 0.78 ** 2 * np.sin(t) ** 2
     k = (1 - 0.78 ** 2) * np.sin(t) * np.cos(t) / q
-    assert _section_depth2(q, k, 0.78) == pytest.approx(0.78 ** 2 / q)
+    assert section_depth2(q, k, 0.78) == pytest.approx(0.78 ** 2 / q)
 
 
 def test_trunk_block_means_read_the_yaw_of_every_pixel_wherever_the_lattice_falls():

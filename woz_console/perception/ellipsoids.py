@@ -19,13 +19,13 @@ would give r = sqrt(5) sigma; a front surface seen per pixel gives r = 2 sigma l
 The depth extent d is the one quantity the camera measures poorly (a few centimetres of sensor
 noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below), as
 the depth extent of a section of that depth/breadth ratio turned as the measured slope C_pv says
-(_section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
+(section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
 Beyond max_points_per_part a trunk's points are block means, each weighted by its pixels
 (block_points), so the sampling stays one point per pixel in effect.
 Where arms in front hide most of the lower trunk's flanks (hands clasped in front of the belly),
 the cap moments' assumption of a whole visible front fails: the section is then as broad as its
 widest measured rows, and its centre lies behind each visible point by that section's front
-surface there (EllipsoidConfig.hidden_flank_share; _hidden_flank_quadric, _hidden_flank_centre).
+surface there (EllipsoidConfig.hidden_flank_share; section_geometry).
 The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
 profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
 trunk by degrees wherever its surface is not an ellipsoid's.
@@ -42,6 +42,7 @@ import numpy as np
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
+from woz_console.perception.section_geometry import hidden_flank_centre, hidden_flank_quadric, section_depth2
 from woz_console.perception.trunk_facing import (FacingConfig, facing_normal, front_profile_yaw,
                                                  rotate_about_vertical, trunk_yaw_deg)
 from woz_console.perception.types import EllipsoidModel
@@ -150,7 +151,7 @@ class EllipsoidConfig:
     # point by the depth of the section's front surface at that point's lateral offset, for a
     # section as broad as the given percentile of its rows' measured widths (a row's extent
     # between its outermost own pixels is a lower bound of the section's width there), of the
-    # anthropometric depth ratio and turned as its measured slope says (_hidden_flank_centre).
+    # anthropometric depth ratio and turned as its measured slope says (hidden_flank_centre).
     # Only when the visible spread is also narrower than those rows by more than a whole band's
     # own variation: its lateral RMS x sqrt 3 (the moments' half-breadth) over the widest rows
     # is ~0.9 for a band from waist to hips (ANSUR II waist / hip breadth ~ 0.31 / 0.36; measured
@@ -163,7 +164,7 @@ class EllipsoidConfig:
     hidden_flank_percentile: float = 90.0
     hidden_flank_spread_max: float = 0.85
     # With hidden flanks, the ellipsoid's shape (so the lower trunk's yaw) is also that of a
-    # section of the measured breadth (_hidden_flank_quadric), not of the visible middle's spread.
+    # section of the measured breadth (hidden_flank_quadric), not of the visible middle's spread.
     hidden_flank_section: bool = True
     # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
     symmetric_trunks: bool = True
@@ -317,7 +318,7 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
         if np.linalg.norm(u) > 1e-3:
             across = np.array([-u[1], u[0]]) / np.linalg.norm(u)
             breadth_var = float(across @ Cpp @ across)
-    # the depth's slope against the across direction (the section's turn, see _section_depth2)
+    # the depth's slope against the across direction (the section's turn, see section_depth2)
     slope = float(across @ Cpv) / breadth_var
     h = 0.0
     for _ in range(4):  # perspective: the cap ends at h = d / distance in front of the centre
@@ -326,7 +327,7 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
         depth2 = resid / var_w
         if part in config.anthropometric_depth_parts:
             # never measured: the depth of a section of the anthropometric ratio, turned as its slope says
-            depth2 = _section_depth2(r_lat_min ** 2, slope, config.depth_ratio.get(part, 1.0))
+            depth2 = section_depth2(r_lat_min ** 2, slope, config.depth_ratio.get(part, 1.0))
         elif not (lo * r_lat_min) ** 2 <= depth2 <= (hi * r_lat_min) ** 2:
             # implausible (an arm or mixed pixels behind one side): the slope is suspect as well, so
             # the ratio x the projected breadth, which does not turn the section further (the
@@ -349,84 +350,11 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
             and r_lat_min < config.hidden_flank_spread_max * section_half_breadth_m):
         ratio = config.depth_ratio.get(part, 1.0)
         if config.hidden_flank_section:
-            Q = W @ _hidden_flank_quadric(Cpp / kappa, Cpv / kappa, across, slope, section_half_breadth_m,
+            Q = W @ hidden_flank_quadric(Cpp / kappa, Cpv / kappa, across, slope, section_half_breadth_m,
                                           ratio) @ W.T
-        behind = _hidden_flank_centre(local, weights, across, slope, section_half_breadth_m, ratio)
+        behind = hidden_flank_centre(local, weights, across, slope, section_half_breadth_m, ratio)
         center = mean + behind * v
     return center, Q
-
-
-def _hidden_flank_quadric(Q_ll: np.ndarray, Q_lv: np.ndarray, across: np.ndarray, slope: float,
-                          half_breadth_m: float, ratio: float) -> np.ndarray:
-    """The local quadric (view basis) of a section whose flanks are hidden: as broad as measured across the view.
-
-    The visible middle's lateral spread under-reads the breadth (Q_ll across), but the depth's
-    slope against the across direction over any middle symmetric about the centre is the whole
-    section's (the front surface is a sheared half-ellipse, k x - d sqrt(1 - x^2 / A^2): its even
-    part adds no slope). So the across variance becomes A^2 = half_breadth_m^2, its covariances
-    scale with it (the slope k and the lateral correlation kept), and the depth extent is the
-    turned section's (_section_depth2), as for a fully visible part.
-    """
-    E = np.stack([across, np.array([-across[1], across[0]])], axis=1)  # (a, b) <- (across, perp)
-    ll = E.T @ Q_ll @ E
-    lv = E.T @ Q_lv
-    scale = half_breadth_m / float(np.sqrt(ll[0, 0]))
-    ll[0, :] *= scale
-    ll[:, 0] *= scale
-    lv[0] = slope * half_breadth_m ** 2
-    Q_ll, Q_lv = E @ ll @ E.T, E @ lv
-    d2 = _section_depth2(half_breadth_m ** 2, slope, ratio)
-    Q_local = np.empty((3, 3))
-    Q_local[:2, :2] = Q_ll
-    Q_local[:2, 2] = Q_local[2, :2] = Q_lv
-    Q_local[2, 2] = d2 + float(Q_lv @ np.linalg.solve(Q_ll, Q_lv))
-    return Q_local
-
-
-def _hidden_flank_centre(local: np.ndarray, weights: np.ndarray, across: np.ndarray, slope: float,
-                         half_breadth_m: float, ratio: float) -> float:
-    """How far behind the points' mean (along the line of sight) a section's centre lies, from each visible point.
-
-    The section: projected half-breadth A = half_breadth_m across the view, depth/breadth
-    `ratio`, turned as the depth's slope against the across direction says (_section_depth2):
-    in the (across, depth) plane its shape matrix is [[A^2, k A^2], [k A^2, d^2 + k^2 A^2]]. Its
-    front surface at lateral offset x from the centre lies g(x) (< 0) in front of it, so each
-    visible point at (x_i, z_i) puts the centre at z_i - g(x_i); their weighted mean is the
-    answer. The lateral centre is the points' mean (flanks hidden on both sides alike: hands
-    clasped in front, hands on both hips). For a whole front sampled uniformly this is the cap
-    moments' mu_w d; for the middle of a front alone it is larger (the middle is the nearest part).
-    local: (N, 3) points minus their mean in the view basis (lateral a, lateral b, depth).
-    """
-    q = half_breadth_m * half_breadth_m
-    d2 = _section_depth2(q, slope, ratio)
-    Q2 = np.array([[q, slope * q], [slope * q, d2 + slope * slope * q]])
-    P = np.linalg.inv(Q2)
-    x = np.clip(local[:, :2] @ across, -0.98 * half_breadth_m, 0.98 * half_breadth_m)
-    disc = np.maximum((P[0, 1] * x) ** 2 - P[1, 1] * (P[0, 0] * x * x - 1.0), 0.0)
-    g = (-P[0, 1] * x - np.sqrt(disc)) / P[1, 1]
-    return float(weights @ (local[:, 2] - g))
-
-
-def _section_depth2(q_across: float, slope: float, ratio: float) -> float:
-    """The depth extent d^2 (Schur complement) of a section of depth/breadth `ratio` seen with this across-variance and slope.
-
-    A section of semi-axes A (breadth) and B = ratio A turned by theta about the vertical is
-    seen with q = A^2 (c^2 + ratio^2 s^2), slope k = (1 - ratio^2) t / (1 + ratio^2 t^2)
-    (t = tan theta) and d^2 = det Q / q = A^2 B^2 / q. Solving for t (the root with |t| below
-    1 / ratio: the breadth, not the depth, across the view) gives d^2 = ratio^2 q (1 + t^2)^2
-    / (1 + ratio^2 t^2)^2; at theta = 0 that is the plain ratio^2 q. (ratio^2 q alone, the
-    projected breadth times the ratio, under-reads a section turned by 35 deg as ~25 deg.)
-    """
-    r2 = ratio * ratio
-    k = slope
-    if abs(1.0 - r2) < 1e-9 or abs(k) < 1e-12:
-        t = 0.0 if abs(1.0 - r2) < 1e-9 else k / (1.0 - r2)
-    else:
-        disc = (1.0 - r2) ** 2 - 4.0 * k * k * r2
-        # beyond the largest slope such a section can show (|k| = (1 - r^2) / 2r, at t = 1/r): t = 1/r
-        t = ((1.0 - r2) - np.sqrt(disc)) / (2.0 * k * r2) if disc > 0 else np.sign(k) / ratio
-    g = (1.0 + t * t) / (1.0 + r2 * t * t)
-    return float(r2 * q_across * g * g)
 
 
 def _view_basis(v: np.ndarray) -> np.ndarray:
