@@ -565,10 +565,13 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         group = [c] + [m for m in members if m.label in labs]
         bbox = (min(g.y0 for g in group), min(g.x0 for g in group),
                 max(g.y0 + g.h for g in group), max(g.x0 + g.w for g in group))
+        keep, (ky0, kx0) = _refine_full(labels, labs, depth, z, ds, cfg, floor, intr, bbox)
         if cfg.grow_full_resolution and ds > 1:
-            crops.append(_grow_full_resolution(labels, labs, depth, ds, cfg, floor, intr, bbox, background, c.depth_m))
-        else:
-            crops.append(_refine_full(labels, labs, depth, z, ds, cfg, floor, intr, bbox))
+            # the refined silhouette plus what the growth adds (its box holds the refined one's)
+            grown, (gy0, gx0) = _grow_full_resolution(labels, labs, depth, ds, cfg, floor, intr, bbox, background, c.depth_m)
+            grown[ky0 - gy0:ky0 - gy0 + keep.shape[0], kx0 - gx0:kx0 - gx0 + keep.shape[1]] |= keep
+            keep, ky0, kx0 = grown, gy0, gx0
+        crops.append((keep, (ky0, kx0)))
     full = np.zeros((H, W), bool)
     boxes, depths = [], []
     for keep, (fy0, fx0) in crops:

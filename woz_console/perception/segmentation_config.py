@@ -124,7 +124,8 @@ class ForegroundConfig:
     # OFF by default for now (session 5): on, it keeps the hand on every frame and tuning seed
     # 17's start-pose holds 0, 6, 24, 30 are found (29 -> 31 of 36: scripts/diagnose_holds.py
     # --seed 17 --poses 30), but holds whose arm labels already flicker left/right were then
-    # lost on seeds 7 / 23 (evaluate --quick: found 83.3 -> 75.0 %, 100 -> 75 %, 1 phantom).
+    # lost on seeds 7 / 23 (evaluate --quick: found 83.3 -> 75.0 %, 100 -> 75 %, 1 phantom;
+    # as an addition to the refined silhouette, as now: seed 23 100 -> 83.3 %, 1 phantom).
     grow_full_resolution: bool = False
     grow_margin_m: float = 0.19
 
