@@ -283,8 +283,72 @@ def test_delaunay_helpers_match_their_plain_formulations():
     for node in order[::-1]:
         if parent[node] >= 0:
             sub[parent[node]] += sub[node]
-    assert np.array_equal(_subtree_sums(order, parent, areas, m), sub)
-    assert _subtree_sums(order, parent, areas, m)[0] == areas.sum()
+    got = _subtree_sums(order.tolist(), parent.tolist(), areas.tolist(), m)
+    assert np.array_equal(got, sub)
+    assert got[0] == areas.sum()
+
+
+def _random_link_graph(rng, m, extra_links=0):
+    """A random tree on m nodes (shuffled labels) plus extra_links links closing cycles: (ii < nn, w)."""
+    perm = rng.permutation(m)
+    pairs = {tuple(sorted((int(perm[k]), int(perm[rng.integers(0, k)])))) for k in range(1, m)}
+    while extra_links:
+        a, b = sorted(int(v) for v in rng.choice(m, 2, replace=False))
+        if (a, b) not in pairs:
+            pairs.add((a, b))
+            extra_links -= 1
+    pairs = sorted(pairs, key=lambda _: rng.random())
+    ii, nn = np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+    return ii, nn, rng.uniform(0.5, 3.0, ii.size) + 1e-6
+
+
+def test_forest_walks_are_scipys_dijkstra_and_bfs_on_trees_and_defer_on_cycles():
+    from woz_console.perception.delaunay_split import _forest_walks, _graph_walks
+    rng = np.random.default_rng(11)
+    for trial in range(60):
+        m = int(rng.integers(5, 120))
+        inside = np.ones(m, bool)
+        ii, nn, w = _random_link_graph(rng, m)
+        got, ref = _forest_walks(ii, nn, w, m, inside), _graph_walks(ii, nn, w, m, inside)
+        assert got is not None
+        a, path, order, parent = got
+        assert a == ref[0] and path == ref[1] and order == ref[2] and parent == ref[3], trial
+        # a cycle anywhere the walks reach: left to scipy
+        ii2, nn2, w2 = _random_link_graph(rng, m, extra_links=1)
+        assert _forest_walks(ii2, nn2, w2, m, inside) is None
+    # the first inside node cut off from most others (its own little tree): left to scipy
+    ii, nn, w = np.array([0, 2, 3, 4]), np.array([1, 3, 4, 5]), np.ones(4)
+    assert _forest_walks(ii, nn, w, 6, np.ones(6, bool)) is None
+    assert _graph_walks(ii, nn, w, 6, np.ones(6, bool))[0] in (2, 5)
+
+
+def test_delaunay_split_is_the_same_with_the_forest_walks_or_scipys(monkeypatch):
+    import woz_console.perception.delaunay_split as ds
+    rng = np.random.default_rng(4)
+    cfg = CFG.separation
+    n_split = 0
+    for trial in range(40):
+        m = np.zeros((120, 160), np.uint8)
+        for _ in range(int(rng.integers(2, 4))):  # touching blobs with necks between them
+            c = (int(rng.integers(40, 120)), int(rng.integers(30, 90)))
+            ax = (int(rng.integers(8, 30)), int(rng.integers(5, 14)))
+            cv2.ellipse(m, c, ax, float(rng.uniform(0, 180)), 0, 360, 1, -1)
+        mask = m.astype(bool)
+        outline = ds._outline(mask, cfg)
+        if not outline:
+            continue
+        for even in (False, True):
+            fast = ds._split_outline(mask, outline, cfg, even=even)
+            with monkeypatch.context() as mp:
+                mp.setattr(ds, "_forest_walks", lambda *a: None)
+                slow = ds._split_outline(mask, outline, cfg, even=even)
+            assert bool(fast) == bool(slow), trial
+            if fast:
+                n_split += 1
+                assert np.array_equal(fast[0], slow[0]) and np.array_equal(fast[1], slow[1]), trial
+            else:
+                assert fast.reason == slow.reason
+    assert n_split >= 10
 
 
 def test_upper_arm_trim_works_on_the_region_wherever_it_lies_in_the_frame():

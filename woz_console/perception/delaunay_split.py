@@ -146,12 +146,14 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     except Exception as exc:  # qhull: degenerate (collinear) outline
         return SplitFailure(f"triangulation failed ({type(exc).__name__})")
     simp = tri.simplices
-    cen = pts[simp].mean(axis=1)
+    p = pts[simp]
+    # (the mean over each triangle's 3 corners as numpy's reduction forms it: added in order,
+    # then divided by 3)
+    cen = (p[:, 0] + p[:, 1] + p[:, 2]) / 3.0
     # (clipped to the crop by maximum/minimum: np.clip with list bounds costs ~0.3 ms in dtype checks)
     ci = np.round(cen).astype(int)
     np.maximum(ci, 0, out=ci)
     np.minimum(ci, np.array([crop.shape[1] - 1, crop.shape[0] - 1]), out=ci)
-    p = pts[simp]
     areas = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
                          - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
     # Inside = centroid strictly inside (the outline's slivers have centroids on the boundary).
@@ -174,39 +176,18 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     qi = np.round(q).astype(int)
     ok = crop[qi[..., 1], qi[..., 0]].all(axis=1) > 0
     ii, nn, e0, e1 = ii[ok], nn[ok], e0[ok], e1[ok]  # links ii < nn, chord (e0, e1) seen from ii
-    rows = np.concatenate([ii, nn])
-    cols = np.concatenate([nn, ii])
     m = len(simp)
-    w = np.linalg.norm(cen[rows] - cen[cols], axis=1) + 1e-6
-    graph = _symmetric_csr(rows, cols, w, m)
-    start = int(np.nonzero(inside)[0][0])
-    d0 = dijkstra(graph, indices=start)
-    if 2 * int(np.isfinite(d0).sum()) <= int(inside.sum()):
-        # The first inside triangle is cut off from most of the others (all its links span a
-        # notch): start in the largest connected set of inside triangles instead.
-        _, comp = connected_components(graph, directed=False)
-        sizes = np.bincount(comp[inside])
-        start = int(np.nonzero(inside & (comp == int(np.argmax(sizes))))[0][0])
-        d0 = dijkstra(graph, indices=start)
-    d0[~np.isfinite(d0)] = -1
-    a = int(np.argmax(d0))
-    da, pred = dijkstra(graph, indices=a, return_predecessors=True)
-    da[~np.isfinite(da)] = -1
-    b = int(np.argmax(da))
-    path = [b]
-    pred_l = pred.tolist()  # (Python ints: the walk indexes it once per step)
-    while path[-1] != a and pred_l[path[-1]] >= 0:
-        path.append(pred_l[path[-1]])
-    path.reverse()
+    # (one weight per link for both directions: cen[nn] - cen[ii] is the exact negation, so
+    # the norms are the same float64 values)
+    w = np.linalg.norm(cen[ii] - cen[nn], axis=1) + 1e-6
+    walked = _forest_walks(ii, nn, w, m, inside) or _graph_walks(ii, nn, w, m, inside)
+    a, path, order, parent = walked
     if len(path) < 4:
         return SplitFailure("no path through the region")
-    # Area on a's side of each path chord: triangles reached from a without crossing it.
-    # The inside triangles' dual graph is a tree for a simply connected region; use BFS order
-    # from a and subtree sums.
-    # (directed: the graph holds both directions of every link, so the order and parents are
-    # those of the undirected traversal, without scipy building the graph's transpose first)
-    order, parent = breadth_first_order(graph, a, directed=True, return_predecessors=True)
-    sub = _subtree_sums(order, parent, areas, m)
+    # Area on a's side of each path chord: triangles reached from a without crossing it, by
+    # subtree sums in BFS order from a (the inside triangles' links form a tree there).
+    sub = _subtree_sums(order, parent, areas.tolist(), m)
+    parent = np.array(parent)
     total = sub[a]
     pu, pv = np.array(path[:-1]), np.array(path[1:])
     far_side = np.where(parent[pv] == pu, sub[pv], total - sub[pu])
@@ -248,6 +229,103 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     return _paste(part_a, ox, oy, mask.shape, rects), _paste(part_b, ox, oy, mask.shape, rects)
 
 
+def _graph_walks(ii: np.ndarray, nn: np.ndarray, w: np.ndarray, m: int,
+                 inside: np.ndarray) -> tuple[int, list[int], list[int], list[int]]:
+    """The longest path of the inside triangles' link graph (links ii - nn of length w, both
+    ways): from the triangle farthest from the first inside one (a) to the one farthest from a,
+    by Dijkstra; and the BFS order and parents from a. Returns (a, path a..b, order, parent;
+    -9999 = none)."""
+    graph = _symmetric_csr(np.concatenate([ii, nn]), np.concatenate([nn, ii]), np.concatenate([w, w]), m)
+    start = int(np.nonzero(inside)[0][0])
+    d0 = dijkstra(graph, indices=start)
+    if 2 * int(np.isfinite(d0).sum()) <= int(inside.sum()):
+        # The first inside triangle is cut off from most of the others (all its links span a
+        # notch): start in the largest connected set of inside triangles instead.
+        _, comp = connected_components(graph, directed=False)
+        sizes = np.bincount(comp[inside])
+        start = int(np.nonzero(inside & (comp == int(np.argmax(sizes))))[0][0])
+        d0 = dijkstra(graph, indices=start)
+    d0[~np.isfinite(d0)] = -1
+    a = int(np.argmax(d0))
+    da, pred = dijkstra(graph, indices=a, return_predecessors=True)
+    da[~np.isfinite(da)] = -1
+    b = int(np.argmax(da))
+    path = [b]
+    pred_l = pred.tolist()  # (Python ints: the walk indexes it once per step)
+    while path[-1] != a and pred_l[path[-1]] >= 0:
+        path.append(pred_l[path[-1]])
+    path.reverse()
+    # (directed: the graph holds both directions of every link, so the order and parents are
+    # those of the undirected traversal, without scipy building the graph's transpose first)
+    order, parent = breadth_first_order(graph, a, directed=True, return_predecessors=True)
+    return a, path, order.tolist(), parent.tolist()
+
+
+def _forest_walks(ii: np.ndarray, nn: np.ndarray, w: np.ndarray, m: int,
+                  inside: np.ndarray) -> tuple[int, list[int], list[int], list[int]] | None:
+    """_graph_walks' result when the links reached from the first inside triangle form a tree
+    and reach more than half the inside triangles (None otherwise: _graph_walks then).
+
+    On a tree each triangle has one path from the source, so Dijkstra's distance is the sum
+    along it, d(child) = d(parent) + w(parent -> child), the same float64 additions in the same
+    order as scipy's; its predecessors are the tree's parents, and scipy's breadth_first_order
+    visits each node's links in CSR order (columns ascending), as the walk below does. Python
+    lists: ~100 links, where scipy's validation and CSR building cost more than the walks.
+    """
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(m)]
+    for i, n, wt in zip(ii.tolist(), nn.tolist(), w.tolist()):
+        adj[i].append((n, wt))
+        adj[n].append((i, wt))
+    for links in adj:
+        if len(links) > 1:
+            links.sort()  # CSR order: neighbours ascending (at most 3: a triangle's sides)
+    start = int(np.argmax(inside))  # (the first inside triangle; inside has >= 4)
+    walk = _tree_walk(adj, start, m)
+    if walk is None or 2 * len(walk[0]) <= int(np.count_nonzero(inside)):
+        return None
+    order, _, dist = walk
+    a = _first_farthest(order, dist)
+    order, parent, dist = _tree_walk(adj, a, m)  # (the same tree: no cycle)
+    b = _first_farthest(order, dist)
+    path = [b]
+    while path[-1] != a:
+        path.append(parent[path[-1]])
+    path.reverse()
+    return a, path, order, parent
+
+
+def _tree_walk(adj: list[list[tuple[int, float]]], src: int,
+               m: int) -> tuple[list[int], list[int], list[float]] | None:
+    """BFS from src over adjacency lists: (order, parent (-9999 = none), distance from src along
+    the tree), or None when a link closes a cycle."""
+    parent = [-9999] * m
+    dist = [0.0] * m
+    seen = [False] * m
+    seen[src] = True
+    order = [src]
+    i = 0
+    while i < len(order):
+        p = order[i]
+        i += 1
+        dp, pp = dist[p], parent[p]
+        for c, wt in adj[p]:
+            if seen[c]:
+                if c != pp:
+                    return None  # reached twice: a cycle
+                continue
+            seen[c] = True
+            parent[c] = p
+            dist[c] = dp + wt
+            order.append(c)
+    return order, parent, dist
+
+
+def _first_farthest(order: list[int], dist: list[float]) -> int:
+    """np.argmax of the distances (unreached nodes below all): the lowest index at the maximum."""
+    far = max(dist[n] for n in order)
+    return min(n for n in order if dist[n] == far)
+
+
 def _symmetric_csr(rows: np.ndarray, cols: np.ndarray, w: np.ndarray, m: int) -> csr_matrix:
     """csr_matrix((w, (rows, cols)), shape=(m, m)) for distinct (row, col) pairs, built directly
     in its canonical form (rows, then columns, sorted) without the COO round trip."""
@@ -257,18 +335,15 @@ def _symmetric_csr(rows: np.ndarray, cols: np.ndarray, w: np.ndarray, m: int) ->
     return csr_matrix((w[order], cols[order].astype(np.int32), indptr), shape=(m, m))
 
 
-def _subtree_sums(order: np.ndarray, parent: np.ndarray, areas: np.ndarray, m: int) -> np.ndarray:
+def _subtree_sums(order: list[int], parent: list[int], areas: list[float], m: int) -> np.ndarray:
     """Each BFS-tree node's area plus its descendants' (nodes not in order: 0), children before
     parents; on Python floats (the same float64 additions in the same order, ~10x faster than
     indexing numpy scalars one at a time)."""
     sub = [0.0] * m
-    area = areas.tolist()
-    par = parent.tolist()
-    nodes = order.tolist()
-    for node in nodes:
-        sub[node] = area[node]
-    for node in reversed(nodes):
-        p = par[node]
+    for node in order:
+        sub[node] = areas[node]
+    for node in reversed(order):
+        p = parent[node]
         if p >= 0:
             sub[p] += sub[node]
     return np.array(sub)
