@@ -85,3 +85,45 @@ def test_config_orderings_the_paper_requires():
     assert c.lower_arm_perimeter_min_m < c.head_perimeter_min_m  # eq. (5)
     assert c.lower_arm_perimeter_max_m > c.head_perimeter_max_m  # eq. (5)
     assert 0 < c.head_eccentricity_max < c.crossed_eccentricity_max < 1
+
+
+def test_skin_components_are_the_default_labelling():
+    """skin_components' BBDT labelling numbers components as cv2's default does (same labels,
+    same stats) on random skin maps: blobs, specks and one-pixel diagonals, at odd offsets."""
+    import cv2
+    from woz_console.perception.skin_regions import skin_components
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        m = np.zeros((int(rng.integers(5, 90)), int(rng.integers(5, 90))), np.uint8)
+        for _ in range(int(rng.integers(1, 12))):
+            c = (int(rng.integers(0, m.shape[1])), int(rng.integers(0, m.shape[0])))
+            cv2.ellipse(m, c, (int(rng.integers(0, 9)), int(rng.integers(0, 9))), float(rng.uniform(0, 180)),
+                        0, 360, 1, -1)
+        m |= (rng.random(m.shape) < rng.uniform(0, 0.3)).astype(np.uint8)
+        comps = skin_components(m.astype(bool))
+        x, y, w, h = cv2.boundingRect(m)
+        if w == 0:
+            assert comps.n_labels == 0
+            continue
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(np.ascontiguousarray(m[y:y + h, x:x + w]),
+                                                            connectivity=8)
+        assert comps.box == (x, y, w, h) and comps.n_labels == n, trial
+        assert np.array_equal(comps.labels, lab) and np.array_equal(comps.stats, stats), trial
+
+
+def test_region_moments_centroid_is_the_pixels_mean_position_exactly():
+    """_headness and _ends take means of pixel positions from integer sums (moments, int sums):
+    the same float64 values as numpy's mean of the coordinates."""
+    from woz_console.perception.skin_regions import region_shape_moments
+    rng = np.random.default_rng(8)
+    for trial in range(100):
+        m = rng.random((int(rng.integers(1, 200)), int(rng.integers(1, 200)))) < rng.uniform(0.01, 1.0)
+        ys, xs = np.nonzero(m)
+        n, perim, ecc, mo = region_shape_moments(m)
+        assert (n, perim, ecc) == region_shape(m)
+        if n == 0:
+            assert mo is None
+            continue
+        assert mo["m10"] / mo["m00"] == xs.mean() and mo["m01"] / mo["m00"] == ys.mean(), trial
+        k = max(1, n // 20)
+        assert int(xs[:k].sum()) / k == xs[:k].mean() and int(ys[-k:].sum()) / k == ys[-k:].mean()

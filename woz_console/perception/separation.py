@@ -16,7 +16,7 @@ from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
                                                         SeparationConfig)
-from woz_console.perception.skin_regions import region_shape
+from woz_console.perception.skin_regions import region_shape_moments
 from woz_console.perception.types import SkinRegions
 
 
@@ -211,8 +211,9 @@ def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0),
     k = max(1, len(t) // 20)
     lo = np.argpartition(t, k - 1)[:k]
     hi = np.argpartition(-t, k - 1)[:k]
-    e0 = np.array([xs[lo].mean() + x, ys[lo].mean() + y])
-    e1 = np.array([xs[hi].mean() + x, ys[hi].mean() + y])
+    # (means of integer coordinates by exact integer sums: the same float64 values as .mean())
+    e0 = np.array([int(xs[lo].sum()) / k + x, int(ys[lo].sum()) / k + y])
+    e1 = np.array([int(xs[hi].sum()) / k + x, int(ys[hi].sum()) / k + y])
     return e0, e1
 
 
@@ -346,11 +347,12 @@ def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px
     """
     x, y, w, h = _rect(mask, rects)
     sub = mask[y:y + h, x:x + w]
-    n, _, ecc = region_shape(sub)
+    n, _, ecc, mo = region_shape_moments(sub)
     score = ecc - 0.05 * math.log(max(n, 1))
     if expected_head_px is not None and n:
-        ys, xs = np.nonzero(sub)
-        d = math.hypot(xs.mean() + x - expected_head_px[0], ys.mean() + y - expected_head_px[1])
+        # (the centroid from the moments: the pixels' mean position, the same float64 values)
+        d = math.hypot(mo["m10"] / mo["m00"] + x - expected_head_px[0],
+                       mo["m01"] / mo["m00"] + y - expected_head_px[1])
         score += d / (0.25 * px_per_m)
     return score
 

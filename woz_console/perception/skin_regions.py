@@ -27,14 +27,22 @@ def region_shape(mask: np.ndarray) -> tuple[int, float, float]:
     P_i counts region pixels with a 4-neighbour outside the region. e_i = sqrt(1 - l2/l1) of
     the second central moments' eigenvalues (0 = circle, -> 1 = line).
     """
+    n, perim, ecc, _ = region_shape_moments(mask)
+    return n, perim, ecc
+
+
+def region_shape_moments(mask: np.ndarray) -> tuple[int, float, float, dict | None]:
+    """region_shape's (N_i, P_i, e_i) and the region's cv2.moments (None when empty): its
+    centroid m10 / m00, m01 / m00 is the pixels' mean position exactly (integer sums)."""
     m = mask.astype(np.uint8)
     n = cv2.countNonZero(m)
     if n == 0:
-        return 0, 0.0, 0.0
+        return 0, 0.0, 0.0, None
     inner = cv2.erode(m, _CROSS, borderType=cv2.BORDER_CONSTANT, borderValue=0)
     perim = float(n - cv2.countNonZero(inner))
-    _, _, ecc, _ = moment_ellipse(cv2.moments(m, binaryImage=True))
-    return n, perim, ecc
+    mo = cv2.moments(m, binaryImage=True)
+    _, _, ecc, _ = moment_ellipse(mo)
+    return n, perim, ecc, mo
 
 
 def moment_ellipse(mo: dict) -> tuple[float, float, float, float]:
@@ -117,8 +125,11 @@ def skin_components(skin_mask: np.ndarray) -> SkinComponents:
     x, y, w, h = cv2.boundingRect(m)
     if w == 0:
         return SkinComponents((x, y, w, h), 0, None, None)
-    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(np.ascontiguousarray(m[y:y + h, x:x + w]),
-                                                               connectivity=8)
+    # BBDT (Grana et al. 2010) rather than the default Spaghetti (Bolelli et al. 2019): the same
+    # 2x2-block scan and union-find (a component's label = the order of its first block), so the
+    # same labels and stats (tested), at ~2/3 of the time with stats on these crops.
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStatsWithAlgorithm(
+        np.ascontiguousarray(m[y:y + h, x:x + w]), 8, cv2.CV_32S, cv2.CCL_BBDT)
     return SkinComponents((x, y, w, h), n_lab, labels, stats)
 
 
