@@ -65,3 +65,21 @@ def test_one_labelling_serves_both_steps_when_nothing_was_joined():
         for a, b in zip(shared.regions, alone.regions):
             assert (a.mask == b.mask).all() and a.case == b.case and a.box == b.box and a.depth_m == b.depth_m
     assert skin_components(np.zeros((4, 4), bool)).box[2] == 0
+
+
+def test_a_piece_is_judged_at_its_median_depth_whatever_its_farthest_readings():
+    # The medians are skipped only when no piece can be small at its nearest reading; a hand
+    # with a few far readings (mixed pixels at its edge, 5 m: it would not be small there) is
+    # small at its median depth and joined.
+    skin, depth = _scene()
+    depth[266 + 3:266 + 3 + 4, 302:308] = Z + 3.0  # 24 of its 180 px
+    depth[200:204, 300:312] = Z + 3.0  # and 48 of the forearm's 792
+    joined, n = rejoin_fragments(skin, depth, INTR)
+    assert n == 1 and joined[skin].all()
+    # a forearm and a piece too large to be small at its nearest reading: the very mask back
+    skin2, depth2 = _scene()
+    skin2[266:, :] = False  # (no hand)
+    skin2[300:340, 300:340] = True
+    depth2[300:340, 300:340] = Z
+    joined2, n2 = rejoin_fragments(skin2, depth2, INTR)
+    assert n2 == 0 and joined2 is skin2

@@ -57,15 +57,24 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
         return skin_mask, 0
     f2 = intrinsics.fx * intrinsics.fy
     f = math.sqrt(f2)
-    comps = []
+    pieces = []
     for k in range(1, n_lab):
         bx, by, bw, bh, area = (int(v) for v in stats[k])
         sub = lab[by:by + bh, bx:bx + bw] == k
         d = dcrop[by:by + bh, bx:bx + bw][sub]
-        d = d[d > 0]
+        pieces.append((k, (bx, by, bw, bh), area, d[d > 0], sub))
+    head_min_px_m2 = config.table_i.head_area_min_m2 * f2
+    # A piece is small below the least head area at its depth, its median reading, which is no
+    # nearer than its nearest reading: pieces that large at their nearest reading are not small
+    # (nor those under 4 px), and when none can be, the medians are not needed.
+    if not any(4 <= area < head_min_px_m2 / max(float(d.min()) if d.size else float(fallback_depth_m), 0.3) ** 2
+               for _, _, area, d, _ in pieces):
+        return skin_mask, 0
+    comps = []
+    for k, box, area, d, sub in pieces:
         z = float(np_median(d)) if d.size else float(fallback_depth_m)
-        comps.append((k, (bx, by, bw, bh), area, max(z, 0.3), sub))
-    small = [c for c in comps if 4 <= c[2] < config.table_i.head_area_min_m2 * f2 / c[3] ** 2]
+        comps.append((k, box, area, max(z, 0.3), sub))
+    small = [c for c in comps if 4 <= c[2] < head_min_px_m2 / c[3] ** 2]
     if not small:
         return skin_mask, 0
     anchors = []
