@@ -460,11 +460,17 @@ def test_bounding_boxes_remembered_within_a_separation_are_the_masks_own():
         assert rects.rect(piece) == cv2.boundingRect(piece.view(np.uint8))
     x, y, w, h = cv2.boundingRect(m.view(np.uint8))
     rects = RectCache()
-    _remember_region_rect(m, Box(x - 1, y, x + w, y + h), rects)  # not the mask's box: not remembered
+    n = int(m.sum())
+    _remember_region_rect(m, Box(x - 1, y, x + w, y + h), n, rects)  # not the mask's box: not remembered
     assert id(m) not in rects._boxes and rects.rect(m) == (x, y, w, h)
     other = m.copy()
-    _remember_region_rect(other, Box(x, y, x + w, y + h), rects)
+    _remember_region_rect(other, Box(x, y, x + w, y + h), n, rects)
     assert id(other) in rects._boxes and rects.rect(other) == (x, y, w, h)
+    # a box holding only part of the region's N_i pixels (it has more outside): not remembered
+    third = m.copy()
+    third[5, 5] = True
+    _remember_region_rect(third, Box(x, y, x + w, y + h), n + 1, rects)
+    assert id(third) not in rects._boxes and rects.rect(third) == cv2.boundingRect(third.view(np.uint8))
 
 
 def test_outline_roll_is_np_roll():

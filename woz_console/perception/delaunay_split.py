@@ -138,8 +138,10 @@ def _roll_rows(a: np.ndarray, shift: int) -> np.ndarray:
 
 
 def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False,
-                   rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
-    """split_delaunay from the triangulation on."""
+                   rects: RectCache | None = None, *,
+                   min_side_fraction: float | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+    """split_delaunay from the triangulation on; min_side_fraction: config's unless given."""
+    side = config.min_side_fraction if min_side_fraction is None else min_side_fraction
     crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
     try:
         tri = Delaunay(pts)
@@ -192,7 +194,7 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     pu, pv = np.array(path[:-1]), np.array(path[1:])
     far_side = np.where(parent[pv] == pu, sub[pv], total - sub[pu])
     frac = far_side / total
-    eligible = (config.min_side_fraction <= frac) & (frac <= 1 - config.min_side_fraction)
+    eligible = (side <= frac) & (frac <= 1 - side)
     # Each path step's chord: the link (smaller, larger triangle) looked up among ii * m + nn.
     link_key = ii * m + nn
     link_order = np.argsort(link_key)
@@ -217,10 +219,12 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     cut = crop.copy()
     cv2.line(cut, tuple(int(round(v)) for v in q0), tuple(int(round(v)) for v in q1), 0,
              thickness=max(1, config.cut_thickness_px))
-    n_lab, lab, stats, _ = cv2.connectedComponentsWithStats(cut, connectivity=4)
+    # (the areas by bincount: connectedComponentsWithStats' bounding boxes cost ~4x the labelling)
+    n_lab, lab = cv2.connectedComponents(cut, connectivity=4)
     if n_lab < 3:
         return SplitFailure("cut did not separate the region")
-    big = np.argsort(stats[1:, cv2.CC_STAT_AREA])[::-1][:2] + 1
+    areas_px = np.bincount(lab.ravel(), minlength=n_lab).astype(np.int32)  # (stats' dtype)
+    big = np.argsort(areas_px[1:])[::-1][:2] + 1
     # Give the cut line and any crumbs to the nearer of the two parts.
     dist_a = cv2.distanceTransform((lab != big[0]).astype(np.uint8), cv2.DIST_L2, 3)
     dist_b = cv2.distanceTransform((lab != big[1]).astype(np.uint8), cv2.DIST_L2, 3)

@@ -279,7 +279,7 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
                     outline.pts[:, 1] + (outline.oy + oy) - elbow[1]) <= reach_px
     if two_largest_sum(outline.concavity[near]) < cfg.min_neck_concavity:
         return mask
-    res = _split_outline(mask, outline, dataclasses.replace(cfg, min_side_fraction=cfg.upper_arm_min_side_fraction))
+    res = _split_outline(mask, outline, cfg, min_side_fraction=cfg.upper_arm_min_side_fraction)
     if not res:
         return mask
     a, b = res
@@ -304,15 +304,16 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
-def _remember_region_rect(mask: np.ndarray, box, rects: RectCache) -> None:
-    """A skin region's box as its mask's bounding box, when it is that (every pixel inside it,
-    each of its edges touched: two full-frame counts cost a fraction of a full boundingRect)."""
+def _remember_region_rect(mask: np.ndarray, box, n_pixels: int, rects: RectCache) -> None:
+    """A skin region's box as its mask's bounding box, when it is that (every one of its N_i =
+    n_pixels pixels inside it, each of its edges touched: a count on the box costs a fraction
+    of a full-frame boundingRect)."""
     x0, y0, x1, y1 = box.x0, box.y0, box.x1, box.y1
     if not (0 <= x0 < x1 <= mask.shape[1] and 0 <= y0 < y1 <= mask.shape[0]):
         return
     crop = mask[y0:y1, x0:x1]
     n = np.count_nonzero(crop)
-    if n and n == np.count_nonzero(mask) and crop[0].any() and crop[-1].any() \
+    if n and n == n_pixels and crop[0].any() and crop[-1].any() \
             and crop[:, 0].any() and crop[:, -1].any():
         rects.remember(mask, (x0, y0, x1 - x0, y1 - y0))
 
@@ -400,7 +401,7 @@ def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float, rects: RectCac
     if xa.size == 0 or xb.size == 0:
         return {}
     xs = np.concatenate([xa, xb])
-    lo, hi = np.percentile(xs, 100 * end_fraction), np.percentile(xs, 100 * (1 - end_fraction))
+    lo, hi = np_percentile(xs, 100 * end_fraction), np_percentile(xs, 100 * (1 - end_fraction))
     n_lo, n_hi = max(1, int((xs <= lo).sum())), max(1, int((xs >= hi).sum()))
     out = {}
     for m, x in ((a, xa), (b, xb)):
@@ -477,7 +478,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
     regs = list(regions.regions)
     for r in regs:
         if r.case != "noise":  # (noise regions are not looked at)
-            _remember_region_rect(r.mask, r.box, rects)
+            _remember_region_rect(r.mask, r.box, r.n_pixels, rects)
     if expected_head_px is not None and not any(r.case == "head" for r in regs):
         # No region looks like a head on its own, but one reaches where the head is: a hand
         # at the face (Fig. 4a/b) made face + lower arm one elongated region. Separate it.
