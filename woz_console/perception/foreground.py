@@ -569,8 +569,8 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         if cfg.grow_full_resolution and ds > 1:
             # the refined silhouette plus what the growth adds (its box holds the refined one's)
             grown, (gy0, gx0) = _grow_full_resolution(labels, labs, depth, ds, cfg, floor, intr, bbox, background, c.depth_m)
-            grown[ky0 - gy0:ky0 - gy0 + keep.shape[0], kx0 - gx0:kx0 - gx0 + keep.shape[1]] |= keep
-            keep, ky0, kx0 = grown, gy0, gx0
+            keep = _add_limb_ends(keep, grown, (ky0 - gy0, kx0 - gx0), cfg, ds)
+            ky0, kx0 = gy0, gx0
         crops.append((keep, (ky0, kx0)))
     full = np.zeros((H, W), bool)
     boxes, depths = [], []
@@ -754,6 +754,35 @@ def _grow_full_resolution(labels: np.ndarray, labs: list[int], depth: np.ndarray
         box = [max(0, y0 - reach) if sides[0] else y0, max(0, x0 - reach) if sides[1] else x0,
                min(H, y1 + reach) if sides[2] else y1, min(W, x1 + reach) if sides[3] else x1]
     return grown, (y0, x0)
+
+
+def _add_limb_ends(keep: np.ndarray, grown: np.ndarray, at: tuple[int, int], cfg: ForegroundConfig,
+                   ds: int) -> np.ndarray:
+    """The refined silhouette keep (placed at (y, x) = at in grown's box) plus the parts of the
+    growth grown that reach beyond it: limb ends the coarse grid lost (ForegroundConfig.limb_end_band_px).
+
+    Grown pixels within the band of keep's border are edge noise (mixed pixels, the coarse
+    cell's quantisation) and follow the coarse answer; a grown region reaching past the band is
+    a limb end and is added with the band pixels that join it to the silhouette (those within
+    the band's width of it). Returns the mask on grown's box.
+    """
+    out = np.zeros(grown.shape, np.uint8)
+    out[at[0]:at[0] + keep.shape[0], at[1]:at[1] + keep.shape[1]] = keep.view(np.uint8)
+    added = grown.view(np.uint8) & ~out  # (0/1 & 0xFE / 0xFF)
+    added &= 1
+    if not added.any():
+        return out.view(bool)
+    band = cfg.limb_end_band_px if cfg.limb_end_band_px > 0 else ds + 1
+    # the band: pixels within band px of the silhouette in x and y (a square dilation, so a
+    # widened border's corners are in it too)
+    square = np.ones((2 * band + 1, 2 * band + 1), np.uint8)
+    far = added & ~cv2.dilate(out, square)
+    if far.any():
+        # with the band pixels that join it: within the band's width of the far part
+        near = cv2.dilate(far, square)
+        near &= added
+        out |= near
+    return out.view(bool)
 
 
 def _grow_in_box(labels: np.ndarray, labs: list[int], depth: np.ndarray, ds: int, cfg: ForegroundConfig,

@@ -128,6 +128,13 @@ class ForegroundConfig:
     # as an addition to the refined silhouette, as now: seed 23 100 -> 83.3 %, 1 phantom).
     grow_full_resolution: bool = False
     grow_margin_m: float = 0.19
+    # ... and of what the growth adds, only the limb ends: pixels more than limb_end_band_px
+    # beyond the refined silhouette (with the band pixels within that width of them, which join
+    # them to it). Within the band the growth only moves the silhouette's border by a pixel
+    # here and there (a Kinect v1 edge's mixed pixel, ~1 px, plus the coarse grid's cell, ds
+    # px, that the refinement's edge test quantises to), which moved the upper arms' boxes by
+    # 7-8 % from frame to frame (session 5, tuning seed 23). 0: ds + 1.
+    limb_end_band_px: int = 0
 
 
 @dataclass(frozen=True)
