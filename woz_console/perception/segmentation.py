@@ -7,6 +7,7 @@ import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, PartLabel
 from kinect_io.frames import RGBDFrame
+from woz_console.perception.arm_sides import assign_arm_sides
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.mask_views import as_u8
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
@@ -127,4 +128,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     else:
         labels, tnotes = segment_trunks(frame, fg.mask, sep, initialisation, config=config, geometry=geo)
         notes += list(tnotes)
+        # Each lower arm's side from the upper arm it joins (the skin-only answer of separation
+        # ties where forearms lie stacked across the body).
+        labels, snotes = assign_arm_sides(labels, frame.depth_m, box, px_per_m, config)
+        notes += list(snotes)
     return BodyParts(labels, boxes_from_labels(labels, box), regions, tuple(notes))

@@ -581,6 +581,18 @@ class TrunkConfig:
     lower_body_open_px: int = 5
     lower_body_min_fraction: float = 0.2
     downsample: int = 1
+    # Each lower arm's side from what it joins (arm_sides.py, after step 6): its outline's
+    # contact with each upper arm (upper arms come from the trunk's sides) where the two are
+    # one surface (the foreground's Kinect v1 edge rule). A contact is an upper-arm pixel within
+    # side_reach_m of the lower arm (the gap filling's reach, 2 px, at ~3 m: 0.01 m); the
+    # skin-only answer is exchanged only when the exchanged pairing's contact is
+    # side_margin_ratio x the current one's and longer by side_min_contact_m (a forearm's
+    # half breadth, 0.5 x 0.032 H ~ 0.03 m, Drillis & Contini wrist/forearm breadth) -- a tie
+    # (forearms stacked across the body, each hand at the other elbow) keeps it.
+    arm_sides: bool = True
+    side_reach_m: float = 0.01
+    side_margin_ratio: float = 2.0
+    side_min_contact_m: float = 0.03
 
 
 @dataclass(frozen=True)
