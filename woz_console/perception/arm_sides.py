@@ -70,10 +70,16 @@ def side_evidence(lab: np.ndarray, depth_m: np.ndarray, px_per_m: float,
         # the nearest and farthest lower-arm depth within the reach of each pixel
         zmax = cv2.dilate(np.where(valid, sz, np.float32(0)), kernel)
         zmin = cv2.erode(np.where(valid, sz, np.float32(1e3)), kernel)
-        thr = kinect_edge_threshold_m(np.maximum(sz, np.float32(0.3)), config.foreground)
-        cont = (sz > 0) & ~sa & (zmax > 0) & (sz <= zmax + thr) & (sz >= zmin - thr)
+        # (the edge threshold only at the upper-arm pixels within reach: few of the box's)
+        side = np.where(uppers[0][y0:y1, x0:x1], np.int8(1), np.int8(0))
+        side[uppers[1][y0:y1, x0:x1]] = 2
+        at = np.flatnonzero((side > 0) & (zmax > 0) & (sz > 0))
+        zc = sz.ravel()[at]
+        thr = kinect_edge_threshold_m(np.maximum(zc, np.float32(0.3)), config.foreground)
+        cont = (zc <= zmax.ravel()[at] + thr) & (zc >= zmin.ravel()[at] - thr)
+        n = np.bincount(side.ravel()[at][cont], minlength=3)
         # (the contact pixels fill a band r pixels deep along the outline: / r -> its length)
-        out.append(tuple(float(np.count_nonzero(cont & u[y0:y1, x0:x1])) / (r * px_per_m) for u in uppers))
+        out.append((float(n[1]) / (r * px_per_m), float(n[2]) / (r * px_per_m)))
     return SideEvidence((out[0], out[1]))
 
 
