@@ -125,7 +125,13 @@ class ForegroundConfig:
     # 17's start-pose holds 0, 6, 24, 30 are found (29 -> 31 of 36: scripts/diagnose_holds.py
     # --seed 17 --poses 30), but holds whose arm labels already flicker left/right were then
     # lost on seeds 7 / 23 (evaluate --quick: found 83.3 -> 75.0 %, 100 -> 75 %, 1 phantom;
-    # as an addition to the refined silhouette, as now: seed 23 100 -> 83.3 %, 1 phantom).
+    # as an addition to the refined silhouette: seed 23 100 -> 83.3 %, 1 phantom). With only
+    # limb ends added (limb_end_band_px below): seed 7 unchanged (100/100/1.000/83.3 %, every
+    # IoU), seed 23 found 100 -> 91.7 % and 1 phantom: hold 8 (hand_on_head_other_behind) is
+    # lost although its foreground is identical on every held frame -- the start pose's kept
+    # hands move the initialisation's heights by ~5 mm (vertical from the init pose), and
+    # the right upper arm's box, which already jumps 8.3 % once in that hold without the
+    # growth, then breaks the static pose's run (scripts/diagnose_holds.py --seed 23).
     grow_full_resolution: bool = False
     grow_margin_m: float = 0.19
     # ... and of what the growth adds, only the limb ends: pixels more than limb_end_band_px
