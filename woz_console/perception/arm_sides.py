@@ -100,6 +100,10 @@ def assign_arm_sides(labels: np.ndarray, depth_m: np.ndarray, box: Box, px_per_m
     if ev.reason:
         return labels, ()
     s, t = ev.swapped_m, ev.straight_m
+    # (Measured, session 5: the frames whose sides the skin-only rule gets wrong are mostly
+    # those with an upper arm not found -- crossed / grasped forearms draw the upper arms in
+    # over the chest's sides, where step 6 labels them upper trunk -- so this exchanges few:
+    # tuning seed 7 --poses 10, 1 of 42 swapped held frames, seed 23 none of 29.)
     if s < cfg.side_margin_ratio * t or s - t < cfg.side_min_contact_m:
         return labels, ()
     out = labels.copy()
