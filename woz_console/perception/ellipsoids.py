@@ -180,21 +180,6 @@ class EllipsoidConfig:
     # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
     # short lower trunk).
     facing_profile_weight: float = 0.5
-    # The profile may also be consulted up to this yaw of the moments (deg), past the profile's
-    # own small-yaw range (FacingConfig.max_yaw_deg), as long as the profile itself reads a yaw
-    # within that range; None = only within max_yaw_deg. OFF by default: it did not pay for its
-    # cost. Hands on the hips corrupt the lower trunk's flanks and its moments read it turned
-    # beyond 20 deg where it is turned ~10 (tuning seed 3 hold 16: true -10.3, moments -22.5,
-    # profile -11.5; seed 12 hold 29: true -9.2, moments -25.4, profile -7.4; oracle labels,
-    # /tmp diagnostic); on trunks truly turned past 20 deg the moments over-read the yaw (~1.2 x)
-    # and the profile under-reads it (~0.6 x), so their mean stays past 15 deg (class A). With
-    # no limit (tuning seeds 3, 12, 5, 108 holds x 5 frames): yaw mae upper 2.26 -> 2.17, lower
-    # 2.47 -> 2.43 deg, class agreement and level unchanged (the two holds' lower trunks -22.5 /
-    # -25.4 -> -16.5 / -16.2: still past 15), within-hold sd up (1.70 -> 2.43 upper); evaluate
-    # --oracle-only --poses 30 --seed 3 unchanged 88.9 %; fit + classify +1.1 ms median CPU at 30
-    # (+1.7 ms with no limit; /tmp speed3, interleaved with the base). A lower trunk's yaw with
-    # hands on the hips needs its moments mended, not this average.
-    profile_moment_range_deg: float | None = None
     facing: FacingConfig = field(default_factory=FacingConfig)
     # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
     # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a
@@ -504,15 +489,12 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
                       config: EllipsoidConfig, axis_px: tuple[float, float] | None = None) -> Ellipsoid:
     """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
 
-    Only where the profile reads a yaw within its small-yaw range (FacingConfig.max_yaw_deg)
-    and the moments one within profile_moment_range_deg (None: max_yaw_deg as well); beyond,
-    or without a profile estimate (too few rows bounded by the trunk's own contour), the
-    moments alone.
+    Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
+    a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
     """
     n, _ = facing_normal(e, up_cam)
     moment_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
-    limit = config.facing.max_yaw_deg if config.profile_moment_range_deg is None else config.profile_moment_range_deg
-    if abs(moment_yaw) > limit:
+    if abs(moment_yaw) > config.facing.max_yaw_deg:
         return e
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
