@@ -179,7 +179,8 @@ def _stepped_depth(seed: int, shape=(60, 80)) -> np.ndarray:
 
 def test_edge_free_is_the_plain_neighbour_rule():
     """_edge_free (cv2, in place) = valid pixels with no 4-neighbour across a depth step, as formulated directly."""
-    from woz_console.perception.foreground import _edge_free, kinect_edge_threshold_m
+    from woz_console.perception.foreground import _edge_free
+    from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 
     cfg = CFG.foreground
     for seed in range(5):
@@ -205,7 +206,8 @@ def test_refine_full_keeps_pixels_at_the_components_depth_and_enclosed_holes():
     import cv2
 
     from kinect_io.frames import CameraIntrinsics
-    from woz_console.perception.foreground import _refine_full, kinect_edge_threshold_m
+    from woz_console.perception.foreground import _refine_full
+    from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 
     cfg = CFG.foreground
     intr = CameraIntrinsics(fx=525.0, fy=525.0, cx=39.5, cy=29.5, width=80, height=60)
@@ -303,11 +305,13 @@ def test_the_full_resolution_growth_takes_neither_floor_nor_wall(dist_m):
     assert (fg.mask & (truth == 0)).sum() < 0.03 * (truth > 0).sum()
 
 
-def test_near_side_free_cuts_only_the_far_side_of_each_edge():
-    """_near_side_free = valid pixels none of whose valid 4-neighbours is nearer across a depth
+def testnear_side_free_cuts_only_the_far_side_of_each_edge():
+    """near_side_free = valid pixels none of whose valid 4-neighbours is nearer across a depth
     edge (the edge rule of _edge_free, formulated directly), and its same-surface pairs are the
     valid pairs with no edge."""
-    from woz_console.perception.foreground import _edge_free, _near_side_free, kinect_edge_threshold_m
+    from woz_console.perception.foreground import _edge_free
+    from woz_console.perception.foreground_growth import near_side_free
+    from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 
     cfg = CFG.foreground
     for seed in range(5):
@@ -325,7 +329,7 @@ def test_near_side_free_cuts_only_the_far_side_of_each_edge():
             want[a] &= ~(edge & (zz[a] > zz[b]))
             want[b] &= ~(edge & (zz[b] > zz[a]))
             pairs.append(pair & ~edge)
-        got, same = _near_side_free(z, valid, cfg, with_same=True)
+        got, same = near_side_free(z, valid, cfg, with_same=True)
         assert got.dtype == bool and np.array_equal(got, want), seed
         assert all(np.array_equal(s[2], p) for s, p in zip(same, pairs)), seed
         # the near side keeps its border pixels: more survive than under the two-sided rule

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from woz_console.perception.foreground import _add_limb_ends
+from woz_console.perception.foreground_growth import add_limb_ends
 from woz_console.perception.segmentation_config import ForegroundConfig
 
 CFG = ForegroundConfig()
@@ -21,7 +21,7 @@ def _arm_and_hand(shift=(0, 0)):
 
 def test_the_hand_is_added_and_the_border_pixels_are_not():
     keep, grown, at = _arm_and_hand()
-    out = _add_limb_ends(keep, grown, at, CFG, ds=2)
+    out = add_limb_ends(keep, grown, at, CFG, ds=2)
     placed = np.zeros_like(grown)
     placed[at[0]:at[0] + keep.shape[0], at[1]:at[1] + keep.shape[1]] = keep
     assert np.array_equal(out & placed, placed)  # the refined silhouette stays whole
@@ -37,11 +37,11 @@ def test_a_growth_that_only_widens_the_border_adds_nothing():
     grown[70:95] = False
     grown[9:71, 19:41] = True
     grown[9:73, 17:43] = True  # three pixels wider everywhere: within the band (ds + 1 = 3)
-    out = _add_limb_ends(keep, grown, at, CFG, ds=2)
+    out = add_limb_ends(keep, grown, at, CFG, ds=2)
     placed = np.zeros_like(grown)
     placed[at[0]:at[0] + keep.shape[0], at[1]:at[1] + keep.shape[1]] = keep
     assert np.array_equal(out, placed)
     # the whole growth is taken when the band is narrower than the widening (the test can fail)
     from dataclasses import replace
-    wide = _add_limb_ends(keep, grown, at, replace(CFG, limb_end_band_px=1), ds=2)
+    wide = add_limb_ends(keep, grown, at, replace(CFG, limb_end_band_px=1), ds=2)
     assert (wide & ~placed).sum() > 0.5 * (grown & ~placed).sum()

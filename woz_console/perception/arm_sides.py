@@ -8,7 +8,7 @@ import cv2
 import numpy as np
 
 from kinect_io.body import PartLabel
-from woz_console.perception.foreground import kinect_edge_threshold_m
+from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.types import Box
 

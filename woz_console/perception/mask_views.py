@@ -1,4 +1,4 @@
-"""Zero-copy uint8 views of bool masks, for the cv2 calls that take 0/1 uint8 images."""
+"""Mask helpers: zero-copy uint8 views of bool masks (for cv2's 0/1 uint8 images) and label-set masks."""
 
 from __future__ import annotations
 
@@ -9,3 +9,13 @@ def as_u8(mask: np.ndarray) -> np.ndarray:
     """A bool mask seen as uint8 without a copy (a full-frame astype costs about as much as a
     boundingRect); other dtypes are converted."""
     return mask.view(np.uint8) if mask.dtype == np.bool_ else mask.astype(np.uint8)
+
+
+def label_mask(labels: np.ndarray, labs) -> np.ndarray:
+    """np.isin(labels, labs) through a lookup table (labels are small non-negative ints)."""
+    labs = [int(k) for k in labs]
+    if len(labs) == 1:
+        return labels == labs[0]
+    lut = np.zeros(max(int(labels.max(initial=0)), max(labs, default=0)) + 1, bool)
+    lut[labs] = True
+    return lut.take(labels)  # (lut[labels]'s result; take is ~3x faster on a 2-D index array)
