@@ -82,22 +82,30 @@ def _skin_region(m, case, depth_m=2.0):
     return SkinRegion(m, int(m.sum()), 0.0, 0.95, depth_m, Box(x, y, x + w, y + h), case)
 
 
+def _hand_at_chin_scene(raised, across):
+    """separate_regions(config) on a face at (360, 250) with a raised forearm and one across the
+    body as three skin regions (head, lower arm, lower arm) at 2 m."""
+    head = _mask([("ellipse", ((360, 250), (18, 34)))])
+    regs = (_skin_region(head, "head"), _skin_region(raised, "lower_arm"), _skin_region(across, "lower_arm"))
+    skin = SkinRegions(head | raised | across, regs)
+    return lambda config: separate_regions(skin, config=config, midline_x_px=360.0, depth_m=2.0, intrinsics=K,
+                                           expected_head_px=(360.0, 250.0))
+
+
 def test_hand_at_the_chin_gives_the_sides_of_both_lower_arms():
     # Hand to chin, the other forearm under its elbow (tuning seed 23 hold 11, 2 m): the person's
     # left hand at the chin (image right of the midline), its elbow low on its own side; the
     # right forearm lies across the body, its hand beyond the left elbow -- farther from the
     # midline than its own elbow, so "the more lateral end is the elbow" reads it as a left arm.
     import dataclasses
-    head = _mask([("ellipse", ((360, 250), (18, 34)))])
     raised = _mask([("line", ((412, 340), (376, 286), 12))])  # elbow (412, 340) -> hand at the chin
     across = _mask([("line", ((326, 352), (424, 354), 12))])  # right elbow (326) -> hand past the left elbow
-    regs = (_skin_region(head, "head"), _skin_region(raised, "lower_arm"), _skin_region(across, "lower_arm"))
-    args = dict(midline_x_px=360.0, depth_m=2.0, intrinsics=K, expected_head_px=(360.0, 250.0))
-    sep = separate_regions(SkinRegions(head | raised | across, regs), config=CFG, **args)
+    separate = _hand_at_chin_scene(raised, across)
+    sep = separate(CFG)
     assert sep.left_lower_arm is not None and (sep.left_lower_arm == raised).all()
     assert sep.right_lower_arm is not None and (sep.right_lower_arm == across).all()
     off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_sides=False))
-    sep = separate_regions(SkinRegions(head | raised | across, regs), config=off, **args)
+    sep = separate(off)
     assert (sep.left_lower_arm == across).all()  # the lateral-end rule alone swaps them
 
 
@@ -108,16 +116,14 @@ def test_hand_at_the_chin_with_its_elbow_in_front_of_the_chest_takes_its_side_fr
     # its elbow beside the chest (image right) to the hand below the right elbow. The elbow
     # beside the chest decides: the raised forearm is the person's right one.
     import dataclasses
-    head = _mask([("ellipse", ((360, 250), (18, 34)))])
     raised = _mask([("line", ((368, 340), (370, 282), 12))])  # right elbow (368, 340) -> hand at the chin
     across = _mask([("line", ((440, 358), (380, 358), 12))])  # left elbow (440) -> hand under the right elbow
-    regs = (_skin_region(head, "head"), _skin_region(raised, "lower_arm"), _skin_region(across, "lower_arm"))
-    args = dict(midline_x_px=360.0, depth_m=2.0, intrinsics=K, expected_head_px=(360.0, 250.0))
-    sep = separate_regions(SkinRegions(head | raised | across, regs), config=CFG, **args)
+    separate = _hand_at_chin_scene(raised, across)
+    sep = separate(CFG)
     assert sep.right_lower_arm is not None and (sep.right_lower_arm == raised).all()
     assert sep.left_lower_arm is not None and (sep.left_lower_arm == across).all()
     off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_elbow_outside_m=0.0))
-    sep = separate_regions(SkinRegions(head | raised | across, regs), config=off, **args)
+    sep = separate(off)
     assert (sep.left_lower_arm == raised).all()  # its own end away from the head alone swaps them
 
 

@@ -238,22 +238,25 @@ def test_trunk_yaw_is_the_weighted_mean_of_moments_and_front_profile():
     assert abs(yaws[0.5] - truth) < 2.0
 
 
+def _noisy_cylinder_trunk(center_m, yaw_deg, radii_m):
+    """A cylinder trunk (label 3) turned yaw_deg about the vertical, rendered with Kinect v1
+    noise seeded by the yaw: (up_cam, the true ellipsoid, depth_m, labels)."""
+    e = trunk(center_m, yaw_deg, radii=radii_m)
+    depth, lab = render([(3, e, "cylinder")])
+    return np.array([0.0, -1.0, 0.0]), e, kinect_noise(depth, np.random.default_rng(int(yaw_deg))), lab
+
+
 @pytest.mark.parametrize("yaw", [0.0, 12.0, 35.0])
 def test_anthropometric_depth_of_a_turned_section_keeps_its_yaw(yaw):
     # The lower trunk's depth is always depth_ratio x breadth. Seen turned, its projected
     # breadth shrinks and its depth slope grows: the fallback must be the turned section's
     # (section_geometry.section_depth2), or a lower trunk turned 35 deg reads ~25 deg.
-    from woz_console.perception.ellipsoids import EllipsoidConfig
     from woz_console.perception.section_geometry import section_depth2
     from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
 
-    up = np.array([0.0, -1.0, 0.0])
-    rng = np.random.default_rng(int(yaw))
     # breadth 0.155, depth 0.78 x 0.155 (the default lower-trunk ratio); half-height 0.2, so that
     # the vertical axis is not confused with the others
-    e = trunk((0.0, 0.2, 3.0), yaw, radii=(0.2, 0.155, 0.78 * 0.155))
-    depth, lab = render([(3, e, "cylinder")])
-    depth = kinect_noise(depth, rng)
+    up, _, depth, lab = _noisy_cylinder_trunk((0.0, 0.2, 3.0), yaw, (0.2, 0.155, 0.78 * 0.155))
     # every pixel: a lattice subsample drops or keeps the steep receding flank's last column,
     # which moves a turned section's depth slope (~15 % at 35 deg here)
     pts, mask = part_points(depth, lab, 3, INTR, max_points=100000)
@@ -389,11 +392,7 @@ def test_middle_of_a_turned_section_with_its_measured_breadth_keeps_yaw_and_cent
     # (fit_ellipsoid's section_half_breadth_m) the fit is a section of that breadth.
     from woz_console.perception.nisa_features import facing_normal, trunk_yaw_deg
 
-    up = np.array([0.0, -1.0, 0.0])
-    rng = np.random.default_rng(int(yaw))
-    e = trunk((0.0, 0.2, 2.0), yaw, radii=(0.1, 0.155, 0.78 * 0.155))
-    depth, lab = render([(3, e, "cylinder")])
-    depth = kinect_noise(depth, rng)
+    up, e, depth, lab = _noisy_cylinder_trunk((0.0, 0.2, 2.0), yaw, (0.1, 0.155, 0.78 * 0.155))
     cols = np.nonzero((lab == 3).any(axis=0))[0]
     c_mid, half_px = 0.5 * (cols[0] + cols[-1]), 0.5 * (cols[-1] - cols[0] + 1)
     u = np.arange(lab.shape[1])
