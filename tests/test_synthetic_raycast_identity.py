@@ -7,19 +7,18 @@ import numpy as np
 
 from kinect_io.synthetic import open_synthetic
 from kinect_io.synthetic.kinematics import build_body
-from kinect_io.synthetic.raycast import Primitive, _intersect, _project_box, primitives_box, raycast
+from kinect_io.synthetic.raycast import Primitive, _intersect, pixel_grid, raycast
 
 
 def _plain_raycast(prims, intr):
     """The ray caster as it was before the speed work (the reference for bit identity)."""
-    boxes = [_project_box(p, intr) for p in prims]
-    box = primitives_box(prims, intr, boxes)
-    if box is None:
+    # (the pixel grid is shared with raycast: the speed work changed the per-primitive loop
+    # and the shading, which this reference keeps in their plain form)
+    grid = pixel_grid(prims, intr)
+    if grid is None:
         return None
-    V0, V1, U0, U1 = box
+    boxes, (V0, V1, U0, U1), xn_all, yn_all = grid
     H, W = V1 - V0, U1 - U0
-    xn_all = (np.arange(U0, U1, dtype=np.float32) - intr.cx) / intr.fx
-    yn_all = (np.arange(V0, V1, dtype=np.float32) - intr.cy) / intr.fy
     depth = np.full((H, W), np.inf, np.float32)
     winner = np.full((H, W), -1, np.int16)
     for i, (p, b) in enumerate(zip(prims, boxes)):

@@ -189,6 +189,20 @@ def _depth_only(p: Primitive, xn: np.ndarray, yn: np.ndarray) -> np.ndarray:
     return t
 
 
+def pixel_grid(prims: list[Primitive], intr: CameraIntrinsics):
+    """The pixels the rays go through: (each primitive's image box or None, their union box
+    (v0, v1, u0, u1), the union box's normalised x = (u - cx) / fx and y = (v - cy) / fy as
+    float32 rows), or None if no primitive is in view."""
+    boxes = [_project_box(p, intr) for p in prims]
+    box = primitives_box(prims, intr, boxes)
+    if box is None:
+        return None
+    V0, V1, U0, U1 = box
+    xn_all = (np.arange(U0, U1, dtype=np.float32) - intr.cx) / intr.fx
+    yn_all = (np.arange(V0, V1, dtype=np.float32) - intr.cy) / intr.fy
+    return boxes, box, xn_all, yn_all
+
+
 def raycast(prims: list[Primitive], intr: CameraIntrinsics) -> RayHits | None:
     """Cast one ray per pixel through the primitives' union box; nearest hit wins.
 
@@ -196,14 +210,11 @@ def raycast(prims: list[Primitive], intr: CameraIntrinsics) -> RayHits | None:
     depth z directly. Each primitive is tested only inside the image box of its oriented
     bounding box, with dense array arithmetic (no per-pixel indexing in the hot loop).
     """
-    boxes = [_project_box(p, intr) for p in prims]
-    box = primitives_box(prims, intr, boxes)
-    if box is None:
+    grid = pixel_grid(prims, intr)
+    if grid is None:
         return None
-    V0, V1, U0, U1 = box
+    boxes, (V0, V1, U0, U1), xn_all, yn_all = grid
     H, W = V1 - V0, U1 - U0
-    xn_all = ((np.arange(U0, U1, dtype=np.float32) - intr.cx) / intr.fx)
-    yn_all = ((np.arange(V0, V1, dtype=np.float32) - intr.cy) / intr.fy)
     depth = np.full((H, W), np.inf, np.float32)
     winner = np.full((H, W), -1, np.int16)
     for i, (p, b) in enumerate(zip(prims, boxes)):
