@@ -37,6 +37,13 @@ def test_major_axis_split_of_stacked_forearms():
     assert not (a & b).any() and ((a | b) == (m > 0)).all()
 
 
+# An arm at 2 m with the bare upper arm below a short sleeve above its elbow: the upper arm
+# 24 px broad, the elbow 12 px, the forearm 16 px (a notch on both sides of the elbow; a straight
+# arm's faint notch is kept whole: test_split_stability.test_a_faint_elbow_notch_is_not_cut).
+SLEEVE_ARM = [("line", ((100, 100), (101, 118), 24)), ("line", ((101, 118), (103, 134), 12)),
+              ("line", ((103, 134), (130, 220), 16))]
+
+
 def _draw(shapes):
     m = np.zeros((240, 320), np.uint8)
     parts = []
@@ -231,7 +238,8 @@ def test_upper_arm_skin_below_a_short_sleeve_is_cut_off_at_the_elbow():
     # Arm hanging at the person's right side at 2 m, bent a little: the bare upper arm below a
     # short sleeve (~0.1 m) and the forearm are one skin region (Table I: a lower arm). The
     # lower arm is the forearm; the piece above the elbow's notch is the upper arm's.
-    m, (upper, fore) = _draw([("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))])
+    m, (upper, neck, fore) = _draw(SLEEVE_ARM)
+    fore = fore | neck
     region = SkinRegion(m, int(m.sum()), 0.0, 0.95, 2.0, Box(85, 85, 150, 240), "lower_arm")
     sep = separate_regions(SkinRegions(m, (region,)), midline_x_px=200.0, depth_m=2.0, intrinsics=K, config=CFG)
     assert sep.right_lower_arm is not None and sep.left_lower_arm is None
@@ -355,7 +363,7 @@ def test_upper_arm_trim_works_on_the_region_wherever_it_lies_in_the_frame():
     # The trim is cut on the region's bounding box: the same arm moved across the frame is cut
     # the same (moved) way, and the no-neck shortcut agrees with the full Delaunay split.
     from woz_console.perception.separation import _outline, trim_upper_arm_skin
-    drawn, _ = _draw([("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))])
+    drawn, _ = _draw(SLEEVE_ARM)
     m = np.zeros((480, 640), bool)
     m[:240, :320] = drawn
     cfg = CFG.separation
@@ -383,8 +391,9 @@ def test_upper_arm_trim_triangulates_only_with_a_neck_near_the_elbow(monkeypatch
     unbounded = dataclasses.replace(cfg, upper_arm_neck_reach_m=1e3)
     px_per_m = K.fx / 2.0
     shapes = {
-        "short sleeve": [("line", ((100, 96), (101, 124), 20)), ("line", ((103, 132), (136, 226), 16))],
-        "hand at the wrist": [("line", ((100, 100), (112, 190), 15)), ("ellipse", ((114, 205), (11, 17)))],
+        "short sleeve": SLEEVE_ARM,
+        "hand at the wrist": [("line", ((100, 100), (112, 190), 15)), ("line", ((112, 190), (113, 197), 8)),
+                              ("ellipse", ((114, 210), (12, 16)))],
         "hand across": [("line", ((60, 100), (170, 120), 15)), ("ellipse", ((185, 122), (17, 10)))],
         "bent sleeve": [("line", ((90, 90), (110, 125), 22)), ("line", ((112, 130), (190, 150), 16))],
     }

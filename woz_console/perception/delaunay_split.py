@@ -139,8 +139,17 @@ def _roll_rows(a: np.ndarray, shift: int) -> np.ndarray:
 
 def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig, even: bool = False,
                    rects: RectCache | None = None, *,
-                   min_side_fraction: float | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
-    """split_delaunay from the triangulation on; min_side_fraction: config's unless given."""
+                   min_side_fraction: float | None = None,
+                   chord_ends: np.ndarray | None = None,
+                   min_neck_concavity: float | None = None) -> tuple[np.ndarray, np.ndarray] | SplitFailure:
+    """split_delaunay from the triangulation on; min_side_fraction and min_neck_concavity: the
+    config's unless given.
+
+    chord_ends: (len(outline.pts),) bool, the outline points a separation chord may join (both
+    its ends among them); None = any. A neck looked for at a known place (the elbow) is then
+    the best neck there, not the region's best neck, which can lie elsewhere on one frame and
+    there on the next when several necks are about as concave.
+    """
     side = config.min_side_fraction if min_side_fraction is None else min_side_fraction
     crop, ox, oy, pts, depth = outline.crop, outline.ox, outline.oy, outline.pts, outline.concavity
     try:
@@ -200,6 +209,8 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     link_order = np.argsort(link_key)
     at = link_order[np.searchsorted(link_key[link_order], np.minimum(pu, pv) * m + np.maximum(pu, pv))]
     c0, c1 = e0[at], e1[at]
+    if chord_ends is not None:
+        eligible &= chord_ends[c0] & chord_ends[c1]
     dxy = pts[c0] - pts[c1]
     width = np.sqrt(dxy[:, 0] * dxy[:, 0] + dxy[:, 1] * dxy[:, 1])  # integer outline points: exact
     # Both ends' concavity; a shorter chord wins ties (a neck is narrow). The first best
@@ -207,10 +218,11 @@ def _split_outline(mask: np.ndarray, outline: _Outline, config: SeparationConfig
     score = np.where(eligible, depth[c0] + depth[c1] - 1e-3 * width, -np.inf)
     best = int(np.argmax(score))
     best_score = float(score[best])
-    if not best_score > 0.0 or best_score < config.min_neck_concavity:
+    min_neck = config.min_neck_concavity if min_neck_concavity is None else min_neck_concavity
+    if not best_score > 0.0 or best_score < min_neck:
         return SplitFailure("no neck between two parts")
     if even:
-        necks = score >= config.min_neck_concavity
+        necks = score >= min_neck
         best = int(np.argmin(np.where(necks, np.abs(frac - 0.5), np.inf)))
     e = (int(c0[best]), int(c1[best]))
     p0, p1 = pts[e[0]], pts[e[1]]

@@ -494,6 +494,15 @@ class SeparationConfig:
     # same size, so it is cut at the neck dividing it most evenly (ours; II-E needs the same cut
     # on every frame of a still pose, and several necks of about the same concavity competed).
     two_arms_even_split: bool = True
+    # ... "away from the head" also when a Case 1 region no bigger than a head scores better
+    # than every piece by away_head_margin in separation._headness (1 = a quarter metre nearer
+    # the expected head, more than any shape difference): the head is that one. A Case 1 region
+    # too big for a head that is away so is two lower arms touching too (tuning seed 11 hold 3,
+    # hands clasped at 2.2 m: the V of both forearms passes eqs. (1)-(3), and its best neck went
+    # from an elbow's sleeve edge to the hands' meeting between frames). 0 = the distance alone.
+    away_head_margin: float = 1.0
+    two_arms_strips: bool = True
+    two_arms_fit_max_points: int = 2000
     # A Case 3b region reaching the head whose head piece is larger than any head (head_max_*)
     # or whose lower-arm piece is larger than any lower arm (TableIConfig.lower_arm_area_max_m2)
     # holds three parts: it is cut once more, as Case 4 (ours; see separation.separate_regions).
@@ -510,6 +519,18 @@ class SeparationConfig:
     # -- and the other forearm's elbow end lies beside the chest: then that one decides (ours).
     hand_at_head_elbow_outside_m: float = round(0.5 * anth.CHEST_BREADTH_RATIO * anth.STATURE_MIN_M, 3)
     upper_arm_trim: bool = True
+    # The elbow's neck is looked for among chords whose both ends lie within
+    # upper_arm_neck_reach_m of the elbow end (below), not as the region's best neck checked
+    # afterwards for lying there: hands clasped in front (tuning seed 7 hold 2) have necks at
+    # the wrists and where the hands meet about as concave as the elbow's, and the best one
+    # moved between them frame to frame (session 6; False = the region's best neck).
+    upper_arm_neck_at_elbow: bool = True
+    # ... and that neck is a joint's notch: both chord ends turning inwards by at least
+    # upper_arm_min_neck_concavity radians together (~70 deg), not min_neck_concavity's 35 deg
+    # (a squared forearm end or a taper measured 0.6-0.9 and was cut on some frames of a still
+    # pose only -- tuning seed 11 hold 13, 50 of 220 tries; sleeve-edge and elbow notches
+    # measured 1.5-3.8 on seed 7 hold 2 and seed 11 hold 3). 0 = min_neck_concavity.
+    upper_arm_min_neck_concavity: float = 1.2
     upper_arm_min_side_fraction: float = 0.05
     upper_arm_max_fraction: float = 0.4
     upper_arm_skin_max_m: float = round(0.5 * anth.UPPER_ARM_LENGTH_RATIO * 1.75, 3)

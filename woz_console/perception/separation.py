@@ -137,7 +137,8 @@ def _segment_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarr
 
 
 def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig,
-                  rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
+                  rects: RectCache | None = None,
+                  fit_max_points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Case 3(a), refined: the two forearms as the two straight strips that cover the region.
 
     The paper cuts along the ellipse's major axis, which is right when the forearms lie
@@ -150,6 +151,9 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     distance) wins, so forearms stacked in parallel still split as the paper does. Every
     pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
     is too small to be a forearm the major-axis split is kept.
+
+    fit_max_points: the two forearm axes are found on a regular subsample of at most this many
+    pixels (None = all); every pixel is then assigned to the nearer one.
     """
     ys, xs = _nonzero(mask, rects)
     hw = max(1.5, config.crossed_strip_half_width_m * px_per_m)
@@ -158,21 +162,24 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     ox, oy = xs.mean(), ys.mean()
     fx, fy = (xs - ox).astype(np.float64), (ys - oy).astype(np.float64)
     angles = np.deg2rad(np.arange(0.0, 180.0, config.crossed_angle_step_deg))
-    c1, u1, in1 = _strip_fit(fx, fy, hw, angles)
+    # (the lines found on a regular subsample when asked: the pixels come in raster order)
+    step = 1 if fit_max_points is None else max(1, -(-xs.size // fit_max_points))
+    sx, sy = (fx, fy) if step == 1 else (fx[::step], fy[::step])
+    c1, u1, in1 = _strip_fit(sx, sy, hw, angles)
     rest = ~in1
-    if rest.sum() < config.crossed_min_rest_fraction * xs.size:
+    if rest.sum() < config.crossed_min_rest_fraction * sx.size:
         return split_major_axis(mask, rects)
-    c2, u2, _ = _strip_fit(fx[rest], fy[rest], hw, angles)
+    c2, u2, _ = _strip_fit(sx[rest], sy[rest], hw, angles)
     # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
     # where a strip of a forearm's width can also lie diagonally across both).
-    theta = 0.5 * math.atan2(2 * (fx * fy).mean(), (fx * fx).mean() - (fy * fy).mean())
-    half = fx * -math.sin(theta) + fy * math.cos(theta) >= 0
+    theta = 0.5 * math.atan2(2 * (sx * sy).mean(), (sx * sx).mean() - (sy * sy).mean())
+    half = sx * -math.sin(theta) + sy * math.cos(theta) >= 0
     starts = [[(c1, u1), (c2, u2)]]
     if min(half.sum(), (~half).sum()) >= 10:
-        starts.append([_pca_line(fx[half], fy[half]), _pca_line(fx[~half], fy[~half])])
+        starts.append([_pca_line(sx[half], sy[half]), _pca_line(sx[~half], sy[~half])])
     best = None
     for lines in starts:
-        lines, one, resid = _two_lines(fx, fy, lines, config.crossed_refine_iterations)
+        lines, one, resid = _two_lines(sx, sy, lines, config.crossed_refine_iterations)
         if best is None or resid < best[2] - 1e-9:
             best = (lines, one, resid)
     lines, one, _ = best
@@ -180,7 +187,7 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     # a pixel beyond one forearm's end on its extended line goes to the other.
     segs = []
     for (c, u), sel in zip(lines, (one, ~one)):
-        t = (fx[sel] - c[0]) * u[0] + (fy[sel] - c[1]) * u[1]
+        t = (sx[sel] - c[0]) * u[0] + (sy[sel] - c[1]) * u[1]
         segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
     return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)
@@ -266,7 +273,8 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     outline = _outline(mask, cfg)
     # The cheap test first: no chord's ends can turn inwards enough for a neck (a straight or
     # convex forearm outline) -- split_delaunay would fail, so skip its triangulation.
-    if not outline or outline.max_neck_concavity() < cfg.min_neck_concavity:
+    min_neck = max(cfg.min_neck_concavity, cfg.upper_arm_min_neck_concavity)
+    if not outline or outline.max_neck_concavity() < min_neck:
         return mask
     # (on the crop at its offset: the same numbers as on the frame, so the caller's may be used)
     elbow = elbow_end(mask, midline_x_px, px_per_m, offset_px=offset_px) if elbow_px is None else elbow_px
@@ -277,9 +285,13 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     reach_px = cfg.upper_arm_neck_reach_m * px_per_m + 3.0
     near = np.hypot(outline.pts[:, 0] + (outline.ox + ox) - elbow[0],
                     outline.pts[:, 1] + (outline.oy + oy) - elbow[1]) <= reach_px
-    if two_largest_sum(outline.concavity[near]) < cfg.min_neck_concavity:
+    if two_largest_sum(outline.concavity[near]) < min_neck:
         return mask
-    res = _split_outline(mask, outline, cfg, min_side_fraction=cfg.upper_arm_min_side_fraction)
+    # The neck searched for is the elbow's: chords with both ends near the elbow end only (the
+    # region's best neck anywhere was the wrist or the hands' meeting on some frames of a still
+    # pose and the elbow on others, so the trim came and went).
+    res = _split_outline(mask, outline, cfg, min_side_fraction=cfg.upper_arm_min_side_fraction,
+                         chord_ends=near if cfg.upper_arm_neck_at_elbow else None, min_neck_concavity=min_neck)
     if not res:
         return mask
     a, b = res
@@ -487,8 +499,32 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                     and _contains(r.mask, expected_head_px, px_per_m):
                 regs[i] = dataclasses.replace(r, case="two_touching")
                 notes.append("lower-arm region covers the head position: separated as Case 3b")
+    too_big = {id(r): r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects)
+               for r in regs}
+    # The most head-like region Table I itself calls a head (Case 1 and no bigger than a head):
+    # a region or piece scoring far worse than it is not the head (see away_from_head).
+    true_heads = [headness(r.mask) for r in regs if r.case == "head" and not too_big[id(r)]] \
+        if expected_head_px is not None and cfg.away_head_margin > 0 else []
+    best_head = min(true_heads) if true_heads else None
+
+    def away_from_head(masks: list[np.ndarray]) -> bool:
+        """No piece is near where the head should be (headness > 2: over ~0.25 m off the
+        expected head), or a Case 1 head region elsewhere is more head-like than every piece by
+        SeparationConfig.away_head_margin (ours: hands clasped at the chest sat at headness
+        1.99-2.01 on alternate frames, a threshold on the distance alone flipped)."""
+        if expected_head_px is None:
+            return False
+        worst = min(headness(p) for p in masks)
+        return worst > 2.0 or (best_head is not None and worst > best_head + cfg.away_head_margin)
+
     for r in regs:
-        if r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects):
+        big = too_big[id(r)]
+        if big and away_from_head([r.mask]):
+            # Larger than any head and far from where the head is, with a head elsewhere: two
+            # lower arms touching (hands clasped), a Case 3b region away from the head (below).
+            r = dataclasses.replace(r, case="two_touching")
+            notes.append("Case 1 region larger than a head, away from the head: two lower arms touching (3b)")
+        if r.case == "head" and big:
             # Table I's Case 1 bounds area, outline and elongation only; a hand laid on the head
             # or at the cheek with the forearm foreshortened can meet all three. Wider or longer
             # than any head skin region: separate it as Case 3b (ours).
@@ -510,15 +546,19 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         elif r.case in ("two_touching", "all_three"):
             label = "3b" if r.case == "two_touching" else "4"
             pieces = split_3b(r.mask, 1 if label == "3b" else 2)
-            away = expected_head_px is not None and min(headness(p) for p in pieces) > 2.0
+            away = away_from_head(pieces)
             if len(pieces) == 2 and away and cfg.two_arms_even_split:
                 # No piece of it is near the head: two lower arms touching (hands clasped).
                 # Cut at the neck dividing it most evenly (the wrist, the hands' meeting point
                 # and a re-joined gap are all necks of about the same concavity; the first best
                 # one changed from frame to frame).
-                res = split_delaunay(r.mask, config=cfg, even=True, rects=rects)
-                if res:
-                    pieces = [res[0], res[1]]
+                if cfg.two_arms_strips:
+                    pieces = list(split_crossed(r.mask, px_per_m, config=cfg, rects=rects,
+                                                fit_max_points=cfg.two_arms_fit_max_points))
+                else:
+                    res = split_delaunay(r.mask, config=cfg, even=True, rects=rects)
+                    if res:
+                        pieces = [res[0], res[1]]
             pieces.sort(key=headness)
             if label == "3b" and len(pieces) == 2 and not away and cfg.case_4_from_3b:
                 # Table I's area bounds between Cases 3b and 4 are one region's pixels at its
