@@ -501,6 +501,14 @@ class SeparationConfig:
     # hands clasped at 2.2 m: the V of both forearms passes eqs. (1)-(3), and its best neck went
     # from an elbow's sleeve edge to the hands' meeting between frames). 0 = the distance alone.
     away_head_margin: float = 1.0
+    # Two lower arms touching away from the head are split as two straight forearm strips
+    # (separation.split_crossed, Case 3a's refined method), not at the most even neck: clasped
+    # forearms in a V with the hands below the apex gave the Delaunay path's ends at either
+    # elbow or at the hands, so the necks on it changed between frames (tuning seed 11 hold 3;
+    # seeds 7 hold 2 and 11 hold 3 lower-arm IoU .69/.62 and .39/.48 -> .83/.82 and .79/.78).
+    # False = the most even neck. The strips' axes are found on a regular subsample of at most
+    # two_arms_fit_max_points pixels (a 16 px forearm strip keeps > 100 points of each forearm;
+    # a 1.4 m clasped region has ~12700 pixels), every pixel then assigned to the nearer one.
     two_arms_strips: bool = True
     two_arms_fit_max_points: int = 2000
     # A Case 3b region reaching the head whose head piece is larger than any head (head_max_*)
