@@ -101,11 +101,11 @@ def test_tracker_confirms_a_held_start_pose_within_3_s_and_resets_for_a_new_pers
     assert init is not None and init.stature_m == pytest.approx(1.75, abs=0.04)
     # Once done, other poses keep the initialisation (same person)...
     assert seen[8][1] == "done" and seen[8][2] is init
-    # ...but a jump of 0.9 m in depth is a new person: back to waiting at once, and staying
-    # there (nobody back at the person's place) keeps it so.
-    assert seen[9][1] == "waiting" and seen[9][2] is None
-    # (the new person stands in the start pose: they start holding it)
-    assert seen[10][1] == "holding" and seen[10][2] is None
+    # ...but a jump of 0.9 m in depth to someone in the start pose is a new person: not on its
+    # first frame (one frame elsewhere is how the foreground flips to furniture), their hold
+    # begins on the second, and staying there (nobody back at the person's place) keeps it so.
+    assert seen[9][1] == "done" and seen[9][2] is None
+    assert seen[10][1] == "holding" and seen[10][2] is None and st.hold_start_t_s == 2.5
     assert seen[11][1] == "holding" and seen[11][2] is None
     st = tr.request_reinitialise(st)
     assert st.phase == "waiting" and "re-initialisation" in st.reason
@@ -125,8 +125,11 @@ def test_tracker_keeps_the_person_through_a_one_frame_jump_of_the_foreground():
         phases.append((st.phase, init))
     first = phases[1][1]
     assert phases[1][0] == "done" and first is not None
-    assert [p for p, _ in phases[2:]] == ["waiting", "done", "waiting", "done", "done"]
+    # (no new person: the jumped frames are not the person, so they get no initialisation, and
+    # the phase stays "done" -- no "a new person appeared" churn)
+    assert [p for p, _ in phases[2:]] == ["done", "done", "done", "done", "done"]
     assert [i is first for _, i in phases[2:]] == [False, True, False, True, True]
+    assert phases[2][1] is None and phases[4][1] is None
     # ...back only after new_person_confirm_s, someone of another skin colour is a new person,
     # while the person themselves (same stature, skin and clothes) is re-identified
     late = 1.3 + CFG.initialisation.new_person_confirm_s + 0.2
@@ -162,8 +165,11 @@ def test_tracker_keeps_the_initialisation_briefly_when_the_person_is_lost():
         st, init = tr.update(st, fr, fg, t)
     assert st.phase == "done" and init is not None
     empty = Foreground(np.zeros_like(fg.mask), False, "nobody in range")
-    st, again = tr.update(st, fr, empty, 1.5)
-    assert st.phase == "lost" and again is init
+    # (a glitch's length of it -- new_person_confirm_s -- is not reported as lost)
+    st, again = tr.update(st, fr, empty, 1.3)
+    assert st.phase == "done" and again is init and st.away_t_s == 1.3
+    st, again = tr.update(st, fr, empty, 1.3 + CFG.initialisation.new_person_confirm_s + 0.1)
+    assert st.phase == "lost" and again is init and st.away_t_s == 1.3
     st, gone = tr.update(st, fr, empty, 1.2 + CFG.initialisation.lost_s + 0.5)
     assert st.phase == "waiting" and gone is None
 
@@ -327,3 +333,61 @@ def test_tracker_confirms_a_skin_coloured_shirt_within_3_s(config):
             break
     assert confirmed is not None, state.reason
     assert confirmed.t_s - hold.t_start_s <= 3.0
+
+
+def _cabinet(frame):
+    """The foreground of tuning seed 11's flips: a box-shaped object 1.4 m beside the person, no face."""
+    from woz_console.perception.types import Box
+    mask = np.zeros(frame.depth_m.shape, bool)
+    mask[348:480, 8:130] = True
+    return Foreground(mask, True, "", 2.68, 1, None, (Box(8, 348, 130, 480),))
+
+
+def test_a_foreground_jumping_to_furniture_is_not_a_new_person():
+    # Tuning seed 11 (2.9-3.5 m): the foreground picked a cabinet 1.4 m aside for single frames
+    # and for whole holds; each flip was "a new person appeared" (160 phase changes in 230 s).
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    for t, fr, fg in _frames([(0.0, dict(arms="sides", dist_m=2.8)), (1.2, dict(arms="sides", dist_m=2.8))]):
+        st, first = tr.update(st, fr, fg, t)
+    assert st.phase == "done" and first is not None
+    cab = _cabinet(fr)
+    phases = []
+    # flips of one frame, then 1 s on the cabinet (longer than a glitch), each time back in another pose
+    seq = [(1.3, None), (1.33, dict(arms="crossed", dist_m=2.8)), (1.4, None), (1.43, dict(arms="crossed", dist_m=2.8))]
+    seq += [(1.5 + 0.1 * i, None) for i in range(11)] + [(2.63, dict(arms="crossed", dist_m=2.8))]
+    for t, kw in seq:
+        if kw is None:
+            st, init = tr.update(st, fr, cab, t)
+        else:
+            fr2, _ = person_frame(t_s=t, **kw)
+            st, init = tr.update(st, fr2, extract_foreground(fr2, config=CFG), t)
+        phases.append((t, st.phase, init, st.reason))
+    assert not any("new person" in r or "another person" in r for _, _, _, r in phases)
+    # the cabinet's frames get no initialisation (they are not the person); the person's do
+    assert all((init is None) == (kw is None) for (_, _, init, _), (_, kw) in zip(phases, seq))
+    assert all(init is first for _, _, init, _ in phases if init is not None)
+    # "done" through the flips, "lost" only once the cabinet lasts longer than a glitch
+    confirm = CFG.initialisation.new_person_confirm_s
+    assert all(p == ("done" if t - 1.5 <= confirm + 1e-9 or init is not None else "lost")
+               for t, p, init, _ in phases)
+    assert phases[-2][1] == "lost" and phases[-1][1] == "done"
+    assert "keeping their initialisation" in phases[-2][3]
+
+
+def test_furniture_for_longer_than_lost_s_then_the_person_is_re_identified():
+    tr = InitialisationTracker(CFG)
+    st = tr.initial_state()
+    for t, fr, fg in _frames([(0.0, dict(arms="sides", dist_m=2.8)), (1.2, dict(arms="sides", dist_m=2.8))]):
+        st, first = tr.update(st, fr, fg, t)
+    cab = _cabinet(fr)
+    for t in np.arange(1.3, 1.3 + CFG.initialisation.lost_s + 0.5, 0.25):
+        st, init = tr.update(st, fr, cab, float(t))
+        assert init is None
+    assert st.phase == "waiting" and st.known is not None
+    t = 1.3 + CFG.initialisation.lost_s + 1.0
+    for kw, back in ((dict(arms="crossed", dist_m=2.8, skin=(95, 60, 45)), None),
+                     (dict(arms="crossed", dist_m=2.8), first)):
+        fr2, _ = person_frame(t_s=t, **kw)
+        st2, init = tr.update(st, fr2, extract_foreground(fr2, config=CFG), t)
+        assert init is back and st2.phase == ("done" if back is not None else "waiting")

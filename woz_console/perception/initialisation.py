@@ -530,6 +530,11 @@ class InitTrackerState:
     # state) while nobody else has been: restored when they are in view again (reidentify).
     look: "reid.PersonLook | None" = None
     known: "InitTrackerState | None" = None
+    # Once initialised ("done" / "lost"): since when the foreground has not been the person
+    # (nobody found, or a foreground elsewhere: away_jumped), None while it is; the person stays
+    # "done" for a glitch's length of that (new_person_confirm_s), "lost" after it.
+    away_t_s: float | None = None
+    away_jumped: bool = False
 
 
 def _lateral_m(frame: RGBDFrame, fg: Foreground) -> float:
@@ -557,9 +562,10 @@ def _jumped(depth_m: float, lateral_m: float, ref_depth_m: float, ref_lateral_m:
 class InitialisationTracker:
     """Confirms the start pose once held for hold_s of source time; resets for a new person or on request.
 
-    A person lost longer than lost_s, or replaced by a jump of the foreground, is remembered
+    A person lost longer than lost_s, or replaced by someone in the start pose, is remembered
     (InitTrackerState.known) and restored when re-identified (reidentify.py: stature, face skin,
-    clothes); a person coming back within lost_s who is clearly someone else is a new person.
+    clothes); a person coming back within lost_s who is clearly someone else is a new person. A
+    foreground that jumps to something not in the start pose is not a new person (_track_person).
     """
 
     config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG
@@ -574,11 +580,11 @@ class InitialisationTracker:
                t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
         """Advance by one frame. Returns the new state and the confirmed Initialisation (None until then).
 
-        A jump of the foreground resets at once (a new person's start pose may begin the moment
-        they appear), but for new_person_confirm_s the person's state is kept: a foreground back
-        at the person's place within that time was a glitch (it picked furniture for a frame or
-        two) and the person's initialisation returns. Later, the person is restored only when
-        re-identified (_reidentified).
+        A jump of the foreground to someone in the start pose starts their hold at once (a new
+        person's start pose may begin the moment they appear), but for new_person_confirm_s the
+        person's state is kept: a foreground back at the person's place within that time was a
+        glitch and the person's initialisation returns. A jump to anything else keeps the person
+        (_track_person). Later, the person is restored only when re-identified (_reidentified).
         """
         cfg = self.config.initialisation
         prev, jump_t = state.previous, state.jump_t_s
@@ -624,32 +630,7 @@ class InitialisationTracker:
                 t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
         cfg = self.config.initialisation
         if state.phase in ("done", "lost"):
-            person = replace(state, previous=None, jump_t_s=None, known=None)
-            if not foreground.found:
-                seen = state.last_seen_t_s if state.last_seen_t_s is not None else t_s
-                if t_s - seen > cfg.lost_s:
-                    return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose",
-                                            known=person), None
-                return replace(state, phase="lost", reason=foreground.reason), state.initialisation
-            depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
-            if state.last_depth_m is not None and _jumped(depth, lateral, state.last_depth_m,
-                                                          state.last_lateral_m or 0.0, cfg):
-                # (the person's state is kept for new_person_confirm_s: see update)
-                return InitTrackerState(reason="a new person appeared: waiting for the start pose",
-                                        previous=state, jump_t_s=t_s, known=person), None
-            if state.phase == "lost" and state.initialisation is not None and state.look is not None:
-                # Back after a short loss at about the same place: the next person may have
-                # stepped in where this one left.
-                look = reid.look_of(frame, foreground, state.initialisation, config=cfg, skin=self.config.skin)
-                if look is not None and reid.compare(state.initialisation, state.look, look, config=cfg,
-                                                     skin=self.config.skin) == "other":
-                    # (their start pose may begin on this very frame)
-                    new, _ = self._update(InitTrackerState(known=person), frame, foreground, t_s)
-                    if new.phase == "waiting":
-                        new = replace(new, reason=f"another person appeared: {new.reason}")
-                    return new, None
-            return replace(state, phase="done", last_depth_m=depth, last_lateral_m=lateral,
-                           last_seen_t_s=t_s, last_top_m=_top_m(frame, foreground), reason=""), state.initialisation
+            return self._track_person(state, frame, foreground, t_s)
         det = detect_initialisation(frame, foreground, config=self.config)
         known = state.known
         if not det:
@@ -678,6 +659,86 @@ class InitialisationTracker:
         return InitTrackerState(phase="done", initialisation=init, last_depth_m=foreground.person_depth_m,
                                 last_lateral_m=_lateral_m(frame, foreground), last_seen_t_s=t_s,
                                 last_top_m=_top_m(frame, foreground), reason="", look=look), init
+
+    def _track_person(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
+                      t_s: float) -> tuple[InitTrackerState, Initialisation | None]:
+        """Initialised: is this frame's foreground the person, and if not, is it a new person?
+
+        A foreground elsewhere (farther than a person moves in a frame) is not the person. It is
+        a new person only when it shows the start pose on a second frame away from the person
+        (their hold begins on that frame; the
+        person's state is kept for new_person_confirm_s, see update) or after the person has
+        been out of view for lost_s; otherwise it is something else the foreground picked (tuning
+        seed 11: a cabinet 1.4 m to the side, for single frames and for whole holds at 2.9-3.5 m,
+        "a new person appeared" 37 times while the person stood still). Those frames are not
+        segmented (the Initialisation returned is None) and the person stays "done" for
+        new_person_confirm_s, then "lost".
+        """
+        cfg = self.config.initialisation
+        person = replace(state, previous=None, jump_t_s=None, known=None, away_t_s=None, away_jumped=False)
+        seen = state.last_seen_t_s if state.last_seen_t_s is not None else t_s
+        depth = lateral = 0.0
+        jumped = False
+        if foreground.found:
+            depth, lateral = foreground.person_depth_m, _lateral_m(frame, foreground)
+            jumped = state.last_depth_m is not None and _jumped(depth, lateral, state.last_depth_m,
+                                                                 state.last_lateral_m or 0.0, cfg)
+        if not foreground.found or jumped:
+            if t_s - seen > cfg.lost_s:
+                return InitTrackerState(reason=f"person lost for more than {cfg.lost_s:g} s: waiting for the start pose",
+                                        known=person), None
+            if jumped:
+                # A foreground elsewhere for one frame is no evidence of a new person (tuning seed
+                # 11: all 37 single-frame jumps were the cabinet): the start pose is looked for
+                # once the foreground has been elsewhere before in this run.
+                det = (detect_initialisation(frame, foreground, config=self.config) if state.away_jumped
+                       else InitFailure("one frame"))
+                if det:
+                    # Someone in the start pose elsewhere: the next person (their hold begins now).
+                    return InitTrackerState(phase="holding", hold_start_t_s=t_s, ref=det, statures_m=(det.stature_m,),
+                                            last_seen_t_s=t_s, reason="a new person appeared: start pose seen, hold still",
+                                            previous=person, jump_t_s=t_s, known=person), None
+                off_m = math.hypot(depth - (state.last_depth_m or 0.0), lateral - (state.last_lateral_m or 0.0))
+                why = (f"the foreground is {off_m:.1f} m from the person ({det.reason}): "
+                       f"keeping their initialisation")
+            else:
+                why = foreground.reason or "nobody in view"
+            away = state.away_t_s if state.away_t_s is not None else t_s
+            phase = "done" if t_s - away <= cfg.new_person_confirm_s else "lost"
+            away_state = replace(state, phase=phase, away_t_s=away, away_jumped=state.away_jumped or jumped,
+                                 reason=why)
+            # (a foreground that is not the person is not segmented with their initialisation)
+            return away_state, (None if jumped else state.initialisation)
+        if state.away_t_s is not None and not self._same_person_back(state, frame, foreground, t_s):
+            # Back at the person's place, but someone else (the next person may step in where
+            # this one stood): their start pose may begin on this very frame.
+            new, _ = self._update(InitTrackerState(known=person), frame, foreground, t_s)
+            if new.phase == "waiting":
+                new = replace(new, reason=f"another person appeared: {new.reason}")
+            return new, None
+        return replace(person, phase="done", last_depth_m=depth, last_lateral_m=lateral, last_seen_t_s=t_s,
+                       last_top_m=_top_m(frame, foreground), reason=""), state.initialisation
+
+    def _same_person_back(self, state: InitTrackerState, frame: RGBDFrame, foreground: Foreground,
+                          t_s: float) -> bool:
+        """The foreground is at the person's place again after being away: is it them?
+
+        After a jump of up to new_person_confirm_s (a glitch), the top must be the person's own
+        (new_person_top_m); after a longer jump (the foreground was elsewhere: someone may have
+        walked in meanwhile) they must be re-identified (reidentify.compare "same"); after a loss
+        (nobody found) their look must not clearly differ (not "other": taller, other skin,
+        other clothes).
+        """
+        cfg = self.config.initialisation
+        if state.away_jumped and state.away_t_s is not None and t_s - state.away_t_s <= cfg.new_person_confirm_s:
+            return state.last_top_m is None or abs(_top_m(frame, foreground) - state.last_top_m) <= cfg.new_person_top_m
+        if state.initialisation is None or state.look is None:
+            return not state.away_jumped
+        look = reid.look_of(frame, foreground, state.initialisation, config=cfg, skin=self.config.skin)
+        if look is None:
+            return not state.away_jumped
+        verdict = reid.compare(state.initialisation, state.look, look, config=cfg, skin=self.config.skin)
+        return verdict == "same" if state.away_jumped else verdict != "other"
 
     def _same_hold(self, ref: Initialisation, det: Initialisation) -> bool:
         cfg = self.config.initialisation
