@@ -254,12 +254,14 @@ class InitialisationConfig:
     new_person_depth_m: float = 0.5
     new_person_lateral_m: float = 0.4
     lost_s: float = 2.0
-    # ... but a foreground back at the person's place within new_person_confirm_s of a jump was
-    # a glitch (it picked a piece of furniture for a frame or two), and the person's
-    # initialisation returns (tuning seed 11: two single frames 0.2 s apart at a cabinet 1.4 m
-    # to the side reset the initialisation and lost all of that person's later holds; ours).
-    # The reset itself is immediate: the next person may take the start pose the moment they
-    # appear (tuning seed 23: waiting 0.5 s first cost person 2's 5 s start-pose hold).
+    # ... but a jump is a new person only when the foreground elsewhere shows the start pose
+    # (from its second frame there), or after lost_s; anything else is the foreground picking
+    # something else (tuning seed 11: a cabinet 1.4 m to the side, for single frames and for
+    # whole holds at 2.9-3.5 m), and the person stays initialised ("done" for
+    # new_person_confirm_s, then "lost"). A foreground back at the person's place within
+    # new_person_confirm_s of a jump was a glitch, and the person's initialisation returns;
+    # after a longer jump they must be re-identified. The start pose's hold begins as soon as
+    # it is seen (tuning seed 23: waiting 0.5 s first cost person 2's 5 s start-pose hold).
     new_person_confirm_s: float = 0.5
     # ... if the foreground's top is then within new_person_top_m of the person's own top just
     # before the jump (a crown moves ~1-2 cm in a still pose; statures of two adults differ by
