@@ -33,10 +33,42 @@ def test_a_hand_split_off_at_the_wrist_is_joined_to_its_forearm():
 
 
 def test_pieces_too_far_beside_or_at_another_depth_stay_apart():
-    for kw in ({"gap_px": 12}, {"hand_dx": 40, "gap_px": -30}, {"hand_depth": Z - 0.3}):
+    for kw in ({"gap_px": 12}, {"gap_px": 22}, {"hand_dx": 40, "gap_px": -30}, {"hand_depth": Z - 0.3}):
         skin, depth = _scene(**kw)
+        if kw.get("gap_px") == 12:
+            depth[266:278, 300:312] = Z  # read, but not skin: 3 cm of sleeve or strap, not a wrist gap
         joined, n = rejoin_fragments(skin, depth, INTR)
         assert n == 0 and (joined == skin).all(), kw
+
+
+# the session-6 rules whatever the defaults (FragmentConfig: gap_m, missing_gap_m, at_end_depth)
+S6 = SegmentationConfig(fragments=FragmentConfig(gap_m=0.022, missing_gap_m=0.03, at_end_depth=True))
+
+
+def test_a_wrist_whose_readings_were_lost_is_bridged_further():
+    # 10 px = 3.8 cm at 2 m: beyond a strap's gap_m (2.2 cm, 5.8 px) when the gap is read, within
+    # gap_m + missing_gap_m when the sensor has no readings there (FragmentConfig.missing_gap_m)
+    skin, depth = _scene(gap_px=10)
+    joined, n = rejoin_fragments(skin, depth, INTR, config=S6)
+    assert n == 1 and joined[skin].all()
+    depth[266:276, 300:312] = Z  # the same gap read (a non-skin sleeve): apart
+    assert rejoin_fragments(skin, depth, INTR, config=S6)[1] == 0
+    cfg = SegmentationConfig(fragments=FragmentConfig(gap_m=0.022, missing_gap_m=0.0))
+    assert rejoin_fragments(*_scene(gap_px=10), INTR, config=cfg)[1] == 0
+
+
+def test_a_forearm_slanting_towards_the_camera_is_judged_at_its_end():
+    # the forearm's readings run from Z + 0.25 m (elbow) to Z (wrist): its median is 0.12 m
+    # behind the hand, its end within a few cm (FragmentConfig.max_depth_step_m)
+    skin, depth = _scene()
+    depth[200:266, 300:312] = np.linspace(Z + 0.25, Z, 66, dtype=np.float32)[:, None]
+    joined, n = rejoin_fragments(skin, depth, INTR, config=S6)
+    assert n == 1 and joined[skin].all()
+    # (judged at the whole forearm's median, session 4's rule, it stays apart: the test can fail)
+    old = SegmentationConfig(fragments=FragmentConfig(gap_m=0.022, missing_gap_m=0.03, at_end_depth=False))
+    assert rejoin_fragments(skin, depth, INTR, config=old)[1] == 0
+    depth[269:299, 302:308] = Z - 0.15  # a hand 15 cm in front of that end: not its wrist
+    assert rejoin_fragments(skin, depth, INTR, config=S6)[1] == 0
 
 
 def test_can_be_switched_off():

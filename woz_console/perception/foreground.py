@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import cv2
@@ -417,6 +417,63 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     return True, ""
 
 
+def _find_people(z: np.ndarray, valid: np.ndarray, rgb_ds: np.ndarray, cfg: ForegroundConfig,
+                 config: SegmentationConfig, intr: CameraIntrinsics, ds: int, H: int,
+                 floor: "FloorPlane | None") -> tuple[np.ndarray, list[_Component], list[_Component], list[_Component]]:
+    """The downsampled grid's depth components at cfg's edge threshold -> (labels, components,
+    pieces (attachment candidates below the speck floor), the person-like components)."""
+    free = _edge_free(z, valid, cfg)
+    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
+    counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
+    # (label 0 collects every non-free pixel; only the components' sums are used)
+    zsum = np.bincount(labels.ravel(), weights=z.ravel(), minlength=n_lab)
+    comps = []
+    min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
+    for k in np.flatnonzero(counts >= max(8, min_px)).tolist():  # (specks: hundreds of labels)
+        if k == 0:
+            continue
+        s = stats[k]
+        comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
+                                int(s[2]), int(s[3])))
+    # Pieces below the speck floor that can still be a limb's end cut off at the wrist: only
+    # candidates for attachment to a person (ForegroundConfig.limb_piece_min_area_m2).
+    pieces = []
+    if cfg.limb_piece_min_area_m2 > 0:
+        small = (counts >= 8) & (counts < max(8, min_px))
+        small[0] = False
+        for k in np.flatnonzero(small).tolist():
+            zk = float(zsum[k] / counts[k])
+            if counts[k] * (ds * zk) ** 2 >= cfg.limb_piece_min_area_m2 * intr.fx * intr.fy:
+                s = stats[k]
+                pieces.append(_Component(k, int(counts[k]), zk, int(s[0]), int(s[1]), int(s[2]), int(s[3])))
+    # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
+    # the size and relief of a person has none. Chai & Ngan map on the downsampled image, only
+    # inside the candidates that pass the depth tests (a pixel-wise map: same result).
+    people = []
+    for c in comps:
+        ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
+        if ok and not _has_skin(c, labels, rgb_ds, config, intr, ds):
+            ok = False
+        if ok:
+            people.append(c)
+    if not people:
+        # A person split by a depth edge (e.g. forearms across the waist): try the union of
+        # each large component with its depth-compatible neighbours once.
+        # Nearest first: the paper's person is the nearest large component.
+        sizable = [c for c in comps if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
+        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
+            members = _attached(c, comps, labels, cfg, ds, intr)
+            merged = _union_component(c, members, labels)
+            ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
+            # (skin on the union, as on any candidate: furniture nearer than a person split at
+            # the waist -- tuning seed 11, crossed arms at 2.75 m, a cabinet at 2.65 m -- would
+            # otherwise be taken for them on that frame)
+            if ok and _has_skin(merged[0], merged[1], rgb_ds, config, intr, ds):
+                people.append(c)
+                break
+    return labels, comps, pieces, people
+
+
 def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
                        background: np.ndarray | None = None,
                        floor: "FloorPlane | FloorFailure | None" = None) -> Foreground:
@@ -451,44 +508,17 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         height = z * floor.ray_dot_up(z.shape, intr, ds)
         height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
-    free = _edge_free(z, valid, cfg)
-    n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
-    counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
-    # (label 0 collects every non-free pixel; only the components' sums are used)
-    zsum = np.bincount(labels.ravel(), weights=z.ravel(), minlength=n_lab)
     floor_t = floor.as_tuple() if floor is not None else None
-    comps = []
-    min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
-    for k in np.flatnonzero(counts >= max(8, min_px)).tolist():  # (specks: hundreds of labels)
-        if k == 0:
-            continue
-        s = stats[k]
-        comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
-                                int(s[2]), int(s[3])))
-    # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
-    # the size and relief of a person has none. Chai & Ngan map on the downsampled image, only
-    # inside the candidates that pass the depth tests (a pixel-wise map: same result).
     rgb_ds = frame.rgb[::ds, ::ds]
-    people = []
-    for c in comps:
-        ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
-        if ok and not _has_skin(c, labels, rgb_ds, config, intr, ds):
-            ok = False
-        if ok:
-            people.append(c)
-    if not people:
-        # A person split by a depth edge (e.g. forearms across the waist): try the union of
-        # each large component with its depth-compatible neighbours once.
-        # Nearest first: the paper's person is the nearest large component.
-        sizable = [c for c in comps if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
-        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
-            members = _attached(c, comps, labels, cfg, ds, intr)
-            merged = _union_component(c, members, labels)
-            ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
-            if ok:
-                people.append(c)
-                break
-    attached = {c.label: _attached(c, comps, labels, cfg, ds, intr) for c in people}
+    labels, comps, pieces, people = _find_people(z, valid, rgb_ds, cfg, config, intr, ds, H, floor)
+    if not people and cfg.edge_retry_sigmas > 0:
+        # Nobody at the noise model's edge threshold: a person can be joined to what stands
+        # behind through a single pair of readings one threshold apart (ForegroundConfig.
+        # edge_retry_sigmas); once more at the tighter threshold, which the union with the
+        # attached pieces and the person tests still judge.
+        cfg = replace(cfg, edge_sigmas=cfg.edge_retry_sigmas)
+        labels, comps, pieces, people = _find_people(z, valid, rgb_ds, cfg, config, intr, ds, H, floor)
+    attached = {c.label: _attached(c, comps + pieces, labels, cfg, ds, intr) for c in people}
     if len(people) > 1:
         # Several person-like components: furniture cut by the image's lower edge (a chair back,
         # a bookshelf) can pass every size test. Those without a head are not people; if none

@@ -50,6 +50,15 @@ class ForegroundConfig:
     # Khoshelham & Elberink 2012). At 3 m: 3 x (0.014 + 0.026) = 0.12 m.
     edge_sigmas: float = 3.0
     edge_min_m: float = 0.04
+    # When no component is a person at that threshold, once more at edge_retry_sigmas (0: not):
+    # at 2.75-3.5 m, 3 x (sigma + step) is 0.10-0.16 m, and a single pair of readings that close
+    # (a chair 0.1 m behind the person's side; the body's flank curving back towards a wall 0.3 m
+    # behind) joins the person to the background, which is then no person-sized component
+    # (tuning seed 11: 2.9 m on 1 frame in 3 of a hold, 3.5 m all 180 frames). At 2 x, two
+    # readings on one surface still differ by less: two disparity steps (the quantisation
+    # neighbours mostly share) plus twice the axial sd; what it splits apart the union with the
+    # attached pieces joins again.
+    edge_retry_sigmas: float = 2.0
     ir_focal_px: float = 580.0
     baseline_m: float = 0.075
     # Components adjacent to the person (within merge_gap_px after a depth edge) and at most
@@ -58,6 +67,27 @@ class ForegroundConfig:
     merge_gap_px: int = 3
     merge_front_m: float = 0.7
     merge_behind_m: float = 0.35
+    # ... and so may a piece smaller than the speck floor (0.01 m^2 at max_depth_m, which
+    # candidates for the person must pass): a hand split off at the wrist. A hanging hand is seen
+    # edge-on, ~0.03 m thick (hand thickness at the metacarpals, ANSUR II ~0.03 m) and 0.19 m long
+    # (0.108 H at H = 1.75 m, Drillis & Contini 1966): 0.0057 m^2, of which the coarse grid's edge
+    # test leaves about half (the cell on its depth-edge side: 9-13 mm at 2.3-3.5 m), and a Kinect
+    # v1 loses the readings of the wrist's narrowest rows (seen edge-on, 1-3 px at 2.3 m), which
+    # cuts that piece off the forearm (tuning seed 11's start pose at 2.4 m: hand pieces of 34-43
+    # cells, 0.0025-0.0031 m^2, below the speck floor's 43 cells on alternate frames; the lower
+    # arm's box then jumps 7-8 % of the image). Pieces of at least limb_piece_min_area_m2 at their
+    # own depth (half of that half: a hand partly hidden by the thigh; 0.0014) may be attached
+    # like any other component (adjacent, at an arm's depth); 0 disables it.
+    # OFF by default (session 6): at 0.0014, with the fragments' wrist rules (FragmentConfig), the
+    # start pose's lower-arm boxes stop jumping (per-frame replay, /tmp/fg6/attr.py: tuning seed
+    # 11 hold 0: the left one's box over 2.5 % off on 25 -> 0 of 129 frames; seed 7 hold 21 left
+    # 25 -> 0 of 55 frames, hold 23 left / right 25 / 17 -> 0 / 0; scripts/diagnose_holds.py --seed 11 --poses 30 with the retry below: 26 -> 30 of 36
+    # holds), but seed 23 (evaluate --quick) loses hold 8 and gains a phantom: 91.7/91.7/0.846/
+    # 100 % -> 90.9/90.9/0.841/91.7 % -- the start pose's kept hands move the initialisation, and
+    # hold 8's right-upper-arm box, which jumps 5-8 % on 27 of 165 frames without it (31 with),
+    # then leaves no 4 s run (session 5's growth did the same); and tests/perception/
+    # test_segmentation.py's hand_on_head two_touching scene's upper-trunk IoU drops to 0.70.
+    limb_piece_min_area_m2: float = 0.0
     # "Looks like a person" (metric extents of a component at its median depth):
     # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
     # width 0.20-1.20 m (a 5th percentile hip breadth 0.29 m seen side-on ~0.2 m; arms out);
@@ -646,10 +676,36 @@ class FragmentConfig:
     """
 
     enabled: bool = True
-    gap_m: float = 0.015  # a watch strap or wrist shadow: up to 1.5 cm of non-skin
-    max_depth_step_m: float = 0.10  # hand and forearm at one depth (a hand 10 cm in front is not its wrist)
+    # A watch strap or wrist shadow: non-skin across the wrist up to a strap's width (men's watch
+    # straps 18-22 mm) -- also what the skin map's 3 x 3 opening leaves of a wrist whose
+    # foreground is a 1-2 px line (its other readings lost, seen edge-on): tuning seed 7 / 11
+    # at 2.5-3.0 m, 4-5 rows = 1.7-1.9 cm, which 0.015 (session 4) leaves separate noise regions
+    # on single frames (the lower arm's box then jumps 5-6 % of the image). 0.022 with
+    # missing_gap_m 0.03 and at_end_depth: see the note below the fields.
+    gap_m: float = 0.015
+    # hand and forearm at one depth (a hand 10 cm in front is not its wrist): the piece's median
+    # reading vs, with at_end_depth, that of the region's end it continues (the last quarter of
+    # its length), else the whole region's median (session 4), which a forearm slanting towards
+    # the camera moves away from its wrist (tuning seed 7 at 3.1 m: forearm median 3.08 m, its
+    # wrist end and the hand 2.97-3.03 m)
+    max_depth_step_m: float = 0.10
+    at_end_depth: bool = False
     max_axis_angle_deg: float = 35.0  # the hand continues the forearm's axis (wrist flexion aside)
     min_eccentricity: float = 0.8  # the region it joins is elongated (a forearm, not a face)
+    # ... and the gap may also hold pixels with no depth reading (not in the foreground, so never
+    # skin-tested), up to missing_gap_m more: a Kinect v1 loses the readings of a wrist seen
+    # edge-on (the hand's root, narrower than the hand and the forearm: wrist breadth 0.034 H vs
+    # hand breadth 0.058 H, Drillis & Contini 1966) over a few rows (tuning seed 7's start pose
+    # at 3.2 m: 3 rows, 1.8 cm, so the hand stayed a separate noise region on 10-25 of 55
+    # frames and the lower arm's box jumped 5 % of the image). 0.03 m: 0.017 H at H = 1.75 m,
+    # half the wrist's breadth -- a gap the wrist could hide, not a second limb's distance.
+    missing_gap_m: float = 0.0
+    # These three (gap_m 0.022, at_end_depth, missing_gap_m 0.03) are OFF by default (session 6):
+    # they only matter once the foreground keeps the hand (ForegroundConfig.limb_piece_min_area_m2,
+    # off: see there). Alone they change little (per-frame replay, tuning seed 7 hold 23: right
+    # lower-arm box over 2.5 % on 17 -> 11 of 55 frames) and cost evaluate --quick --seed 7 IoU
+    # head .96 -> .95, left lower arm .68 -> .67 (paper row and holds unchanged; seed 23 identical).
+    # With it, seed 7 hold 23's boxes stay within 2.5 % on 55 of 55 frames.
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,31 @@ def _axis(comp_mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, float, float] 
     return c, np.array([math.cos(theta), math.sin(theta)]), math.sqrt(3.0 * l1), ecc
 
 
+def _end_depth_m(dcrop: np.ndarray, box: tuple[int, int], sub: np.ndarray, centre: np.ndarray,
+                 toward: np.ndarray, half: float, fallback_m: float) -> float:
+    """Median reading of a region's end (its pixels in the last quarter of its length towards
+    the unit direction toward; sub is its mask at crop offset box = (x, y)): a forearm slanting
+    towards the camera meets the hand at its end's depth, not at its median's."""
+    ys, xs = np.nonzero(sub)
+    t = (xs + box[0] - centre[0]) * toward[0] + (ys + box[1] - centre[1]) * toward[1]
+    end = t >= 0.5 * half
+    d = dcrop[ys[end] + box[1], xs[end] + box[0]]
+    d = d[d > 0]
+    return float(np_median(d)) if d.size else fallback_m
+
+
+def _gap_mostly_unread(dcrop: np.ndarray, p0: tuple[int, int], p1: tuple[int, int], gap_px: float) -> bool:
+    """Between crop pixels p0 and p1 (x, y; their ends excluded) at most gap_px pixels have a
+    depth reading: the rest of the gap is readings the sensor lost (FragmentConfig.missing_gap_m)."""
+    n = max(abs(p1[0] - p0[0]), abs(p1[1] - p0[1]))
+    if n < 2:
+        return True
+    t = np.arange(1, n) / n
+    xs = np.rint(p0[0] + t * (p1[0] - p0[0])).astype(np.intp)
+    ys = np.rint(p0[1] + t * (p1[1] - p0[1])).astype(np.intp)
+    return int(np.count_nonzero(dcrop[ys, xs] > 0)) <= gap_px
+
+
 def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: CameraIntrinsics, *,
                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
                      fallback_depth_m: float = 2.0,
@@ -85,7 +110,7 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
         if ax is None or ax[3] < cfg.min_eccentricity:
             continue
         c, u, half, _ = ax
-        anchors.append((k, c + (bx, by), u, half, z))
+        anchors.append((k, c + (bx, by), u, half, z, (bx, by), sub))
     if not anchors:
         return skin_mask, 0
     out_crop = skin_mask[y:y + h, x:x + w].astype(np.uint8)
@@ -93,17 +118,22 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
     cos_max = math.cos(math.radians(cfg.max_axis_angle_deg))
     for k, (bx, by, bw, bh), area, z, sub in small:
         gap_px = cfg.gap_m * f / z
+        missing_px = cfg.missing_gap_m * f / z
         ys, xs = np.nonzero(sub)
         centre = np.array([xs.mean() + bx, ys.mean() + by])
-        for ka, ca, u, half, za in anchors:
-            if ka == k or abs(za - z) > cfg.max_depth_step_m:
+        for ka, ca, u, half, za, abox, asub in anchors:
+            if ka == k:
                 continue
             v = centre - ca
             dist = float(np.linalg.norm(v))
             if dist < 1e-6 or abs(float(v @ u)) / dist < cos_max or abs(float(v @ u)) < 0.7 * half:
                 continue  # not beyond the anchor's end along its axis
+            z_end = (_end_depth_m(dcrop, abox, asub, ca, u if float(v @ u) > 0 else -u, half, za)
+                     if cfg.at_end_depth else za)
+            if abs(z_end - z) > cfg.max_depth_step_m:
+                continue  # not at the depth of the end it would continue
             # The nearest pair of pixels, searched in a window around the piece.
-            r = int(math.ceil(gap_px)) + 1
+            r = int(math.ceil(gap_px + missing_px)) + 1
             wx0, wy0 = max(0, bx - r), max(0, by - r)
             wx1, wy1 = min(w, bx + bw + r), min(h, by + bh + r)
             win = lab[wy0:wy1, wx0:wx1]
@@ -114,7 +144,7 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
             piece = win == k
             dp = np.where(piece, dist_to_anchor, np.inf)
             iy, ix = np.unravel_index(int(np.argmin(dp)), dp.shape)
-            if float(dp[iy, ix]) > gap_px + 1.0:
+            if float(dp[iy, ix]) > gap_px + missing_px + 1.0:
                 continue
             # the anchor pixel nearest to that piece pixel
             rr = int(math.ceil(dp[iy, ix])) + 1
@@ -125,6 +155,8 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
             jj = int(np.argmin((ay + sy0 - iy) ** 2 + (axx + sx0 - ix) ** 2))
             p0 = (int(ix + wx0), int(iy + wy0))
             p1 = (int(axx[jj] + sx0 + wx0), int(ay[jj] + sy0 + wy0))
+            if float(dp[iy, ix]) > gap_px + 1.0 and not _gap_mostly_unread(dcrop, p0, p1, gap_px):
+                continue  # longer than a strap's gap and not for want of readings
             cv2.line(out_crop, p0, p1, 1, thickness=3)
             joined += 1
             break
