@@ -238,3 +238,80 @@ def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     old = _front_points(z, lat, hgt, replace(CFG.trunks, front_fit_trim_m=0.0))
     assert old[arm].mean() < 0.5  # the behaviour this replaces (the test can tell them apart)
 
+
+
+def _flat_chest(shape=(150, 120), seed=7):
+    lat = np.linspace(-0.16, 0.16, shape[1])[None, :] * np.ones((shape[0], 1))
+    hts = np.linspace(0.45, 0.0, shape[0])[:, None] * np.ones((1, shape[1]))
+    chest = 2.0 + 0.12 * (1.0 - np.sqrt(np.clip(1.0 - (lat / 0.17) ** 2, 0.0, 1.0)))
+    depth = chest + np.random.default_rng(seed).normal(0.0, 0.004, chest.shape)
+    return lat, hts, chest, depth
+
+
+def test_an_arm_drawn_in_over_the_chest_side_is_cut_whole_by_hysteresis():
+    # An upper arm lying over the chest: 8 cm in front over most of it, only 2.5 cm where it
+    # meets the chest's side (under the 3.5 cm + 2 sigma arm threshold). The arm threshold alone
+    # cuts the arm in two there; grown from the arm's limb-wide front patch through points in
+    # front by more than the trunk's own scatter, it comes whole. A lone 2.5 cm bulge and a
+    # 2 px rim of near readings start no growth.
+    from woz_console.perception.segmentation_config import TrunkConfig
+    from woz_console.perception.trunks import _in_front_of_surface
+
+    lat, hts, chest, depth = _flat_chest()
+    arm = np.zeros(lat.shape, bool)
+    arm[20:110, 10:25] = True  # 15 px: 0.048 H at seed_px = 5 (= 0.016 H)
+    side = np.zeros(lat.shape, bool)
+    side[60:80, 10:25] = True  # where the arm meets the chest's side
+    depth[arm] = chest[arm] - 0.08
+    depth[side] = chest[side] - 0.025
+    bulge = np.zeros(lat.shape, bool)
+    bulge[30:50, 70:100] = True
+    depth[bulge] = chest[bulge] - 0.025
+    rim = np.zeros(lat.shape, bool)
+    rim[120:140, 60:62] = True  # a forearm's mixed-reading edge
+    depth[rim] = chest[rim] - 0.08
+    below_rim = np.zeros(lat.shape, bool)
+    below_rim[118:142, 62:90] = True
+    depth[below_rim] = chest[below_rim] - 0.025
+    trunk = np.ones(lat.shape, bool)
+    on = TrunkConfig(front_grow_m=0.015)  # (the measured value; off by default)
+    args = (trunk, hts.astype(np.float32), lat.astype(np.float32), depth.astype(np.float32), on)
+    plain = _in_front_of_surface(*args)
+    assert plain[arm & ~side].mean() > 0.95 and plain[side].mean() < 0.05
+    grown = _in_front_of_surface(*args, seed_px=5)
+    assert grown[arm].mean() > 0.95
+    assert grown[bulge].mean() < 0.05 and grown[below_rim].mean() < 0.05
+    assert grown[~(arm | rim)].mean() < 0.01
+    # off: the plain test
+    off = _in_front_of_surface(*args[:4], TrunkConfig(), seed_px=5)
+    assert np.array_equal(off, plain)
+
+
+def test_an_upper_arm_piece_cut_off_by_a_forearm_joins_its_arm():
+    # Components: 1 = an upper arm (right of the midline in the crop), 2 = its elbow end below
+    # a forearm lying across it, 3 = a piece as far again below, 4 = a piece on the other
+    # side, 5 = a piece next to the arm that no forearm touches.
+    from kinect_io.body import PartLabel
+    from woz_console.perception.trunks import _join_occluded_pieces
+
+    comp = np.zeros((120, 120), np.int32)
+    comp[10:50, 80:100] = 1
+    comp[62:75, 80:100] = 2
+    comp[100:110, 80:100] = 3
+    comp[62:75, 10:30] = 4
+    comp[10:30, 104:112] = 5
+    forearm = np.zeros(comp.shape, bool)
+    forearm[50:62, 20:115] = True  # across the arm (and touching 2, 3's far side no)
+    forearm[95:100, 0:20] = True  # (touches nothing of 3)
+    lut = np.zeros(6, np.uint8)
+    lut[1] = PartLabel.LEFT_UPPER_ARM
+    left = np.array([False, True, True, True, False, True])
+    small = np.array([False, False, True, True, True, True])
+    _join_occluded_pieces(lut, comp, small, left, forearm, gap_px=14)
+    assert lut[2] == PartLabel.LEFT_UPPER_ARM
+    assert lut[3] == 0 and lut[4] == 0 and lut[5] == 0
+    # a piece farther than the gap is not joined
+    lut2 = np.zeros(6, np.uint8)
+    lut2[1] = PartLabel.LEFT_UPPER_ARM
+    _join_occluded_pieces(lut2, comp, small, left, forearm, gap_px=5)
+    assert lut2[2] == 0

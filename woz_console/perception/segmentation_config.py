@@ -633,11 +633,49 @@ class TrunkConfig:
     # trunk .89 -> .88, lower .91 -> .90, upper arms .62/.60 -> .65/.60.
     # 0 trims at the arm threshold (session 4's behaviour).
     front_fit_trim_m: float = 0.015
+    # Hysteresis of the arm test: a trunk point in front of the surface by more than the
+    # refits' trim (front_grow_m + 1 sigma(z), as front_fit_trim_m) that is 8-connected
+    # through such points to a patch past the arm threshold is the same arm's surface, not chest. An upper arm drawn in over the chest
+    # (crossed, grasping an elbow) stands only ~its radius in front where it meets the chest's
+    # side, so the arm threshold alone cut it in two at the chest: tuning seed 7 crossed_front
+    # (hold 9, 1.5 m) GT right-upper-arm pixels left in the upper trunk lay 2.3-5.1 cm (10th-90th
+    # percentile) in front of the chest's own surface against a 4.1 cm threshold, and the arm
+    # came in one piece (over min_part_area_m2) or two (each under it) frame to frame. The
+    # growth reaches only a wrist breadth (2 x front_seed_ratio H) beyond the points past the
+    # arm threshold: it bridges a cut through the arm, it does not spread over the chest's
+    # own forward-bulging parts (10-20 % of a chest's points lie more than 1.5 cm + sigma in
+    # front of its quadratic on tuning seed 7). 0 = off.
+    # OFF by default (0.015 is the value measured): on, replay of tuning seed 7's cached held
+    # frames finds crossed_front hold 9 (right upper arm 0 flips, was 84; box max dev 2.3 %;
+    # GT right-upper-arm pixels labelled it 32 -> 87 %, on grasp_other_elbow hold 5 52 -> 79 %),
+    # but evaluate --quick loses hands_behind_leaning_forward: seed 23 hold 7 (1.2 m) not found
+    # (100 -> 91.7 %), seed 7 hold 11 (1.5 m) upper trunk yaw 25 deg for -9 (level 100 -> 90 %):
+    # the chest leaning toward the camera is grown into. Restricting the seeds to patches no
+    # broader than an arm did not change that; the cause is not yet found.
+    front_grow_m: float = 0.0
+    # The growth starts only from a patch of points past the arm threshold at least this
+    # share of stature across (half the wrist breadth, 0.5 x 0.032 H, Drillis & Contini 1966,
+    # projected at the trunk's depth: the narrowest limb lying in front is that broad): a
+    # forearm's 1-3 px edge of mixed readings or noise specks start none. Without it (tuning
+    # seed 7 hands_clasped_front, hold 2), such edges grew into the speckled chest below the
+    # clasped forearms.
+    front_seed_ratio: float = 0.016
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
     # static poses (scripts/diagnose_holds.py); a visible upper arm is far above this one.
     min_part_area_m2: float = 0.012
+    # A remaining piece under that area still is an upper arm's when a forearm lying across
+    # the arm cut it off (trunks._join_occluded_pieces): it is on that arm's side of the
+    # midline, touches a lower arm, and lies within a forearm's breadth of the arm (0.032 H,
+    # Drillis & Contini 1966 wrist/forearm breadth, projected at the person's depth) -- the
+    # width of what hides the arm between the two. Tuning seed 7 crossed_front (hold 9, 1.5 m):
+    # the right upper arm's elbow end below the crossed forearm (31 % of its GT pixels, under
+    # min_part_area_m2 alone) was joined to it or dropped as the cut moved, and its box
+    # jumped 12 % frame to frame. A piece must be at least a forearm's breadth square (the
+    # same breadth, squared): 1-40 px specks beside clasped hands (seed 7 hold 2) joined and
+    # moved the arm's box 2-4 %. 0 = off.
+    occluded_join_ratio: float = 0.032
     # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
     # take its label (Kinect v1 random holes are a few pixels across).
     fill_gap_px: int = 2

@@ -127,18 +127,20 @@ def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_la
     return np.where(np.isfinite(s), mid_low + s * (neck_lat - mid_low), fallback)
 
 
-def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarray:
+def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg, near: bool = False):
     """Which trunk points are nearer than the trunk's own front surface (arms across the chest).
 
     z, a, b: (N,) float64 depth, lateral and height of the trunk's points (depth > 0), in
     image order. The surface: depth as a quadratic in (lateral, height), fitted by least
     squares and refitted on the points not in front of it (arm points only ever lie in front,
-    so the trimming is one-sided). Returns (N,) bool: in front by more than the threshold.
+    so the trimming is one-sided). Returns (N,) bool: in front by more than the threshold;
+    with near=True, (that, (N,) bool in front by more than the trunk's own scatter
+    TrunkConfig.front_grow_m + sigma(z), or None when that is off).
     """
     n = len(z)
     none = np.zeros(n, bool)
     if n < 60:
-        return none
+        return (none, None) if near else none
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
     zc = float(np.partition(z, n // 2)[n // 2])  # the median depth (upper middle)
@@ -160,7 +162,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
     coef = None
     for _ in range(cfg.front_fit_iterations):
         if (len(sz) if keep is None else np.count_nonzero(keep)) < 30:
-            return none
+            return (none, None) if near else none
         if keep is None:
             M, y = As, sz
         else:
@@ -174,7 +176,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
             break
         keep = new_keep
     if coef is None:
-        return none
+        return (none, None) if near else none
     # resid = z - (c0 + c1 a + c2 b + c3 a a + c4 b b + c5 a b): that sum, in that order, in place
     s = coef[1] * a
     s += coef[0]
@@ -190,21 +192,61 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> np.ndarra
     t *= b
     s += t
     np.subtract(z, s, out=s)
-    return s < -thr
+    if not near:
+        return s < -thr
+    grow = cfg.front_grow_m + sigma if cfg.front_grow_m > 0 else None
+    return s < -thr, (s < -min(thr, grow) if grow is not None else None)
 
 
-def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg) -> np.ndarray:
-    """The flat crop indices ``idx`` (a trunk, ascending) without its points in front of its surface."""
+def _grown_front(front: np.ndarray, near: np.ndarray, at: np.ndarray, shape: tuple[int, int],
+                 seed_px: int, reach_px: int) -> np.ndarray:
+    """front plus the ``near`` points within reach_px of a front point, 8-connected through such
+    points to a limb-wide front patch.
+
+    front, near: (N,) bool over the crop's flat indices ``at`` (near includes front). The
+    growth starts only where the front points hold a seed_px x seed_px square (an arm is at
+    least that broad): a forearm's 1-3 px edge of mixed readings or noise specks start none."""
+    if np.count_nonzero(near) == np.count_nonzero(front):
+        return front
+    f = np.zeros(shape[0] * shape[1], np.uint8)
+    f[at[front]] = 1
+    f = f.reshape(shape)
+    k = max(1, int(seed_px))
+    core = cv2.erode(f, np.ones((k, k), np.uint8)) if k > 1 else f
+    if not core.any():
+        return front
+    m = np.zeros(shape[0] * shape[1], np.uint8)
+    m[at[near]] = 1
+    # only within reach_px of the front points: the growth bridges a cut through the arm, it
+    # does not spread over the chest's own forward-bulging parts
+    r = 2 * max(1, int(reach_px)) + 1
+    m = m.reshape(shape) & cv2.dilate(f, np.ones((r, r), np.uint8))
+    n, comp = cv2.connectedComponents(m, connectivity=8)
+    seeded = np.zeros(n, bool)
+    seeded[comp[core > 0]] = True
+    seeded[0] = False
+    return front | seeded.take(comp.ravel().take(at))
+
+
+def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg,
+                  shape: tuple[int, int] | None = None, seed_px: int = 1) -> np.ndarray:
+    """The flat crop indices ``idx`` (a trunk, ascending) without its points in front of its surface.
+
+    shape: the crop's (h, w); with it (and TrunkConfig.front_grow_m on), a point in front by
+    more than the trunk's own scatter that joins a limb-wide patch (seed_px across) of points
+    past the arm threshold through such points goes too (the rest of that arm's surface)."""
     z = depth_f[idx].astype(np.float64)
     ok = z > 0
     n_ok = int(np.count_nonzero(ok))
     if n_ok < 60:
         return idx
     at = idx if n_ok == len(idx) else idx[ok]
-    front = _front_points(z if n_ok == len(idx) else z[ok], lat_f[at].astype(np.float64),
-                          hts_f[at].astype(np.float64), cfg)
+    front, near = _front_points(z if n_ok == len(idx) else z[ok], lat_f[at].astype(np.float64),
+                                hts_f[at].astype(np.float64), cfg, near=True)
     if not front.any():
         return idx
+    if near is not None and shape is not None:
+        front = _grown_front(front, near, at, shape, seed_px, 2 * seed_px)
     if n_ok == len(idx):
         return idx[~front]
     drop = np.zeros(len(idx), bool)
@@ -213,15 +255,50 @@ def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f
 
 
 def _in_front_of_surface(trunk: np.ndarray, hts: np.ndarray, latc: np.ndarray, depth: np.ndarray,
-                         cfg) -> np.ndarray:
-    """(crop) mask of the pixels of `trunk` in front of the trunk's own front surface (_front_points)."""
+                         cfg, seed_px: int | None = None) -> np.ndarray:
+    """(crop) mask of the pixels of `trunk` in front of the trunk's own front surface (_front_points);
+    with seed_px, grown as segment_trunks grows it (_grown_front)."""
     idx = np.flatnonzero(trunk)
     kept = _not_in_front(idx, np.ascontiguousarray(hts).ravel(), np.ascontiguousarray(latc).ravel(),
-                         np.ascontiguousarray(depth).ravel(), cfg)
+                         np.ascontiguousarray(depth).ravel(), cfg,
+                         trunk.shape if seed_px is not None else None, seed_px or 1)
     out = np.zeros(trunk.size, bool)
     out[idx] = True
     out[kept] = False
     return out.reshape(trunk.shape)
+
+
+def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, left: np.ndarray,
+                          forearms: np.ndarray, gap_px: float) -> None:
+    """Give the small remaining pieces that continue an upper arm behind a forearm its label (in lut).
+
+    A forearm lying across an upper arm (crossed arms, a hand at the other elbow or the chin)
+    cuts the arm's visible surface in two; the piece beyond it, under the area a part must
+    have, came and went with the cut frame to frame. A piece is the same arm when it lies on
+    that arm's side of the midline, touches a lower arm, and lies within gap_px (a forearm's
+    breadth at the person's depth: the width of what hides the arm between them; a square
+    neighbourhood) of it.
+    lut: component -> label (upper arms set), updated; comp: the components' crop labels;
+    small: which components may join; left: components left of the midline (person's left).
+    """
+    if not small.any() or not forearms.any():
+        return
+    n = len(lut)
+    k3 = np.ones((3, 3), np.uint8)
+    touch = np.bincount(comp[cv2.dilate(as_u8(forearms), k3) > 0], minlength=n) > 0
+    small = small & touch
+    small[0] = False
+    if not small.any():
+        return
+    k = max(3, 2 * int(round(gap_px)) + 1)
+    kernel = np.ones((k, k), np.uint8)  # (square: separable, so cheap at any size)
+    arm_lab = lut.take(comp)
+    for part, side in ((PartLabel.LEFT_UPPER_ARM, left), (PartLabel.RIGHT_UPPER_ARM, ~left)):
+        arm = arm_lab == int(part)
+        if not arm.any():
+            continue
+        near = np.bincount(comp[cv2.dilate(as_u8(arm), kernel) > 0], minlength=n) > 0
+        lut[small & side & near] = part
 
 
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
@@ -309,9 +386,13 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         midline = _trunk_midline(hts_f[idx_u], mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
         upper = idx_u[np.abs(lat_f[idx_u] - midline) <= half_u]
-        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg)] = PartLabel.UPPER_TRUNK
+        # the narrowest limb's half breadth at the trunk's depth: the growth's seed patch
+        zt = depth_f[upper[:: max(1, upper.size // 500)]] if upper.size else depth_f[:0]
+        zt = float(np_median(zt[zt > 0])) if np.any(zt > 0) else 2.0
+        seed_px = int(round(cfg.front_seed_ratio * stature * frame.intrinsics.fx / max(zt, 0.3)))
+        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg, (h, w), seed_px)] = PartLabel.UPPER_TRUNK
         lower = idx_l[np.abs(lat_f[idx_l] - mid_l) <= cfg.lower_trunk_half_width_ratio * stature]
-        lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg)] = PartLabel.LOWER_TRUNK
+        lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg, (h, w), seed_px)] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
     # Everything remaining below the hips is the lower body (legs); above the hips only the
@@ -362,6 +443,12 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
             # The upper arms: the remaining region(s) on each side of the upper trunk's midline.
             lut[cand_mask & (comp_l > mid_u)] = PartLabel.LEFT_UPPER_ARM
             lut[cand_mask & (comp_l <= mid_u)] = PartLabel.RIGHT_UPPER_ARM
+            if cfg.occluded_join_ratio > 0 and cand_mask.any():
+                gap_px = cfg.occluded_join_ratio * stature * frame.intrinsics.fx / z
+                # (a piece of arm beyond a forearm is at least a forearm's breadth square:
+                # specks and rims next to a hand are not)
+                joinable = has & (lut == 0) & (areas >= gap_px * gap_px * frame.intrinsics.fy / frame.intrinsics.fx)
+                _join_occluded_pieces(lut, comp, joinable, comp_l > mid_u, la_l | la_r, gap_px)
         if lut.any():
             arm = lut.take(lab_r)  # (take: ~3x cheaper than lut[...])
             sel = arm > 0
