@@ -11,9 +11,8 @@ from ellipsoid_render import kinect_noise, render, trunk  # noqa: E402
 
 from kinect_io.body import Ellipsoid  # noqa: E402
 from kinect_io.frames import CameraIntrinsics  # noqa: E402
-from woz_console.perception.trunk_facing import (FacingConfig, FacingFailure, clean_rows,  # noqa: E402
-                                                 facing_normal, front_profile_yaw, rotate_about_vertical,
-                                                 trunk_yaw_deg)
+from woz_console.perception.trunk_facing import (FacingFailure, clean_rows, facing_normal,  # noqa: E402
+                                                 front_profile_yaw, rotate_about_vertical, trunk_yaw_deg)
 
 INTR = CameraIntrinsics()
 UP = np.array([0.0, -1.0, 0.0])
@@ -62,17 +61,10 @@ def test_no_clean_row_is_a_failure_value():
     arm = Ellipsoid(np.array([-0.12, 0.0, 1.85]), np.array([0.4, 0.05, 0.05]), np.eye(3)[:, [1, 0, 2]] * [1, 1, -1])
     arm = Ellipsoid(arm.center_m, arm.radii_m, np.stack([np.array([0, 1.0, 0]), np.array([1.0, 0, 0]),
                                                          np.array([0, 0, -1.0])], 1))
-    depth, lab, ut = _scene(0.0, 2.0, arm=arm)
-    est = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.7,
-                            config=FacingConfig(mirror_min_clean=None))
+    depth, lab, _ = _scene(0.0, 2.0, arm=arm)
+    est = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.7)
     assert isinstance(est, FacingFailure) and not est
     assert "rows" in est.reason
-    # (the trunk's top and bottom rows, narrower than the arm's reach, are its own contour: they
-    # place the midline, and the rows the arm cuts, measured about it, give the facing normal)
-    mirrored = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.7)
-    truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
-    assert mirrored and mirrored.n_rows > 100
-    assert abs(trunk_yaw_deg(mirrored.normal_cam, ut.center_m, UP) - truth) < 1.0, (mirrored, truth)
 
 
 def test_beyond_the_small_yaw_range_is_a_failure_value():
@@ -127,71 +119,14 @@ def _hide_flank_except(depth, lab, keep_rows):
 def test_three_clean_rows_give_a_profile_two_do_not():
     # FacingConfig.min_rows = 3: the fewest rows whose median slope rejects one outlying row.
     # Arms across the chest (grasping the other elbow) leave a trunk 3-4 rows bounded by its own
-    # contour; their profile is still far better than the moments alone. (Clean rows alone: the
-    # mirrored rows are off here, see the next test.)
-    clean_only = FacingConfig(mirror_min_clean=None)
+    # contour; their profile is still far better than the moments alone.
     depth, lab, ut = _scene(9.0, 2.0, seed=3)
     truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
     rows = np.nonzero((lab == 2).any(axis=1))[0]
     mid = int(rows[len(rows) // 2])
     d3, l3 = _hide_flank_except(depth, lab, {mid - 20, mid, mid + 20})
-    est = front_profile_yaw(d3, l3, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17, config=clean_only)
+    est = front_profile_yaw(d3, l3, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
     assert est and est.n_rows == 3 and abs(est.yaw_deg - truth) < 3.0, (est, truth)
     d2, l2 = _hide_flank_except(depth, lab, {mid - 20, mid + 20})
-    est2 = front_profile_yaw(d2, l2, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17, config=clean_only)
+    est2 = front_profile_yaw(d2, l2, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
     assert not est2 and "rows" in est2.reason
-
-
-def _arm_over_flank(depth, lab, share, keep_rows):
-    # an arm (label 5) 5 cm in front of the trunk's cut end over `share` of each row's width from
-    # its left image end, on every trunk row but keep_rows: the visible part of a cut row is
-    # asymmetric
-    depth, lab = depth.copy(), lab.copy()
-    for r in np.nonzero((lab == 2).any(axis=1))[0]:
-        if r in keep_rows:
-            continue
-        cols = np.nonzero(lab[r] == 2)[0]
-        k = int(round(share * len(cols)))
-        c = cols[:k]
-        depth[r, c] = depth[r, cols[k]] - 0.05
-        lab[r, c] = 5
-    return depth, lab
-
-
-@pytest.mark.parametrize("yaw", [0.0, 9.0, -6.0])
-def test_rows_an_arm_cuts_are_measured_about_the_midline(yaw):
-    # FacingConfig.mirror_min_clean: an arm over a third of every row but two leaves those two
-    # clean rows, too few alone (min_rows = 3). They place the midline; the cut rows are then
-    # measured about it on the pixels whose mirror image is seen, and give the facing normal back
-    # (its yaw is compared against the line of sight to the trunk's centre, as the fit's: the
-    # seen pixels' mean, the profile's own reference, is displaced toward the seen side).
-    depth, lab, ut = _scene(yaw, 2.0, seed=4)
-    truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
-    rows = np.nonzero((lab == 2).any(axis=1))[0]
-    mid = int(rows[len(rows) // 2])
-    d, lab_cut = _arm_over_flank(depth, lab, 1.0 / 3.0, {mid - 25, mid + 25})
-    assert clean_rows(lab_cut, 2, ARMS).sum() == 2
-    est = front_profile_yaw(d, lab_cut, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
-    assert est and est.n_rows > 20
-    assert abs(trunk_yaw_deg(est.normal_cam, ut.center_m, UP) - truth) < 1.5, (est, truth)
-    off = front_profile_yaw(d, lab_cut, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17,
-                            config=FacingConfig(mirror_min_clean=None))
-    assert not off and "rows" in off.reason
-    # one clean row does not place the midline (mirror_min_clean = 2)
-    d1, lab1 = _arm_over_flank(depth, lab, 1.0 / 3.0, {mid})
-    one = front_profile_yaw(d1, lab1, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
-    assert not one and "rows" in one.reason
-
-
-def test_clean_rows_that_disagree_do_not_place_the_midline():
-    # FacingConfig.mirror_midline_tol_m: two clean rows whose bisectors lie ~6 cm apart (one is
-    # not a whole section) place no midline: no mirrored rows, and two rows are too few alone.
-    depth, lab, ut = _scene(0.0, 2.0, seed=4)
-    rows = np.nonzero((lab == 2).any(axis=1))[0]
-    mid = int(rows[len(rows) // 2])
-    d, lab_cut = _arm_over_flank(depth, lab, 1.0 / 3.0, {mid - 25, mid + 25})
-    cols = np.nonzero(lab_cut[mid + 25] == 2)[0]
-    lab_cut[mid + 25, cols[-31:]] = 0  # 31 px ~ 12 cm off its right end: its bisector ~6 cm left
-    d[mid + 25, cols[-31:]] = 0.0
-    est = front_profile_yaw(d, lab_cut, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
-    assert not est and "rows" in est.reason

@@ -178,17 +178,8 @@ class EllipsoidConfig:
     # upper 86.0 -> 91.3 %, lower 84.0 -> 91.3 %, level 85.3 -> 88.7 %; confirmed on seeds 6,
     # 8-12, 180 holds not used while developing: upper 86.1 -> 91.7 %, lower 91.7 -> 92.8 %,
     # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
-    # short lower trunk). 0.5 -> 0.7 once the profile also measures the rows an arm cuts, about the
-    # trunk's midline (FacingConfig.mirror_min_clean): arms across the chest leave 3-5 clean rows,
-    # and the moments of the chest filled under the forearms turn it 10-18 deg (tuning seed 7
-    # hold 26, grasp_other_elbow at 1.9 m, upper trunk true -1.9: moments +11.8, profile -15.4
-    # from 3 clean rows, -0.4 from 41 with the mirrored ones). Oracle labels, err.py, tuning seeds
-    # 3, 12, 5, 7, 11 (180 holds x 5 frames): upper-trunk class (hold medians) 96.1 -> 98.9 %,
-    # lower 94.4 % unchanged, level over all frames 91.5 -> 92.1 %. The weight from the same runs'
-    # moment and profile yaws recombined (hold-median level with the true lean and arms; 94.4 %
-    # before): 0.5 93.3 %, 0.6 93.9 %, 0.7 95.0 %, 0.8 94.4 %, 1.0 89.4 % (the mirrored rows read
-    # the chest better than the filled moments; the lower trunk's profile alone stays worse).
-    facing_profile_weight: float = 0.7
+    # short lower trunk).
+    facing_profile_weight: float = 0.5
     facing: FacingConfig = field(default_factory=FacingConfig)
     # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
     # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a

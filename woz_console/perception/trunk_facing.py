@@ -19,13 +19,11 @@ same frontal plane directly, per horizontal slice of the trunk:
   one-sided or central gap in the points does not bias; b from the anthropometric depth/breadth
   ratio (ANSUR II, see ellipsoids.DEPTH_RATIO) times the row's measured half-breadth.
 
-Rows whose two ends are the trunk's own silhouette give their bisector; where an arm (or the
-image border) bounds a row, its true contour is hidden and its bisector unknown: such a row is
-measured about the trunk's midline (the clean rows' bisectors), on the pixels whose mirror image
-about it is also seen (FacingConfig.mirror_min_clean) — arms across the chest leave only 3-5
-clean rows, too few alone. A trunk leaning sideways is cut across its own image axis instead
-of along the rows (a row would cross its ends obliquely). The small-yaw relation holds to
-~20 deg; beyond, the caller keeps the moment fit's thin axis.
+Only rows whose two ends are the trunk's own silhouette count: where an arm (or the image
+border) bounds a row, its true contour is hidden and the bisector unknown. A trunk leaning
+sideways is cut across its own image axis instead of along the rows (a row would cross its
+ends obliquely). The small-yaw relation holds to ~20 deg; beyond, the caller keeps the moment
+fit's thin axis.
 """
 
 from __future__ import annotations
@@ -74,22 +72,6 @@ class FacingConfig:
     # Beyond this yaw the small-yaw relation fails (the visible surface wraps onto one flank):
     # the caller keeps the moment fit. Paper II-A's classes change at 3 and 15 deg.
     max_yaw_deg: float = 20.0
-    # Slices whose end an arm hides (arms across the chest, hands clasped in front) are used too,
-    # about the trunk's midline instead of their own (unknown) bisector: the midline is the clean
-    # slices' bisectors (a symmetric trunk's sagittal plane; parallel to its image axis), and
-    # only pixels whose mirror image about it is also the trunk's own surface count (the odd part
-    # of a symmetric section's profile is its turn; a one-sided gap cannot tilt it). None = off;
-    # else the fewest clean slices, agreeing within mirror_midline_tol_m, that place the midline.
-    mirror_min_clean: int | None = 2
-    # Clean slices' bisectors farther than this from their median (metres at the trunk's depth)
-    # are not the midline (a slice where the trunk meets another part, e.g. its last row against
-    # the lower trunk, need not be a whole section). Ours: 1 cm, the midline error that turns a
-    # chest's mirrored profile by ~2 deg (slope error 2 c2 x error, c2 ~ 1 / (2 x 0.25 m) for a
-    # chest's front), within the 3 deg T/N band.
-    mirror_midline_tol_m: float = 0.01
-    # Pixels within this many pixels of an arm are left out of the mirrored slices (mixed pixels
-    # and the Kinect's edge smear at the arm's outline: Khoshelham & Elberink 2012).
-    mirror_edge_px: int = 1
 
 
 @dataclass(frozen=True)
@@ -298,20 +280,6 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     ok = sl.clean & (cnt >= config.min_row_px)
     inside = np.abs(x) <= config.window * half_breadth[rows_idx]
     sel = inside & ok[rows_idx]
-    mirrored = _mirrored_rows(sl, labels, label, occluders, depth_m, intrinsics, up, has_z, half_breadth, cnt,
-                              axis_px if axis_px is not None else (0.0, -1.0), config)
-    if mirrored is not None:
-        # those slices' rays are the midline's: their lateral offsets and nearness against it
-        m_rows, m_pt, m_keep, m_toward, m_hb = mirrored
-        toward_r[m_rows] = m_toward[m_rows]
-        left_r = np.cross(up, toward_r)
-        ri_m = rows_idx[m_pt]
-        x_m = np.einsum("ij,ij->i", P[m_pt], left_r[ri_m])
-        x[m_pt] = x_m
-        w[m_pt] = np.einsum("ij,ij->i", P[m_pt], toward_r[ri_m])
-        half_breadth = np.where(m_rows, m_hb, half_breadth)
-        sel[m_pt] = m_keep & (np.abs(x_m) <= config.window * half_breadth[ri_m])
-        ok = ok | m_rows
     if not sel.any():
         return FacingFailure("no trunk row bounded by its own silhouette on both sides")
     ri, xs, ws = rows_idx[sel], x[sel], w[sel]
@@ -320,12 +288,8 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     # toward its flanks (an ellipse's), and where a gap (a forearm in front) removes points on
     # one side only, an unmodelled even term would tilt the slope.
     powers = (0, 1, 2, 4)
-    # x^k by products (x ** k with a general exponent was a third of the profile's time)
-    xk = {0: np.ones_like(xs), 1: xs}
-    for k in range(2, 9):
-        xk[k] = xk[k - 1] * xs
-    S = {k: np.bincount(ri, weights=xk[k], minlength=n_rows) for k in sorted({i + j for i in powers for j in powers})}
-    T = [np.bincount(ri, weights=ws * xk[k], minlength=n_rows) for k in powers]
+    S = {k: np.bincount(ri, weights=xs ** k, minlength=n_rows) for k in sorted({i + j for i in powers for j in powers})}
+    T = [np.bincount(ri, weights=ws * xs ** k, minlength=n_rows) for k in powers]
     good = (S[0] >= config.min_row_px) & ok
     idx = np.nonzero(good)[0]
     if len(idx) < config.min_rows:
@@ -364,73 +328,3 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
         return FacingFailure(f"yaw {yaw:.1f} deg beyond the small-yaw profile model")
     return FacingEstimate(yaw_deg=yaw, normal_cam=normal, n_rows=len(idx), shape_factor=factor,
                           slope_deg=float(np.degrees(phi)))
-
-
-def _mirrored_rows(sl: _Slices, labels: np.ndarray, label: int, occluders: tuple[int, ...], depth_m: np.ndarray,
-                   intrinsics: CameraIntrinsics, up: np.ndarray, has_z: np.ndarray,
-                   half_breadth: np.ndarray, cnt: np.ndarray, axis_px: tuple[float, float],
-                   config: FacingConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
-    """Slices with a hidden end, measured about the trunk's midline (FacingConfig.mirror_min_clean).
-
-    The midline is the median of the clean slices' bisectors that agree with their median within
-    mirror_midline_tol_m, parallel to the part's image axis (the slices are cut across it). A
-    pixel of such a slice counts when it and its mirror image about the midline are both the
-    part's own pixels with depth and neither lies within mirror_edge_px of an occluder. Returns
-    ((B,) bool slices used this way, (N',) bool their pixels among the part's N' pixels with
-    depth, (M,) bool which of those M pixels are kept, (B, 3) each slice's horizontal direction
-    toward the camera along the midline's ray, (B,) half-breadths with those slices' set to the
-    clean slices' median); None when off, without hidden-end slices, or with too few clean
-    slices to place the midline.
-    """
-    if config.mirror_min_clean is None:
-        return None
-    clean = sl.clean & (cnt >= config.min_row_px)
-    if int(clean.sum()) < config.mirror_min_clean:
-        return None
-    a = np.asarray(axis_px, float)
-    a = a / np.linalg.norm(a)
-    p = np.array([-a[1], a[0]])
-    t_mid_rows = sl.mid_uv @ p
-    # the midline, parallel to the part's image axis: the clean bisectors that agree
-    z_px = depth_m[sl.vs, sl.us]
-    z_ref = float(z_px[has_z].mean())
-    tol_px = config.mirror_midline_tol_m * intrinsics.fx / z_ref
-    t_clean = t_mid_rows[clean]
-    agree = np.abs(t_clean - np.median(t_clean)) <= tol_px
-    if int(agree.sum()) < config.mirror_min_clean:
-        return None
-    t_mid = float(np.median(t_clean[agree]))
-    rows = (~sl.clean) & (cnt >= config.min_row_px)
-    if not rows.any():
-        return None
-    H, W = labels.shape
-    b_all = sl.bin[has_z]
-    m_pt = rows[b_all]  # the pixels (with depth) of those slices
-    us, vs = sl.us[has_z][m_pt], sl.vs[has_z][m_pt]
-    t = us * p[0] + vs * p[1]
-    s = us * a[0] + vs * a[1]
-    tm = 2.0 * t_mid - t
-    um = np.rint(s * a[0] + tm * p[0]).astype(np.int64)
-    vm = np.rint(s * a[1] + tm * p[1]).astype(np.int64)
-    # on the part's bounding box plus the edge margin (a mirror outside it is not the part's)
-    r = config.mirror_edge_px
-    x0, x1 = max(int(sl.us.min()) - r, 0), min(int(sl.us.max()) + r + 1, W)
-    y0, y1 = max(int(sl.vs.min()) - r, 0), min(int(sl.vs.max()) + r + 1, H)
-    inside = (um >= x0) & (um < x1) & (vm >= y0) & (vm < y1)
-    um, vm = np.clip(um, x0, x1 - 1) - x0, np.clip(vm, y0, y1 - 1) - y0
-    lab_c = labels[y0:y1, x0:x1]
-    is_occluder = np.zeros(256, bool)
-    is_occluder[list(occluders)] = True
-    occ = is_occluder[lab_c].view(np.uint8)
-    near = cv2.dilate(occ, np.ones((2 * r + 1, 2 * r + 1), np.uint8)) > 0 if r > 0 else occ > 0
-    good = (lab_c == label) & (depth_m[y0:y1, x0:x1] > 0) & ~near
-    keep = inside & good[vs - y0, us - x0] & good[vm, um]
-    # the midline's ray per slice (its point on the slice's centre line), as the bisecting ray of a clean slice
-    s_c = sl.mid_uv @ a
-    mid = np.stack([s_c * a[0] + t_mid * p[0], s_c * a[1] + t_mid * p[1]], axis=1)
-    ray = np.stack([(mid[:, 0] - intrinsics.cx) / intrinsics.fx, (mid[:, 1] - intrinsics.cy) / intrinsics.fy,
-                    np.ones(len(mid))], axis=1)
-    ray_h = ray - (ray @ up)[:, None] * up
-    toward = -ray_h / np.linalg.norm(ray_h, axis=1, keepdims=True)
-    hb = np.where(rows, float(np.median(half_breadth[clean])), half_breadth)
-    return rows, m_pt, keep, toward, hb
