@@ -50,7 +50,7 @@ def run(args) -> dict:
     from woz_console.perception import static_pose as sp
     from woz_console.perception.accessibility import accessibility
     from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
-    from woz_console.perception.initialisation import InitialisationTracker
+    from woz_console.perception.init_tracker import InitialisationTracker
     from woz_console.perception.pipeline import features_of_fit, fit_model_on_frame
     from woz_console.perception.segmentation import segment_body_parts
     from woz_console.perception.segmentation_config import SegmentationConfig

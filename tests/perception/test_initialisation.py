@@ -9,8 +9,8 @@ import pytest
 from p1_constructed_scene import person_frame
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
-from woz_console.perception.initialisation import (InitialisationTracker, detect_initialisation,
-                                                   estimate_vertical)
+from woz_console.perception.init_tracker import InitialisationTracker
+from woz_console.perception.initialisation import detect_initialisation, estimate_vertical
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.types import Foreground
 

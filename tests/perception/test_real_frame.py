@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from woz_console.perception.foreground import extract_foreground
-from woz_console.perception.initialisation import InitialisationTracker, detect_initialisation
+from woz_console.perception.init_tracker import InitialisationTracker
+from woz_console.perception.initialisation import detect_initialisation
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.skin import detect_skin

@@ -8,7 +8,7 @@ import pytest
 from p1_constructed_scene import person_frame
 from woz_console.perception import reidentify as reid
 from woz_console.perception.foreground import extract_foreground
-from woz_console.perception.initialisation import InitialisationTracker
+from woz_console.perception.init_tracker import InitialisationTracker
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.types import Foreground
 

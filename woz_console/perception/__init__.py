@@ -27,8 +27,8 @@ from woz_console.perception.foreground import FloorPlane as FloorPlane
 from woz_console.perception.foreground import extract_foreground as extract_foreground
 from woz_console.perception.foreground import fit_floor_plane as fit_floor_plane
 from woz_console.perception.initialisation import InitFailure as InitFailure
-from woz_console.perception.initialisation import InitialisationTracker as InitialisationTracker
-from woz_console.perception.initialisation import InitTrackerState as InitTrackerState
+from woz_console.perception.init_tracker import InitialisationTracker as InitialisationTracker
+from woz_console.perception.init_tracker import InitTrackerState as InitTrackerState
 from woz_console.perception.initialisation import detect_initialisation as detect_initialisation
 from woz_console.perception.initialisation import estimate_vertical as estimate_vertical
 from woz_console.perception.segmentation import PART_NAMES as PART_NAMES

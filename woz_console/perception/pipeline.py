@@ -26,7 +26,8 @@ from woz_console.perception.classification_config import (ClassificationConfig, 
                                                           config_from_mapping)
 from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
 from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
-from woz_console.perception.initialisation import InitialisationTracker, estimate_vertical
+from woz_console.perception.init_tracker import InitialisationTracker
+from woz_console.perception.initialisation import estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_features, update_arm_memory
