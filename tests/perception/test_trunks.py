@@ -213,7 +213,7 @@ def test_front_surface_test_is_its_plain_formulation_to_the_bit(seed):
     z = 2.2 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.006, n)  # a curved chest
     arm = (np.abs(hgt - 1.2) < 0.05) & (lat > -0.1)  # a forearm across it, 8 cm in front
     z[arm] -= 0.08
-    got = _front_points(z, lat, hgt, cfg)
+    got, _ = _front_points(z, lat, hgt, cfg)
     assert np.array_equal(got, _front_points_plain(z, lat, hgt, cfg))
     assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01
 
@@ -233,9 +233,9 @@ def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     arm = (np.abs(lat) > 0.07) & (hgt < 1.3) & (hgt > 1.05)
     assert 0.25 < arm.mean() < 0.35
     z[arm] -= 0.06
-    got = _front_points(z, lat, hgt, CFG.trunks)
+    got, _ = _front_points(z, lat, hgt, CFG.trunks)
     assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01
-    old = _front_points(z, lat, hgt, replace(CFG.trunks, front_fit_trim_m=0.0))
+    old, _ = _front_points(z, lat, hgt, replace(CFG.trunks, front_fit_trim_m=0.0))
     assert old[arm].mean() < 0.5  # the behaviour this replaces (the test can tell them apart)
 
 

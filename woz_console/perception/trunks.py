@@ -127,20 +127,20 @@ def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_la
     return np.where(np.isfinite(s), mid_low + s * (neck_lat - mid_low), fallback)
 
 
-def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg, near: bool = False):
+def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray | None]:
     """Which trunk points are nearer than the trunk's own front surface (arms across the chest).
 
     z, a, b: (N,) float64 depth, lateral and height of the trunk's points (depth > 0), in
     image order. The surface: depth as a quadratic in (lateral, height), fitted by least
     squares and refitted on the points not in front of it (arm points only ever lie in front,
-    so the trimming is one-sided). Returns (N,) bool: in front by more than the threshold;
-    with near=True, (that, (N,) bool in front by more than the trunk's own scatter
-    TrunkConfig.front_grow_m + sigma(z), or None when that is off).
+    so the trimming is one-sided). Returns ((N,) bool in front by more than the threshold,
+    (N,) bool in front by more than the trunk's own scatter TrunkConfig.front_grow_m + sigma(z),
+    or None when that is off).
     """
     n = len(z)
     none = np.zeros(n, bool)
     if n < 60:
-        return (none, None) if near else none
+        return none, None
     a0, b0 = a.mean(), b.mean()
     a, b = a - a0, b - b0
     zc = float(np.partition(z, n // 2)[n // 2])  # the median depth (upper middle)
@@ -162,7 +162,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg, near: bool =
     coef = None
     for _ in range(cfg.front_fit_iterations):
         if (len(sz) if keep is None else np.count_nonzero(keep)) < 30:
-            return (none, None) if near else none
+            return none, None
         if keep is None:
             M, y = As, sz
         else:
@@ -176,7 +176,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg, near: bool =
             break
         keep = new_keep
     if coef is None:
-        return (none, None) if near else none
+        return none, None
     # resid = z - (c0 + c1 a + c2 b + c3 a a + c4 b b + c5 a b): that sum, in that order, in place
     s = coef[1] * a
     s += coef[0]
@@ -192,8 +192,6 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg, near: bool =
     t *= b
     s += t
     np.subtract(z, s, out=s)
-    if not near:
-        return s < -thr
     grow = cfg.front_grow_m + sigma if cfg.front_grow_m > 0 else None
     return s < -thr, (s < -min(thr, grow) if grow is not None else None)
 
@@ -242,7 +240,7 @@ def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f
         return idx
     at = idx if n_ok == len(idx) else idx[ok]
     front, near = _front_points(z if n_ok == len(idx) else z[ok], lat_f[at].astype(np.float64),
-                                hts_f[at].astype(np.float64), cfg, near=True)
+                                hts_f[at].astype(np.float64), cfg)
     if not front.any():
         return idx
     if near is not None and shape is not None:
@@ -386,13 +384,16 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         midline = _trunk_midline(hts_f[idx_u], mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
         upper = idx_u[np.abs(lat_f[idx_u] - midline) <= half_u]
-        # the narrowest limb's half breadth at the trunk's depth: the growth's seed patch
-        zt = depth_f[upper[:: max(1, upper.size // 500)]] if upper.size else depth_f[:0]
-        zt = float(np_median(zt[zt > 0])) if np.any(zt > 0) else 2.0
-        seed_px = int(round(cfg.front_seed_ratio * stature * frame.intrinsics.fx / max(zt, 0.3)))
-        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg, (h, w), seed_px)] = PartLabel.UPPER_TRUNK
+        grow_shape, seed_px = None, 1
+        if cfg.front_grow_m > 0:
+            # the narrowest limb's half breadth at the trunk's depth: the growth's seed patch
+            zt = depth_f[upper[:: max(1, upper.size // 500)]] if upper.size else depth_f[:0]
+            zt = float(np_median(zt[zt > 0])) if np.any(zt > 0) else 2.0
+            grow_shape = (h, w)
+            seed_px = int(round(cfg.front_seed_ratio * stature * frame.intrinsics.fx / max(zt, 0.3)))
+        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg, grow_shape, seed_px)] = PartLabel.UPPER_TRUNK
         lower = idx_l[np.abs(lat_f[idx_l] - mid_l) <= cfg.lower_trunk_half_width_ratio * stature]
-        lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg, (h, w), seed_px)] = PartLabel.LOWER_TRUNK
+        lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg, grow_shape, seed_px)] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
     # Everything remaining below the hips is the lower body (legs); above the hips only the
