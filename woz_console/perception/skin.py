@@ -46,14 +46,20 @@ def _clean_u8(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
     return m
 
 
+_S_MAX = 3 * 255  # the largest R+G+B
+# 1 / max(S, 1) in float32 for every integer sum S (the same numbers as dividing per pixel)
+_INV_S = (1.0 / np.maximum(np.arange(_S_MAX + 1, dtype=np.float32), 1.0)).astype(np.float32)
+
+
 def _rg(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(..., 3) uint8 RGB -> normalised chromaticity r = R/S, g = G/S and the sum S = R+G+B (float32)."""
-    # (the sum of three integers <= 255 is exact in float32 in any order: three adds instead of
-    # a reduction over the short last axis, ~5x dearer; uint8 x float32 is formed in float32)
-    s = rgb[..., 0].astype(np.float32)
+    """(..., 3) uint8 RGB -> normalised chromaticity r = R/S, g = G/S (float32) and the sum
+    S = R+G+B (intp: it indexes the per-sum tables _INV_S and _m2_tables)."""
+    # (three integer adds instead of a reduction over the short last axis, ~5x dearer; S takes
+    # only 766 values, so 1/S is looked up; uint8 x float32 is formed in float32)
+    s = rgb[..., 0].astype(np.intp)
     s += rgb[..., 1]
     s += rgb[..., 2]
-    inv = 1.0 / np.maximum(s, 1.0)
+    inv = _INV_S.take(s)
     return rgb[..., 0] * inv, rgb[..., 1] * inv, s
 
 
@@ -129,28 +135,94 @@ def _m2(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.nda
     return _m2_rgs(*_rg(rgb), model, config)
 
 
+@functools.lru_cache(maxsize=8)
+def _m2_tables(model: tuple[float, ...], noise_counts: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Per R+G+B sum S (0 ... 765): the widened covariance's a = cov_00 + extra(S) and
+    c = cov_11 + extra(S) and the determinant a c - b b (float64), and b, where extra(S) =
+    (noise_counts * sqrt(2) / max(S, 1))^2 in float32 -- what _m2_rgs formed per pixel from
+    the pixel's S, formed once per model for every S."""
+    cov = _model_cov(model)
+    s = np.arange(_S_MAX + 1, dtype=np.float32)
+    extra = (noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
+    a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
+    det = np.multiply(a, c)
+    det -= b * b
+    return a, c, det, b
+
+
 def _m2_rgs(r: np.ndarray, g: np.ndarray, s: np.ndarray, model: tuple[float, ...],
             config: SkinConfig) -> np.ndarray:
     """_m2 from the pixels' r, g and R+G+B (_rg), so several models share one conversion."""
     dr, dg = r - model[0], g - model[1]
-    cov = _model_cov(tuple(model[:MODEL_LEN]))
-    extra = (config.pixel_noise_counts * 1.4142 / np.maximum(s, 1.0)) ** 2
-    a, b, c = cov[0, 0] + extra, cov[0, 1], cov[1, 1] + extra
+    a_s, c_s, det_s, b = _m2_tables(tuple(model[:MODEL_LEN]), float(config.pixel_noise_counts))
     # m2 = (c dr dr - 2 b dr dg + a dg dg) / (a c - b b), each product in float64 in that order,
-    # in place (the plain expression's dozen float64 temporaries cost more than its arithmetic)
+    # in place (the plain expression's dozen float64 temporaries cost more than its arithmetic);
+    # a, c and the determinant depend on the pixel only through S: looked up
     dr, dg = dr.astype(np.float64), dg.astype(np.float64)
-    m2 = np.multiply(c, dr)
+    m2 = np.multiply(c_s.take(s), dr)
     m2 *= dr
     t = np.multiply(2.0 * b, dr)
     t *= dg
     m2 -= t
-    np.multiply(a, dg, out=t)
+    np.multiply(a_s.take(s), dg, out=t)
     t *= dg
     m2 += t
-    np.multiply(a, c, out=t)
-    t -= b * b
-    m2 /= t
+    m2 /= det_s.take(s)
     return m2
+
+
+def _face_test(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
+    """(..., 3) RGB -> within face_model_sigmas of the skin's chromaticity (the face model)."""
+    return _m2(rgb, model[:MODEL_LEN], config) <= config.face_model_sigmas ** 2
+
+
+def _garments_test(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig) -> np.ndarray:
+    """(n, 3) RGB -> nearer (Mahalanobis) the skin's chromaticity than every garment's."""
+    rgs = _rg(rgb)
+    own = _m2_rgs(*rgs, model[:MODEL_LEN], config)
+    keep = np.ones(len(rgb), bool)
+    for k in range(MODEL_LEN, len(model) - MODEL_LEN + 1, MODEL_LEN):
+        keep &= own < _m2_rgs(*rgs, model[k:k + MODEL_LEN], config)
+    return keep
+
+
+# Both tests are functions of a colour alone (R, G, B), and a person's skin and clothes under
+# one light show the same few ten thousand colours frame after frame: each colour's answers are
+# kept per model, in a table over the 2^24 colours (np.zeros: pages are mapped only where
+# colours fall, a few hundred kB), and only colours not met before are computed.
+_FACE_KNOWN, _FACE_YES, _GARMENTS_KNOWN, _GARMENTS_YES = 1, 2, 4, 8
+
+
+@functools.lru_cache(maxsize=4)
+def _colour_answers(model: tuple[float, ...], face_model_sigmas: float, pixel_noise_counts: float) -> np.ndarray:
+    """The per-colour answer table of one model (bits _FACE_* and _GARMENTS_*)."""
+    return np.zeros(1 << 24, np.uint8)
+
+
+def _colour_keys(rgb: np.ndarray) -> np.ndarray:
+    """(n, 3) uint8 RGB -> (n,) R << 16 | G << 8 | B."""
+    key = rgb[:, 0].astype(np.intp)
+    key <<= 8
+    key |= rgb[:, 1]
+    key <<= 8
+    key |= rgb[:, 2]
+    return key
+
+
+def _remembered(table: np.ndarray, rgb: np.ndarray, known: int, yes: int, test) -> np.ndarray:
+    """(n, 3) uint8 RGB -> test(rgb), from the table where the colour was met before (and the
+    colours met now for the first time stored)."""
+    keys = _colour_keys(rgb)
+    v = table.take(keys)
+    miss = np.flatnonzero((v & known) == 0)
+    if miss.size:
+        ans = test(np.take(rgb, miss, axis=0))
+        # (a colour met twice in the batch gets the same answer twice; the other test's bits
+        # read with v are kept)
+        new = v.take(miss) | np.where(ans, known | yes, known).astype(np.uint8)
+        table[keys.take(miss)] = new
+        v[miss] = new
+    return (v & yes) != 0
 
 
 def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
@@ -159,17 +231,26 @@ def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
     pixels' local mean colours (mean_rgb, same shape as rgb) must also lie nearer the skin than
     each garment: a single pixel's chromaticity noise (~0.006 at mid brightness) is of the order of
     a beige shirt's distance from the skin (~0.012 in g), a 3 x 3 mean's is a third of it."""
-    ok = _m2(rgb, model[:MODEL_LEN], config) <= config.face_model_sigmas ** 2
-    if len(model) >= 2 * MODEL_LEN:
+    model = tuple(model)
+    garments = len(model) >= 2 * MODEL_LEN
+    if rgb.dtype != np.uint8 or rgb.shape[-1] != 3 or (mean_rgb is not None and mean_rgb.dtype != np.uint8):
+        ok = _face_test(rgb, model, config)  # (not 8-bit colours: no table)
+        table = None
+    else:
+        table = _colour_answers(model, float(config.face_model_sigmas), float(config.pixel_noise_counts))
+        ok = _remembered(table, rgb.reshape(-1, 3), _FACE_KNOWN, _FACE_YES,
+                         lambda px: _face_test(px, model, config)).reshape(rgb.shape[:-1])
+    if garments:
         # (only the pixels that passed need the garments' test)
         src = (mean_rgb if mean_rgb is not None else rgb).reshape(-1, 3)
         flat = ok.reshape(-1)
         idx = np.flatnonzero(flat)
-        rgs = _rg(np.take(src, idx, axis=0))
-        own = _m2_rgs(*rgs, model[:MODEL_LEN], config)
-        keep = np.ones(idx.size, bool)
-        for k in range(MODEL_LEN, len(model) - MODEL_LEN + 1, MODEL_LEN):
-            keep &= own < _m2_rgs(*rgs, model[k:k + MODEL_LEN], config)
+        px = np.take(src, idx, axis=0)
+        if table is None:
+            keep = _garments_test(px, model, config)
+        else:
+            keep = _remembered(table, px, _GARMENTS_KNOWN, _GARMENTS_YES,
+                               lambda p: _garments_test(p, model, config))
         flat[idx] = keep
         ok = flat.reshape(ok.shape)
     return ok
