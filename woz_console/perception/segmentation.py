@@ -35,7 +35,8 @@ _PART_INTS = tuple((name, int(PART_LABELS[name])) for name in PART_NAMES)
 
 def _median_column(mask: np.ndarray) -> float:
     """np.median(np.nonzero(mask)[1]) from the column counts (the same number)."""
-    cum = np.cumsum(np.count_nonzero(mask, axis=0))
+    # (the counts by cv2.reduce over the 0/1 view: ~2.5x cheaper than count_nonzero(axis=0))
+    cum = np.cumsum(cv2.reduce(as_u8(mask), 0, cv2.REDUCE_SUM, dtype=cv2.CV_32S).ravel())
     n = int(cum[-1])
     lo = int(np.searchsorted(cum, (n - 1) // 2, side="right"))
     hi = int(np.searchsorted(cum, n // 2, side="right"))
@@ -63,11 +64,15 @@ def _empty(shape: tuple[int, int], notes: tuple[str, ...], skin=None) -> BodyPar
 def _midline_px(fg_crop: np.ndarray, skin_crop: np.ndarray, heights: np.ndarray,
                 init: Initialisation | None, x0: int) -> float:
     """Image column of the upper trunk's centre: median column of non-skin data in the trunk band."""
-    body = fg_crop & ~skin_crop
     if init is not None:
-        band = body & np.isfinite(heights) & (heights > init.waist_height_m) & (heights < init.shoulder_height_m)
+        # (in place; NaN heights -- no depth -- compare False, so no isfinite pass is needed)
+        band = heights > init.waist_height_m
+        band &= heights < init.shoulder_height_m
+        band &= fg_crop
+        band &= ~skin_crop
         if np.count_nonzero(band) > 20:
             return _median_column(band) + x0
+    body = fg_crop & ~skin_crop
     cols = np.nonzero(body)[1]
     return float(np.median(cols)) + x0 if cols.size else float(x0 + fg_crop.shape[1] / 2)
 
