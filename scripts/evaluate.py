@@ -190,11 +190,14 @@ def _miss(pose, h) -> str:
     f = pose.features
     got = (f"{f.upper_trunk.value}/{f.lower_trunk.value} {f.lean.value} {f.arm_left.value},{f.arm_right.value}"
            f" -> {pose.accessibility.level}({pose.accessibility.finer})")
-    yaw = (f"yaw {f.upper_trunk.measure_deg if f.upper_trunk.measure_deg is not None else float('nan'):.1f}/"
-           f"{f.lower_trunk.measure_deg if f.lower_trunk.measure_deg is not None else float('nan'):.1f}"
-           f" (true {h.upper_trunk_yaw_deg:.1f}/{h.lower_trunk_yaw_deg:.1f}), lean {f.lean.measure_deg}"
-           f" (true {h.lean_pitch_deg:.1f}/{h.lean_roll_deg:.1f})")
+    yaw = (f"yaw {_deg(f.upper_trunk.measure_deg)}/{_deg(f.lower_trunk.measure_deg)}"
+           f" (true {h.upper_trunk_yaw_deg:.1f}/{h.lower_trunk_yaw_deg:.1f}), lean {_deg(f.lean.measure_deg)}"
+           f" (true pitch/roll {h.lean_pitch_deg:.1f}/{h.lean_roll_deg:.1f})")
     return f"{where}: got {got}, truth {want}; {yaw}"
+
+
+def _deg(v: float | None) -> str:
+    return "n/a" if v is None else f"{v:.1f}"
 
 
 def _fmt(v: float, pct: bool = True) -> str:
