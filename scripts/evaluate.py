@@ -196,6 +196,16 @@ def _miss(pose, h) -> str:
     return f"{where}: got {got}, truth {want}; {yaw}"
 
 
+def _nan_to_none(v):
+    if isinstance(v, float) and v != v:
+        return None
+    if isinstance(v, dict):
+        return {k: _nan_to_none(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_nan_to_none(x) for x in v]
+    return v
+
+
 def _deg(v: float | None) -> str:
     return "n/a" if v is None else f"{v:.1f}"
 
@@ -292,7 +302,8 @@ def main() -> int:
     if args.json:
         payload = {k: v for k, v in res.items() if k != "holds"}
         payload["holds"] = [h.to_dict() for h in res["holds"].values()]
-        Path(args.json).write_text(json.dumps(payload, indent=1, default=str))
+        # (strict JSON: an undefined number -- kappa over one class, IoU of a part never seen -- is null)
+        Path(args.json).write_text(json.dumps(_nan_to_none(payload), indent=1, default=str, allow_nan=False))
     return 0
 
 
