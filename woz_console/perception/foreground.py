@@ -417,11 +417,12 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     return True, ""
 
 
-def _find_people(z: np.ndarray, valid: np.ndarray, rgb_ds: np.ndarray, cfg: ForegroundConfig,
+def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: ForegroundConfig,
                  config: SegmentationConfig, intr: CameraIntrinsics, ds: int, H: int,
                  floor: "FloorPlane | None") -> tuple[np.ndarray, list[_Component], list[_Component], list[_Component]]:
     """The downsampled grid's depth components at cfg's edge threshold -> (labels, components,
-    pieces (attachment candidates below the speck floor), the person-like components)."""
+    pieces (attachment candidates below the speck floor), the person-like components).
+    rgb: the full-resolution image (skin is looked for on the grid's pixels of it)."""
     free = _edge_free(z, valid, cfg)
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
     counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
@@ -452,7 +453,7 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb_ds: np.ndarray, cfg: Fore
     people = []
     for c in comps:
         ok, _ = _looks_like_person(c, labels, z, cfg, intr, ds, H, floor)
-        if ok and not _has_skin(c, labels, rgb_ds, config, intr, ds):
+        if ok and not _has_skin(c, labels, rgb, config, intr, ds):
             ok = False
         if ok:
             people.append(c)
@@ -468,7 +469,7 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb_ds: np.ndarray, cfg: Fore
             # (skin on the union, as on any candidate: furniture nearer than a person split at
             # the waist -- tuning seed 11, crossed arms at 2.75 m, a cabinet at 2.65 m -- would
             # otherwise be taken for them on that frame)
-            if ok and _has_skin(merged[0], merged[1], rgb_ds, config, intr, ds):
+            if ok and _has_skin(merged[0], merged[1], rgb, config, intr, ds):
                 people.append(c)
                 break
     return labels, comps, pieces, people
@@ -509,15 +510,14 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
     floor_t = floor.as_tuple() if floor is not None else None
-    rgb_ds = frame.rgb[::ds, ::ds]
-    labels, comps, pieces, people = _find_people(z, valid, rgb_ds, cfg, config, intr, ds, H, floor)
+    labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
     if not people and cfg.edge_retry_sigmas > 0:
         # Nobody at the noise model's edge threshold: a person can be joined to what stands
         # behind through a single pair of readings one threshold apart (ForegroundConfig.
         # edge_retry_sigmas); once more at the tighter threshold, which the union with the
         # attached pieces and the person tests still judge.
         cfg = replace(cfg, edge_sigmas=cfg.edge_retry_sigmas)
-        labels, comps, pieces, people = _find_people(z, valid, rgb_ds, cfg, config, intr, ds, H, floor)
+        labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
     attached = {c.label: _attached(c, comps + pieces, labels, cfg, ds, intr) for c in people}
     if len(people) > 1:
         # Several person-like components: furniture cut by the image's lower edge (a chair back,
@@ -577,11 +577,26 @@ def _has_head(comp: _Component, labels: np.ndarray, cfg: ForegroundConfig, intr:
     return float(np.median(np.count_nonzero(top, axis=1))) * ds * z / intr.fx <= cfg.head_top_max_width_m
 
 
-def _has_skin(comp: _Component, labels: np.ndarray, rgb_ds: np.ndarray, config: SegmentationConfig,
+def _downsampled_crop(rgb: np.ndarray, ds: int, y0: int, x0: int, h: int, w: int) -> np.ndarray:
+    """rgb[::ds, ::ds][y0:y0 + h, x0:x0 + w] as a contiguous array: through cv2.resize's nearest
+    pixel (source index ds * i) of the full-resolution box when that box lies in the image -- the
+    same pixels, ~4x cheaper than numpy's copy of a strided 3-byte view."""
+    if (ds > 1 and h > 0 and w > 0 and rgb.dtype == np.uint8
+            and ds * (y0 + h) <= rgb.shape[0] and ds * (x0 + w) <= rgb.shape[1]):
+        box = rgb[ds * y0:ds * (y0 + h), ds * x0:ds * (x0 + w)]
+        return cv2.resize(box, (w, h), interpolation=cv2.INTER_NEAREST)
+    return np.ascontiguousarray(rgb[::ds, ::ds][y0:y0 + h, x0:x0 + w])
+
+
+def _has_skin(comp: _Component, labels: np.ndarray, rgb: np.ndarray, config: SegmentationConfig,
               intr: CameraIntrinsics, ds: int) -> bool:
+    """Skin (Chai & Ngan) on the component: at least Table I's noise area of it.
+
+    rgb: the full-resolution image (the map is made on the downsampled grid's pixels)."""
     sl = (slice(comp.y0, comp.y0 + comp.h), slice(comp.x0, comp.x0 + comp.w))
     crop = labels[sl] == comp.label
-    n = int(np.count_nonzero(crop & skin_map(rgb_ds[sl], config=config.skin)))
+    rgb_ds = _downsampled_crop(rgb, ds, comp.y0, comp.x0, comp.h, comp.w)
+    n = int(np.count_nonzero(crop & skin_map(rgb_ds, config=config.skin)))
     need = config.table_i.noise_area_m2 * intr.fx * intr.fy / (ds * ds * comp.depth_m ** 2)
     return n >= need
 
@@ -650,20 +665,23 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     msk = label_mask(labels[y0:y1, x0:x1], labs)
     if ds == 1:
         return msk.copy(), (y0, x0)
-    sub = cv2.dilate(msk.view(np.uint8), np.ones((3, 3), np.uint8))
     # Each grown pixel takes the depth of its neighbouring component pixel (max filter on a
     # mask-only depth: neighbours on one body surface differ by less than the edge step).
     zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32, copy=False), np.ones((3, 3), np.uint8))
     # (the threshold is a function of zref alone: computed on the coarse grid, then upsampled
-    # like it -- the same numbers at a quarter of the work)
+    # like it -- the same numbers at a quarter of the work; INTER_NEAREST_EXACT is INTER_NEAREST
+    # for an integer factor, and cheaper)
     thr_ds = kinect_edge_threshold_m(zref, cfg)
     thr_ds *= 1.5
-    up = cv2.resize(sub, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
-    zup = cv2.resize(zref, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
-    thr = cv2.resize(thr_ds, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST)
+    zup = cv2.resize(zref, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST_EXACT)
+    thr = cv2.resize(thr_ds, None, fx=ds, fy=ds, interpolation=cv2.INTER_NEAREST_EXACT)
     fy0, fx0 = y0 * ds, x0 * ds
-    fy1, fx1 = min(H, fy0 + up.shape[0]), min(W, fx0 + up.shape[1])
-    up, zup, thr = up[:fy1 - fy0, :fx1 - fx0], zup[:fy1 - fy0, :fx1 - fx0], thr[:fy1 - fy0, :fx1 - fx0]
+    fy1, fx1 = min(H, fy0 + zup.shape[0]), min(W, fx0 + zup.shape[1])
+    zup, thr = zup[:fy1 - fy0, :fx1 - fx0], thr[:fy1 - fy0, :fx1 - fx0]
+    # The component's 3x3 dilation, upsampled: where zref > 0 (its depths are valid readings,
+    # > min_depth_m > 0, and the masked depth is 0 elsewhere) -- one compare instead of a
+    # dilation and an upsampling of the mask.
+    up = np.greater(zup, 0.0).view(np.uint8)
     d = depth[fy0:fy1, fx0:fx1]
     # keep = up & (d > 0) & (|d - zup| < thr), as 0/1 uint8 through cv2 (one pass per step,
     # no temporaries; cv2.absdiff is the same float32 |d - zup|)
