@@ -10,7 +10,8 @@ from p1_constructed_scene import person_frame
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
 from woz_console.perception.init_tracker import InitialisationTracker
-from woz_console.perception.initialisation import detect_initialisation, estimate_vertical
+from woz_console.perception.initialisation import (detect_initialisation, estimate_vertical, person_points,
+                                                   section_centre_axis)
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.types import Foreground
 
@@ -59,6 +60,51 @@ def test_vertical_fallbacks_without_a_floor():
     flat = Foreground(np.zeros_like(fg.mask), True)
     up, source, _ = estimate_vertical(frame2, flat, config=CFG)
     assert source == "camera_y" and tuple(up) == (0.0, -1.0, 0.0)
+
+
+@pytest.mark.parametrize("kw", [dict(dist_m=2.6), dict(dist_m=2.0, pitch_deg=7.0),
+                                dict(dist_m=3.2, noise_m=0.004), dict(dist_m=1.8, stature_m=1.6)])
+def test_body_axis_through_the_sections_centres_not_the_front_surface(kw):
+    # The constructed person stands upright: the axis through the silhouette rows' section
+    # centres is the vertical within ~1 deg; the principal axis of the visible front surface
+    # (chest and face nearer the camera than the shins) is 1.8-3.2 deg off in pitch.
+    frame, _ = person_frame(**kw)
+    fg = extract_foreground(frame, config=CFG)
+    p = math.radians(kw.get("pitch_deg", 0.0))
+    true_up = np.array([0.0, -math.cos(p), -math.sin(p)])
+    axis = section_centre_axis(frame, fg.mask, CFG)
+    assert axis is not None
+    assert math.degrees(math.acos(min(1.0, float(axis @ true_up)))) < 1.2
+    pts = person_points(frame, fg.mask)
+    _, _, vt = np.linalg.svd(pts - pts.mean(axis=0), full_matrices=False)
+    front = vt[0] if vt[0][1] < 0 else -vt[0]
+    assert math.degrees(math.acos(min(1.0, float(front @ true_up)))) > 1.5
+
+
+def test_body_axis_needs_a_silhouette():
+    frame, _ = person_frame(dist_m=2.6)
+    few = np.zeros(frame.depth_m.shape, bool)
+    few[200:220, 300:340] = True  # 10 sampled rows: no body
+    assert section_centre_axis(frame, few, CFG) is None
+    lying = np.zeros(frame.depth_m.shape, bool)
+    for k in range(300):  # a person-wide band running 60 deg from the image's vertical
+        lying[100 + k // 3, 100 + k: 130 + k] = True
+    assert section_centre_axis(frame, lying, CFG) is None
+
+
+def test_the_section_centre_axis_is_the_vertical_when_switched_on():
+    frame, fg = _init(dist_m=2.6)
+    no_floor = dataclasses.replace(fg, floor_plane=None)
+    depth = frame.depth_m.copy()
+    depth[~fg.mask] = 0  # nothing but the person: no floor to fit
+    frame2 = dataclasses.replace(frame, depth_m=depth)
+    on = dataclasses.replace(CFG, initialisation=dataclasses.replace(CFG.initialisation,
+                                                                       body_axis_section_centres=True))
+    up_on, source, _ = estimate_vertical(frame2, no_floor, config=on)
+    up_off, _, _ = estimate_vertical(frame2, no_floor, config=CFG)
+    assert source == "init_pose"
+    err = lambda u: math.degrees(math.acos(min(1.0, float(np.dot(u, [0.0, -1.0, 0.0])))))
+    assert err(up_on) < 1.2 < 1.5 < err(up_off)
 
 
 @pytest.mark.parametrize("arms,reason", [("crossed", "arms not hanging"), ("hand_on_head", "arms not hanging"),

@@ -51,6 +51,7 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
 
     Returns (up_cam (3,), source, floor plane or None). A floor seen only as a thin far strip
     (FloorPlane.depth_spread_m small) gives the floor's height but not the vertical.
+    points_cam_m: the person's points (person_points) if already computed.
     """
     floor = None
     fit = fit_floor_plane(frame.depth_m, frame.intrinsics, config=config.floor, exclude=foreground.mask)
@@ -59,8 +60,7 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
     elif foreground.floor_plane is not None:
         n = foreground.floor_plane
         floor = FloorPlane((n[0], n[1], n[2]), n[3], 0, 0.0)
-    pts = points_cam_m if points_cam_m is not None else person_points(frame, foreground.mask)
-    axis = _body_axis(pts, config)
+    axis = _init_pose_axis(frame, foreground.mask, points_cam_m, config)
     if floor is not None and floor.depth_spread_m >= config.floor.min_spread_for_vertical_m:
         n = np.asarray(floor.up_cam, float)
         # The person stands upright in the start pose: a floor normal far from the body axis
@@ -72,8 +72,20 @@ def estimate_vertical(frame: RGBDFrame, foreground: Foreground, *,
     return np.array([0.0, -1.0, 0.0]), "camera_y", floor
 
 
+def _init_pose_axis(frame: RGBDFrame, mask: np.ndarray, points_cam_m: np.ndarray | None,
+                    config: SegmentationConfig) -> np.ndarray | None:
+    """The start pose's body axis: through the sections' centres (InitialisationConfig.body_axis_section_centres)
+    or the principal axis of the visible points."""
+    if config.initialisation.body_axis_section_centres:
+        return section_centre_axis(frame, mask, config)
+    return _body_axis(points_cam_m if points_cam_m is not None else person_points(frame, mask), config)
+
+
 def _body_axis(pts: np.ndarray, config: SegmentationConfig) -> np.ndarray | None:
-    """The standing person's principal axis (pointing up), if within body_axis_max_tilt_deg of camera -y."""
+    """The standing person's principal axis (pointing up), if within body_axis_max_tilt_deg of camera -y.
+
+    The axis of the visible front surface, not of the body: see section_centre_axis.
+    """
     if pts.shape[0] <= 50:
         return None
     c = pts - pts.mean(axis=0)
@@ -81,6 +93,64 @@ def _body_axis(pts: np.ndarray, config: SegmentationConfig) -> np.ndarray | None
     a = vt[0] if vt[0][1] < 0 else -vt[0]
     if math.degrees(math.acos(min(1.0, -a[1]))) <= config.initialisation.body_axis_max_tilt_deg:
         return a / np.linalg.norm(a)
+    return None
+
+
+def section_centre_axis(frame: RGBDFrame, mask: np.ndarray,
+                        config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> np.ndarray | None:
+    """The standing person's axis (pointing up) through the centres of their cross-sections, or None.
+
+    Each image row cuts the body into sections (head, trunk with the hanging arms, two legs).
+    A section's centre is on the body's axis; the visible front surface is not (the chest and
+    the face lie several cm nearer the camera than the shins, relative to their own centres,
+    so the front surface's principal axis leans its top toward the camera: 0.4-1.2 deg of pitch
+    on tuning seeds 1-12, 23). What is symmetric about the axis is the silhouette: where the
+    line of sight grazes a section (its widest extent, the silhouette's edge) the surface is
+    at the section's centre depth. So per row and run of person pixels: the centre column, at
+    the mean depth of the run's outer body_axis_edge_share of pixels each side; a row's centre
+    = its runs' centres weighted by their pixels; the axis = a line fitted through the rows'
+    centres (weighted by pixels; rows off the line by > body_axis_trim_mads MADs dropped, twice).
+    None if too few rows or the axis is more than body_axis_max_tilt_deg from camera -y.
+    """
+    cfg = config.initialisation
+    K = frame.intrinsics
+    step = max(1, cfg.body_axis_row_step)
+    z = frame.depth_m[::step]
+    m = mask[::step] & (z > 0)
+    h, w = m.shape
+    pad = np.zeros((h, w + 2), np.int8)
+    pad[:, 1:-1] = m
+    d = np.diff(pad, axis=1)
+    rows, starts = np.nonzero(d == 1)
+    _, ends = np.nonzero(d == -1)  # same row-major order: run i is [starts[i], ends[i])
+    n = ends - starts
+    ok = n >= cfg.body_axis_min_run_px
+    rows, starts, ends, n = rows[ok], starts[ok], ends[ok], n[ok]
+    if len(np.unique(rows)) < cfg.body_axis_min_rows:
+        return None
+    k = np.maximum(1, np.round(cfg.body_axis_edge_share * n).astype(int))
+    cs = np.zeros((h, w + 1))
+    cs[:, 1:] = np.cumsum(np.where(m, z, 0.0), axis=1)
+    edge_z = (cs[rows, starts + k] - cs[rows, starts] + cs[rows, ends] - cs[rows, ends - k]) / (2 * k)
+    P = K.backproject(0.5 * (starts + ends - 1), (rows * step).astype(float), edge_z)
+    uniq, inv = np.unique(rows, return_inverse=True)
+    wt = np.bincount(inv, weights=n)
+    C = np.stack([np.bincount(inv, weights=P[:, j] * n) / wt for j in range(3)], axis=1)
+    keep = np.ones(len(C), bool)
+    for _ in range(3):
+        sw = np.sqrt(wt[keep])
+        A = np.stack([C[keep, 1], np.ones(int(keep.sum()))], axis=1) * sw[:, None]
+        (ax, bx), *_ = np.linalg.lstsq(A, C[keep, 0] * sw, rcond=None)
+        (az, bz), *_ = np.linalg.lstsq(A, C[keep, 2] * sw, rcond=None)
+        r = np.hypot(C[:, 0] - (ax * C[:, 1] + bx), C[:, 2] - (az * C[:, 1] + bz))
+        new = r <= cfg.body_axis_trim_mads * 1.4826 * float(np.median(r[keep])) + cfg.body_axis_trim_floor_m
+        if new.sum() < cfg.body_axis_min_rows:
+            break
+        keep = new
+    a = -np.array([ax, 1.0, az])  # x and z per metre of camera y; up = -y
+    a /= np.linalg.norm(a)
+    if math.degrees(math.acos(min(1.0, -a[1]))) <= cfg.body_axis_max_tilt_deg:
+        return a
     return None
 
 
@@ -179,7 +249,7 @@ def detect_initialisation(frame: RGBDFrame, foreground: Foreground, *,
         # nor is its normal the vertical.
         stature_source = "fingertips"
         if source == "floor":
-            axis = _body_axis(pts, config)
+            axis = _init_pose_axis(frame, foreground.mask, pts, config)
             up, source = (axis, "init_pose") if axis is not None else (up, source)
             heights = pts @ up
             head_top = float(np.partition(heights, len(heights) - 1 - k)[len(heights) - 1 - k])

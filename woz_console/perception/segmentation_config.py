@@ -313,9 +313,37 @@ class InitialisationConfig:
     # Upright body axis fallback: accept the init-pose axis as vertical only if within this
     # angle of camera -y.
     body_axis_max_tilt_deg: float = 35.0
-    # The floor's normal and the standing person's principal axis (of the visible front
-    # surface: chest, belly and a forward head tilt it by a few degrees) agree to within this;
-    # beyond it the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg.
+    # The start pose's body axis (no floor for the vertical) through the centres of the
+    # silhouette rows' sections (initialisation.section_centre_axis), each at the depth where
+    # the line of sight grazes it, instead of the principal axis of the visible front surface.
+    # OFF by default, pending two knife-edge holds and the lean's own bias. Measured (tuning
+    # seeds 1-12, 23, two frames of each of 2 start poses, 42 frames with the body axis as the
+    # vertical): pitch error -0.81 deg mean (|.| 0.81) -> +0.08 (|.| 0.39), roll |.| 0.19 ->
+    # 0.14; the constructed person 1.8-3.2 -> 0.3-1.0 deg. But evaluate.py --quick, paper row:
+    # seed 7 100/100 %/1.000/91.7 % -> 90.0/90.0 %/0.841/83.3 % (crossed_front hold 9 at 2.0 m
+    # lost to box jitter; hands_behind_leaning_forward hold 11 lower trunk yaw -0.9 true reads
+    # -5.9), seed 23 91.7/91.7 %/0.846/100 % -> 90.9/90.9 %/0.841/91.7 % (hold 8, the
+    # hand_on_head hold whose upper-arm box is known to split on a 5 mm change, lost; one lean
+    # wrong). The lean from the trunk centres reads +2.8 to +3.7 deg forward on every upright
+    # start pose with the old vertical (its -0.8 deg pitch error hid ~1 deg of that): with the
+    # true vertical, upright holds come nearer the 5 deg upright limit.
+    body_axis_section_centres: bool = False
+    # Ours: the outer
+    # body_axis_edge_share of each run's pixels either side give that depth (their mean; a
+    # run of the 8-px minimum still has 1 px a side); runs shorter than body_axis_min_run_px
+    # are a few mixed pixels or a finger, not a section; every body_axis_row_step-th row (2:
+    # the person's points are sampled so too, person_points). Rows farther from the line than
+    # body_axis_trim_mads x the residuals' MAD (x 1.4826, a normal's sigma) + body_axis_trim_floor_m
+    # (Kinect v1 depth quantisation at 2-3 m, ~1 cm: kinect_noise) are dropped before refitting.
+    body_axis_edge_share: float = 0.15
+    body_axis_min_run_px: int = 8
+    body_axis_row_step: int = 2
+    body_axis_min_rows: int = 20
+    body_axis_trim_mads: float = 3.0
+    body_axis_trim_floor_m: float = 0.01
+    # The floor's normal and the standing person's body axis agree to within this; beyond it
+    # the floor fit is not trusted for the vertical. Synthetic people: <= 1.4 deg (front-surface
+    # principal axis, before the section-centre axis).
     floor_axis_max_deg: float = 5.0
     # The chest's half-breadth, measured in the start pose (Initialisation.chest_half_breadth_m,
     # the upper trunk's lateral limit in segmentation): the person's half-width in a band
@@ -558,6 +586,11 @@ class SeparationConfig:
     # 1.40 m = 0.12 m), where a forearm raised to the chin can bring its elbow from either side
     # -- and the other forearm's elbow end lies beside the chest: then that one decides (ours).
     hand_at_head_elbow_outside_m: float = round(0.5 * anth.CHEST_BREADTH_RATIO * anth.STATURE_MIN_M, 3)
+    # ... and when an end of the other forearm lies within hand_at_head_support_gap_m of that
+    # elbow end (ends are means of the extreme 5 % of pixels: a hand holding the elbow lies
+    # within a hand's breadth, _LAB.high, of it), the other hand holds that elbow (Fig. 4a): the
+    # other forearm's far end is its elbow and decides (ours).
+    hand_at_head_support_gap_m: float = _LAB.high
     upper_arm_trim: bool = True
     # The elbow's neck is looked for among chords whose both ends lie within
     # upper_arm_neck_reach_m of the elbow end (below), not as the region's best neck checked
@@ -588,6 +621,33 @@ class SeparationConfig:
     # edges, a tilted neck and pixel rounding at range. Then it is separated as Case 3b (ours).
     head_max_breadth_m: float = round(1.3 * _H.high, 3)
     head_max_length_m: float = round(1.2 * _A.high, 3)
+    # A region reaching the head that holds the head and two lower arms (Case 4, Case 3b found
+    # to be three parts, or Case 3a reaching the head: a hand at the chin on the other forearm,
+    # Fig. 4a) is not cut at its Delaunay necks, which moved between chin, wrist, elbow and
+    # sleeve edge frame to frame (session 6: 11-47 % of the region on tuning seed 7 hold 1):
+    # the face is traced row by row from the forehead (head_rows.trace_face) and the rest is
+    # split as two forearm strips (ours). The forehead band whose median column starts the
+    # trace: head_rows_top_band_m (a hand at the chin lies > 0.1 m below the hairline). A row's
+    # run under the face is the face while no broader than any head skin region (head_max_breadth_m)
+    # and while neither edge jumps out by more than head_rows_edge_jump_m in one row: half a wrist's
+    # breadth (_LAB.low / 2), which a forearm joining beside the face adds at once and a face's
+    # own outline does not. The trace ends at the collar -- as far below the expected head skin
+    # centroid (segmentation's expected_head_px, 0.09 H below the person's top) as the forehead
+    # lies above it -- or at the longest head skin region (_A.high); a trace never broader than
+    # a forearm (head_rows_min_breadth_m = _LAB.high) is not a face.
+    head_rows: bool = True
+    head_rows_top_band_m: float = 0.05
+    head_rows_max_length_m: float = _A.high
+    head_rows_edge_jump_m: float = round(0.5 * _LAB.low, 4)
+    head_rows_min_breadth_m: float = _LAB.high
+    # Runs of a row apart by at most head_rows_gap_px are one (a ragged skin-map outline: a
+    # Kinect v1 colour/depth edge's mixed pixel on either side).
+    head_rows_gap_px: int = 2
+    # The rest is two forearm strips (separation._two_forearms: crossed_strip_half_width_m
+    # each); a pixel farther from both axes than head_rows_strip_reach half-breadths (a hand
+    # seen flat is 0.10 m broad against the strip's 0.08 m: 1.25; + a Kinect edge pixel) is no
+    # lower arm.
+    head_rows_strip_reach: float = 1.5
 
 
 @dataclass(frozen=True)
@@ -633,6 +693,16 @@ class TrunkConfig:
     # trunk .89 -> .88, lower .91 -> .90, upper arms .62/.60 -> .65/.60.
     # 0 trims at the arm threshold (session 4's behaviour).
     front_fit_trim_m: float = 0.015
+    # ... and points further behind the current surface than the arm threshold (front_min_m +
+    # front_noise_sigmas sigma(z): what an arm lying on the chest stands in front of it, mirrored)
+    # are not the trunk's front surface either: a hand or forearm behind the back showing beside
+    # the waist, the far arm past a turned chest. Left in, the least-squares surface bent back
+    # towards them and the chest in front of the bend went to the upper arms: tests/perception/
+    # test_segmentation.py's hand_on_head_other_behind at 1.5 m with the foreground's limb pieces
+    # (ForegroundConfig.limb_piece_min_area_m2) keeping the hand behind the back (a 174 px piece
+    # 0.30 m behind the chest, in the upper-trunk band): 3183 chest pixels labelled left upper
+    # arm, upper-trunk IoU 0.91 -> 0.70; with this trim 0.91. False = one-sided (session 6).
+    front_fit_trim_behind: bool = True
     # Hysteresis of the arm test: a trunk point in front of the surface by more than the
     # refits' trim (front_grow_m + 1 sigma(z), as front_fit_trim_m) that is 8-connected
     # through such points to a patch past the arm threshold is the same arm's surface, not chest. An upper arm drawn in over the chest
@@ -660,6 +730,18 @@ class TrunkConfig:
     # seed 7 hands_clasped_front, hold 2), such edges grew into the speckled chest below the
     # clasped forearms.
     front_seed_ratio: float = 0.016
+    # What remains beside the trunks (the upper arms' candidates) is first opened with a square
+    # arm_open_px across: a strip 1-2 px wide is where the trunk's lateral cut falls on the
+    # chest's flank (its midline and half-width move a pixel or two frame to frame), not an arm.
+    # Joined 8-connected to the arm above the shoulder, that 1-2 px column carried the upper
+    # arm's box down the chest on alternate frames: tuning seed 23 hold 8 (hand_on_head_other_
+    # behind, 2.6 m) right upper arm box bottom row 348 <-> 308, 8.3 % of the image. As
+    # lower_body_open_px for the legs, in pixels: the strip's width comes from the cut, not from
+    # the body's size. 3 removes strips up to 2 px; at half the wrist breadth projected (8 px at
+    # 1.8 m) it also removed an upper arm behind the back seen edge-on beside the trunk (tuning
+    # seed 23 hold 2, left upper arm IoU 0.70 -> 0.01). The pixels it removes are left to the
+    # gap filling below (fill_gap_px). 0 or 1 = off (session 6).
+    arm_open_px: int = 3
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
