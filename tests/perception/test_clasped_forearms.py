@@ -122,9 +122,28 @@ def test_hand_at_the_chin_with_its_elbow_in_front_of_the_chest_takes_its_side_fr
     sep = separate(CFG)
     assert sep.right_lower_arm is not None and (sep.right_lower_arm == raised).all()
     assert sep.left_lower_arm is not None and (sep.left_lower_arm == across).all()
-    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_elbow_outside_m=0.0))
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_elbow_outside_m=0.0,
+                                                                  hand_at_head_support_gap_m=0.0))
     sep = separate(off)
     assert (sep.left_lower_arm == raised).all()  # its own end away from the head alone swaps them
+
+
+def test_a_hand_holding_the_raised_elbow_gives_both_sides_from_its_own_elbow():
+    # Hand to chin on the other arm with both elbows drawn in front of the chest: the raised
+    # forearm's elbow (330, 340) rests on the other hand (325, 345); that forearm runs to its own
+    # elbow at (385, 360), image right = the person's left, less lateral than its hand (so "the
+    # more lateral end is the elbow" reads the hand), and neither elbow lies beside the chest.
+    # The hand at the elbow marks the other end as the elbow: the raised forearm is the right one.
+    import dataclasses
+    raised = _mask([("line", ((330, 340), (352, 282), 12))])  # right elbow -> hand at the chin
+    across = _mask([("line", ((385, 362), (325, 347), 12))])  # left elbow -> hand under the right elbow
+    separate = _hand_at_chin_scene(raised, across)
+    sep = separate(CFG)
+    assert sep.right_lower_arm is not None and (sep.right_lower_arm == raised).all()
+    assert sep.left_lower_arm is not None and (sep.left_lower_arm == across).all()
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, hand_at_head_support_gap_m=0.0))
+    sep = separate(off)
+    assert (sep.left_lower_arm == raised).all()  # without the support rule the sides swap
 
 
 def test_a_case_3b_region_with_more_than_one_lower_arm_in_its_arm_piece_is_cut_as_case_4():

@@ -12,6 +12,7 @@ import numpy as np
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.delaunay_split import (RectCache, _outline, _rect, _split_outline, split_delaunay,
                                                    two_largest_sum)
+from woz_console.perception.head_rows import trace_face
 from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_percentile
 from woz_console.perception.segmentation_config import (DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig,
@@ -316,6 +317,78 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
+def _three_parts(pieces: list[np.ndarray], region, intrinsics: CameraIntrinsics, config: SegmentationConfig,
+                 headness, rects: RectCache) -> bool:
+    """A Case 3b region's two pieces hold three parts: its head-like piece is larger than any
+    head or its other piece larger than any lower arm (the case_4_from_3b test)."""
+    if len(pieces) != 2 or not config.separation.case_4_from_3b:
+        return False
+    ppm_r = intrinsics.fx / max(region.depth_m, 0.3)
+    head_p, arm_p = sorted(pieces, key=headness)
+    return _too_big_for_a_head(head_p, ppm_r, config.separation, rects) \
+        or int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r
+
+
+def _two_forearms(rest: np.ndarray, px_per_m: float, config: SegmentationConfig,
+                  rects: RectCache) -> list[np.ndarray]:
+    """The lower arms in what a traced face leaves of a region: the straight strip of a
+    forearm's breadth holding most of it, then the one holding most of the remainder (the Hough
+    strips of split_crossed). Each pixel goes to the nearer strip's axis segment when within
+    SeparationConfig.head_rows_strip_reach of half-breadths of it; the others (upper-arm skin
+    below a sleeve, crumbs along the face) are no lower arm: step 6 gives them to the arms
+    or trunk they lie on."""
+    cfg = config.separation
+    ys, xs = _nonzero(rest, rects)
+    if xs.size < 20:
+        return []
+    hw = max(1.5, cfg.crossed_strip_half_width_m * px_per_m)
+    ox, oy = xs.mean(), ys.mean()
+    fx, fy = xs - ox, ys - oy
+    angles = np.deg2rad(np.arange(0.0, 180.0, cfg.crossed_angle_step_deg))
+    segs = []
+    left = np.ones(xs.size, bool)
+    for k in range(2):
+        if left.sum() < max(20, config.table_i.noise_area_m2 * px_per_m * px_per_m):
+            break
+        c, u, inl = _strip_fit(fx[left], fy[left], hw, angles)
+        t = (fx[left][inl] - c[0]) * u[0] + (fy[left][inl] - c[1]) * u[1]
+        segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
+        idx = np.flatnonzero(left)
+        left[idx[inl]] = False
+    if not segs:
+        return []
+    # Each pixel to the nearer axis (lines, not segments: where one strip's line runs on across
+    # the other forearm, that forearm's own line is the nearer), within reach; each strip is
+    # then its largest connected piece (a bit of the other forearm where the lines cross is not
+    # joined to it), and what the first leaves goes to the second when within its reach.
+    reach = cfg.head_rows_strip_reach * hw
+    d = np.stack([_line_distance(fx, fy, c, u) for c, u, _, _ in segs])
+    near = np.argmin(d, axis=0)
+    out = []
+    taken = np.zeros(xs.size, bool)
+    for k in range(len(segs)):
+        sel = ~taken & (d[k] <= reach) & ((near == k) | (k == len(segs) - 1))
+        m = _largest_piece(_pixels_mask(rest, ys, xs, sel))
+        if m.any():
+            out.append(m)
+            taken |= m[ys, xs]
+    return out
+
+
+def _largest_piece(mask: np.ndarray) -> np.ndarray:
+    """The largest 8-connected piece of a mask (worked on its bounding box)."""
+    x, y, w, h = _rect(mask)
+    if w == 0:
+        return mask
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(as_u8(mask[y:y + h, x:x + w]), connectivity=8)
+    if n <= 2:
+        return mask
+    k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+    out = np.zeros_like(mask)
+    out[y:y + h, x:x + w] = lab == k
+    return out
+
+
 def _remember_region_rect(mask: np.ndarray, box, n_pixels: int, rects: RectCache) -> None:
     """A skin region's box as its mask's bounding box, when it is that (every one of its N_i =
     n_pixels pixels inside it, each of its edges touched: a count on the box costs a fraction
@@ -341,6 +414,14 @@ def _touches(mask: np.ndarray, other: np.ndarray, gap_px: float, rects: RectCach
         return False
     dist = cv2.distanceTransform((~sub_o).view(np.uint8), cv2.DIST_L2, 3)
     return bool((dist[sub_m] <= gap_px).any())
+
+
+def _end_point_away_from(mask: np.ndarray, other: np.ndarray, rects: RectCache | None = None) -> np.ndarray:
+    """Image (x, y) of the end of mask (along its major axis) farther from other's centroid."""
+    e0, e1 = _ends(mask, rects=rects)
+    ys, xs = _nonzero(other, rects)
+    c = np.array([xs.mean(), ys.mean()])
+    return e0 if np.hypot(*(e0 - c)) > np.hypot(*(e1 - c)) else e1
 
 
 def _end_away_from(mask: np.ndarray, other: np.ndarray, rects: RectCache | None = None) -> float:
@@ -479,8 +560,37 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             pieces = [res[0], res[1]] + pieces[1:]
         return pieces
 
+    def head_and_forearms(mask: np.ndarray, n_arms: int = 2) -> list[np.ndarray] | None:
+        """A region holding the head and n_arms lower arms (a hand at the chin): the face traced
+        by rows from the forehead, the rest n_arms forearms (SeparationConfig.head_rows);
+        None = no face traced."""
+        if not cfg.head_rows:
+            return None
+        face = trace_face(mask, px_per_m, cfg, None if expected_head_px is None else expected_head_px[1])
+        if face is None or headness(face) > 2.0:
+            return None
+        if n_arms == 1:
+            arm = _largest_piece(mask & ~face)
+            if int(arm.sum()) < config.table_i.noise_area_m2 * px_per_m * px_per_m:
+                return None
+            heads.append(face)
+            arms.append((arm, False))
+            notes.append("head traced by rows, 1 lower arm")
+            return [face, arm]
+        arms_px = _two_forearms(mask & ~face, px_per_m, config, rects)
+        if not arms_px:
+            return None
+        heads.append(face)
+        arms.extend((p, False) for p in arms_px)
+        notes.append(f"head traced by rows, {len(arms_px)} forearm strip(s)")
+        return [face] + arms_px
+
     def head_and_arms(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         """Separate a region; its most head-like piece is a head candidate, the rest lower arms."""
+        if n_cuts == 2:
+            traced = head_and_forearms(mask)
+            if traced is not None:
+                return traced
         pieces = split_3b(mask, n_cuts)
         pieces.sort(key=headness)
         heads.append(pieces[0])
@@ -488,6 +598,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         return pieces
 
     regs = list(regions.regions)
+    at_face: set[int] = set()  # ids of lower-arm regions found covering the head position
     for r in regs:
         if r.case != "noise":  # (noise regions are not looked at)
             _remember_region_rect(r.mask, r.box, r.n_pixels, rects)
@@ -498,6 +609,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             if r.case == "lower_arm" and _reaches_head(r.mask, expected_head_px, rects) \
                     and _contains(r.mask, expected_head_px, px_per_m):
                 regs[i] = dataclasses.replace(r, case="two_touching")
+                at_face.add(id(regs[i]))
                 notes.append("lower-arm region covers the head position: separated as Case 3b")
     too_big = {id(r): r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects)
                for r in regs}
@@ -547,6 +659,14 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             label = "3b" if r.case == "two_touching" else "4"
             pieces = split_3b(r.mask, 1 if label == "3b" else 2)
             away = away_from_head(pieces)
+            if not away and cfg.head_rows and (label == "4" or id(r) in at_face
+                                                or _three_parts(pieces, r, intrinsics, config, headness, rects)):
+                # the head and both lower arms (a hand at the chin on the other forearm), or a
+                # lower arm over the face: the face by rows, not by necks (SeparationConfig.head_rows)
+                n_arms = 1 if id(r) in at_face and not _three_parts(pieces, r, intrinsics, config, headness, rects) \
+                    else 2
+                if head_and_forearms(r.mask, n_arms) is not None:
+                    continue
             if len(pieces) == 2 and away and cfg.two_arms_even_split:
                 # No piece of it is near the head: two lower arms touching (hands clasped).
                 # Cut at the neck dividing it most evenly (the wrist, the hands' meeting point
@@ -656,10 +776,21 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             # elbow (hand to chin with the other arm under the elbow), where "the more lateral
             # end is the elbow" picks the hand: it takes the other side.
             k = 0 if at_head[0] else 1
-            e = _end_away_from(sided[k][1], head, rects) - midline_x_px
+            elbow_pt = _end_point_away_from(sided[k][1], head, rects)
+            e = elbow_pt[0] - midline_x_px
             e_other = sided[1 - k][0]
             outside_px = cfg.hand_at_head_elbow_outside_m * px_per_m
-            if abs(e) < outside_px <= abs(e_other):
+            o0, o1 = _ends(sided[1 - k][1])
+            d0, d1 = np.hypot(*(o0 - elbow_pt)), np.hypot(*(o1 - elbow_pt))
+            supported = min(d0, d1) <= cfg.hand_at_head_support_gap_m * px_per_m
+            if supported:
+                # The other hand holds this forearm's elbow (hand to chin on the other arm,
+                # Fig. 4a): the other forearm's elbow is its end away from there, and decides
+                # (this elbow rests in front of the chest, reached from either side).
+                e_other = (o1 if d0 < d1 else o0)[0] - midline_x_px
+            if supported and e_other != 0:
+                e = -e_other
+            elif abs(e) < outside_px <= abs(e_other):
                 # That end lies in front of the chest, where a forearm raised to the chin can
                 # bring its elbow from either side (resting on the other hand, it crosses the
                 # midline); the other forearm's elbow end lies beside the chest, where only its
