@@ -57,6 +57,26 @@ class FloorPlane:
     def _ray_cache(self) -> dict:
         return {}
 
+    def support_pixels(self, shape: tuple[int, int], intr: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
+        """(u, v) intp pixels of the supporting points inside an image of this shape (kept per
+        shape and intrinsics: track_floor checks the same pixels frame after frame)."""
+        key = ("support", shape, intr)
+        cache = self._support_cache
+        if key not in cache:
+            sup = self.support_cam_m
+            H, W = shape
+            u = np.rint(intr.fx * sup[:, 0] / sup[:, 2] + intr.cx).astype(np.intp)
+            v = np.rint(intr.fy * sup[:, 1] / sup[:, 2] + intr.cy).astype(np.intp)
+            ok = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+            if len(cache) >= 4:
+                cache.clear()
+            cache[key] = (u[ok], v[ok])
+        return cache[key]
+
+    @cached_property
+    def _support_cache(self) -> dict:
+        return {}
+
     @cached_property
     def support_near_z_m(self) -> float:
         """5th percentile of the supporting points' depth (where the floor was seen from); inf if none."""
@@ -309,11 +329,7 @@ def _plane_still_fits(plane: FloorPlane, depth_m: np.ndarray, intr: CameraIntrin
     sup = plane.support_cam_m
     if sup is None or not len(sup):
         return True  # nothing to check against (a plane given from elsewhere): keep until it expires
-    H, W = depth_m.shape
-    u = np.rint(intr.fx * sup[:, 0] / sup[:, 2] + intr.cx).astype(np.intp)
-    v = np.rint(intr.fy * sup[:, 1] / sup[:, 2] + intr.cy).astype(np.intp)
-    ok = (u >= 0) & (u < W) & (v >= 0) & (v < H)
-    u, v = u[ok], v[ok]
+    u, v = plane.support_pixels(depth_m.shape, intr)
     d = depth_m[v, u].astype(np.float64)
     seen = d > 0
     if int(seen.sum()) < max(3, config.min_inliers // 2):
@@ -397,7 +413,10 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     flat = np.flatnonzero(crop)
     vs, us = np.divmod(flat[::max(1, len(flat) // 600)], crop.shape[1])
     zz = z_ds[comp.y0 + vs, comp.x0 + us].astype(np.float64)
-    pts = np.stack([((comp.x0 + us) * ds - cx) * zz / fx, ((comp.y0 + vs) * ds - cy) * zz / fy, zz], axis=1)
+    pts = np.empty((zz.size, 3))  # (the columns written in place: np.stack's result, without its copies)
+    pts[:, 0] = ((comp.x0 + us) * ds - cx) * zz / fx
+    pts[:, 1] = ((comp.y0 + vs) * ds - cy) * zz / fy
+    pts[:, 2] = zz
     c = pts - pts.mean(axis=0)
     # best-fit plane's normal: the scatter matrix's least eigenvector (the same direction as
     # the smallest right singular vector of c, from a 3x3 problem instead of an SVD of c)
@@ -426,8 +445,10 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
     free = _edge_free(z, valid, cfg)
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
     counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
-    # (label 0 collects every non-free pixel; only the components' sums are used)
-    zsum = np.bincount(labels.ravel(), weights=z.ravel(), minlength=n_lab)
+    # (label 0 collects every non-free pixel; only the components' sums are used, so only the
+    # free pixels are summed -- in image order, so each component's sum is the same number)
+    on = free.ravel()
+    zsum = np.bincount(labels.ravel()[on], weights=z.ravel()[on], minlength=n_lab)
     comps = []
     min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
     for k in np.flatnonzero(counts >= max(8, min_px)).tolist():  # (specks: hundreds of labels)
