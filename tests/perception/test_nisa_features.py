@@ -233,3 +233,79 @@ def test_combine_fits_median_yaw_median_lean_axis_and_arm_vote():
     # an arm tie: the detection frame's class
     tie = [(_features(0.0, 0.0, "T"), model(0.0)), (_features(0.0, 0.0, "N"), model(0.0))]
     assert combine_fits(tie, up_cam=UP).arm_left.value == "N"
+
+
+def _forearm_points(center, n=40, half_len=0.12):
+    """Visible surface points of a horizontal forearm (camera frame) centred at `center`."""
+    x = np.linspace(-half_len, half_len, n)
+    return np.column_stack([center[0] + x, np.full(n, center[1]), np.full(n, center[2])])
+
+
+def _model_with_right_arm_hidden():
+    ut = _trunk([0.0, -0.05, 2.0], 0.0)
+    lt = _trunk([0.0, 0.3, 2.0], 0.0, radii=(0.13, 0.16, 0.11))
+    left = Ellipsoid(np.array([0.25, 0.2, 2.0]), np.array([0.12, 0.035, 0.035]), np.eye(3)[:, [1, 0, 2]])
+    hidden = Ellipsoid(np.array([-0.25, 0.2, 2.1]), np.array([0.12, 0.035, 0.035]), np.eye(3)[:, [1, 0, 2]],
+                       estimated=True)
+    return EllipsoidModel(parts={"upper_trunk": ut, "lower_trunk": lt, "left_lower_arm": left,
+                                 "right_lower_arm": hidden})
+
+
+@pytest.mark.parametrize("surface_z, cls", [(1.80, "T"),  # a forearm across the chest, hidden behind the other
+                                            (1.95, "N")])  # beside the chest (its surface 3 cm in front of the centre)
+def test_a_hidden_arm_is_measured_where_it_was_last_seen_in_the_hold(surface_z, cls):
+    model = _model_with_right_arm_hidden()
+    mem = ArmMemory()
+    # seen on two frames of the hold (it began at t=5.0), not moving back: not "gone behind"
+    for t in (5.5, 5.6):
+        mem = update_arm_memory(mem, "right", -0.15 if cls == "T" else -0.02, t,
+                                points_cam_m=_forearm_points([-0.05, 0.0, surface_z]))
+    f = nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0, hold_start_t_s=5.0)
+    assert f.arm_right.value == cls and "last seen in this hold" in f.arm_right.reason
+    # the surface 20 cm in front of the trunk's centre: its axis 16.5 cm, the chest 12 cm
+    if cls == "T":
+        assert f.arm_right.measure_m == pytest.approx(0.045, abs=0.005)
+    # without the hold's start (or seen only before it began) the arm stays unknown
+    assert nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0).arm_right.value == UNKNOWN
+    late = nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0, hold_start_t_s=6.0)
+    assert late.arm_right.value == UNKNOWN and "not visible" in late.arm_right.reason
+    # a sighting just before the hold began (the movement's end, within sighting_before_hold_s) counts
+    assert nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0, hold_start_t_s=5.75).arm_right.value == cls
+
+
+def test_an_arm_gone_behind_the_body_stays_A_before_its_sightings():
+    model = _model_with_right_arm_hidden()
+    mem = ArmMemory()
+    for i, rel in enumerate([0.0, 0.04, 0.08]):  # moving back past the trunk's surface
+        mem = update_arm_memory(mem, "right", rel, 5.0 + 0.1 * i,
+                                points_cam_m=_forearm_points([-0.25, 0.2, 2.0 + rel]))
+    f = nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0, hold_start_t_s=5.0)
+    assert f.arm_right.value == "A" and "going behind" in f.arm_right.reason
+    # too few points in the sighting: nothing to measure
+    few = update_arm_memory(ArmMemory(), "right", -0.15, 5.5, points_cam_m=_forearm_points([-0.05, 0.0, 1.8], n=4))
+    g = nisa_features(model, up_cam=UP, arm_memory=few, t_s=8.0, hold_start_t_s=5.0)
+    assert g.arm_right.value == UNKNOWN
+
+
+def test_going_behind_is_judged_on_the_arms_own_track_not_a_region_that_took_its_label():
+    mem = ArmMemory()
+    t = 10.0
+    for rel in (0.09, 0.10, 0.11, 0.13, 0.15, 0.17):  # the forearm going behind the back
+        mem = update_arm_memory(mem, "left", rel, t)
+        t += 1 / 30
+    took = mem
+    for rel in (-0.02, -0.02, -0.04):  # then 3 frames of another region (the other arm) labelled left
+        took = update_arm_memory(took, "left", rel, t)
+        t += 1 / 30
+    assert went_behind(mem.left, 12.0) and went_behind(took.left, 12.0)
+    # moving forward at a hand's speed is the arm itself: not behind
+    fwd = mem
+    for rel in (0.12, 0.07, 0.02, -0.03):
+        fwd = update_arm_memory(fwd, "left", rel, t)
+        t += 1 / 30
+    assert not went_behind(fwd.left, 12.0)
+    # a jump to a longer track than the one before it: that track is the arm
+    short = ArmMemory()
+    for k, rel in enumerate((0.10, 0.17, -0.02, -0.02, -0.03)):
+        short = update_arm_memory(short, "left", rel, 10.0 + k / 30)
+    assert not went_behind(short.left, 12.0)

@@ -175,3 +175,26 @@ def test_static_pose_combines_fits_of_the_holds_earlier_frames(monkeypatch):
         assert pipe.current_static_pose.accessibility.level == "IV"
     with pytest.raises(InputError, match="pose_fits"):
         PipelineConfig.from_dict({"pipeline": {"pose_fits": 0}})
+
+
+def test_arm_memory_keeps_where_each_lower_arm_was_seen():
+    # _remember_arms: each visible lower arm's depth relative to the upper trunk, with a sample of
+    # its points (nisa_features.sighted_arm_class measures an arm hidden later in the hold from them)
+    f = frame(person(), t_s=1.0, index=0)
+    pipe = Pipeline(ORACLE)
+    parts = parts_from_labels(f.ground_truth.labels)
+    pipe._remember_arms(f, parts)
+    from kinect_io.body import PartLabel
+    for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
+        (seen,) = getattr(pipe._arm_memory, side)
+        assert seen.t_s == 1.0 and 10 <= len(seen.points_cam_m) <= 48
+        pts = np.asarray(seen.points_cam_m)
+        mask = f.ground_truth.labels == label
+        vs, us = np.nonzero(mask)
+        own = f.intrinsics.backproject(us, vs, f.depth_m[vs, us])
+        # every kept point is one of that arm's own points
+        assert np.min(np.linalg.norm(own[None, :, :] - pts[:, None, :], axis=2), axis=1).max() < 1e-6
+    hidden = f.ground_truth.labels.copy()
+    hidden[hidden == PartLabel.RIGHT_LOWER_ARM] = PartLabel.UPPER_TRUNK
+    pipe._remember_arms(type(f)(f.rgb, f.depth_m, 2.0, 1, f.intrinsics, f.ground_truth), parts_from_labels(hidden))
+    assert len(pipe._arm_memory.right) == 1 and len(pipe._arm_memory.left) == 2  # not visible: kept as it was

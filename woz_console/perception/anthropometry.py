@@ -37,6 +37,11 @@ STATURE_MIN_M = 1.40
 STATURE_NOMINAL_M = 1.70
 STATURE_MAX_M = 2.10
 
+# A forearm's mean radius, elbow to wrist: ANSUR II (Gordon et al. 2014) forearm circumference
+# ~0.24 (female) - 0.29 m (male) and wrist circumference ~0.15 - 0.18 m, i.e. radii 0.024 -
+# 0.046 m; 0.035 m in between (the axis of a forearm lies this far behind its visible surface).
+FOREARM_RADIUS_M = 0.035
+
 
 @dataclass(frozen=True)
 class SizeRange:

@@ -83,6 +83,22 @@ class ClassificationConfig:
     # depth ~ 0.25 m) plus 2.5 cm; an arm hanging at the side measures ~ 0.08-0.12 m.
     behind_body_m: float = 0.15
     last_seen_max_s: float = 10.0
+    # Ours: a lower arm not visible on a fit's frame (hidden behind the other arm, cut off by the
+    # segmentation) and not gone behind the body is measured where it was last seen in the same
+    # static pose (nisa_features.sighted_arm_class; the pose is held, paper II-E), from a sighting
+    # of at least sighting_min_points points (of the <= 48 kept a frame: pipeline._remember_arms)
+    # taken no earlier than sighting_before_hold_s before the hold began: a movement between
+    # postures ends at rest (minimum-jerk profile, Flash & Hogan 1985): in its last 0.2 s of
+    # 1.5 s the hand covers < 2 % of its path, ~1 cm of a 0.5 m reach.
+    sighting_before_hold_s: float = 0.2
+    sighting_min_points: int = 10
+    # Ours: consecutive sightings of a lower arm whose median depths differ by more than a hand
+    # moves in that time (hand_max_speed_mps: peak hand speeds of fast reaching are 1.5-3 m/s,
+    # e.g. Flash & Hogan 1985's point-to-point movements ~1 m/s) plus sighting_depth_noise_m (the
+    # Kinect v1 disparity step at 3 m, ~2.5 cm: kinect_noise, and a median of a few pixels) are
+    # not the same arm: another region took its label (nisa_features.went_behind).
+    hand_max_speed_mps: float = 3.0
+    sighting_depth_noise_m: float = 0.03
 
 
 def read_toml_config(path: str | Path, what: str) -> dict[str, Any]:

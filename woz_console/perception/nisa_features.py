@@ -25,6 +25,7 @@ lean is the hip centre -> shoulder centre axis):
 
 from __future__ import annotations
 
+import dataclasses
 from collections import Counter
 from dataclasses import dataclass
 from typing import Sequence
@@ -32,6 +33,7 @@ from typing import Sequence
 import numpy as np
 
 from kinect_io.body import Ellipsoid
+from woz_console.perception import anthropometry as anth
 from woz_console.perception.classification_config import ClassificationConfig
 from woz_console.perception.ellipsoids import shoulder_point
 from woz_console.perception.table_ii import Lean, Orientation, combine_arms
@@ -208,6 +210,9 @@ def chest_front_from_points(points_in_trunk_frame: np.ndarray, half_breadth_m: f
 class ArmSighting:
     t_s: float
     rel_depth_m: float  # lower arm median depth minus upper trunk median depth (+ = behind)
+    # a sample of the lower arm's visible points (camera frame, metres): where it was, to be
+    # measured in a later fit's upper trunk frame (sighted_arm_class)
+    points_cam_m: tuple[tuple[float, float, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -219,12 +224,16 @@ class ArmMemory:
 
 
 def update_arm_memory(memory: ArmMemory, side: str, rel_depth_m: float | None, t_s: float,
-                      window_s: float = 1.0) -> ArmMemory:
-    """Add a sighting (rel_depth_m None = not visible this frame: the memory is kept as it was)."""
+                      window_s: float = 1.0, points_cam_m: np.ndarray | None = None) -> ArmMemory:
+    """Add a sighting (rel_depth_m None = not visible this frame: the memory is kept as it was).
+
+    points_cam_m: (N, 3) a sample of that lower arm's visible points, kept with the sighting.
+    """
     if rel_depth_m is None:
         return memory
     old = getattr(memory, side)
-    kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (ArmSighting(t_s, float(rel_depth_m)),)
+    pts = () if points_cam_m is None else tuple(tuple(float(c) for c in p) for p in np.asarray(points_cam_m).reshape(-1, 3))
+    kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (ArmSighting(t_s, float(rel_depth_m), pts),)
     return ArmMemory(**{**{"left": memory.left, "right": memory.right}, side: kept})
 
 
@@ -238,9 +247,60 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
     """
     if not sightings or t_now - sightings[-1].t_s > config.last_seen_max_s:
         return False
+    if _going_behind(sightings, config, min_rise_m):
+        return True
+    # The label taken over by another region as the arm vanished (tuning seed 11 hold 10: the
+    # left forearm going behind the back, its true depth 0.10 -> 0.27 m behind the trunk's
+    # surface while shrinking to a few pixels; then 4 frames of 750-1340 px at -0.02 m, the other
+    # arm rising to the head): a jump between consecutive sightings faster than a hand moves is
+    # not the arm. Its own track is the one before the last such jump, if that was longer.
+    for k in range(len(sightings) - 1, 0, -1):
+        a, b = sightings[k - 1], sightings[k]
+        if abs(b.rel_depth_m - a.rel_depth_m) > config.hand_max_speed_mps * (b.t_s - a.t_s) + config.sighting_depth_noise_m:
+            before = sightings[:k]
+            return len(before) > len(sightings) - k and _going_behind(before, config, min_rise_m)
+    return False
+
+
+def _going_behind(sightings: tuple[ArmSighting, ...], config: ClassificationConfig, min_rise_m: float) -> bool:
     last = sightings[-1].rel_depth_m
     rise = last - min(s.rel_depth_m for s in sightings)
     return last >= config.behind_depth_m and (rise >= min_rise_m or last >= config.behind_body_m)
+
+
+def last_sighting_in_hold(sightings: tuple[ArmSighting, ...], hold_start_t_s: float | None,
+                          config: ClassificationConfig = ClassificationConfig()) -> ArmSighting | None:
+    """The last sighting with points taken while this static pose was held (or just before it began)."""
+    if hold_start_t_s is None:
+        return None
+    since = hold_start_t_s - config.sighting_before_hold_s
+    for s in reversed(sightings):
+        if s.t_s < since:
+            return None
+        if len(s.points_cam_m) >= config.sighting_min_points:
+            return s
+    return None
+
+
+def sighted_arm_class(sighting: ArmSighting, frame: "TrunkFrame", chest_front_m: float,
+                      config: ClassificationConfig = ClassificationConfig()) -> Feature:
+    """An arm not visible on this frame, measured where it was seen earlier in the same hold.
+
+    A static pose is held (paper II-E): a lower arm seen on an earlier frame of the hold is
+    where it is now, hidden (behind the other arm, cut off by the segmentation). Its points go
+    into this frame's upper trunk frame; its axis's most forward stretch is the surface's
+    (lower_arm_surface_axis) less a forearm's radius (anthropometry.FOREARM_RADIUS_M), and
+    arm_class decides with all its points as the hand's.
+    """
+    pts = frame.to_trunk(np.asarray(sighting.points_cam_m, float))
+    axis = lower_arm_surface_axis(pts, anth.FOREARM_RADIUS_M, config.arm_surface_percentile)
+    if axis is None:
+        return Feature(UNKNOWN, reason="too few points in its last sighting")
+    behind = pts.copy()
+    behind[:, 2] -= anth.FOREARM_RADIUS_M  # the hand's axis lies behind its visible surface
+    f = arm_class(axis, chest_front_m, frame.back_m, hand_points_in_trunk_frame=behind, config=config)
+    return dataclasses.replace(f, reason=f"not visible on this frame; measured where last seen in this hold "
+                                         f"(t={sighting.t_s:.2f} s)")
 
 
 # --- all features from the model ---------------------------------------------------------------
@@ -269,7 +329,8 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
                   upper_trunk_points_cam: np.ndarray | None = None,
                   arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
                   config: ClassificationConfig = ClassificationConfig(),
-                  lower_arm_points_cam: dict[str, np.ndarray] | None = None) -> NisaFeatures:
+                  lower_arm_points_cam: dict[str, np.ndarray] | None = None,
+                  hold_start_t_s: float | None = None) -> NisaFeatures:
     """The six NISA features of one static pose (docs/nisa_definitions.md).
 
     Args:
@@ -280,6 +341,9 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
         lower_arm_points_cam: side ("left"/"right") -> (N, 3) that lower arm's visible points;
             their most forward stretch joins the ellipsoid's axis points for T (see
             lower_arm_surface_axis).
+        hold_start_t_s: when the static pose's hold began: a lower arm not visible on this
+            frame (and not gone behind the body) is measured where the memory last saw it in
+            this hold (sighted_arm_class); None = not used.
     """
     up = _unit(np.asarray(up_cam, float))
     ut, lt = model.parts.get("upper_trunk"), model.parts.get("lower_trunk")
@@ -331,6 +395,8 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
             last = getattr(arm_memory, side)[-1]
             arms[side] = Feature(str(Orientation.A), reason=f"not visible; last seen going behind the body "
                                                              f"at t={last.t_s:.2f} s")
+        elif (seen := last_sighting_in_hold(getattr(arm_memory, side), hold_start_t_s, config)) is not None:
+            arms[side] = sighted_arm_class(seen, frame, chest_front, config)
         else:
             arms[side] = Feature(UNKNOWN, reason=f"{side} lower arm not visible")
     left, right = arms["left"], arms["right"]

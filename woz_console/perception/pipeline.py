@@ -34,6 +34,12 @@ from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_f
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, NisaFeatures, StaticPose)
 
+# Points kept per lower-arm sighting in the arm memory (_remember_arms): enough for the 95th
+# percentile of their forward coordinate (nisa_features.lower_arm_surface_axis), few enough to
+# keep the per-frame memory cheap.
+_SIGHTING_POINTS = 48
+
+
 @dataclass(frozen=True)
 class PipelineSettings:
     """[pipeline] section: how the steps are composed (ours)."""
@@ -291,10 +297,15 @@ class Pipeline:
             return
         trunk_z = float(np.median(trunk))
         for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
-            z = depth[::2, ::2][labels[::2, ::2] == label]
-            z = z[z > 0]
-            rel = float(np.median(z)) - trunk_z if z.size >= 5 else None
-            self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s)
+            vs, us = np.nonzero((labels[::2, ::2] == label) & (depth[::2, ::2] > 0))
+            if vs.size < 5:
+                continue  # not visible: the memory keeps what it had
+            z = depth[vs * 2, us * 2]
+            rel = float(np.median(z)) - trunk_z
+            # (a sample of its points, where it was: nisa_features.sighted_arm_class)
+            k = np.linspace(0, vs.size - 1, min(vs.size, _SIGHTING_POINTS)).astype(int)
+            pts = frame.intrinsics.backproject(us[k] * 2, vs[k] * 2, z[k])
+            self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts)
 
     def _sample_hold(self, frame: RGBDFrame, parts: BodyParts | None, init: Initialisation | None,
                      upd: sp.StaticUpdate, timings: dict[str, float]) -> None:
@@ -311,16 +322,17 @@ class Pipeline:
         if n >= settings.pose_fits - 1 or upd.held_s < settings.pose_fit_interval_s * (n + 1) - 1e-6:
             return
         t0 = cv2.getTickCount()
-        self._hold_fits.append(self._fit(frame, parts, init))
+        self._hold_fits.append(self._fit(frame, parts, init, upd.t_start))
         timings["fit_classify_ms"] = _ms(t0)
 
-    def _fit(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation) -> tuple[NisaFeatures, EllipsoidModel]:
+    def _fit(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation,
+             hold_start_t_s: float | None = None) -> tuple[NisaFeatures, EllipsoidModel]:
         """One frame's model (occluded parts estimated from the prior model) and its features."""
         up = np.array(init.up_cam)
         model, points = fit_model_on_frame(frame, parts.labels, up_cam=up, previous=self._prior_model,
                                            config=self.config.ellipsoids)
         features = features_of_fit(model, points, up_cam=up, arm_memory=self._arm_memory, t_s=frame.t_s,
-                                   config=self.config.classification)
+                                   config=self.config.classification, hold_start_t_s=hold_start_t_s)
         return features, model
 
     def _static_pose(self, frame: RGBDFrame, parts: BodyParts, init: Initialisation,
@@ -330,7 +342,7 @@ class Pipeline:
         The features combine this fit with the hold's earlier fits (_sample_hold; combine_fits);
         the model is this frame's.
         """
-        features, model = self._fit(frame, parts, init)
+        features, model = self._fit(frame, parts, init, upd.t_start)
         self._prior_model = _merge_prior(self._prior_model, model)
         earlier = self._hold_fits if self._hold_t0 == upd.t_start else []
         features = combine_fits(earlier + [(features, model)], up_cam=np.array(init.up_cam),
@@ -374,11 +386,13 @@ def fit_model_on_frame(frame: RGBDFrame, labels: np.ndarray, *, up_cam: np.ndarr
 
 def features_of_fit(model: EllipsoidModel, points: dict[str, np.ndarray], *, up_cam: np.ndarray,
                     arm_memory: ArmMemory = ArmMemory(), t_s: float = 0.0,
-                    config: ClassificationConfig = ClassificationConfig()) -> NisaFeatures:
+                    config: ClassificationConfig = ClassificationConfig(),
+                    hold_start_t_s: float | None = None) -> NisaFeatures:
     """Paper II-G on a fitted model and the points each part was fitted to (fit_model_on_frame)."""
     return nisa_features(model, up_cam=up_cam, upper_trunk_points_cam=points["upper_trunk"],
                          arm_memory=arm_memory, t_s=t_s, config=config,
-                         lower_arm_points_cam={s: points[f"{s}_lower_arm"] for s in ("left", "right")})
+                         lower_arm_points_cam={s: points[f"{s}_lower_arm"] for s in ("left", "right")},
+                         hold_start_t_s=hold_start_t_s)
 
 
 def _merge_prior(prior: EllipsoidModel | None, model: EllipsoidModel) -> EllipsoidModel:
