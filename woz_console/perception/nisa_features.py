@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Sequence
 
 import numpy as np
@@ -206,13 +206,17 @@ def chest_front_from_points(points_in_trunk_frame: np.ndarray, half_breadth_m: f
 
 # --- memory of where an arm went (for arms that vanish behind the body) -------------------------
 
-@dataclass(frozen=True)
+_NO_POINTS = np.zeros((0, 3))
+_NO_POINTS.flags.writeable = False
+
+
+@dataclass(frozen=True, eq=False)
 class ArmSighting:
     t_s: float
     rel_depth_m: float  # lower arm median depth minus upper trunk median depth (+ = behind)
-    # a sample of the lower arm's visible points (camera frame, metres): where it was, to be
-    # measured in a later fit's upper trunk frame (sighted_arm_class)
-    points_cam_m: tuple[tuple[float, float, float], ...] = ()
+    # (N, 3) a sample of the lower arm's visible points (camera frame, metres; read-only): where
+    # it was, to be measured in a later fit's upper trunk frame (sighted_arm_class)
+    points_cam_m: np.ndarray = field(default_factory=lambda: _NO_POINTS)
 
 
 @dataclass(frozen=True)
@@ -232,7 +236,8 @@ def update_arm_memory(memory: ArmMemory, side: str, rel_depth_m: float | None, t
     if rel_depth_m is None:
         return memory
     old = getattr(memory, side)
-    pts = () if points_cam_m is None else tuple(tuple(float(c) for c in p) for p in np.asarray(points_cam_m).reshape(-1, 3))
+    pts = _NO_POINTS if points_cam_m is None else np.array(points_cam_m, float).reshape(-1, 3)
+    pts.flags.writeable = False
     kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (ArmSighting(t_s, float(rel_depth_m), pts),)
     return ArmMemory(**{**{"left": memory.left, "right": memory.right}, side: kept})
 

@@ -291,20 +291,24 @@ class Pipeline:
     def _remember_arms(self, frame: RGBDFrame, parts: BodyParts) -> None:
         """Per frame: where each lower arm is relative to the trunk's visible surface (arm memory)."""
         labels, depth = parts.labels, frame.depth_m
-        trunk = depth[::2, ::2][labels[::2, ::2] == PartLabel.UPPER_TRUNK]
+        lab, dep = labels[::2, ::2], depth[::2, ::2]
+        trunk = dep[lab == PartLabel.UPPER_TRUNK]
         trunk = trunk[trunk > 0]
         if trunk.size < 20:
             return
         trunk_z = float(np.median(trunk))
+        w = lab.shape[1]
         for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
-            vs, us = np.nonzero((labels[::2, ::2] == label) & (depth[::2, ::2] > 0))
-            if vs.size < 5:
+            idx = np.flatnonzero(lab == label)
+            z = dep.ravel()[idx]
+            idx, z = idx[z > 0], z[z > 0]
+            if idx.size < 5:
                 continue  # not visible: the memory keeps what it had
-            z = depth[vs * 2, us * 2]
             rel = float(np.median(z)) - trunk_z
             # (a sample of its points, where it was: nisa_features.sighted_arm_class)
-            k = np.linspace(0, vs.size - 1, min(vs.size, _SIGHTING_POINTS)).astype(int)
-            pts = frame.intrinsics.backproject(us[k] * 2, vs[k] * 2, z[k])
+            k = slice(None, None, -(-idx.size // _SIGHTING_POINTS))
+            vs, us = np.divmod(idx[k], w)
+            pts = frame.intrinsics.backproject(us * 2, vs * 2, z[k])
             self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts)
 
     def _sample_hold(self, frame: RGBDFrame, parts: BodyParts | None, init: Initialisation | None,
