@@ -32,23 +32,27 @@ def test_table_answers_equal_the_tests_cold_and_warm():
         mean = np.clip(base + rng.normal(0, 12, size=(20000, 3)), 0, 255).astype(np.uint8)
         want = _direct(rgb, model, cfg, mean)
         assert 0 < want.sum() < want.size  # both answers occur
-        assert np.array_equal(skin._within_model(rgb, model, cfg, mean), want)
+        assert np.array_equal(skin._within_model(rgb, model, cfg, mean, remember=True), want)
         # a colour met as a pixel is asked again as a mean (and the face model alone)
-        assert np.array_equal(skin._within_model(mean, model, cfg, rgb), _direct(mean, model, cfg, rgb))
-        assert np.array_equal(skin._within_model(rgb, SKIN, cfg), skin._face_test(rgb, SKIN, cfg))
+        assert np.array_equal(skin._within_model(mean, model, cfg, rgb, remember=True), _direct(mean, model, cfg, rgb))
+        assert np.array_equal(skin._within_model(rgb, SKIN, cfg, remember=True), skin._face_test(rgb, SKIN, cfg))
+    # the answers were kept: every colour met has its face answer known
+    table = skin._colour_answers(model, float(cfg.face_model_sigmas), float(cfg.pixel_noise_counts))
+    keys = skin._colour_keys(rgb)
+    assert np.all(table.take(keys) & skin._FACE_KNOWN)
 
 
 def test_tables_are_per_model_and_per_threshold():
     rng = np.random.default_rng(4)
     rgb = rng.integers(40, 220, size=(30000, 3), dtype=np.uint8)
     loose, tight = SkinConfig(face_model_sigmas=4.0), SkinConfig(face_model_sigmas=1.0)
-    a = skin._within_model(rgb, SKIN, loose)
-    b = skin._within_model(rgb, SKIN, tight)
+    a = skin._within_model(rgb, SKIN, loose, remember=True)
+    b = skin._within_model(rgb, SKIN, tight, remember=True)
     assert np.array_equal(a, skin._face_test(rgb, SKIN, loose))
     assert np.array_equal(b, skin._face_test(rgb, SKIN, tight))
     assert a.sum() > b.sum()
     other = (0.40, 0.33) + SKIN[2:]
-    assert np.array_equal(skin._within_model(rgb, other, loose), skin._face_test(rgb, other, loose))
+    assert np.array_equal(skin._within_model(rgb, other, loose, remember=True), skin._face_test(rgb, other, loose))
 
 
 def test_lookup_tables_of_the_sum_are_the_per_pixel_numbers():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import mmap
 
 import cv2
 import numpy as np
@@ -38,6 +39,14 @@ _KERNEL_3X3 = np.ones((3, 3), np.uint8)
 
 def _clean_u8(mask: np.ndarray, config: SkinConfig) -> np.ndarray:
     """(H, W) 0/1 uint8 mask -> opened by open_px, then closed by close_px (0/1 uint8)."""
+    o, c = config.open_px, config.close_px
+    if o > 1 and c > 1 and o % 2 == 1 and c % 2 == 1:
+        # open then close = erode(o), dilate(o), dilate(c), erode(c); the two dilations by
+        # centred squares are one by a square of side o + c - 1 (cv2 ignores the pixels beyond
+        # the border in each, so also there): three passes instead of four, the same mask
+        m = cv2.erode(mask, np.ones((o, o), np.uint8))
+        m = cv2.dilate(m, np.ones((o + c - 1, o + c - 1), np.uint8))
+        return cv2.erode(m, np.ones((c, c), np.uint8))
     m = mask
     if config.open_px > 1:
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((config.open_px, config.open_px), np.uint8))
@@ -186,17 +195,18 @@ def _garments_test(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig
     return keep
 
 
-# Both tests are functions of a colour alone (R, G, B), and a person's skin and clothes under
-# one light show the same few ten thousand colours frame after frame: each colour's answers are
-# kept per model, in a table over the 2^24 colours (np.zeros: pages are mapped only where
-# colours fall, a few hundred kB), and only colours not met before are computed.
+# Both tests are functions of a colour alone (R, G, B), and a tracked person's skin and clothes
+# under one light show the same few ten thousand colours frame after frame: detect_skin keeps
+# each colour's answers per model, in a table over the 2^24 colours, and computes only colours
+# not met before. The table is an anonymous memory map: its pages are mapped only where colours
+# fall (~1-2 MB for a person; np.zeros' 16 MB would be asked for as huge pages, all resident).
 _FACE_KNOWN, _FACE_YES, _GARMENTS_KNOWN, _GARMENTS_YES = 1, 2, 4, 8
 
 
-@functools.lru_cache(maxsize=4)
+@functools.lru_cache(maxsize=2)
 def _colour_answers(model: tuple[float, ...], face_model_sigmas: float, pixel_noise_counts: float) -> np.ndarray:
-    """The per-colour answer table of one model (bits _FACE_* and _GARMENTS_*)."""
-    return np.zeros(1 << 24, np.uint8)
+    """The per-colour answer table of one model (bits _FACE_* and _GARMENTS_*), all unknown."""
+    return np.frombuffer(mmap.mmap(-1, 1 << 24), np.uint8)
 
 
 def _colour_keys(rgb: np.ndarray) -> np.ndarray:
@@ -226,14 +236,18 @@ def _remembered(table: np.ndarray, rgb: np.ndarray, known: int, yes: int, test) 
 
 
 def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
-                  mean_rgb: np.ndarray | None = None) -> np.ndarray:
+                  mean_rgb: np.ndarray | None = None, *, remember: bool = False) -> np.ndarray:
     """Mahalanobis test against the face model; with clothes models (with_clothes_model), the
     pixels' local mean colours (mean_rgb, same shape as rgb) must also lie nearer the skin than
     each garment: a single pixel's chromaticity noise (~0.006 at mid brightness) is of the order of
-    a beige shirt's distance from the skin (~0.012 in g), a 3 x 3 mean's is a third of it."""
+    a beige shirt's distance from the skin (~0.012 in g), a 3 x 3 mean's is a third of it.
+
+    remember: answers kept per colour for this model (_colour_answers): for a model used frame
+    after frame (detect_skin's), not for one made and used once (the initialisation's)."""
     model = tuple(model)
     garments = len(model) >= 2 * MODEL_LEN
-    if rgb.dtype != np.uint8 or rgb.shape[-1] != 3 or (mean_rgb is not None and mean_rgb.dtype != np.uint8):
+    if (not remember or rgb.dtype != np.uint8 or rgb.shape[-1] != 3
+            or (mean_rgb is not None and mean_rgb.dtype != np.uint8)):
         ok = _face_test(rgb, model, config)  # (not 8-bit colours: no table)
         table = None
     else:
@@ -269,12 +283,13 @@ def _mask_box(foreground: Foreground) -> Box | None:
 
 def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
                 config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG, box: Box | None = None,
-                model: tuple[float, ...] = ()) -> np.ndarray:
+                model: tuple[float, ...] = (), remember: bool = False) -> np.ndarray:
     """Skin pixels of the person: Chai & Ngan map AND foreground, lightly cleaned.
 
     Works on the foreground's bounding box only (or ``box`` when given). ``model``: the person's
     face chromaticity (face_skin_model, Initialisation.skin_rg); pixels must then also match it.
-    Returns (H, W) bool.
+    remember: keep the model's answers per colour (_within_model; for the tracked person's
+    model, used frame after frame). Returns (H, W) bool.
     """
     H, W = frame.depth_m.shape
     out = np.zeros((H, W), bool)
@@ -299,7 +314,8 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
         mean = None
         if len(model) >= 2 * MODEL_LEN:  # the skin-vs-clothes test on 3 x 3 means
             mean = np.take(_local_mean(rgb, config.skin).reshape(-1, 3), idx, axis=0)
-        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin, mean)
+        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin, mean,
+                                         remember=remember)
         ring = cv2.dilate(own, _KERNEL_3X3)  # own plus its ring, 0/1
         skin &= ring.view(bool)
     out[sl] = cv2.bitwise_and(_clean_u8(skin.view(np.uint8), config.skin), fg_u8).view(bool)
