@@ -92,7 +92,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     if not fg.found:
         return _empty((H, W), (fg.reason or "no person",))
     model = initialisation.skin_rg if initialisation is not None else ()
-    skin = detect_skin(frame, fg, config=config, model=model)
+    # (the tracked person's model, the same frame after frame: its answers kept per colour)
+    skin = detect_skin(frame, fg, config=config, model=model, remember=True)
     # One labelling of the skin serves both steps when re-joining left the mask unchanged.
     comps = skin_components(skin)
     skin, n_joined = rejoin_fragments(skin, frame.depth_m, frame.intrinsics, config=config,
@@ -115,8 +116,9 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     # the midline.
     stature = initialisation.stature_m if initialisation is not None else 1.70
     px_per_m = frame.intrinsics.fy / max(fg.person_depth_m, 0.3)
-    c0 = int(np.clip(mid - 0.1 * px_per_m - box.x0, 0, box.width - 1))
-    c1 = int(np.clip(mid + 0.1 * px_per_m - box.x0, c0 + 1, box.width))
+    # (min/max of Python floats: np.clip's value, without its ~30 us of array machinery)
+    c0 = int(min(max(mid - 0.1 * px_per_m - box.x0, 0), box.width - 1))
+    c1 = int(min(max(mid + 0.1 * px_per_m - box.x0, c0 + 1), box.width))
     rows = np.nonzero(fg_crop[:, c0:c1].any(axis=1))[0]
     top = (rows[0] if rows.size else 0) + box.y0
     expected_head = (mid, top + 0.09 * stature * px_per_m)
