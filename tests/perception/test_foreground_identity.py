@@ -25,6 +25,10 @@ def test_downsampled_crop_is_the_strided_view():
                 got = _downsampled_crop(rgb, ds, y0, x0, h, w)
                 assert got.flags.c_contiguous
                 assert np.array_equal(got, grid[y0:y0 + h, x0:x0 + w]), (H, W, ds, y0, x0, h, w)
+    # views cv2 cannot take as they are (BGR flipped to RGB, every other column): numpy's copy
+    bgr = rng.integers(0, 256, (48, 64, 3), dtype=np.uint8)
+    for view in (bgr[..., ::-1], bgr[:, ::2], bgr[::-1]):
+        assert np.array_equal(_downsampled_crop(view, 2, 3, 4, 10, 12), view[::2, ::2][3:13, 4:16])
 
 
 def _plain_refine(labels, labs, depth, z_ds, ds, cfg, bbox):

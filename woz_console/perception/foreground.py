@@ -602,7 +602,8 @@ def _downsampled_crop(rgb: np.ndarray, ds: int, y0: int, x0: int, h: int, w: int
     """rgb[::ds, ::ds][y0:y0 + h, x0:x0 + w] as a contiguous array: through cv2.resize's nearest
     pixel (source index ds * i) of the full-resolution box when that box lies in the image -- the
     same pixels, ~4x cheaper than numpy's copy of a strided 3-byte view."""
-    if (ds > 1 and h > 0 and w > 0 and rgb.dtype == np.uint8
+    if (ds > 1 and h > 0 and w > 0 and rgb.dtype == np.uint8 and rgb.ndim == 3
+            and rgb.strides[1] == rgb.shape[2] and rgb.strides[2] == 1 and rgb.strides[0] > 0  # (cv2's layout)
             and ds * (y0 + h) <= rgb.shape[0] and ds * (x0 + w) <= rgb.shape[1]):
         box = rgb[ds * y0:ds * (y0 + h), ds * x0:ds * (x0 + w)]
         return cv2.resize(box, (w, h), interpolation=cv2.INTER_NEAREST)
