@@ -165,3 +165,28 @@ def test_a_case_3b_region_with_more_than_one_lower_arm_in_its_arm_piece_is_cut_a
     off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, case_4_from_3b=False))
     sep = separate_regions(SkinRegions(m, (region,)), config=off, **args)
     assert sep.right_lower_arm is None  # Table I's Case 3b alone: both forearms one lower arm
+
+
+def test_forearms_stacked_across_the_body_one_hand_at_the_other_elbow_are_sided_as_crossed_arms():
+    # A hand grasping the other elbow (tuning seed 7 hold 5, 2.5 m): both forearms lie across
+    # the body, one above the other, as one skin region away from the head. The upper one runs
+    # from its elbow at image right (the person's left) to its hand at the other elbow, image
+    # left; the lower one from that elbow to its hand past the first one's elbow. Each hand is
+    # the more lateral end, so that rule swapped both on every frame; who holds each end of
+    # the region (Case 3a's rule) does not.
+    import dataclasses
+    upper = _mask([("line", ((300, 350), (420, 350), 16))])  # the person's left forearm
+    lower = _mask([("line", ((330, 366), (450, 366), 16))]) & ~upper  # the right one
+    m = upper | lower
+    region = _skin_region(m, "two_touching", 2.5)
+    head = _mask([("ellipse", ((375, 150), (14, 26)))])
+    skin = SkinRegions(m | head, (region, _skin_region(head, "head", 2.5)))
+    args = dict(midline_x_px=375.0, depth_m=2.5, intrinsics=K, expected_head_px=(375.0, 150.0))
+    sep = separate_regions(skin, config=CFG, **args)
+    assert sep.left_lower_arm is not None and sep.right_lower_arm is not None
+    assert (sep.left_lower_arm & upper).sum() > 0.8 * sep.left_lower_arm.sum()
+    assert (sep.right_lower_arm & lower).sum() > 0.8 * sep.right_lower_arm.sum()
+    assert any("sided as crossed arms" in n for n in sep.notes)
+    off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, two_arms_overlap_crossed=0.0))
+    sep = separate_regions(skin, config=off, **args)
+    assert (sep.left_lower_arm & lower).sum() > 0.8 * sep.left_lower_arm.sum()  # the lateral-end rule swaps them

@@ -571,6 +571,15 @@ class SeparationConfig:
     # a 1.4 m clasped region has ~12700 pixels), every pixel then assigned to the nearer one.
     two_arms_strips: bool = True
     two_arms_fit_max_points: int = 2000
+    # Those two strips are crossed forearms (sided by who holds each end, as Case 3a) when both
+    # are wider than tall and the narrower one's columns lie at least two_arms_overlap_crossed
+    # within the other's:
+    # stacked across the body, each hand past the other's elbow (a hand grasping the other
+    # elbow: tuning seed 7 hold 5, both sides swapped on 165/165 frames by "the more lateral
+    # end is the elbow"). Hands clasped in front meet at the midline from elbows on either side:
+    # their column ranges share about the hands' breadth (~0.1 of 0.45 m: under a quarter); one
+    # across the belly and one hanging to meet it is taller than wide. 0 = off.
+    two_arms_overlap_crossed: float = 0.5
     # A Case 3b region reaching the head whose head piece is larger than any head (head_max_*)
     # or whose lower-arm piece is larger than any lower arm (TableIConfig.lower_arm_area_max_m2)
     # holds three parts: it is cut once more, as Case 4 (ours; see separation.separate_regions).
@@ -730,18 +739,23 @@ class TrunkConfig:
     # seed 7 hands_clasped_front, hold 2), such edges grew into the speckled chest below the
     # clasped forearms.
     front_seed_ratio: float = 0.016
-    # What remains beside the trunks (the upper arms' candidates) is first opened with a square
-    # arm_open_px across: a strip 1-2 px wide is where the trunk's lateral cut falls on the
-    # chest's flank (its midline and half-width move a pixel or two frame to frame), not an arm.
-    # Joined 8-connected to the arm above the shoulder, that 1-2 px column carried the upper
-    # arm's box down the chest on alternate frames: tuning seed 23 hold 8 (hand_on_head_other_
-    # behind, 2.6 m) right upper arm box bottom row 348 <-> 308, 8.3 % of the image. As
-    # lower_body_open_px for the legs, in pixels: the strip's width comes from the cut, not from
-    # the body's size. 3 removes strips up to 2 px; at half the wrist breadth projected (8 px at
-    # 1.8 m) it also removed an upper arm behind the back seen edge-on beside the trunk (tuning
-    # seed 23 hold 2, left upper arm IoU 0.70 -> 0.01). The pixels it removes are left to the
-    # gap filling below (fill_gap_px). 0 or 1 = off (session 6).
-    arm_open_px: int = 3
+    # What remains beside the trunks (the upper arms' candidates): its strips thinner than
+    # arm_open_px (what a square opening that wide removes) are not labelled as the part they
+    # join but left to the gap filling below (fill_gap_px): a strip 1-3 px wide is where the
+    # trunk's lateral cut falls on the chest's flank (its midline and half-width move a pixel or
+    # two frame to frame), not an arm. Joined 8-connected to the arm above the shoulder, that
+    # column carried the upper arm's box down the chest on alternate frames: tuning seed 23
+    # hold 8 (hand_on_head_other_behind, 2.6 m), right upper arm box bottom row 348 <-> 308,
+    # 8.3 % of the image; the column's rows below the shoulder (28 of 31 frames sampled) were
+    # 1 / 2 / 3 px wide on 265 / 480 / 72 rows, so 4 (at 3 a 3 px stretch of it was kept and
+    # the box still ran to rows 319-325). The parts, their areas (min_part_area_m2) and sides are still decided
+    # on the whole of what remains: removed before them, the opening cut an upper arm going
+    # behind the back (tuning seed 7 hold 11, 1.5 m, 2193 px against a 1913 px floor) at its
+    # 3-4 px neck, and it fell under the floor on some frames. As lower_body_open_px for the
+    # legs, in pixels: the strip's width comes from the cut, not from the body's size (at half
+    # the wrist breadth projected, 8 px at 1.8 m, it removed a whole upper arm behind the back
+    # seen edge-on: tuning seed 23 hold 2, IoU 0.70 -> 0.01). 0 or 1 = off (session 6).
+    arm_open_px: int = 4
     # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
     # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
     # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke

@@ -317,6 +317,15 @@ def _trim_crop(mask: np.ndarray, offset_px: tuple[int, int], midline_x_px: float
     return big
 
 
+def _x_overlap(a: np.ndarray, b: np.ndarray, rects: RectCache | None = None) -> float:
+    """How much of the narrower of two masks' image column ranges the other's covers (0-1)."""
+    xa, _, wa, _ = _rect(a, rects)
+    xb, _, wb, _ = _rect(b, rects)
+    if min(wa, wb) <= 0:
+        return 0.0
+    return max(0, min(xa + wa, xb + wb) - max(xa, xb)) / min(wa, wb)
+
+
 def _three_parts(pieces: list[np.ndarray], region, intrinsics: CameraIntrinsics, config: SegmentationConfig,
                  headness, rects: RectCache) -> bool:
     """A Case 3b region's two pieces hold three parts: its head-like piece is larger than any
@@ -599,6 +608,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
 
     regs = list(regions.regions)
     at_face: set[int] = set()  # ids of lower-arm regions found covering the head position
+    strip_pairs: list[tuple[int, int]] = []  # ids of the two strips of a region away from the head
     for r in regs:
         if r.case != "noise":  # (noise regions are not looked at)
             _remember_region_rect(r.mask, r.box, r.n_pixels, rects)
@@ -675,6 +685,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                 if cfg.two_arms_strips:
                     pieces = list(split_crossed(r.mask, px_per_m, config=cfg, rects=rects,
                                                 fit_max_points=cfg.two_arms_fit_max_points))
+                    strip_pairs.append((id(pieces[0]), id(pieces[1])))
                 else:
                     res = split_delaunay(r.mask, config=cfg, even=True, rects=rects)
                     if res:
@@ -738,6 +749,16 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         arms.sort(key=lambda t: (id(t[0]) in doubtful, -int(t[0].sum())))
         notes.append(f"{len(arms) - 2} extra lower-arm region(s) ignored")
         arms = arms[:2]
+    if len(arms) == 2 and not any(c for _, c in arms) and cfg.two_arms_overlap_crossed > 0 \
+            and {id(arms[0][0]), id(arms[1][0])} in [set(p) for p in strip_pairs] \
+            and all(_rect(m, rects)[2] > _rect(m, rects)[3] for m, _ in arms) \
+            and _x_overlap(arms[0][0], arms[1][0], rects) >= cfg.two_arms_overlap_crossed:
+        # The two strips of one region away from the head both lie across the body (wider than
+        # tall), one above the other (a hand grasping the other elbow, forearms stacked): crossed forearms, each hand
+        # beyond the other's elbow -- sided as Case 3a is (who holds each end), not by their
+        # more lateral ends, which are the hands there.
+        arms = [(m, True) for m, _ in arms]
+        notes.append("two lower arms touching lie stacked across the body: sided as crossed arms")
     pair = [m for m, crossed in arms if crossed]
     reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction, rects) if len(pair) == 2 else {}
     sided = []
