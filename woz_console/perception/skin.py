@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import mmap
 
 import cv2
 import numpy as np
@@ -198,15 +197,15 @@ def _garments_test(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig
 # Both tests are functions of a colour alone (R, G, B), and a tracked person's skin and clothes
 # under one light show the same few ten thousand colours frame after frame: detect_skin keeps
 # each colour's answers per model, in a table over the 2^24 colours, and computes only colours
-# not met before. The table is an anonymous memory map: its pages are mapped only where colours
-# fall (~1-2 MB for a person; np.zeros' 16 MB would be asked for as huge pages, all resident).
+# not met before. A table is 16 MB (resident: numpy asks for huge pages for it); one is kept for
+# the tracked person's model, two at most.
 _FACE_KNOWN, _FACE_YES, _GARMENTS_KNOWN, _GARMENTS_YES = 1, 2, 4, 8
 
 
 @functools.lru_cache(maxsize=2)
 def _colour_answers(model: tuple[float, ...], face_model_sigmas: float, pixel_noise_counts: float) -> np.ndarray:
     """The per-colour answer table of one model (bits _FACE_* and _GARMENTS_*), all unknown."""
-    return np.frombuffer(mmap.mmap(-1, 1 << 24), np.uint8)
+    return np.zeros(1 << 24, np.uint8)
 
 
 def _colour_keys(rgb: np.ndarray) -> np.ndarray:
