@@ -194,6 +194,8 @@ def _front_points_plain(z, a, b, cfg):
         M = As[keep]
         coef = np.linalg.solve(M.T @ M, M.T @ sz[keep])
         new_keep = sz - As @ coef >= -trim
+        if cfg.front_fit_trim_behind:
+            new_keep &= sz - As @ coef <= thr
         if np.array_equal(new_keep, keep):
             break
         keep = new_keep
@@ -315,3 +317,85 @@ def test_an_upper_arm_piece_cut_off_by_a_forearm_joins_its_arm():
     lut2[1] = PartLabel.LEFT_UPPER_ARM
     _join_occluded_pieces(lut2, comp, small, left, forearm, gap_px=5)
     assert lut2[2] == 0
+
+
+def test_a_hand_behind_the_back_does_not_bend_the_chest_surface():
+    # The hand behind the back showing beside the waist (the foreground keeps it: ForegroundConfig.
+    # limb_piece_min_area_m2), 0.30 m behind the chest in the upper-trunk band. Left in the refits,
+    # the least-squares surface bends back towards it and 40 % of the chest goes "in front";
+    # left out as it is left out in front (TrunkConfig.front_fit_trim_behind), none does.
+    from dataclasses import replace
+    from woz_console.perception.trunks import _front_points
+
+    rng = np.random.default_rng(3)
+    n = 8000
+    lat = rng.uniform(-0.17, 0.17, n)
+    hgt = rng.uniform(1.0, 1.45, n)
+    z = 1.5 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.004, n)
+    hand = (lat > 0.12) & (hgt < 1.12)  # 4 % of the band's points
+    z[hand] += 0.30
+    got, _ = _front_points(z, lat, hgt, CFG.trunks)
+    assert got.mean() == 0.0
+    old, _ = _front_points(z, lat, hgt, replace(CFG.trunks, front_fit_trim_behind=False))
+    assert old[~hand].mean() > 0.2  # the behaviour this replaces (the test can tell them apart)
+
+
+def test_a_sliver_of_the_chest_flank_is_not_an_upper_arm():
+    # What remains beside the trunks: a raised upper arm (18 px broad) and, joined to its lower
+    # end, a 3 px column of the chest's flank just past the trunk's half-width. Opened at
+    # TrunkConfig.arm_open_px (4), the column goes, the arm stays.
+    from woz_console.perception.trunks import _open_thin
+
+    rest = np.zeros((200, 120), bool)
+    rest[20:90, 40:58] = True  # the upper arm
+    rest[90:170, 55:58] = True  # the flank's sliver below it
+    opened = _open_thin(rest, CFG.trunks.arm_open_px)
+    assert opened[20:90, 40:58].all()
+    assert not opened[95:170].any()
+    assert not (opened & ~rest).any()
+    assert np.array_equal(_open_thin(rest, 1), rest)  # under 2 px: nothing to open
+
+
+def test_the_upper_arm_box_does_not_run_down_the_flank(init):
+    # segment_trunks as a whole: a 2 px column of foreground along the chest's side just past the
+    # trunk's half-width, joined to the arm at the shoulder, is not the arm's (its box's bottom
+    # stays at the arm's) -- with the opening off it is (the test can tell them apart).
+    from dataclasses import replace
+
+    frame, truth = person_frame(dist_m=2.5, noise_m=0.002)
+    fg = extract_foreground(frame, config=CFG)
+    regions = classify_skin_regions(detect_skin(frame, fg, config=CFG), frame.depth_m, frame.intrinsics, config=CFG)
+    sep = separate_regions(regions, midline_x_px=320.0, depth_m=fg.person_depth_m, intrinsics=frame.intrinsics,
+                           config=CFG)
+    labels, _ = segment_trunks(frame, fg.mask, sep, init, config=CFG)
+    arm = labels == PartLabel.RIGHT_UPPER_ARM
+    ys, xs = np.nonzero(arm)
+    bottom = ys.max()
+    # a 2 px column beside the arm's inner edge, from its lower end 40 rows down, at its depth
+    col = xs.max()
+    mask = fg.mask.copy()
+    mask[bottom - 5:bottom + 40, col + 1:col + 3] = True
+    depth = frame.depth_m.copy()
+    depth[bottom - 5:bottom + 40, col + 1:col + 3] = np.median(frame.depth_m[arm])
+    frame2 = replace(frame, depth_m=depth)
+    lab_on, _ = segment_trunks(frame2, mask, sep, init, config=CFG)
+    off = replace(CFG, trunks=replace(CFG.trunks, arm_open_px=0))
+    lab_off, _ = segment_trunks(frame2, mask, sep, init, config=off)
+    assert np.nonzero(lab_on == PartLabel.RIGHT_UPPER_ARM)[0].max() <= bottom + 3
+    assert np.nonzero(lab_off == PartLabel.RIGHT_UPPER_ARM)[0].max() >= bottom + 20
+
+
+@pytest.mark.parametrize("k", [3, 4, 5])
+def test_open_thin_is_the_union_of_the_squares_inside_the_mask(k):
+    # (an even k too: cv2's MORPH_OPEN would shift that result by a pixel)
+    import cv2
+    from woz_console.perception.trunks import _open_thin
+
+    m = np.random.default_rng(k).random((50, 50)) > 0.3
+    m = cv2.dilate(m.astype(np.uint8), np.ones((3, 3), np.uint8)).astype(bool)
+    ref = np.zeros_like(m)
+    for y in range(50 - k + 1):
+        for x in range(50 - k + 1):
+            if m[y:y + k, x:x + k].all():
+                ref[y:y + k, x:x + k] = True
+    assert np.array_equal(_open_thin(m, k), ref)

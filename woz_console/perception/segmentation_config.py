@@ -78,16 +78,15 @@ class ForegroundConfig:
     # arm's box then jumps 7-8 % of the image). Pieces of at least limb_piece_min_area_m2 at their
     # own depth (half of that half: a hand partly hidden by the thigh; 0.0014) may be attached
     # like any other component (adjacent, at an arm's depth); 0 disables it.
-    # OFF by default (session 6): at 0.0014, with the fragments' wrist rules (FragmentConfig), the
-    # start pose's lower-arm boxes stop jumping (per-frame replay, /tmp/fg6/attr.py: tuning seed
-    # 11 hold 0: the left one's box over 2.5 % off on 25 -> 0 of 129 frames; seed 7 hold 21 left
-    # 25 -> 0 of 55 frames, hold 23 left / right 25 / 17 -> 0 / 0; scripts/diagnose_holds.py --seed 11 --poses 30 with the retry below: 26 -> 30 of 36
-    # holds), but seed 23 (evaluate --quick) loses hold 8 and gains a phantom: 91.7/91.7/0.846/
-    # 100 % -> 90.9/90.9/0.841/91.7 % -- the start pose's kept hands move the initialisation, and
-    # hold 8's right-upper-arm box, which jumps 5-8 % on 27 of 165 frames without it (31 with),
-    # then leaves no 4 s run (session 5's growth did the same); and tests/perception/
-    # test_segmentation.py's hand_on_head two_touching scene's upper-trunk IoU drops to 0.70.
-    limb_piece_min_area_m2: float = 0.0
+    # On (session 7), with the fragments' wrist rules (FragmentConfig): the start pose's lower-arm
+    # boxes stop jumping (per-hold replay, init hold then the hold, frames off the median box by
+    # > 2.5 %: tuning seed 11 hold 0 (2.4 m) left / right 52 / 111 -> 0 / 8 of 135, hold 24
+    # 29 / 52 -> 2 / 0, hold 27 68 / 65 -> 1 / 0 of 165; seed 7 hold 23 (3.2 m) 1 / 0 of 165).
+    # Session 6 left it off for what it exposed downstream, both fixed in trunks (TrunkConfig):
+    # the hand behind the back it keeps, 0.30 m behind the chest, bent the chest's surface fit
+    # (front_fit_trim_behind), and tuning seed 23 hold 8's right upper arm box, which already
+    # jumped 8.3 % without it, ran down a 1-3 px column of the chest's flank (arm_open_px).
+    limb_piece_min_area_m2: float = 0.0014
     # "Looks like a person" (metric extents of a component at its median depth):
     # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
     # width 0.20-1.20 m (a 5th percentile hip breadth 0.29 m seen side-on ~0.2 m; arms out);
@@ -816,14 +815,14 @@ class FragmentConfig:
     # at 2.5-3.0 m, 4-5 rows = 1.7-1.9 cm, which 0.015 (session 4) leaves separate noise regions
     # on single frames (the lower arm's box then jumps 5-6 % of the image). 0.022 with
     # missing_gap_m 0.03 and at_end_depth: see the note below the fields.
-    gap_m: float = 0.015
+    gap_m: float = 0.022
     # hand and forearm at one depth (a hand 10 cm in front is not its wrist): the piece's median
     # reading vs, with at_end_depth, that of the region's end it continues (the last quarter of
     # its length), else the whole region's median (session 4), which a forearm slanting towards
     # the camera moves away from its wrist (tuning seed 7 at 3.1 m: forearm median 3.08 m, its
     # wrist end and the hand 2.97-3.03 m)
     max_depth_step_m: float = 0.10
-    at_end_depth: bool = False
+    at_end_depth: bool = True
     max_axis_angle_deg: float = 35.0  # the hand continues the forearm's axis (wrist flexion aside)
     min_eccentricity: float = 0.8  # the region it joins is elongated (a forearm, not a face)
     # ... and the gap may also hold pixels with no depth reading (not in the foreground, so never
@@ -833,13 +832,14 @@ class FragmentConfig:
     # at 3.2 m: 3 rows, 1.8 cm, so the hand stayed a separate noise region on 10-25 of 55
     # frames and the lower arm's box jumped 5 % of the image). 0.03 m: 0.017 H at H = 1.75 m,
     # half the wrist's breadth -- a gap the wrist could hide, not a second limb's distance.
-    missing_gap_m: float = 0.0
-    # These three (gap_m 0.022, at_end_depth, missing_gap_m 0.03) are OFF by default (session 6):
-    # they only matter once the foreground keeps the hand (ForegroundConfig.limb_piece_min_area_m2,
-    # off: see there). Alone they change little (per-frame replay, tuning seed 7 hold 23: right
-    # lower-arm box over 2.5 % on 17 -> 11 of 55 frames) and cost evaluate --quick --seed 7 IoU
-    # head .96 -> .95, left lower arm .68 -> .67 (paper row and holds unchanged; seed 23 identical).
-    # With it, seed 7 hold 23's boxes stay within 2.5 % on 55 of 55 frames.
+    missing_gap_m: float = 0.03
+    # These three are on (session 7) with ForegroundConfig.limb_piece_min_area_m2, which keeps the
+    # hand in the foreground for them to join. Each measured with the pieces on (per-hold replay,
+    # lower-arm frames off the median box by > 2.5 %, left / right): tuning seed 7 hold 23 (at
+    # sides, 3.2 m) pieces alone 14 / 21 of 165, + gap_m 3 / 5, + missing_gap_m 2 / 5, +
+    # at_end_depth alone 14 / 21, gap_m + missing_gap_m 2 / 4, all three 1 / 0; seed 11 hold 24 (2.6 m) 5 / 3 -> 2 / 0
+    # (at_end_depth alone 5 / 3); reach_toward_robot (seed 7 holds 21, 35, 2.4 m) within 2.5 % on
+    # every frame with any of them.
 
 
 @dataclass(frozen=True)

@@ -106,6 +106,30 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     return out
 
 
+def _person_depth(sel: np.ndarray, depth_f: np.ndarray) -> float:
+    """The person's median depth (m) over the crop's pixels ``sel`` (a 2000-sample median)."""
+    at = np.flatnonzero(sel)  # (only the subsample's depths are gathered)
+    return max(0.5, float(np_median(depth_f[at[:: max(1, at.size // 2000)]]))) if at.size else 2.0
+
+
+def _open_thin(rest: np.ndarray, width_px: int) -> np.ndarray:
+    """rest without its parts thinner than width_px (a morphological opening over its box)."""
+    k = int(width_px)
+    if k < 2:
+        return rest
+    x, y, w, h = cv2.boundingRect(rest.view(np.uint8))
+    y0, x0 = max(0, y - k), max(0, x - k)
+    y1, x1 = min(rest.shape[0], y + h + k), min(rest.shape[1], x + w + k)
+    out = np.zeros_like(rest)
+    sub = rest[y0:y1, x0:x1].view(np.uint8)
+    kernel, a = np.ones((k, k), np.uint8), k // 2
+    # (erosion, then dilation by the reflected square: cv2's MORPH_OPEN with an even size uses one
+    # anchor for both and shifts the result by a pixel)
+    eroded = cv2.erode(sub, kernel, anchor=(a, a))
+    out[y0:y1, x0:x1] = cv2.dilate(eroded, kernel, anchor=(k - 1 - a, k - 1 - a)).view(bool) & rest[y0:y1, x0:x1]
+    return out
+
+
 def _neck_lateral(sel: np.ndarray, hts: np.ndarray, latc: np.ndarray, fraction: float) -> float | None:
     """Lateral position of the neck: median lateral of the head skin's lowest `fraction` of height.
 
@@ -133,7 +157,8 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.
     z, a, b: (N,) float64 depth, lateral and height of the trunk's points (depth > 0), in
     image order. The surface: depth as a quadratic in (lateral, height), fitted by least
     squares and refitted on the points not in front of it (arm points only ever lie in front,
-    so the trimming is one-sided). Returns ((N,) bool in front by more than the threshold,
+    so the trimming is one-sided; with TrunkConfig.front_fit_trim_behind the refits also leave
+    out points further behind it than the arm threshold: a hand behind the back). Returns ((N,) bool in front by more than the threshold,
     (N,) bool in front by more than the trunk's own scatter TrunkConfig.front_grow_m + sigma(z),
     or None when that is off).
     """
@@ -171,7 +196,10 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.
             coef = np.linalg.solve(M.T @ M, M.T @ y)
         except np.linalg.LinAlgError:
             coef, *_ = np.linalg.lstsq(M, y, rcond=None)
-        new_keep = sz - As @ coef >= -trim
+        r = sz - As @ coef
+        new_keep = r >= -trim
+        if cfg.front_fit_trim_behind:
+            new_keep &= r <= thr  # (not the front surface either: behind it, TrunkConfig)
         if new_keep.all() if keep is None else np.array_equal(new_keep, keep):
             break
         keep = new_keep
@@ -405,10 +433,12 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     lab[legs] = PartLabel.LOWER_BODY
     dropped = low & ~legs  # below the hips but not legs: left unlabelled (not an upper arm either)
     rest = unlabelled & ~low  # (= fg & (lab == 0) & ~dropped: the legs are labelled now)
+    # (the strips thinner than arm_open_px are labelled by the gap filling below, not as the part
+    # they join; the parts, their areas and sides are decided on the whole of rest)
+    thin = rest & ~_open_thin(rest, cfg.arm_open_px) if cfg.arm_open_px > 1 and rest.any() else None
     n_lab, comp = cv2.connectedComponents(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
-        at = np.flatnonzero(fg & finite)  # (only the subsample's depths are gathered)
-        z = max(0.5, float(np_median(depth_f[at[:: max(1, at.size // 2000)]]))) if at.size else 2.0
+        z = _person_depth(fg & finite, depth_f)
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         # (rest's pixels in image order, so each component's sums run in the same order as
         # over the whole crop; the crop-sized temporaries are gone)
@@ -453,6 +483,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         if lut.any():
             arm = lut.take(lab_r)  # (take: ~3x cheaper than lut[...])
             sel = arm > 0
+            if thin is not None:
+                sel &= ~thin.ravel().take(ri)
             lab_f[ri[sel]] = arm[sel]
     # Foreground pixels left unlabelled (no depth reading, or slivers between parts) take the
     # label of the nearest labelled pixel, within a few pixels.
