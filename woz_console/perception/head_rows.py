@@ -15,21 +15,30 @@ half-way down it). A one-pixel change of the outline moves the face by that pixe
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 
+from woz_console.perception.mask_views import as_u8
 from woz_console.perception.segmentation_config import SeparationConfig
 
 
-def _runs(row: np.ndarray, max_gap: int = 0) -> tuple[np.ndarray, np.ndarray]:
-    """Starts and ends (exclusive) of the runs of True in a 1-D bool array, runs apart by at
-    most max_gap pixels joined."""
-    d = np.diff(np.concatenate(([0], row.view(np.uint8), [0])).astype(np.int8))
-    starts, ends = np.flatnonzero(d == 1), np.flatnonzero(d == -1)
-    if max_gap > 0 and starts.size > 1:
-        keep = starts[1:] - ends[:-1] > max_gap  # gaps kept open
-        starts = np.concatenate((starts[:1], starts[1:][keep]))
-        ends = np.concatenate((ends[:-1][keep], ends[-1:]))
-    return starts, ends
+def _row_runs(crop: np.ndarray, max_gap: int) -> list[list[tuple[int, int]]]:
+    """Per row of a (h, w) bool crop, its runs of True as (start, end exclusive), runs apart by at
+    most max_gap pixels joined (one vectorised pass over the crop, then Python per row)."""
+    h, w = crop.shape
+    pad = np.zeros((h, w + 2), np.int8)
+    pad[:, 1:-1] = crop
+    d = np.diff(pad, axis=1)
+    sr, sc = np.nonzero(d == 1)
+    _, ec = np.nonzero(d == -1)  # (row-major: each row's ends in the order of its starts)
+    rows: list[list[tuple[int, int]]] = [[] for _ in range(h)]
+    for r, a, b in zip(sr.tolist(), sc.tolist(), ec.tolist()):
+        runs = rows[r]
+        if runs and a - runs[-1][1] <= max_gap:
+            runs[-1] = (runs[-1][0], b)
+        else:
+            runs.append((a, b))
+    return rows
 
 
 def trace_face(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
@@ -41,13 +50,12 @@ def trace_face(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
     expected_head_y_px: the image row where the head skin's centroid should be (the face
     and neck end as far below it as the forehead is above it; None = the longest head skin).
     """
-    ys, xs = np.nonzero(mask)
-    if ys.size == 0:
+    x0, y_top, w, h = cv2.boundingRect(as_u8(mask))
+    if w == 0:
         return None
-    y_top, y_bot = int(ys.min()), int(ys.max())
-    x0, x1 = int(xs.min()), int(xs.max()) + 1
-    band = ys <= y_top + cfg.head_rows_top_band_m * px_per_m
-    c = float(np.median(xs[band]))
+    x1, y_bot = x0 + w, y_top + h - 1
+    band = mask[y_top:int(y_top + cfg.head_rows_top_band_m * px_per_m) + 1, x0:x1]
+    c = float(np.median(np.nonzero(band)[1])) + x0
     max_w = cfg.head_max_breadth_m * px_per_m
     jump = cfg.head_rows_edge_jump_m * px_per_m
     gap = int(cfg.head_rows_gap_px)
@@ -55,27 +63,30 @@ def trace_face(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
     y_end = min(y_bot, int(y_top + cfg.head_rows_max_length_m * px_per_m))
     if expected_head_y_px is not None:
         y_end = min(y_end, int(round(2.0 * expected_head_y_px - y_top)))
+    if y_end < y_top:
+        return None
+    runs_by_row = _row_runs(mask[y_top:y_end + 1, x0:x1], gap)
     face = np.zeros_like(mask)
     left = right = None  # the face's edges in the row above (crop columns; right exclusive)
     widest = 0.0
     for y in range(y_top, y_end + 1):
-        row = mask[y, x0:x1]
-        starts, ends = _runs(row, gap)
-        if starts.size == 0:
+        runs = runs_by_row[y - y_top]
+        if not runs:
             if left is None:
                 continue
             break
         cc = c - x0
-        k = np.flatnonzero((starts <= cc) & (cc < ends))
-        if k.size == 0:
+        hit = [r for r in runs if r[0] <= cc < r[1]]
+        if not hit:
             if left is None:
                 continue  # (a stray pixel above the forehead)
             # the run overlapping the face's columns above most
-            ov = np.minimum(ends, right) - np.maximum(starts, left)
-            k = np.array([int(np.argmax(ov))])
-            if ov[k[0]] < -gap:
+            ov = [min(b, right) - max(a, left) for a, b in runs]
+            k = max(range(len(runs)), key=ov.__getitem__)
+            if ov[k] < -gap:
                 break
-        a, b = int(starts[k[0]]), int(ends[k[0]])
+            hit = [runs[k]]
+        a, b = hit[0]
         if left is not None:
             # A forearm joined on a side: that side keeps the face's edge from the row above.
             # (Edge jumps count once the face is broader than any forearm: the crown's outline
