@@ -47,8 +47,9 @@ def boxes_from_labels(labels: np.ndarray, within: Box | None = None) -> dict[str
     """One Box per part name (None where the part has no pixels); ``within`` limits the search."""
     x0, y0 = (within.x0, within.y0) if within is not None else (0, 0)
     crop = labels[within.y0:within.y1, within.x0:within.x1] if within is not None else labels
-    if crop.dtype != np.uint8:
-        crop = crop.astype(np.uint8)
+    # (one contiguous copy of the box: the part-by-part compares on it are cheaper than on the
+    # frame's strided view, ~0.03 ms a frame)
+    crop = np.ascontiguousarray(crop) if crop.dtype == np.uint8 else crop.astype(np.uint8)
     out: dict[str, Box | None] = {}
     for name, label in _PART_INTS:
         # (cv2.compare's 0/255 mask: cheaper than numpy's == and no bool view needed)
