@@ -185,6 +185,9 @@ class EllipsoidConfig:
     # 75.9 -> 79.2 %, hands on hips 93.1 -> 94.4 %: seed 12 hold 29 -26.0 -> -13.4 for -9.2,
     # seed 11 hold 3 3.8 -> -5.5 for -8.7), upper 93.9 -> 94.0 %, yaw mae lower 2.52 -> 2.48,
     # upper 2.35 -> 2.31 deg; hold medians 8 right that were wrong, 4 wrong that were right.
+    # evaluate.py --oracle-only --poses 30: seed 11 94.3 -> 97.1 % (kappa 0.880 -> 0.940; hold 3
+    # hands_clasped_front lower -0.8 -> N for -8.7), seeds 3 (88.9 %), 5 (97.1 %), 7 (91.4 %), 12
+    # (88.9 %; hold 29 hands_on_hips lower -26.2 -> -20.1 for -9.2, still A) unchanged.
     # What remains is the midline's own offset: it runs through the holed lower trunk's centroid
     # (1-3.5 cm off the true centre on the misses), which no clip can see.
     clip_both_ends: tuple[str, ...] = ("lower_trunk",)
