@@ -86,6 +86,8 @@ class ForegroundConfig:
     # the hand behind the back it keeps, 0.30 m behind the chest, bent the chest's surface fit
     # (front_fit_trim_behind), and tuning seed 23 hold 8's right upper arm box, which already
     # jumped 8.3 % without it, ran down a 1-3 px column of the chest's flank (arm_open_px).
+    # evaluate --poses 30 --seed 11 (paper row): level 83.3 -> 90.6 %, found 83.3 -> 88.9 %
+    # (finer 87.5 %, kappa 0.825), 0 phantoms; --quick seeds 7 and 23: rows unchanged.
     limb_piece_min_area_m2: float = 0.0014
     # "Looks like a person" (metric extents of a component at its median depth):
     # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
@@ -730,6 +732,15 @@ class TrunkConfig:
     # (100 -> 91.7 %), seed 7 hold 11 (1.5 m) upper trunk yaw 25 deg for -9 (level 100 -> 90 %):
     # the chest leaning toward the camera is grown into. Restricting the seeds to patches no
     # broader than an arm did not change that; the cause is not yet found.
+    # Session 7, with front_fit_trim_behind and the limb pieces on: that loss is gone --
+    # evaluate --quick with 0.015, seed 23 91.7/91.7/0.846/100 % and seed 7 100/100/1.000/91.7 %
+    # (both as with 0), 0 phantoms, hands_behind_leaning_forward found and read right on both
+    # (likely the hands behind the back the surface fit had bent back to); IoU upper arms
+    # .652/.603 -> .641/.663 (seed 23), .717/.640 -> .685/.680 (seed 7), upper trunk -.01. But
+    # the gain is smaller than measured in session 6 (per-hold replay, /tmp/hand7/jit.py):
+    # seed 7 hold 9 right upper arm absent on 98 -> 81 of 165 frames (still flickering), hold 5
+    # on 164 -> 0 (IoU 0 -> .53; that hold is broken by its right lower arm, 37 frames off). Still
+    # off: no larger tuning set (--poses 30) was run with it, and its cost is unmeasured.
     front_grow_m: float = 0.0
     # The growth starts only from a patch of points past the arm threshold at least this
     # share of stature across (half the wrist breadth, 0.5 x 0.032 H, Drillis & Contini 1966,
