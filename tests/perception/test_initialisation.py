@@ -48,12 +48,16 @@ def test_vertical_from_a_pitched_camera():
     assert init.stature_m == pytest.approx(1.75, abs=0.06)
 
 
+def _person_only(frame, fg):
+    """The frame with nothing but the person's depth (no floor to fit) and its floorless foreground."""
+    depth = frame.depth_m.copy()
+    depth[~fg.mask] = 0
+    return dataclasses.replace(frame, depth_m=depth), dataclasses.replace(fg, floor_plane=None)
+
+
 def test_vertical_fallbacks_without_a_floor():
     frame, fg = _init(dist_m=2.6)
-    no_floor = dataclasses.replace(fg, floor_plane=None)
-    depth = frame.depth_m.copy()
-    depth[~fg.mask] = 0  # nothing but the person: no floor to fit
-    frame2 = dataclasses.replace(frame, depth_m=depth)
+    frame2, no_floor = _person_only(frame, fg)
     up, source, _ = estimate_vertical(frame2, no_floor, config=CFG)
     assert source == "init_pose"
     assert math.degrees(math.acos(np.dot(up, [0, -1, 0]))) < 5
@@ -94,10 +98,7 @@ def test_body_axis_needs_a_silhouette():
 
 def test_the_section_centre_axis_is_the_vertical_when_switched_on():
     frame, fg = _init(dist_m=2.6)
-    no_floor = dataclasses.replace(fg, floor_plane=None)
-    depth = frame.depth_m.copy()
-    depth[~fg.mask] = 0  # nothing but the person: no floor to fit
-    frame2 = dataclasses.replace(frame, depth_m=depth)
+    frame2, no_floor = _person_only(frame, fg)
     on = dataclasses.replace(CFG, initialisation=dataclasses.replace(CFG.initialisation,
                                                                        body_axis_section_centres=True))
     up_on, source, _ = estimate_vertical(frame2, no_floor, config=on)

@@ -220,6 +220,15 @@ def test_front_surface_test_is_its_plain_formulation_to_the_bit(seed):
     assert got[arm].mean() > 0.95 and got[~arm].mean() < 0.01
 
 
+def _chest_band_points(*, seed: int, depth_m: float, noise_m: float, n: int = 8000):
+    """Points of a curved chest's upper-trunk band: (lateral m, height m, depth m), Kinect-like noise."""
+    rng = np.random.default_rng(seed)
+    lat = rng.uniform(-0.17, 0.17, n)
+    hgt = rng.uniform(1.0, 1.45, n)
+    z = depth_m + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, noise_m, n)
+    return lat, hgt, z
+
+
 def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     # Grasping an elbow / arms crossed: upper arms over ~30 % of the chest, 6 cm in front of
     # it. Trimmed only at the arm threshold, the first least-squares surface sits ~1.8 cm in
@@ -227,11 +236,7 @@ def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     from dataclasses import replace
     from woz_console.perception.trunks import _front_points
 
-    rng = np.random.default_rng(11)
-    n = 8000
-    lat = rng.uniform(-0.17, 0.17, n)
-    hgt = rng.uniform(1.0, 1.45, n)
-    z = 2.0 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.006, n)
+    lat, hgt, z = _chest_band_points(seed=11, depth_m=2.0, noise_m=0.006)
     arm = (np.abs(lat) > 0.07) & (hgt < 1.3) & (hgt > 1.05)
     assert 0.25 < arm.mean() < 0.35
     z[arm] -= 0.06
@@ -327,11 +332,7 @@ def test_a_hand_behind_the_back_does_not_bend_the_chest_surface():
     from dataclasses import replace
     from woz_console.perception.trunks import _front_points
 
-    rng = np.random.default_rng(3)
-    n = 8000
-    lat = rng.uniform(-0.17, 0.17, n)
-    hgt = rng.uniform(1.0, 1.45, n)
-    z = 1.5 + 0.8 * lat ** 2 + 0.3 * (hgt - 1.2) ** 2 + rng.normal(0, 0.004, n)
+    lat, hgt, z = _chest_band_points(seed=3, depth_m=1.5, noise_m=0.004)
     hand = (lat > 0.12) & (hgt < 1.12)  # 4 % of the band's points
     z[hand] += 0.30
     got, _ = _front_points(z, lat, hgt, CFG.trunks)
