@@ -10,7 +10,9 @@ from kinect_io.body import PartLabel
 from kinect_io.frames import KINECT_V1_INTRINSICS as K
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
-from woz_console.perception.separation import separate_regions, split_delaunay, split_major_axis
+from woz_console.perception.delaunay_split import split_delaunay
+from woz_console.perception.forearm_strips import split_major_axis
+from woz_console.perception.separation import separate_regions
 from woz_console.perception.skin import detect_skin
 from woz_console.perception.skin_regions import classify_skin_regions
 from woz_console.perception.types import SkinRegion, SkinRegions, Box
@@ -147,7 +149,7 @@ def test_case_3a_forearms_crossing_at_an_angle_are_split_into_whole_strips():
     # strip split returns each forearm whole. 2.0 m: a 0.075 m forearm is ~20 px wide.
     m, truth = _draw([("line", ((60, 100), (260, 150), 18)), ("line", ((60, 150), (260, 100), 18))])
     truth = [truth[0] | truth[1] & False, truth[1]]  # the later strip is in front where they cross
-    from woz_console.perception.separation import split_crossed
+    from woz_console.perception.forearm_strips import split_crossed
     px_per_m = K.fx / 2.0
     a, b = split_crossed(m, px_per_m, config=CFG.separation)
     assert not (a & b).any() and ((a | b) == m).all()
@@ -256,7 +258,7 @@ def test_upper_arm_skin_below_a_short_sleeve_is_cut_off_at_the_elbow():
 
 
 def test_closed_form_pca_line_is_the_covariance_major_eigenvector():
-    from woz_console.perception.separation import _pca_line
+    from woz_console.perception.forearm_strips import _pca_line
     rng = np.random.default_rng(3)
     for angle in (0.0, 0.4, 1.2, 2.0, 3.0):
         t = rng.uniform(-40, 40, 500)
@@ -362,7 +364,8 @@ def test_delaunay_split_is_the_same_with_the_forest_walks_or_scipys(monkeypatch)
 def test_upper_arm_trim_works_on_the_region_wherever_it_lies_in_the_frame():
     # The trim is cut on the region's bounding box: the same arm moved across the frame is cut
     # the same (moved) way, and the no-neck shortcut agrees with the full Delaunay split.
-    from woz_console.perception.separation import _outline, trim_upper_arm_skin
+    from woz_console.perception.delaunay_split import _outline
+    from woz_console.perception.elbow_trim import trim_upper_arm_skin
     drawn, _ = _draw(SLEEVE_ARM)
     m = np.zeros((480, 640), bool)
     m[:240, :320] = drawn
@@ -386,7 +389,7 @@ def test_upper_arm_trim_triangulates_only_with_a_neck_near_the_elbow(monkeypatch
     # The elbow-end shortcut (no two outline points within upper_arm_neck_reach_m of the elbow
     # end turn inwards enough for a neck) gives what the full Delaunay path gives, and skips
     # the triangulation for a forearm whose only neck is its wrist.
-    import woz_console.perception.separation as sep_mod
+    import woz_console.perception.elbow_trim as sep_mod
     cfg = CFG.separation
     unbounded = dataclasses.replace(cfg, upper_arm_neck_reach_m=1e3)
     px_per_m = K.fx / 2.0
@@ -417,6 +420,7 @@ def test_upper_arm_trim_triangulates_only_with_a_neck_near_the_elbow(monkeypatch
 def test_strip_fit_histogram_and_min_area_rect_match_their_plain_formulations(monkeypatch):
     # split_crossed's Hough histogram (cv2.calcHist on 16-bit bin numbers) gives bincount's
     # strip; _too_big_for_a_head's rectangle from the outer outlines is minAreaRect of all pixels.
+    import woz_console.perception.forearm_strips as strips_mod
     import woz_console.perception.separation as sep_mod
     rng = np.random.default_rng(11)
     angles = np.deg2rad(np.arange(0.0, 180.0, 3.0))
@@ -425,7 +429,7 @@ def test_strip_fit_histogram_and_min_area_rect_match_their_plain_formulations(mo
         xs = rng.integers(0, 300, n) - 150.4
         ys = rng.integers(0, 120, n) - 60.6
         hw = float(rng.uniform(1.5, 12.0))
-        c, u, inl = sep_mod._strip_fit(xs, ys, hw, angles)
+        c, u, inl = strips_mod._strip_fit(xs, ys, hw, angles)
         # the plain formulation: int64 bins and np.bincount
         d = np.multiply.outer(-np.sin(angles), xs) + np.multiply.outer(np.cos(angles), ys)
         bins = (d - np.floor(d.min())).astype(int)
@@ -434,7 +438,7 @@ def test_strip_fit_histogram_and_min_area_rect_match_their_plain_formulations(mo
         hist = np.bincount(flat.ravel(), minlength=len(angles) * (n_bins + w)).reshape(len(angles), -1)
         csum = np.cumsum(hist, axis=1)
         k, b = np.unravel_index(int(np.argmax(csum[:, w:] - csum[:, :-w])), (len(angles), csum.shape[1] - w))
-        ref_c, ref_u = sep_mod._pca_line(xs[(bins[k] > b) & (bins[k] <= b + w)], ys[(bins[k] > b) & (bins[k] <= b + w)])
+        ref_c, ref_u = strips_mod._pca_line(xs[(bins[k] > b) & (bins[k] <= b + w)], ys[(bins[k] > b) & (bins[k] <= b + w)])
         assert np.array_equal(c, ref_c) and np.array_equal(u, ref_u)
     cfg = CFG.separation
     for _ in range(200):

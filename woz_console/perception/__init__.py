@@ -37,9 +37,9 @@ from woz_console.perception.segmentation import segment_body_parts as segment_bo
 from woz_console.perception.segmentation_config import SegmentationConfig as SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms as HeadAndLowerArms
 from woz_console.perception.separation import separate_regions as separate_regions
-from woz_console.perception.separation import split_delaunay as split_delaunay
-from woz_console.perception.separation import split_major_axis as split_major_axis
-from woz_console.perception.separation import trim_upper_arm_skin as trim_upper_arm_skin
+from woz_console.perception.delaunay_split import split_delaunay as split_delaunay
+from woz_console.perception.forearm_strips import split_major_axis as split_major_axis
+from woz_console.perception.elbow_trim import trim_upper_arm_skin as trim_upper_arm_skin
 from woz_console.perception.skin import detect_skin as detect_skin
 from woz_console.perception.skin_fragments import rejoin_fragments as rejoin_fragments
 from woz_console.perception.skin_regions import SkinComponents as SkinComponents

@@ -1,0 +1,182 @@
+"""Paper II-D-1, Case 3a and forearm strips: a region split along its fitted ellipse's major axis, or into two straight forearm strips."""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+
+from woz_console.perception.delaunay_split import RectCache, _rect
+from woz_console.perception.partial_sort import np_percentile
+from woz_console.perception.segmentation_config import SeparationConfig
+
+
+def _nonzero(mask: np.ndarray, rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """np.nonzero of a full-frame mask, searching only its bounding box."""
+    x, y, w, h = _rect(mask, rects)
+    ys, xs = np.nonzero(mask[y:y + h, x:x + w])
+    return ys + y, xs + x
+
+
+def split_major_axis(mask: np.ndarray, rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Case 3(a): cut a region along the major axis of its moment ellipse (through the centroid)."""
+    ys, xs = _nonzero(mask, rects)
+    cx, cy = xs.mean(), ys.mean()
+    dx, dy = xs - cx, ys - cy
+    mu20, mu02, mu11 = (dx * dx).mean(), (dy * dy).mean(), (dx * dy).mean()
+    theta = 0.5 * math.atan2(2 * mu11, mu20 - mu02)  # major-axis direction
+    nx, ny = -math.sin(theta), math.cos(theta)  # its normal
+    side = dx * nx + dy * ny >= 0
+    return _pixels_mask(mask, ys, xs, side, rects), _pixels_mask(mask, ys, xs, ~side, rects)
+
+
+def _pixels_mask(like: np.ndarray, ys: np.ndarray, xs: np.ndarray, sel: np.ndarray,
+                 rects: RectCache | None = None) -> np.ndarray:
+    """A bool mask shaped like `like` of the pixels (ys, xs)[sel] (its bounding box remembered)."""
+    out = np.zeros_like(like, dtype=bool)
+    py, px = ys[sel], xs[sel]
+    out[py, px] = True
+    if py.size and rects is not None:
+        x0, y0 = int(px.min()), int(py.min())
+        rects.remember(out, (x0, y0, int(px.max()) - x0 + 1, int(py.max()) - y0 + 1))
+    return out
+
+
+def _strip_fit(xs: np.ndarray, ys: np.ndarray, half_width_px: float,
+               angles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The straight strip (2 x half_width_px wide) holding most of the points: a Hough transform
+    with the strip's width as the accumulator bin, deterministic. Returns (centre point, unit
+    direction, inlier mask), the line refined by PCA on the strip's points."""
+    nx, ny = -np.sin(angles), np.cos(angles)  # normals of lines at each angle
+    # (angles, points) distances along each normal, then their bins; in place (the same float64
+    # products, sums and truncation as the plain expressions, without four temporaries).
+    d = np.multiply.outer(nx, xs)
+    d += np.multiply.outer(ny, ys)
+    lo = np.floor(d.min()).astype(int)
+    d -= lo
+    w = max(1, int(round(2 * half_width_px)))
+    # Bins by truncation, as astype(int) does, in 16 bits (d spans the region: < 65536 px), and
+    # their counts by cv2.calcHist on the integer bin numbers (exact: unit-width bins from 0;
+    # ~4x np.bincount's time) while all (angle, bin) cells fit in 16 bits.
+    # (every projection of the centred points lies within +-r of 0, so d - lo <= 2 r + 1)
+    r = math.hypot(float(np.abs(xs).max()), float(np.abs(ys).max())) if xs.size else 0.0
+    bins = d.astype(np.uint16) if 2.0 * r + 2.0 < 65535.0 else d.astype(np.int64)
+    n_bins = int(bins.max()) + 1
+    n_cells = len(angles) * (n_bins + w)
+    flat = bins + (np.arange(len(angles), dtype=bins.dtype) * (n_bins + w))[:, None] \
+        if n_cells <= 65535 else bins.astype(np.int64) + (np.arange(len(angles)) * (n_bins + w))[:, None]
+    if flat.dtype == np.uint16:
+        hist = cv2.calcHist([flat.reshape(1, -1)], [0], None, [n_cells], [0, n_cells]).astype(np.int64)
+    else:
+        hist = np.bincount(flat.ravel(), minlength=n_cells)
+    hist = hist.reshape(len(angles), n_bins + w)
+    csum = np.cumsum(hist, axis=1)
+    win = csum[:, w:] - csum[:, :-w]  # points in [b + 1, b + w]
+    k, b = np.unravel_index(int(np.argmax(win)), win.shape)
+    inl = (bins[k] > b) & (bins[k] <= b + w)
+    c, u = _pca_line(xs[inl], ys[inl])
+    # Re-select the strip about the refined line (the Hough angle step is coarse).
+    dist = np.abs((xs - c[0]) * -u[1] + (ys - c[1]) * u[0])
+    return c, u, dist <= half_width_px
+
+
+def _pca_line(xs: np.ndarray, ys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centre and unit major-axis direction of a point set."""
+    cx, cy = xs.mean(), ys.mean()
+    dx, dy = xs - cx, ys - cy
+    # The 2x2 covariance's major eigenvector in closed form (np.cov + eigh cost ~5x as much);
+    # its sign is arbitrary, as eigh's is: every use is a distance to the line or a position
+    # along it measured with this same direction.
+    theta = 0.5 * math.atan2(2.0 * float(dx @ dy), float(dx @ dx) - float(dy @ dy))
+    return np.array([cx, cy]), np.array([math.cos(theta), math.sin(theta)])
+
+
+def _line_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray) -> np.ndarray:
+    return np.abs((xs - c[0]) * -u[1] + (ys - c[1]) * u[0])
+
+
+def _two_lines(xs: np.ndarray, ys: np.ndarray, lines: list, iterations: int):
+    """Two-line k-means from a start: each pixel to the nearer line, each line refitted (PCA) to
+    its pixels. Returns (lines, pixels of line one, mean squared distance to the nearer line)."""
+    n = xs.size
+    one = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
+    n_one = np.count_nonzero(one)
+    for _ in range(iterations):
+        if min(n_one, n - n_one) < 10:
+            break
+        other = ~one
+        lines = [_pca_line(xs[one], ys[one]), _pca_line(xs[other], ys[other])]
+        new = _line_distance(xs, ys, *lines[0]) <= _line_distance(xs, ys, *lines[1])
+        if np.array_equal(new, one):
+            break
+        one = new
+        n_one = np.count_nonzero(one)
+    if min(n_one, n - n_one) < 10:
+        return lines, one, float("inf")
+    d = np.minimum(_line_distance(xs, ys, *lines[0]), _line_distance(xs, ys, *lines[1]))
+    return lines, one, float((d * d).mean())
+
+
+def _segment_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarray,
+                      t0: float, t1: float) -> np.ndarray:
+    """Distance of each point to the segment c + t u, t in [t0, t1]."""
+    t = np.clip((xs - c[0]) * u[0] + (ys - c[1]) * u[1], t0, t1)
+    return np.hypot(xs - (c[0] + t * u[0]), ys - (c[1] + t * u[1]))
+
+
+def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig,
+                  rects: RectCache | None = None,
+                  fit_max_points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Case 3(a), refined: the two forearms as the two straight strips that cover the region.
+
+    The paper cuts along the ellipse's major axis, which is right when the forearms lie
+    stacked in parallel but cuts both in two when they cross at an angle (the elbows at the
+    region's two ends, each hand tucked at the other side). Ours: forearm one = the straight
+    strip of a forearm's width holding most of the region (a Hough transform on the region's
+    pixels, strip width from anthropometry projected at the depth), forearm two = the same on
+    the rest. From that start and from the paper's major-axis halves, a two-line k-means
+    settles on two forearm axes; the start whose lines fit the region better (mean squared
+    distance) wins, so forearms stacked in parallel still split as the paper does. Every
+    pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
+    is too small to be a forearm the major-axis split is kept.
+
+    fit_max_points: the two forearm axes are found on a regular subsample of at most this many
+    pixels (None = all); every pixel is then assigned to the nearer one.
+    """
+    ys, xs = _nonzero(mask, rects)
+    hw = max(1.5, config.crossed_strip_half_width_m * px_per_m)
+    if xs.size < 20:
+        return split_major_axis(mask, rects)
+    ox, oy = xs.mean(), ys.mean()
+    fx, fy = (xs - ox).astype(np.float64), (ys - oy).astype(np.float64)
+    angles = np.deg2rad(np.arange(0.0, 180.0, config.crossed_angle_step_deg))
+    # (the lines found on a regular subsample when asked: the pixels come in raster order)
+    step = 1 if fit_max_points is None else max(1, -(-xs.size // fit_max_points))
+    sx, sy = (fx, fy) if step == 1 else (fx[::step], fy[::step])
+    c1, u1, in1 = _strip_fit(sx, sy, hw, angles)
+    rest = ~in1
+    if rest.sum() < config.crossed_min_rest_fraction * sx.size:
+        return split_major_axis(mask, rects)
+    c2, u2, _ = _strip_fit(sx[rest], sy[rest], hw, angles)
+    # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
+    # where a strip of a forearm's width can also lie diagonally across both).
+    theta = 0.5 * math.atan2(2 * (sx * sy).mean(), (sx * sx).mean() - (sy * sy).mean())
+    half = sx * -math.sin(theta) + sy * math.cos(theta) >= 0
+    starts = [[(c1, u1), (c2, u2)]]
+    if min(half.sum(), (~half).sum()) >= 10:
+        starts.append([_pca_line(sx[half], sy[half]), _pca_line(sx[~half], sy[~half])])
+    best = None
+    for lines in starts:
+        lines, one, resid = _two_lines(sx, sy, lines, config.crossed_refine_iterations)
+        if best is None or resid < best[2] - 1e-9:
+            best = (lines, one, resid)
+    lines, one, _ = best
+    # Final assignment by distance to each forearm's segment (its extent along its axis), so
+    # a pixel beyond one forearm's end on its extended line goes to the other.
+    segs = []
+    for (c, u), sel in zip(lines, (one, ~one)):
+        t = (sx[sel] - c[0]) * u[0] + (sy[sel] - c[1]) * u[1]
+        segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
+    one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
+    return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)

@@ -1,0 +1,153 @@
+"""Thresholds of segmentation step 6: trunks, upper arms and lower body (paper II-D-2), with their derivations."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from woz_console.perception import anthropometry as anth
+
+
+@dataclass(frozen=True)
+class TrunkConfig:
+    """Paper II-D-2, trunks, upper arms and lower body."""
+
+    # Lateral half-width of the trunks about the trunk's midline, as a fraction of stature:
+    # upper trunk half chest breadth 0.174 H / 2 (Drillis & Contini via Winter) plus 5 % for
+    # heavier builds. Turning does not widen it: a turned elliptic section (depth < breadth)
+    # projects narrower, sqrt(b^2 cos^2 + d^2 sin^2) <= b. (Session 1 widened it by 20 %: the
+    # hanging upper arms, which touch the chest's sides, were swallowed into the upper trunk,
+    # unevenly -- start pose measured yaw 9.7 deg, lean back 9 deg.) Lower trunk half hip
+    # breadth 0.191 H / 2 + 15 %.
+    upper_trunk_half_width_ratio: float = round(anth.CHEST_BREADTH_RATIO / 2 * 1.05, 4)
+    lower_trunk_half_width_ratio: float = round(anth.HIP_BREADTH_RATIO / 2 * 1.15, 4)
+    # The trunk's midline is the line from the lower trunk's centre up to the neck (the head
+    # skin's lowest neck_fraction of height): a lean or an arm beside the chest does not move
+    # it, unlike the median of the band (which an upper arm pulls sideways).
+    neck_fraction: float = 0.35
+    # Points in front of the upper trunk's front surface are not trunk (arms across or in
+    # front of the chest: nisa_definitions.md): the surface is a robust quadratic fit of depth
+    # over (lateral, height); a pixel nearer than front_min_m + front_noise_sigmas x the
+    # Kinect v1 depth noise sigma(z) = 1.5e-3 z^2 m (Khoshelham & Elberink 2012, Sensors 12)
+    # goes to the upper arms. An upper arm lying on the chest stands ~ its diameter (0.054 H
+    # ~ 0.09 m, ANSUR biceps girth) in front; the chest's own curvature off a quadratic < 2 cm.
+    front_min_m: float = 0.035
+    front_noise_sigmas: float = 2.0
+    front_fit_iterations: int = 5
+    # The surface is fitted on a lattice subsample of at most this many trunk points (all the
+    # trunk's points are then tested against it): six coefficients from 1500 points with the
+    # depth noise above (~6 mm at 2 m) fix the surface at the trunk's points to ~1 mm
+    # (sigma sqrt(6 / n)), far inside the 3.5 cm threshold. (Session 2 used 3000-6000 points.)
+    front_fit_max_samples: int = 1500
+    # The refits leave out points more than front_fit_trim_m + 1 sigma(z) in front of the
+    # current surface (the trunk's own scatter about a quadratic: chest curvature < 2 cm plus
+    # the depth noise); only the final test uses the arm threshold above. Trimmed at the arm
+    # threshold, arms covering a quarter of the chest (grasping an elbow, crossed) pulled the
+    # first least-squares surface ~1-2 cm forward and kept themselves in: tuning seeds 7 and 23,
+    # GT upper-arm pixels labelled upper trunk lay a median 4.2 cm in front of the chest's own
+    # surface. evaluate --quick (paper segmentation): seed 7 upper-trunk agreement 90 -> 100 %,
+    # level/finer/kappa/found unchanged (100/100/1.000/83.3 %), IoU upper trunk .87 -> .85,
+    # upper arms .73/.55 -> .67/.63; seed 23 row unchanged (91.7/91.7/0.846/100 %), IoU upper
+    # trunk .89 -> .88, lower .91 -> .90, upper arms .62/.60 -> .65/.60.
+    # 0 trims at the arm threshold (session 4's behaviour).
+    front_fit_trim_m: float = 0.015
+    # ... and points further behind the current surface than the arm threshold (front_min_m +
+    # front_noise_sigmas sigma(z): what an arm lying on the chest stands in front of it, mirrored)
+    # are not the trunk's front surface either: a hand or forearm behind the back showing beside
+    # the waist, the far arm past a turned chest. Left in, the least-squares surface bent back
+    # towards them and the chest in front of the bend went to the upper arms: tests/perception/
+    # test_segmentation.py's hand_on_head_other_behind at 1.5 m with the foreground's limb pieces
+    # (ForegroundConfig.limb_piece_min_area_m2) keeping the hand behind the back (a 174 px piece
+    # 0.30 m behind the chest, in the upper-trunk band): 3183 chest pixels labelled left upper
+    # arm, upper-trunk IoU 0.91 -> 0.70; with this trim 0.91. False = one-sided (session 6).
+    front_fit_trim_behind: bool = True
+    # Hysteresis of the arm test: a trunk point in front of the surface by more than the
+    # refits' trim (front_grow_m + 1 sigma(z), as front_fit_trim_m) that is 8-connected
+    # through such points to a patch past the arm threshold is the same arm's surface, not chest. An upper arm drawn in over the chest
+    # (crossed, grasping an elbow) stands only ~its radius in front where it meets the chest's
+    # side, so the arm threshold alone cut it in two at the chest: tuning seed 7 crossed_front
+    # (hold 9, 1.5 m) GT right-upper-arm pixels left in the upper trunk lay 2.3-5.1 cm (10th-90th
+    # percentile) in front of the chest's own surface against a 4.1 cm threshold, and the arm
+    # came in one piece (over min_part_area_m2) or two (each under it) frame to frame. The
+    # growth reaches only a wrist breadth (2 x front_seed_ratio H) beyond the points past the
+    # arm threshold: it bridges a cut through the arm, it does not spread over the chest's
+    # own forward-bulging parts (10-20 % of a chest's points lie more than 1.5 cm + sigma in
+    # front of its quadratic on tuning seed 7). 0 = off.
+    # OFF by default (0.015 is the value measured): on, replay of tuning seed 7's cached held
+    # frames finds crossed_front hold 9 (right upper arm 0 flips, was 84; box max dev 2.3 %;
+    # GT right-upper-arm pixels labelled it 32 -> 87 %, on grasp_other_elbow hold 5 52 -> 79 %),
+    # but evaluate --quick loses hands_behind_leaning_forward: seed 23 hold 7 (1.2 m) not found
+    # (100 -> 91.7 %), seed 7 hold 11 (1.5 m) upper trunk yaw 25 deg for -9 (level 100 -> 90 %):
+    # the chest leaning toward the camera is grown into. Restricting the seeds to patches no
+    # broader than an arm did not change that; the cause is not yet found.
+    # Session 7, with front_fit_trim_behind and the limb pieces on: that loss is gone --
+    # evaluate --quick with 0.015, seed 23 91.7/91.7/0.846/100 % and seed 7 100/100/1.000/91.7 %
+    # (both as with 0), 0 phantoms, hands_behind_leaning_forward found and read right on both
+    # (likely the hands behind the back the surface fit had bent back to); IoU upper arms
+    # .652/.603 -> .641/.663 (seed 23), .717/.640 -> .685/.680 (seed 7), upper trunk -.01. But
+    # the gain is smaller than measured in session 6 (per-hold replay, /tmp/hand7/jit.py):
+    # seed 7 hold 9 right upper arm absent on 98 -> 81 of 165 frames (still flickering), hold 5
+    # on 164 -> 0 (IoU 0 -> .53; that hold is broken by its right lower arm, 37 frames off). Still
+    # off: no larger tuning set (--poses 30) was run with it, and its cost is unmeasured.
+    front_grow_m: float = 0.0
+    # The growth starts only from a patch of points past the arm threshold at least this
+    # share of stature across (half the wrist breadth, 0.5 x 0.032 H, Drillis & Contini 1966,
+    # projected at the trunk's depth: the narrowest limb lying in front is that broad): a
+    # forearm's 1-3 px edge of mixed readings or noise specks start none. Without it (tuning
+    # seed 7 hands_clasped_front, hold 2), such edges grew into the speckled chest below the
+    # clasped forearms.
+    front_seed_ratio: float = 0.016
+    # What remains beside the trunks (the upper arms' candidates): its strips thinner than
+    # arm_open_px (what a square opening that wide removes) are not labelled as the part they
+    # join but left to the gap filling below (fill_gap_px): a strip 1-3 px wide is where the
+    # trunk's lateral cut falls on the chest's flank (its midline and half-width move a pixel or
+    # two frame to frame), not an arm. Joined 8-connected to the arm above the shoulder, that
+    # column carried the upper arm's box down the chest on alternate frames: tuning seed 23
+    # hold 8 (hand_on_head_other_behind, 2.6 m), right upper arm box bottom row 348 <-> 308,
+    # 8.3 % of the image; the column's rows below the shoulder (28 of 31 frames sampled) were
+    # 1 / 2 / 3 px wide on 265 / 480 / 72 rows, so 4 (at 3 a 3 px stretch of it was kept and
+    # the box still ran to rows 319-325). The parts, their areas (min_part_area_m2) and sides are still decided
+    # on the whole of what remains: removed before them, the opening cut an upper arm going
+    # behind the back (tuning seed 7 hold 11, 1.5 m, 2193 px against a 1913 px floor) at its
+    # 3-4 px neck, and it fell under the floor on some frames. As lower_body_open_px for the
+    # legs, in pixels: the strip's width comes from the cut, not from the body's size (at half
+    # the wrist breadth projected, 8 px at 1.8 m, it removed a whole upper arm behind the back
+    # seen edge-on: tuning seed 23 hold 2, IoU 0.70 -> 0.01). 0 or 1 = off (session 6).
+    arm_open_px: int = 4
+    # Remaining fragments smaller than this (m^2) are not upper arms: half of an upper arm seen
+    # from the front (0.30 x 0.08 m). A 0.005 m^2 bound sat right where the slivers of a hidden
+    # upper arm beside the trunk measure, so they flickered in and out frame to frame and broke
+    # static poses (scripts/diagnose_holds.py); a visible upper arm is far above this one.
+    min_part_area_m2: float = 0.012
+    # A remaining piece under that area still is an upper arm's when a forearm lying across
+    # the arm cut it off (trunks._join_occluded_pieces): it is on that arm's side of the
+    # midline, touches a lower arm, and lies within a forearm's breadth of the arm (0.032 H,
+    # Drillis & Contini 1966 wrist/forearm breadth, projected at the person's depth) -- the
+    # width of what hides the arm between the two. Tuning seed 7 crossed_front (hold 9, 1.5 m):
+    # the right upper arm's elbow end below the crossed forearm (31 % of its GT pixels, under
+    # min_part_area_m2 alone) was joined to it or dropped as the cut moved, and its box
+    # jumped 12 % frame to frame. A piece must be at least a forearm's breadth square (the
+    # same breadth, squared): 1-40 px specks beside clasped hands (seed 7 hold 2) joined and
+    # moved the arm's box 2-4 %. 0 = off.
+    occluded_join_ratio: float = 0.032
+    # Unlabelled foreground pixels (depth holes, slivers) within this many pixels of a part
+    # take its label (Kinect v1 random holes are a few pixels across).
+    fill_gap_px: int = 2
+    # The lower body is the legs' connected data below the hips after an opening of this many
+    # pixels: the 1-3 px non-skin rims of hands hanging below the hips, and specks, are not
+    # legs -- included, they made the box's width jump by several % between frames and broke
+    # every static pose (II-E). Fragments under lower_body_min_fraction of the largest go too.
+    lower_body_open_px: int = 5
+    lower_body_min_fraction: float = 0.2
+    downsample: int = 1
+    # Each lower arm's side from what it joins (arm_sides.py, after step 6): its outline's
+    # contact with each upper arm (upper arms come from the trunk's sides) where the two are
+    # one surface (the foreground's Kinect v1 edge rule). A contact is an upper-arm pixel within
+    # side_reach_m of the lower arm (the gap filling's reach, 2 px, at ~3 m: 0.01 m); the
+    # skin-only answer is exchanged only when the exchanged pairing's contact is
+    # side_margin_ratio x the current one's and longer by side_min_contact_m (a forearm's
+    # half breadth, 0.5 x 0.032 H ~ 0.03 m, Drillis & Contini wrist/forearm breadth) -- a tie
+    # (forearms stacked across the body, each hand at the other elbow) keeps it.
+    arm_sides: bool = True
+    side_reach_m: float = 0.01
+    side_margin_ratio: float = 2.0
+    side_min_contact_m: float = 0.03
