@@ -185,41 +185,6 @@ def test_clip_symmetric_keeps_the_slice_symmetric_where_an_arm_hides_one_end():
     assert (clip_symmetric(trunk, np.zeros_like(arm), (0, 0), ((40.0, 0.0), (40.0, 59.0))) == trunk).all()
 
 
-def test_clip_symmetric_both_ends_and_arms_behind():
-    # Hands on both hips: arms hide both ends of rows 20-29, the left one 8 px deeper into the
-    # trunk than the right one. both_ends clips the longer (right) side to the left's distance
-    # from the midline; without it those rows stay as they are. An arm beyond an end that lies
-    # well behind the trunk's edge (hanging behind it) hides nothing with the depth test.
-    from woz_console.perception.part_points import clip_symmetric
-
-    H, W = 60, 80
-    mid = ((40.0, 0.0), (40.0, 59.0))
-    trunk = np.zeros((H, W), bool)
-    trunk[10:50, 20:61] = True
-    arm = np.zeros((H, W), bool)
-    arm[20:30, 14:28] = True  # left end: visible from column 28 (12 px from the midline)
-    arm[20:30, 56:66] = True  # right end: visible to column 55 (15 px)
-    trunk &= ~arm
-    plain = clip_symmetric(trunk, arm, (0, 0), mid)
-    assert (plain == trunk).all()
-    out = clip_symmetric(trunk, arm, (0, 0), mid, both_ends=True)
-    for r in range(20, 30):
-        cols = np.nonzero(out[r])[0]
-        assert cols[0] == 28 and cols[-1] == 52
-    assert (out[:20] == trunk[:20]).all() and (out[30:] == trunk[30:]).all()
-    # the left arm 10 cm behind the trunk's end pixels: only the right arm hides an end, and
-    # the side left visible is the shorter one (12 px vs 15): nothing to clip
-    depth = np.where(trunk, 2.0, 0.0)
-    depth[arm] = 2.0
-    depth[20:30, 14:28] = 2.1
-    behind = clip_symmetric(trunk, arm, (0, 0), mid, both_ends=True, depth_full=depth, behind_m=0.03)
-    assert (behind[20:30] == trunk[20:30]).all()
-    # the same arm at the trunk's own depth does hide it (the depth test keeps arms in front)
-    depth[20:30, 14:28] = 2.0
-    front = clip_symmetric(trunk, arm, (0, 0), mid, both_ends=True, depth_full=depth, behind_m=0.03)
-    assert (front == out).all()
-
-
 def test_arm_across_one_side_of_the_chest_does_not_turn_the_trunk():
     # A trunk facing the camera with an upper arm lying in front of its right side (not
     # enclosed: the trunk's edge is hidden): its moments alone turn it; clipped symmetric about
@@ -446,33 +411,3 @@ def test_middle_of_a_turned_section_with_its_measured_breadth_keeps_yaw_and_cent
     assert abs(with_hb[0] - yaw) < abs(without[0] - yaw)
     assert abs(with_hb[1]) < 0.015
     assert without[1] < -0.03  # guard: the middle's own moments put the centre too near
-
-
-def test_hands_hiding_both_flanks_unequally_turn_the_lower_trunk_less_when_both_ends_are_clipped():
-    # Hands on the hips cover the bottom half of the lower trunk's rows, the left one 6 cm in
-    # from the flank, the right one 2 cm: those rows' visible extent is lopsided about the
-    # midline and the moments turn toward the longer side. EllipsoidConfig.clip_both_ends
-    # clips each such row to its shorter side. Measured (seed 1): 7.8 deg off without, 5.1 with;
-    # what remains is the midline's own offset (the holed trunk's centroid, see the config).
-    from woz_console.perception.ellipsoids import EllipsoidConfig
-    from woz_console.perception.trunk_facing import facing_normal, trunk_yaw_deg
-
-    rng = np.random.default_rng(1)
-    z = 2.0
-    lt = trunk((0.0, 0.26, z), 0.0, radii=(0.1, 0.155, 0.78 * 0.155))
-    ut = trunk((0.0, -0.05, z), 0.0, radii=(0.2, 0.17, 0.12))
-    head = Ellipsoid(np.array([0.0, -0.42, z - 0.02]), np.array([0.11, 0.08, 0.09]), np.eye(3))
-    R = np.stack([np.array([0, -1.0, 0]), np.array([1.0, 0, 0]), np.array([0, 0, 1.0])], 1)
-    hands = [Ellipsoid(np.array([s * (0.155 + 0.04 - inset), 0.31, z - 0.08]), np.array([0.05, 0.04, 0.04]), R)
-             for s, inset in ((-1.0, 0.06), (1.0, 0.02))]
-    depth, lab = render([(2, ut, "cylinder"), (3, lt, "cylinder"), (1, head), (6, hands[0]), (7, hands[1])])
-    depth = kinect_noise(depth, rng)
-    up = np.array([0.0, -1.0, 0.0])
-    err = {}
-    for parts in (("lower_trunk",), ()):
-        cfg = EllipsoidConfig(facing_profile_weight=0.0, hidden_flank_share=None, clip_both_ends=parts)
-        fits, _ = fit_parts(depth, lab, INTR, config=cfg, up_cam=up)
-        e = fits["lower_trunk"]
-        err[parts] = abs(trunk_yaw_deg(facing_normal(e, up)[0], e.center_m, up))
-    assert err[("lower_trunk",)] < err[()] - 1.5
-    assert err[()] > 6.0  # guard: the lopsided rows do turn the plain fit

@@ -168,34 +168,6 @@ class EllipsoidConfig:
     hidden_flank_section: bool = True
     # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
     symmetric_trunks: bool = True
-    # Parts whose rows are also clipped where arms hide BOTH ends (clip_symmetric both_ends): hands
-    # on both hips, forearms clasped or grasping across the belly leave rows whose two flanks are
-    # hidden by different amounts, so the row's visible extent is lopsided about the midline and
-    # its moments turn toward the longer side (the moments' slope is the surface's slope at the
-    # visible window's centre, not at the section's: ~2 c delta for curvature c, window offset
-    # delta; 1 cm is several degrees on a waist). Mechanism (oracle labels, noise-free renders
-    # with and without the arm primitives, /tmp/fit7/dec.py): the lower trunk's moments read the
-    # arm-free trunk within 1.6 deg mean (99 % class agreement over 216 frames) and the holed one
-    # 2.7 deg (91 %); the same depths on the holed pixel set give the holed yaw, so the pixels
-    # kept, not the fill's depths, move it. Not the upper trunk: there an arm across the chest and
-    # the other at the side leave a slice that is narrow about a midline a few pixels off, and the
-    # clipped moments swung 25-30 deg on 2 of 504 frames (hand_to_chin_on_other_arm at 2.8-3.3 m).
-    # Measured with clip_depth_test (oracle labels, /work/brief/tools/err.py, tuning seeds 1-24,
-    # 863 holds x 3 frames): lower-trunk class 92.4 -> 92.8 % of frames (hands clasped in front
-    # 75.9 -> 79.2 %, hands on hips 93.1 -> 94.4 %: seed 12 hold 29 -26.0 -> -13.4 for -9.2,
-    # seed 11 hold 3 3.8 -> -5.5 for -8.7), upper 93.9 -> 94.0 %, yaw mae lower 2.52 -> 2.48,
-    # upper 2.35 -> 2.31 deg; hold medians 8 right that were wrong, 4 wrong that were right.
-    # evaluate.py --oracle-only --poses 30: seed 11 94.3 -> 97.1 % (kappa 0.880 -> 0.940; hold 3
-    # hands_clasped_front lower -0.8 -> N for -8.7), seeds 3 (88.9 %), 5 (97.1 %), 7 (91.4 %), 12
-    # (88.9 %; hold 29 hands_on_hips lower -26.2 -> -20.1 for -9.2, still A) unchanged.
-    # What remains is the midline's own offset: it runs through the holed lower trunk's centroid
-    # (1-3.5 cm off the true centre on the misses), which no clip can see.
-    clip_both_ends: tuple[str, ...] = ("lower_trunk",)
-    # An arm beyond a row's end hides it only within FacingConfig.occluder_behind_m of the end's
-    # depth (clip_symmetric depth_full / behind_m): an arm hanging beside or behind the trunk
-    # hides nothing, the same test as the front profile's slices and hidden_flank_breadth (it
-    # clipped rows of trunks whose edge is in full view). False = every arm pixel hides.
-    clip_depth_test: bool = True
     # docs/nisa_definitions.md: a trunk's yaw is "the normal of its frontal plane, e.g. from the
     # ellipsoid's thin axis or the shoulder / hip line". The trunks' thin axes are turned about
     # the vertical to the weighted mean of their own yaw and the front-profile yaw of
@@ -425,11 +397,7 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
             if fill_from and midline is not None and name in config.vertical_parts:
                 if fill_from not in occluders_full:
                     occluders_full[fill_from] = np.isin(labels, fill_from)
-                test = config.clip_depth_test and config.facing.occluder_behind_m is not None
-                clipped = clip_symmetric(mask, occluders_full[fill_from], (crop.x, crop.y), midline,
-                                         both_ends=name in config.clip_both_ends,
-                                         depth_full=depth_m if test else None,
-                                         behind_m=config.facing.occluder_behind_m if test else None)
+                clipped = clip_symmetric(mask, occluders_full[fill_from], (crop.x, crop.y), midline)
                 if not np.array_equal(clipped, mask):
                     mask = clipped
             pts, counts = _points(crop, mask, intrinsics, config, name)

@@ -112,9 +112,7 @@ class _PartCrop:
 
 
 def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[int, int],
-                   midline_px: tuple[tuple[float, float], tuple[float, float]], *,
-                   both_ends: bool = False, depth_full: np.ndarray | None = None,
-                   behind_m: float | None = None) -> np.ndarray:
+                   midline_px: tuple[tuple[float, float], tuple[float, float]]) -> np.ndarray:
     """Per row, where an arm covers one end of the part, clip the other end to the same distance from its midline.
 
     A trunk whose one side is hidden by an arm in front of it (not enclosed, so not filled)
@@ -122,12 +120,6 @@ def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[in
     (a yaw of 10-20 deg from a trunk facing the robot). The trunk is symmetric about its
     midline (a line through two (column, row) points, e.g. the head's and the lower trunk's
     centroids): keeping the same extent on both sides keeps the slice symmetric.
-    both_ends: also where arms cover both ends (hands on both hips, forearms clasped across
-    the belly), clip the farther end to the nearer one's distance from the midline: the row's
-    visible extent is then symmetric, as the moments assume, instead of one flank longer.
-    depth_full, behind_m: an arm pixel beyond an end hides it only when it is not more than
-    behind_m farther than the end pixel (an arm hanging beside or behind the trunk hides
-    nothing: the same test as trunk_facing's slices and hidden_flank_breadth).
     mask: the part's crop at origin (x, y); occluder_full: (H, W) the occluding labels.
     """
     (c0, r0), (c1, r1) = midline_px
@@ -147,20 +139,11 @@ def clip_symmetric(mask: np.ndarray, occluder_full: np.ndarray, origin: tuple[in
     row = rows + y
     mid = c0 + (row - r0) * (c1 - c0) / (r1 - r0) - x
     left_i, right_i = lo + x - 1, hi + x + 1
-    left_c, right_c = np.clip(left_i, 0, W - 1), np.clip(right_i, 0, W - 1)
-    left_occ = (left_i >= 0) & occluder_full[row, left_c]
-    right_occ = (right_i < W) & occluder_full[row, right_c]
-    if depth_full is not None and behind_m is not None:
-        for occ, end, beyond in ((left_occ, lo + x, left_c), (right_occ, hi + x, right_c)):
-            z_end, z_n = depth_full[row, end], depth_full[row, beyond]
-            occ &= ~((z_end > 0) & (z_n > z_end + behind_m))
+    left_occ = (left_i >= 0) & occluder_full[row, np.clip(left_i, 0, W - 1)]
+    right_occ = (right_i < W) & occluder_full[row, np.clip(right_i, 0, W - 1)]
     dl, dr = mid - lo, hi - mid
     cut_right = left_occ & ~right_occ & (0 < dl) & (dl < dr)  # keep up to the mirrored left end
     cut_left = right_occ & ~left_occ & (0 < dr) & (dr < dl)
-    if both_ends:
-        both = left_occ & right_occ
-        cut_right |= both & (0 < dl) & (dl < dr)
-        cut_left |= both & (0 < dr) & (dr < dl)
     cols = np.arange(w)
     if cut_right.any():
         start = np.floor(mid + dl).astype(np.int64) + 1  # >= 1: dl > 0 and mid > lo >= 0
