@@ -86,12 +86,15 @@ class ClassificationConfig:
     # Ours: a lower arm not visible on a fit's frame (hidden behind the other arm, cut off by the
     # segmentation) and not gone behind the body is measured where it was last seen in the same
     # static pose (nisa_features.sighted_arm_class; the pose is held, paper II-E), from a sighting
-    # of at least sighting_min_points points (of the <= 48 kept a frame: pipeline._remember_arms)
+    # of at least sighting_min_points points (of the <= sighting_points kept a frame:
+    # pipeline._remember_arms; enough for the 95th percentile of their forward coordinate in
+    # nisa_features.lower_arm_surface_axis, few enough to keep the per-frame memory cheap)
     # taken no earlier than sighting_before_hold_s before the hold began: a movement between
     # postures ends at rest (minimum-jerk profile, Flash & Hogan 1985): in its last 0.2 s of
     # 1.5 s the hand covers < 2 % of its path, ~1 cm of a 0.5 m reach.
     sighting_before_hold_s: float = 0.2
     sighting_min_points: int = 10
+    sighting_points: int = 48
     # Ours: consecutive sightings of a lower arm whose median depths differ by more than a hand
     # moves in that time (hand_max_speed_mps: peak hand speeds of fast reaching are 1.5-3 m/s,
     # e.g. Flash & Hogan 1985's point-to-point movements ~1 m/s) plus sighting_depth_noise_m (the

@@ -34,11 +34,6 @@ from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_f
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, NisaFeatures, StaticPose)
 
-# Points kept per lower-arm sighting in the arm memory (_remember_arms): enough for the 95th
-# percentile of their forward coordinate (nisa_features.lower_arm_surface_axis), few enough to
-# keep the per-frame memory cheap.
-_SIGHTING_POINTS = 48
-
 
 @dataclass(frozen=True)
 class PipelineSettings:
@@ -306,7 +301,7 @@ class Pipeline:
                 continue  # not visible: the memory keeps what it had
             rel = float(np.median(z)) - trunk_z
             # (a sample of its points, where it was: nisa_features.sighted_arm_class)
-            k = slice(None, None, -(-idx.size // _SIGHTING_POINTS))
+            k = slice(None, None, -(-idx.size // self.config.classification.sighting_points))
             vs, us = np.divmod(idx[k], w)
             pts = frame.intrinsics.backproject(us * 2, vs * 2, z[k])
             self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts)
