@@ -43,15 +43,19 @@ def _x_overlap(a: np.ndarray, b: np.ndarray, rects: RectCache | None = None) -> 
 
 
 def _three_parts(pieces: list[np.ndarray], region, intrinsics: CameraIntrinsics, config: SegmentationConfig,
-                 headness, rects: RectCache) -> bool:
-    """A Case 3b region's two pieces hold three parts: its head-like piece is larger than any
-    head or its other piece larger than any lower arm (the case_4_from_3b test)."""
+                 headness, rects: RectCache) -> str | None:
+    """Whether a region's two pieces hold three parts (the case_4_from_3b test): "head" when
+    its head-like piece is larger than any head, else "arm" when its other piece is larger than
+    any lower arm (Case 2's own area bound), else None."""
     if len(pieces) != 2 or not config.separation.case_4_from_3b:
-        return False
+        return None
     ppm_r = intrinsics.fx / max(region.depth_m, 0.3)
     head_p, arm_p = sorted(pieces, key=headness)
-    return _too_big_for_a_head(head_p, ppm_r, config.separation, rects) \
-        or int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r
+    if _too_big_for_a_head(head_p, ppm_r, config.separation, rects):
+        return "head"
+    if int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r:
+        return "arm"
+    return None
 
 
 def _two_forearms(rest: np.ndarray, px_per_m: float, config: SegmentationConfig,
@@ -385,12 +389,11 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             label = "3b" if r.case == "two_touching" else "4"
             pieces = split_3b(r.mask, 1 if label == "3b" else 2)
             away = away_from_head(pieces)
-            if not away and cfg.head_rows and (label == "4" or id(r) in at_face
-                                                or _three_parts(pieces, r, intrinsics, config, headness, rects)):
+            extra = None if away else _three_parts(pieces, r, intrinsics, config, headness, rects)
+            if not away and cfg.head_rows and (label == "4" or id(r) in at_face or extra is not None):
                 # the head and both lower arms (a hand at the chin on the other forearm), or a
                 # lower arm over the face: the face by rows, not by necks (SeparationConfig.head_rows)
-                n_arms = 1 if id(r) in at_face and not _three_parts(pieces, r, intrinsics, config, headness, rects) \
-                    else 2
+                n_arms = 1 if id(r) in at_face and extra is None else 2
                 if head_and_forearms(r.mask, n_arms) is not None:
                     continue
             if len(pieces) == 2 and away and cfg.two_arms_even_split:
@@ -407,20 +410,19 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                     if res:
                         pieces = [res[0], res[1]]
             pieces.sort(key=headness)
-            if label == "3b" and len(pieces) == 2 and not away and cfg.case_4_from_3b:
+            if label == "3b" and extra is not None:
                 # Table I's area bounds between Cases 3b and 4 are one region's pixels at its
                 # median depth, which a forearm held in front pulls nearer: a face, a hand at the
                 # chin and the other forearm under it can pass as 3b. A head piece larger than
                 # any head, or a lower-arm piece larger than any lower arm (Case 2's own area
-                # bound), is two parts: cut once more (Case 4).
-                ppm_r = intrinsics.fx / max(r.depth_m, 0.3)
+                # bound), is two parts (_three_parts): cut once more (Case 4).
                 head_p, arm_p = pieces
-                if _too_big_for_a_head(head_p, ppm_r, cfg, rects):
+                if extra == "head":
                     more = split_3b(head_p, 1)
                     if len(more) == 2:
                         pieces = more + [arm_p]
                         label = "4"
-                elif int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r:
+                else:
                     more = split_3b(arm_p, 1)
                     if len(more) == 2:
                         pieces = [head_p] + more
