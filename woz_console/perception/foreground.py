@@ -43,35 +43,37 @@ class FloorPlane:
         """(h, w) float32 up_cam . (pixel ray with z = 1) on a grid of every ds-th pixel: a
         point's height above the floor is z * this + camera_height_m (kept: the plane is reused
         frame after frame, track_floor)."""
-        key = (shape, intr, ds)
-        cache = self._ray_cache
-        if key not in cache:
+        def make() -> np.ndarray:
             ru, rv = _rays(shape, intr, ds)
             n = self.up_cam
-            if len(cache) >= 4:  # (a few grids: the downsampled one and the full-resolution one)
-                cache.clear()
-            cache[key] = n[0] * ru + n[1] * rv + n[2]
-        return cache[key]
-
-    @cached_property
-    def _ray_cache(self) -> dict:
-        return {}
+            return n[0] * ru + n[1] * rv + n[2]
+        return self._kept(self._ray_cache, (shape, intr, ds), make)
 
     def support_pixels(self, shape: tuple[int, int], intr: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
         """(u, v) intp pixels of the supporting points inside an image of this shape (kept per
         shape and intrinsics: track_floor checks the same pixels frame after frame)."""
-        key = ("support", shape, intr)
-        cache = self._support_cache
-        if key not in cache:
+        def make() -> tuple[np.ndarray, np.ndarray]:
             sup = self.support_cam_m
             H, W = shape
             u = np.rint(intr.fx * sup[:, 0] / sup[:, 2] + intr.cx).astype(np.intp)
             v = np.rint(intr.fy * sup[:, 1] / sup[:, 2] + intr.cy).astype(np.intp)
             ok = (u >= 0) & (u < W) & (v >= 0) & (v < H)
+            return u[ok], v[ok]
+        return self._kept(self._support_cache, (shape, intr), make)
+
+    @staticmethod
+    def _kept(cache: dict, key, make):
+        """cache[key], made on first use; a few entries at most (the downsampled grid and the
+        full-resolution one), the cache emptied when full."""
+        if key not in cache:
             if len(cache) >= 4:
                 cache.clear()
-            cache[key] = (u[ok], v[ok])
+            cache[key] = make()
         return cache[key]
+
+    @cached_property
+    def _ray_cache(self) -> dict:
+        return {}
 
     @cached_property
     def _support_cache(self) -> dict:
@@ -449,25 +451,21 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
     # free pixels are summed -- in image order, so each component's sum is the same number)
     on = free.ravel()
     zsum = np.bincount(labels.ravel()[on], weights=z.ravel()[on], minlength=n_lab)
-    comps = []
-    min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
-    for k in np.flatnonzero(counts >= max(8, min_px)).tolist():  # (specks: hundreds of labels)
-        if k == 0:
-            continue
+    def component(k: int) -> _Component:
         s = stats[k]
-        comps.append(_Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]),
-                                int(s[2]), int(s[3])))
+        return _Component(k, int(counts[k]), float(zsum[k] / counts[k]), int(s[0]), int(s[1]), int(s[2]), int(s[3]))
+
+    min_px = 0.01 * intr.fx * intr.fy / (ds * ds * cfg.max_depth_m ** 2)  # 0.01 m^2 at max range
+    # (specks: hundreds of labels)
+    comps = [component(k) for k in np.flatnonzero(counts >= max(8, min_px)).tolist() if k != 0]
     # Pieces below the speck floor that can still be a limb's end cut off at the wrist: only
     # candidates for attachment to a person (ForegroundConfig.limb_piece_min_area_m2).
     pieces = []
     if cfg.limb_piece_min_area_m2 > 0:
         small = (counts >= 8) & (counts < max(8, min_px))
         small[0] = False
-        for k in np.flatnonzero(small).tolist():
-            zk = float(zsum[k] / counts[k])
-            if counts[k] * (ds * zk) ** 2 >= cfg.limb_piece_min_area_m2 * intr.fx * intr.fy:
-                s = stats[k]
-                pieces.append(_Component(k, int(counts[k]), zk, int(s[0]), int(s[1]), int(s[2]), int(s[3])))
+        pieces = [c for c in map(component, np.flatnonzero(small).tolist())
+                  if c.n_px * (ds * c.depth_m) ** 2 >= cfg.limb_piece_min_area_m2 * intr.fx * intr.fy]
     # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
     # the size and relief of a person has none. Chai & Ngan map on the downsampled image, only
     # inside the candidates that pass the depth tests (a pixel-wise map: same result).
