@@ -18,20 +18,15 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-from woz_console.perception.mask_views import as_u8
+from woz_console.perception.mask_views import as_u8, row_runs
 from woz_console.perception.segmentation_config import SeparationConfig
 
 
 def _row_runs(crop: np.ndarray, max_gap: int) -> list[list[tuple[int, int]]]:
     """Per row of a (h, w) bool crop, its runs of True as (start, end exclusive), runs apart by at
     most max_gap pixels joined (one vectorised pass over the crop, then Python per row)."""
-    h, w = crop.shape
-    pad = np.zeros((h, w + 2), np.int8)
-    pad[:, 1:-1] = crop
-    d = np.diff(pad, axis=1)
-    sr, sc = np.nonzero(d == 1)
-    _, ec = np.nonzero(d == -1)  # (row-major: each row's ends in the order of its starts)
-    rows: list[list[tuple[int, int]]] = [[] for _ in range(h)]
+    sr, sc, ec = row_runs(crop)
+    rows: list[list[tuple[int, int]]] = [[] for _ in range(crop.shape[0])]
     for r, a, b in zip(sr.tolist(), sc.tolist(), ec.tolist()):
         runs = rows[r]
         if runs and a - runs[-1][1] <= max_gap:

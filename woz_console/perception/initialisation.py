@@ -13,6 +13,7 @@ import numpy as np
 from kinect_io.frames import RGBDFrame
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.foreground import FloorPlane, fit_floor_plane
+from woz_console.perception.mask_views import row_runs
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.skin import (MODEL_LEN, detect_skin, face_skin_model, skin_map,
                                          with_clothes_model, within_skin_model)
@@ -118,11 +119,7 @@ def section_centre_axis(frame: RGBDFrame, mask: np.ndarray,
     z = frame.depth_m[::step]
     m = mask[::step] & (z > 0)
     h, w = m.shape
-    pad = np.zeros((h, w + 2), np.int8)
-    pad[:, 1:-1] = m
-    d = np.diff(pad, axis=1)
-    rows, starts = np.nonzero(d == 1)
-    _, ends = np.nonzero(d == -1)  # same row-major order: run i is [starts[i], ends[i])
+    rows, starts, ends = row_runs(m)
     n = ends - starts
     ok = n >= cfg.body_axis_min_run_px
     rows, starts, ends, n = rows[ok], starts[ok], ends[ok], n[ok]

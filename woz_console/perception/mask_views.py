@@ -1,4 +1,4 @@
-"""Mask helpers: zero-copy uint8 views of bool masks (for cv2's 0/1 uint8 images) and label-set masks."""
+"""Mask helpers: zero-copy uint8 views of bool masks (for cv2's 0/1 uint8 images), label-set masks, row runs."""
 
 from __future__ import annotations
 
@@ -19,3 +19,15 @@ def label_mask(labels: np.ndarray, labs) -> np.ndarray:
     lut = np.zeros(max(int(labels.max(initial=0)), max(labs, default=0)) + 1, bool)
     lut[labs] = True
     return lut.take(labels)  # (lut[labels]'s result; take is ~3x faster on a 2-D index array)
+
+
+def row_runs(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The runs of True along each row of a (h, w) bool mask: (rows, starts, ends) intp arrays,
+    run i covering columns [starts[i], ends[i]) of row rows[i], in row-major order."""
+    h, w = mask.shape
+    pad = np.zeros((h, w + 2), np.int8)
+    pad[:, 1:-1] = mask
+    d = np.diff(pad, axis=1)
+    rows, starts = np.nonzero(d == 1)
+    _, ends = np.nonzero(d == -1)  # (row-major: each row's ends in the order of its starts)
+    return rows, starts, ends
