@@ -8,6 +8,12 @@ x/y, width, height) from the hold-start reference against the static-pose tolera
 plus how often the part appeared/disappeared. Then it replays the static-pose tracker (II-E)
 over the hold and names the part(s) that broke each run before 4 s was reached.
 
+With --hold the run is a replay: per hold, a fresh pipeline sees only the person's start-pose
+hold (to initialise) and then the hold itself from --lead-s before its start (the tracker's run
+may begin in the transition's tail, as in the full run), a few hundred frames instead of the
+whole set. Found / missed can then differ from the full run where the pipeline's state from
+earlier holds matters (the arm memory, a re-initialisation); compare replays with replays.
+
     python scripts/diagnose_holds.py [--seed 101] [--poses 10] [--per-person 5] [--hold ID ...]
 """
 
@@ -69,6 +75,40 @@ def _cause(frames: list[dict], hold, cfg) -> str:
     return f"box jitter ({', '.join(p for p, _ in parts.most_common(2))})" if parts else "segmented but no run of 4 s"
 
 
+def _replay_plan(all_holds, hold_ids, fps: float, n_frames: int, lead_s: float) -> list[tuple[bool, range]]:
+    """(fresh pipeline?, frame range) runs: per person (start-pose hold) among the requested
+    holds, a fresh pipeline sees that start-pose hold, then each requested hold of theirs from
+    lead_s before its start, in time order."""
+    by_id = {x.hold_id: x for x in all_holds}
+    missing = [hid for hid in hold_ids if hid not in by_id]
+    if missing:
+        raise SystemExit(f"diagnose_holds: no hold {missing[0]} in this set (holds 0-{len(all_holds) - 1})")
+    inits = sorted((x for x in all_holds if x.pose_name == "init"), key=lambda x: x.t_start_s)
+    groups: dict[int, list] = defaultdict(list)
+    for hid in sorted(set(hold_ids), key=lambda k: by_id[k].t_start_s):
+        h = by_id[hid]
+        init = max((x for x in inits if x.t_start_s <= h.t_start_s), key=lambda x: x.t_start_s, default=h)
+        groups[init.hold_id].append(h)
+    plan: list[tuple[bool, range]] = []
+    for init_id, members in groups.items():
+        init, fresh = by_id[init_id], True
+        for h in members:
+            first = int(max(0.0, h.t_start_s - lead_s) * fps)
+            if fresh and h is not init:  # the person's start pose first, to initialise
+                plan.append((True, range(int(init.t_start_s * fps), min(int((init.t_end_s + 0.3) * fps), first))))
+                fresh = False
+            plan.append((fresh, range(first, min(int(h.t_end_s * fps) + 1, n_frames))))
+            fresh = False
+    return plan
+
+
+def _frames(source, plan):
+    """(fresh pipeline?, frame) along the plan."""
+    for fresh, frames in plan:
+        for j, i in enumerate(frames):
+            yield fresh and j == 0, source.read_frame(i)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--seed", type=int, default=101)
@@ -77,6 +117,8 @@ def main() -> int:
     parser.add_argument("--hold", type=int, nargs="*", help="only these hold ids (default: all)")
     parser.add_argument("--max-frames", type=int, default=0, help="stop after this many frames (0 = all)")
     parser.add_argument("--max-breaks", type=int, default=4, help="breaks listed per hold")
+    parser.add_argument("--lead-s", type=float, default=1.0,
+                        help="with --hold: frames replayed before each hold's start (s)")
     args = parser.parse_args()
     import cv2
 
@@ -92,7 +134,11 @@ def main() -> int:
     init_changes: list[tuple[float, str, str]] = []
     last_phase = None
     source = ev.open(realtime=False)
-    for k, frame in enumerate(source):
+    plan = _replay_plan(ev.holds, args.hold, float(source.nominal_fps),
+                        len(source), args.lead_s) if args.hold else [(False, range(len(source)))]
+    for k, (fresh, frame) in enumerate(_frames(source, plan)):
+        if fresh:
+            pipe, last_phase = Pipeline(PipelineConfig()), None
         gt = frame.ground_truth
         r = pipe.process(frame)
         h, w = frame.depth_m.shape
@@ -109,7 +155,7 @@ def main() -> int:
         if args.max_frames and k + 1 >= args.max_frames:
             break
         if k % 100 == 0:
-            sys.stderr.write(f"\rdiagnose: frame {k + 1}/{len(source)}")
+            sys.stderr.write(f"\rdiagnose: frame {k + 1}/{sum(len(r) for _, r in plan)}")
     sys.stderr.write("\n")
     tally: Counter = Counter()
     for hid, frames in per_hold.items():
@@ -149,8 +195,13 @@ def main() -> int:
                 else:
                     dev = max(max(abs(x - y) for x, y in zip(ref[name], v)) for v in present)
                 flag = " <-- over" if (dev == dev and dev > cfg.tolerance) or flips else ""
+                # its size over the sliver limit (< 1 - marginal_band: absent; within the band
+                # of 1: marginal), over the frames where it has a box at all
+                sizes = [sp.sliver_ratio(f["boxes"][name], f["boxes"].get("upper_trunk"), f["size"], config=cfg)
+                         for f in seg if f["boxes"] is not None and f["boxes"].get(name) is not None]
+                size = f" sliver ratio {min(sizes):.2f}-{max(sizes):.2f}" if sizes else ""
                 print(f"  {name:16s} present {len(present):3d}/{len(vals):3d} flips {flips:2d} "
-                      f"max dev {dev * 100:5.1f}%{flag}")
+                      f"max dev {dev * 100:5.1f}%{size}{flag}")
         for t, ch in breaks[:args.max_breaks]:
             print(f"  break t={t:7.2f}: {', '.join(ch)}")
         if len(breaks) > args.max_breaks:

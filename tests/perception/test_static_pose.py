@@ -3,7 +3,8 @@
 import numpy as np
 
 from woz_console.perception.classification_config import StaticPoseConfig
-from woz_console.perception.static_pose import PartMeasure, StaticTrackerState, finish, same_pose, update
+from woz_console.perception.static_pose import (PartMeasure, StaticTrackerState, finish, measure_boxes, same_pose,
+                                                sliver_ratio, update)
 from woz_console.perception.types import Box
 
 SIZE = (640, 480)
@@ -215,3 +216,20 @@ def test_a_hand_coming_out_fully_from_behind_the_back_is_a_change():
         seq.append((i / FPS, boxes))
     detected, _ = _run(seq)
     assert detected == []
+
+
+def test_sliver_ratio_is_the_limit_measure_boxes_applies():
+    # 31 x 31 px beside a 100 x 120 px upper trunk: 961 / (0.08 x 12000) = 1.001 (area decides;
+    # 31 / 480 / 0.025 = 2.58 by height); 20 x 20 px: 0.42, below 1 - marginal_band: absent
+    cfg = StaticPoseConfig()
+    trunk = Box(270, 110, 370, 230)
+    assert abs(sliver_ratio(Box(0, 0, 31, 31), trunk, SIZE) - 961 / 960) < 1e-9
+    assert abs(sliver_ratio(Box(0, 0, 31, 31), None, SIZE) - 31 / 480 / 0.025) < 1e-9
+    for side, present, marginal in ((31, True, True), (20, False, None), (60, True, False)):
+        boxes = _boxes(drop=("left_lower_arm",))
+        boxes["left_lower_arm"] = Box(380, 250, 380 + side, 250 + side)
+        m = measure_boxes(boxes, SIZE, config=cfg)["left_lower_arm"]
+        r = sliver_ratio(boxes["left_lower_arm"], boxes["upper_trunk"], SIZE, config=cfg)
+        assert (m is not None) == present == (r >= 1 - cfg.marginal_band)
+        if present:
+            assert m.marginal == marginal == (r < 1 + cfg.marginal_band)

@@ -88,7 +88,6 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
         return None
     width, height = image_size
     trunk = boxes.get("upper_trunk")
-    min_area_px = config.min_part_area_of_trunk * trunk.width * trunk.height if trunk is not None else 0.0
     out: dict[str, PartMeasure | None] = {}
     for name, box in boxes.items():
         if name not in config.tracked_parts:
@@ -97,16 +96,26 @@ def measure_boxes(boxes: Mapping[str, Box | None] | None, image_size: tuple[int,
             out[name] = None
             continue
         w_n, h_n = box.width / width, box.height / height
-        # Size relative to the sliver limit: below 1 on either criterion is a sliver.
-        size = max(w_n, h_n) / config.min_part_box
-        if min_area_px > 0:
-            size = min(size, box.width * box.height / min_area_px)
+        size = sliver_ratio(box, trunk, image_size, config=config)
         if size < 1.0 - config.marginal_band:
             out[name] = None  # too small to track at the tolerance: counts as absent
             continue
         cx, cy = box.centroid_px
         out[name] = PartMeasure(cx / width, cy / height, w_n, h_n, marginal=size < 1.0 + config.marginal_band)
     return out
+
+
+def sliver_ratio(box: Box, trunk: Box | None, image_size: tuple[int, int], *,
+                 config: StaticPoseConfig = StaticPoseConfig()) -> float:
+    """A part box's size relative to the sliver limit (below 1 on either criterion: a sliver):
+    the larger of its image-normalised width and height over min_part_box, and (with an upper
+    trunk box) its area over min_part_area_of_trunk x the trunk's."""
+    width, height = image_size
+    size = max(box.width / width, box.height / height) / config.min_part_box
+    min_area_px = config.min_part_area_of_trunk * trunk.width * trunk.height if trunk is not None else 0.0
+    if min_area_px > 0:
+        size = min(size, box.width * box.height / min_area_px)
+    return size
 
 
 def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str, PartMeasure | None],
