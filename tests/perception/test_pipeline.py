@@ -198,3 +198,39 @@ def test_arm_memory_keeps_where_each_lower_arm_was_seen():
     hidden[hidden == PartLabel.RIGHT_LOWER_ARM] = PartLabel.UPPER_TRUNK
     pipe._remember_arms(type(f)(f.rgb, f.depth_m, 2.0, 1, f.intrinsics, f.ground_truth), parts_from_labels(hidden))
     assert len(pipe._arm_memory.right) == 1 and len(pipe._arm_memory.left) == 2  # not visible: kept as it was
+
+
+def test_arm_memory_box_search_is_the_whole_frame_search():
+    # _remember_arms searches each part inside its box (BodyParts.boxes); the same sighting as a
+    # search of the whole frame: odd and even box edges, holes without depth, a BodyParts
+    # without boxes (whole frame searched), a part whose box is None (no pixels)
+    from kinect_io.body import PartLabel
+    from woz_console.perception.types import BodyParts
+
+    f = frame(person(), t_s=1.0, index=0)
+    rng = np.random.default_rng(3)
+    depth = np.where(rng.random(f.depth_m.shape) < 0.1, 0.0, f.depth_m).astype(np.float32)
+    g = type(f)(f.rgb, depth, 1.0, 0, f.intrinsics, f.ground_truth)
+    labels = f.ground_truth.labels.copy()
+    for shift in (0, 1):
+        lab = np.roll(labels, shift, axis=(0, 1))
+        runs = []
+        for parts in (parts_from_labels(lab), BodyParts(lab, {})):
+            pipe = Pipeline(ORACLE)
+            pipe._remember_arms(g, parts)
+            runs.append(pipe._arm_memory)
+        for side in ("left", "right"):
+            (a,), (b,) = getattr(runs[0], side), getattr(runs[1], side)
+            assert a.rel_depth_m == b.rel_depth_m
+            np.testing.assert_array_equal(a.points_cam_m, b.points_cam_m)
+    pipe = Pipeline(ORACLE)
+    none_box = dict(parts_from_labels(labels).boxes, left_lower_arm=None)
+    pipe._remember_arms(g, BodyParts(labels, none_box))
+    assert pipe._arm_memory.left == () and len(pipe._arm_memory.right) == 1
+    # the median the memory takes (pipeline._median) is numpy's, odd and even sizes
+    from woz_console.perception.pipeline import _median
+    for n in (1, 2, 7, 48, 1001):
+        v = rng.random(n).astype(np.float32)
+        assert _median(v) == float(np.median(v))
+    z = depth[labels == PartLabel.UPPER_TRUNK]
+    assert _median(z[z > 0]) == float(np.median(z[z > 0]))

@@ -122,6 +122,48 @@ def parts_from_labels(labels: np.ndarray, *, notes: tuple[str, ...] = ()) -> Bod
     return BodyParts(labels=labels, boxes=boxes, notes=notes)
 
 
+def _part_pixels(labels: np.ndarray, depth_m: np.ndarray, boxes: Mapping[str, Box | None], name: str,
+                 label: int):
+    """The depths (> 0) of one part's pixels on the even rows and columns, and a function giving
+    the rows and columns (in that half-resolution grid) of a slice of them.
+
+    Searched inside the part's box when BodyParts has one (None = no pixels), else the frame.
+    """
+    if name in boxes and boxes[name] is None:
+        return _NO_DEPTHS, None
+    box = boxes.get(name)
+    if box is None:
+        v0, v1, u0, u1 = 0, (labels.shape[0] + 1) // 2, 0, (labels.shape[1] + 1) // 2
+    else:  # the half-resolution cells whose even full-resolution pixel lies in the box
+        v0, v1, u0, u1 = (box.y0 + 1) // 2, (box.y1 + 1) // 2, (box.x0 + 1) // 2, (box.x1 + 1) // 2
+    lab = labels[2 * v0:2 * v1:2, 2 * u0:2 * u1:2]
+    dep = depth_m[2 * v0:2 * v1:2, 2 * u0:2 * u1:2]
+    mask = lab == label
+    idx, z = np.flatnonzero(mask), dep[mask]  # (both in row-major order)
+    keep = z > 0
+    idx, z = idx[keep], z[keep]
+    w = lab.shape[1]
+
+    def rows_cols(k: slice) -> tuple[np.ndarray, np.ndarray]:
+        vs, us = np.divmod(idx[k], w)
+        return vs + v0, us + u0
+
+    return z, rows_cols
+
+
+_NO_DEPTHS = np.zeros(0)
+
+
+def _median(a: np.ndarray) -> float:
+    """np.median of a 1-D array without NaNs, the same value (its partition and mean of the middle
+    one or two), without its ~25 us of generic machinery (three a frame in the arm memory)."""
+    h = a.size // 2
+    if a.size % 2:
+        return float(np.partition(a, h)[h])
+    p = np.partition(a, (h - 1, h))
+    return float((p[h - 1] + p[h]) / 2)
+
+
 def _ms(t0: int) -> float:
     # cv2's tick counter: a monotonic clock without the stdlib `time` (perception stays pure).
     return (cv2.getTickCount() - t0) * 1000.0 / cv2.getTickFrequency()
@@ -284,25 +326,26 @@ class Pipeline:
                               person_depth_m=fg.person_depth_m, vertical_source=source)
 
     def _remember_arms(self, frame: RGBDFrame, parts: BodyParts) -> None:
-        """Per frame: where each lower arm is relative to the trunk's visible surface (arm memory)."""
+        """Per frame: where each lower arm is relative to the trunk's visible surface (arm memory).
+
+        Every other pixel of every other row (the frame's even rows and columns), searched only
+        inside each part's box (BodyParts.boxes bound their labels: segmentation.boxes_from_labels;
+        the same pixels, in the same row-major order, as a search of the whole frame at a
+        fraction of its cost; a box that is None means the part has no pixels).
+        """
         labels, depth = parts.labels, frame.depth_m
-        lab, dep = labels[::2, ::2], depth[::2, ::2]
-        trunk = dep[lab == PartLabel.UPPER_TRUNK]
-        trunk = trunk[trunk > 0]
+        trunk, _ = _part_pixels(labels, depth, parts.boxes, "upper_trunk", PartLabel.UPPER_TRUNK)
         if trunk.size < 20:
             return
-        trunk_z = float(np.median(trunk))
-        w = lab.shape[1]
+        trunk_z = _median(trunk)
         for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
-            idx = np.flatnonzero(lab == label)
-            z = dep.ravel()[idx]
-            idx, z = idx[z > 0], z[z > 0]
-            if idx.size < 5:
+            z, vus = _part_pixels(labels, depth, parts.boxes, f"{side}_lower_arm", label)
+            if z.size < 5:
                 continue  # not visible: the memory keeps what it had
-            rel = float(np.median(z)) - trunk_z
+            rel = _median(z) - trunk_z
             # (a sample of its points, where it was: nisa_features.sighted_arm_class)
-            k = slice(None, None, -(-idx.size // self.config.classification.sighting_points))
-            vs, us = np.divmod(idx[k], w)
+            k = slice(None, None, -(-z.size // self.config.classification.sighting_points))
+            vs, us = vus(k)
             pts = frame.intrinsics.backproject(us * 2, vs * 2, z[k])
             self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts)
 
