@@ -46,7 +46,7 @@ def _three_parts(pieces: list[np.ndarray], region, intrinsics: CameraIntrinsics,
                  headness, rects: RectCache) -> str | None:
     """Whether a region's two pieces hold three parts (the case_4_from_3b test): "head" when
     its head-like piece is larger than any head, else "arm" when its other piece is larger than
-    any lower arm (Case 2's own area bound), else None."""
+    any lower arm (Case 2's own area bound) or is two forearm strips (_two_strips), else None."""
     if len(pieces) != 2 or not config.separation.case_4_from_3b:
         return None
     ppm_r = intrinsics.fx / max(region.depth_m, 0.3)
@@ -55,7 +55,32 @@ def _three_parts(pieces: list[np.ndarray], region, intrinsics: CameraIntrinsics,
         return "head"
     if int(arm_p.sum()) > config.table_i.lower_arm_area_max_m2 * ppm_r * ppm_r:
         return "arm"
+    if config.separation.case_4_second_strip_min_m > 0 and _two_strips(arm_p, ppm_r, config.separation, rects):
+        return "arm"
     return None
+
+
+def _two_strips(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig, rects: RectCache) -> bool:
+    """The piece is two forearms, not one: what the straight strip of a forearm's breadth
+    holding most of it leaves (at least crossed_min_rest_fraction of it, as split_crossed
+    asks) holds a second straight strip longer than any hand or upper-arm skin piece
+    (SeparationConfig.case_4_second_strip_min_m)."""
+    ys, xs = _nonzero(mask, rects)
+    if xs.size < 40:
+        return False
+    hw = max(1.5, cfg.crossed_strip_half_width_m * px_per_m)
+    fx, fy = (xs - xs.mean()).astype(np.float64), (ys - ys.mean()).astype(np.float64)
+    angles = np.deg2rad(np.arange(0.0, 180.0, cfg.crossed_angle_step_deg))
+    _, _, inl = _strip_fit(fx, fy, hw, angles)
+    rest = ~inl
+    if np.count_nonzero(rest) < max(20, cfg.crossed_min_rest_fraction * xs.size):
+        return False
+    c, u, inl2 = _strip_fit(fx[rest], fy[rest], hw, angles)
+    t = (fx[rest][inl2] - c[0]) * u[0] + (fy[rest][inl2] - c[1]) * u[1]
+    if t.size < 20:
+        return False
+    # (its extent between the 1st and 99th percentiles along its axis, as split_crossed's segments)
+    return float(np_percentile(t, 99) - np_percentile(t, 1)) >= cfg.case_4_second_strip_min_m * px_per_m
 
 
 def _two_forearms(rest: np.ndarray, px_per_m: float, config: SegmentationConfig,

@@ -87,6 +87,15 @@ class SeparationConfig:
     # or whose lower-arm piece is larger than any lower arm (TableIConfig.lower_arm_area_max_m2)
     # holds three parts: it is cut once more, as Case 4 (ours; see separation.separate_regions).
     case_4_from_3b: bool = True
+    # ... and so does one whose lower-arm piece is two straight forearm strips (_two_strips):
+    # the second strip, in what the first leaves, is longer than any hand (HAND_LENGTH_RATIO
+    # 0.108 H at STATURE_MAX_M 2.10 m = 0.227 m: a hand bent at the wrist is not a second
+    # forearm) and so than any upper-arm skin piece the elbow trim cuts (upper_arm_skin_max_m /
+    # 0.9 = 0.18 m). A face, a hand at the chin and the other forearm across under its elbow
+    # (tuning seed 23 hold 11, 2.0 m) passed the area bounds as one 3b region: its arm piece
+    # measured second strips of 0.26 m, single forearms with a hand or upper-arm skin 0.12-0.16
+    # m (seeds 7, 23). 0 = off.
+    case_4_second_strip_min_m: float = round(anth.HAND_LENGTH_RATIO * anth.STATURE_MAX_M, 3)
     # Left/right of two lower arms when exactly one reaches the head (within hand_at_head_gap_m
     # of the head's pixels: the cut between them, a few pixels of skin-map noise): its elbow is
     # its end away from the head, on its own side; the other forearm takes the other side (ours;
