@@ -97,11 +97,16 @@ class SeparationConfig:
     # m (seeds 7, 23). 0 = off.
     case_4_second_strip_min_m: float = round(anth.HAND_LENGTH_RATIO * anth.STATURE_MAX_M, 3)
     # Left/right of two lower arms when exactly one reaches the head (within hand_at_head_gap_m
-    # of the head's pixels: the cut between them, a few pixels of skin-map noise): its elbow is
-    # its end away from the head, on its own side; the other forearm takes the other side (ours;
-    # separation.separate_regions).
+    # of the head's pixels): its elbow is its end away from the head, on its own side; the
+    # other forearm takes the other side (ours; separation.separate_regions). The gap is a
+    # hand's breadth (_LAB.high, 0.10 m): a hand raised to the chin or cheek is often a skin
+    # region of its own, a shadowed or noisy strip apart from the face (tuning seed 17 hold 2,
+    # hand to chin on the other arm at 3.5 m: the session-6 gap, 0.02 m for the cut between
+    # them, missed it and both forearms' "more lateral end" met under the raised elbow, sides
+    # swapped on 28 of 30 held frames; lower-arm IoU .06 -> .69; seeds 3 and 7 .54 -> .57,
+    # .53 -> .56; 0.06 m fixed seed 17 only).
     hand_at_head_sides: bool = True
-    hand_at_head_gap_m: float = 0.02
+    hand_at_head_gap_m: float = _LAB.high
     # ... unless that end lies in front of the chest -- within the smallest chest's half
     # breadth of the midline (anthropometry CHEST_BREADTH_RATIO 0.174 H / 2 at STATURE_MIN_M
     # 1.40 m = 0.12 m), where a forearm raised to the chin can bring its elbow from either side
