@@ -20,6 +20,9 @@ The depth extent d is the one quantity the camera measures poorly (a few centime
 noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below), as
 the depth extent of a section of that depth/breadth ratio turned as the measured slope C_pv says
 (section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
+A trunk facing the camera takes its centre from that anthropometric depth even where its depth
+extent is measured (EllipsoidConfig.anthropometric_centre_parts): the grazing rims that carry the
+measured extent are the pixels a depth camera and the segmentation lose first.
 Beyond max_points_per_part a trunk's points are block means, each weighted by its pixels
 (block_points), so the sampling stays one point per pixel in effect.
 Where arms in front hide most of the lower trunk's flanks (hands clasped in front of the belly),
@@ -143,6 +146,26 @@ class EllipsoidConfig:
     # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
     # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
     anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
+    # Parts whose CENTRE lies behind their visible points by the anthropometric depth (depth_ratio x
+    # the measured breadth, turned as the slope says: section_depth2) while their quadric (shape,
+    # yaw) keeps the measured depth extent, when they face the camera within facing.max_yaw_deg.
+    # Facing the camera, a trunk's measured depth extent lies in its grazing rims: the pixels a
+    # depth camera loses first (mixed and dropped readings at grazing incidence: Khoshelham &
+    # Elberink 2012) and the ones the paper's segmentation gives to the arms hanging beside the
+    # chest (~7 % of the upper trunk's pixels, 4.4-4.7 cm behind its mean, on tuning seed 3's
+    # start poses). The measured extent then under-reads, the centre sits too near and the lean
+    # through the two centres reads forward (the lower trunk's centre, anthropometric_depth_parts,
+    # has no such error): +2.8..+4.5 deg on upright start poses. Turned past that range a flank
+    # faces the camera and the measured extent stands (the section model over-reads a turned
+    # chest: -2.1 deg mean on 74 frames at 25-38 deg).
+    # Measured (/tmp/fit8/lean.py: upright holds, oracle labels, the true vertical, tuning seeds
+    # 3,5,7,11,12,17,23, 2 frames a hold, 296 frames): pitch error +0.95 +- 2.06 -> -0.01 +- 1.96
+    # deg; with the paper's labels (/tmp/fit8/replay.py, --quick seeds 3 and 5): start poses
+    # +4.52 -> +3.20 deg, other upright holds +3.19 -> +2.82 (the rest: the label's breadth is
+    # cut too, so the anthropometric depth under-reads a little). Oracle labels, all holds of seed
+    # 3 (err.py, 108 frames): +0.52 +- 1.89 -> -0.01 +- 1.82, no class changed. () = the
+    # measured depth everywhere.
+    anthropometric_centre_parts: tuple[str, ...] = ("upper_trunk",)
     # Hidden flanks (part_points.hidden_flank_breadth): when at least this share of such a part's
     # rows has an end hidden by an arm in front (hands clasped in front of the belly, hands on
     # the hips), its visible pixels are only the middle of its front surface: their lateral
@@ -232,7 +255,7 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
     if len(pts) < config.min_points:
         return FitFailure(f"too few points ({len(pts)} < {config.min_points})")
     keep = np.ones(len(pts), dtype=bool)
-    result: tuple[np.ndarray, np.ndarray] | FitFailure = FitFailure("no iteration")
+    result: tuple[np.ndarray, np.ndarray, np.ndarray] | FitFailure = FitFailure("no iteration")
     for _ in range(config.max_iterations):
         if keep.sum() < config.min_points:
             break
@@ -241,7 +264,7 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
                              None if n_px is None else n_px[keep])
         if isinstance(result, FitFailure):
             return result
-        center, Q = result
+        center, Q, _ = result
         diff = pts - center
         s2 = ((diff @ np.linalg.inv(Q)) * diff).sum(axis=1)
         gate = config.gate_cylinder if config.shapes.get(part, "ellipsoid") == "cylinder" else config.gate
@@ -252,6 +275,11 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
             break
     if isinstance(result, FitFailure):
         return result
+    if (part in config.anthropometric_centre_parts and part not in config.anthropometric_depth_parts
+            and up_cam is not None and _faces_camera(result[0], result[1], up_cam, config.facing.max_yaw_deg)):
+        # the centre behind the points by the anthropometric depth (the gate above used the
+        # measured one: the same point set and quadric as without this)
+        result = (result[2], result[1], result[2])
     if section_half_breadth_m is not None:
         # the hidden-flank centre once, on the points the moments settled on (the gate above
         # tests each point against the moments' own centre and quadric, which agree)
@@ -259,8 +287,15 @@ def fit_ellipsoid(points_cam_m: np.ndarray, *, noise_var_m2: float = 0.0, part: 
                              None if n_px is None else n_px[used], section_half_breadth_m)
         if isinstance(result, FitFailure):
             return result
-    center, Q = result
+    center, Q, _ = result
     return _ellipsoid_from_quadric(center, Q)
+
+
+def _faces_camera(center: np.ndarray, Q: np.ndarray, up_cam: np.ndarray, max_yaw_deg: float) -> bool:
+    """Whether a trunk fit (centre, quadric) is turned from the line of sight by at most max_yaw_deg."""
+    e = _ellipsoid_from_quadric(center, Q)
+    up = np.asarray(up_cam, float)
+    return abs(trunk_yaw_deg(facing_normal(e, up)[0], e.center_m, up)) <= max_yaw_deg
 
 
 def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, float]:
@@ -288,7 +323,14 @@ def _cap_moments(h: float, shape: str = "ellipsoid") -> tuple[float, float, floa
 def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: EllipsoidConfig,
                 up_cam: np.ndarray | None = None,
                 counts: np.ndarray | None = None,
-                section_half_breadth_m: float | None = None) -> tuple[np.ndarray, np.ndarray] | FitFailure:
+                section_half_breadth_m: float | None = None
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | FitFailure:
+    """(centre, quadric Q, the centre by the anthropometric depth) of the points, or a FitFailure.
+
+    The third is the centre for config.anthropometric_centre_parts (behind the points' mean by
+    the depth of a section of the anthropometric ratio at the measured breadth, turned as the
+    slope says); for other parts it is the centre.
+    """
     # A pixel covers an area ~ z^2 of the surface's projection: weighting by z^2 makes the
     # perspective samples uniform over the projected disc, as the cap moments assume.
     weights = pts[:, 2] ** 2 if counts is None else counts * pts[:, 2] ** 2
@@ -346,6 +388,10 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
     Q_local[2, 2] = depth2 + explained / kappa
     Q = W @ Q_local @ W.T
     center = mean + mu_w * d * v
+    anthro_center = center
+    if part in config.anthropometric_centre_parts and part not in config.anthropometric_depth_parts:
+        d_anthro = float(np.sqrt(section_depth2(r_lat_min ** 2, slope, config.depth_ratio.get(part, 1.0))))
+        anthro_center = mean + mu_w * d_anthro * v
     if (section_half_breadth_m is not None and part in config.anthropometric_depth_parts
             and r_lat_min < config.hidden_flank_spread_max * section_half_breadth_m):
         ratio = config.depth_ratio.get(part, 1.0)
@@ -354,7 +400,8 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
                                           ratio) @ W.T
         behind = hidden_flank_centre(local, weights, across, slope, section_half_breadth_m, ratio)
         center = mean + behind * v
-    return center, Q
+        anthro_center = center
+    return center, Q, anthro_center
 
 
 def _view_basis(v: np.ndarray) -> np.ndarray:
