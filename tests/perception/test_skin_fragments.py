@@ -115,3 +115,25 @@ def test_a_piece_is_judged_at_its_median_depth_whatever_its_farthest_readings():
     depth2[300:340, 300:340] = Z
     joined2, n2 = rejoin_fragments(skin2, depth2, INTR)
     assert n2 == 0 and joined2 is skin2
+
+
+def test_a_rim_across_the_forearms_end_is_not_joined_but_a_hand_along_it_is():
+    # FragmentConfig.piece_axis_aligned: a thin strip of mixed-colour pixels along an outline
+    # (3 x 24 px, horizontal) just past the forearm's end, at its depth, is elongated ACROSS the
+    # forearm's axis: not a hand continuing it. The same strip turned along the axis is joined.
+    skin = np.zeros((480, 640), bool)
+    depth = np.zeros((480, 640), np.float32)
+    skin[200:266, 300:312] = True
+    depth[200:266, 300:312] = Z
+    rim = skin.copy()
+    rim[268:271, 294:318] = True  # across, centred under the forearm, 2 px below its end
+    depth[268:271, 294:318] = Z
+    joined, n = rejoin_fragments(rim, depth, INTR)
+    assert n == 0 and (joined == rim).all()
+    cfg = SegmentationConfig(fragments=FragmentConfig(piece_axis_aligned=False))
+    assert rejoin_fragments(rim, depth, INTR, config=cfg)[1] == 1  # the rule is what keeps it apart
+    along = skin.copy()
+    along[268:292, 304:307] = True  # 24 x 3 px along the axis
+    depth[268:292, 304:307] = Z
+    joined, n = rejoin_fragments(along, depth, INTR)
+    assert n == 1 and joined[along].all()

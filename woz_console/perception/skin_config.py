@@ -170,6 +170,16 @@ class FragmentConfig:
     at_end_depth: bool = True
     max_axis_angle_deg: float = 35.0  # the hand continues the forearm's axis (wrist flexion aside)
     min_eccentricity: float = 0.8  # the region it joins is elongated (a forearm, not a face)
+    # ... and an elongated piece (eccentricity >= min_eccentricity) lies along that axis too,
+    # within max_axis_angle_deg: a hand continuing the forearm is elongated along it (hand length
+    # 0.108 H vs breadth 0.058 H, Drillis & Contini 1966). A rim of mixed colour -- the pixels
+    # on a silhouette edge where a shirt meets the background blend to a skin-like chroma -- is
+    # a thin curve along the outline, across the arm's axis where it passes the forearm's end.
+    # Tuning seed 11 hold 14 (at sides, 3.5 m; 170 frames, skin components' boxes): the sleeve's
+    # outline past the elbow end was joined to the lower arm, its box 6-15 px wider and 6 px
+    # taller; edges > 6 px off their median, left x0 22 -> 2, right x1 16 -> 2, right y0 40 -> 24
+    # (pieces joined 106 -> 68); seed 5 hold 20 (3.1 m): joins 165 -> 160, box edges unchanged.
+    piece_axis_aligned: bool = True
     # ... and the gap may also hold pixels with no depth reading (not in the foreground, so never
     # skin-tested), up to missing_gap_m more: a Kinect v1 loses the readings of a wrist seen
     # edge-on (the hand's root, narrower than the hand and the forearm: wrist breadth 0.034 H vs

@@ -121,6 +121,7 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
         missing_px = cfg.missing_gap_m * f / z
         ys, xs = np.nonzero(sub)
         centre = np.array([xs.mean() + bx, ys.mean() + by])
+        own = _axis(sub) if cfg.piece_axis_aligned else None
         for ka, ca, u, half, za, abox, asub in anchors:
             if ka == k:
                 continue
@@ -128,6 +129,8 @@ def rejoin_fragments(skin_mask: np.ndarray, depth_m: np.ndarray, intrinsics: Cam
             dist = float(np.linalg.norm(v))
             if dist < 1e-6 or abs(float(v @ u)) / dist < cos_max or abs(float(v @ u)) < 0.7 * half:
                 continue  # not beyond the anchor's end along its axis
+            if own is not None and own[3] >= cfg.min_eccentricity and abs(float(own[1] @ u)) < cos_max:
+                continue  # an elongated piece across the axis: not a hand continuing it
             z_end = (_end_depth_m(dcrop, abox, asub, ca, u if float(v @ u) > 0 else -u, half, za)
                      if cfg.at_end_depth else za)
             if abs(z_end - z) > cfg.max_depth_step_m:
