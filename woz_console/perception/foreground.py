@@ -573,8 +573,11 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         sub |= keep
         x, y, w, h = cv2.boundingRect(keep.view(np.uint8))
         boxes.append(Box(fx0 + x, fy0 + y, fx0 + x + w, fy0 + y + h))
-        d = depth[fy0:fy0 + keep.shape[0], fx0:fx0 + keep.shape[1]]
-        d = d[keep & (d > 0)]  # (keep holds enclosed no-reading pixels too)
+        # the median depth on every depth_median_step-th row and column (keep holds enclosed
+        # no-reading pixels too: those are left out)
+        st = max(1, cfg.depth_median_step)
+        d = depth[fy0:fy0 + keep.shape[0]:st, fx0:fx0 + keep.shape[1]:st]
+        d = d[keep[::st, ::st] & (d > 0)]
         depths.append(median(d) if d.size else 0.0)
     order = np.argsort(depths)
     boxes = tuple(boxes[i] for i in order)

@@ -113,6 +113,12 @@ class ForegroundConfig:
     # Components are labelled on a grid downsampled by this factor (exactness not needed to
     # find people; the mask is then refined at full resolution by depth agreement).
     downsample: int = 2
+    # The person's depth (Foreground.person_depth_m) is the median of the silhouette's readings
+    # on every depth_median_step-th row and column: at step 2 a person at 3.5 m still gives
+    # ~3000 readings, whose median lies within ~1.25 x 0.15 m / sqrt(3000) ~ 3 mm (the trunk's
+    # spread of depths ~0.15 m; a median's standard error) of the full one: 0.1 % of the depth,
+    # for every pixel threshold projected at it. 1: every reading (sessions 1-7).
+    depth_median_step: int = 2
     # ... and the person then grown at full resolution by the same edge rule: full-resolution
     # pixels connected to the person's silhouette through neighbours on one surface (steps
     # below the edge threshold above) are the person's. A hand or forearm seen edge-on is

@@ -134,7 +134,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
                 labels[m] = part
         notes.append("not initialised: trunks, upper arms and lower body need the waist/hip heights")
     else:
-        labels, tnotes = segment_trunks(frame, fg.mask, sep, initialisation, config=config, geometry=geo)
+        labels, tnotes = segment_trunks(frame, fg.mask, sep, initialisation, config=config, geometry=geo,
+                                        person_depth_m=fg.person_depth_m)
         notes += list(tnotes)
         # Each lower arm's side from the upper arm it joins (the skin-only answer of separation
         # ties where forearms lie stacked across the body).

@@ -37,7 +37,7 @@ _RAY_GRIDS: dict = {}  # (shape, intrinsics, up) -> full-frame (up . ray, latera
 
 
 def _ray_grids(shape: tuple[int, int], intr, up_cam: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
-    """(H, W) float64 up . ray and lateral . ray for pixel rays with z = 1, per frame size,
+    """(H, W) float32 up . ray and lateral . ray for pixel rays with z = 1, per frame size,
     intrinsics and up vector (the initialisation's: the same frame after frame, so kept)."""
     key = (shape, intr, tuple(float(v) for v in up_cam))
     grids = _RAY_GRIDS.get(key)
@@ -47,7 +47,10 @@ def _ray_grids(shape: tuple[int, int], intr, up_cam: tuple[float, float, float])
         lat /= np.linalg.norm(lat)
         ru = ((np.arange(0, shape[1], dtype=np.float32) - intr.cx) / intr.fx)[None, :]
         rv = ((np.arange(0, shape[0], dtype=np.float32) - intr.cy) / intr.fy)[:, None]
-        grids = (up[0] * ru + up[1] * rv + up[2], lat[0] * ru + lat[1] * rv + lat[2])
+        # (formed in float64, then kept as float32: a height is then one float32 product, within
+        # an ulp (~0.2 um at 2 m) of the float64 product rounded -- at the cost of one float32 pass)
+        grids = ((up[0] * ru + up[1] * rv + up[2]).astype(np.float32),
+                 (lat[0] * ru + lat[1] * rv + lat[2]).astype(np.float32))
         if len(_RAY_GRIDS) >= 4:
             _RAY_GRIDS.clear()
         _RAY_GRIDS[key] = grids
@@ -59,10 +62,8 @@ def body_geometry(frame: RGBDFrame, box: Box, up_cam: tuple[float, float, float]
     up_ray, lat_ray = _ray_grids(frame.depth_m.shape, frame.intrinsics, up_cam)
     sl = (slice(box.y0, box.y1), slice(box.x0, box.x1))
     zz = np.where(z > 0, z, np.float32(np.nan)).astype(np.float32, copy=False)  # (one pass: NaN where no depth)
-    # (the rays' coefficients are float64 numbers: each product is formed in float64, then
-    # rounded to float32 -- written straight into the float32 result)
-    heights = np.multiply(zz, up_ray[sl], out=np.empty(zz.shape, np.float32), casting="unsafe")
-    lateral = np.multiply(zz, lat_ray[sl], out=np.empty(zz.shape, np.float32), casting="unsafe")
+    heights = np.multiply(zz, up_ray[sl])
+    lateral = np.multiply(zz, lat_ray[sl])
     return BodyGeometry(box.y0, box.x0, heights, lateral, z)
 
 
@@ -192,10 +193,10 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.
             M, y = As, sz
         else:
             M, y = As.compress(keep, axis=0), sz.compress(keep)  # (~4x cheaper than As[keep])
-        try:  # the 6x6 normal equations (centred coordinates keep them well conditioned)
-            coef = np.linalg.solve(M.T @ M, M.T @ y)
-        except np.linalg.LinAlgError:
-            coef, *_ = np.linalg.lstsq(M, y, rcond=None)
+        # the 6x6 normal equations (centred coordinates keep them well conditioned), by cv2's LU
+        # (numpy's solve costs ~4x as much in call overhead on a 6x6 system)
+        ok, sol = cv2.solve(M.T @ M, (y @ M).reshape(6, 1), flags=cv2.DECOMP_LU)
+        coef = sol.ravel() if ok else np.linalg.lstsq(M, y, rcond=None)[0]
         r = sz - As @ coef
         new_keep = r >= -trim
         if cfg.front_fit_trim_behind:
@@ -330,7 +331,8 @@ def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, 
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
                    initialisation: Initialisation, *,
                    config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
-                   geometry: BodyGeometry | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
+                   geometry: BodyGeometry | None = None,
+                   person_depth_m: float | None = None) -> tuple[np.ndarray, tuple[str, ...]]:
     """Label every foreground pixel with a PartLabel (paper II-D-2).
 
     Head = the head skin region plus the person's data above the shoulders next to it (hair);
@@ -341,6 +343,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     the remaining regions either side of the midline are the upper arms.
 
     geometry: body_geometry of the foreground mask's bounding box (computed here when None).
+    person_depth_m: the person's median depth (Foreground.person_depth_m: the median over the
+    same foreground pixels with a reading); measured here on a subsample when None.
     Returns (labels (H, W) uint8, notes).
     """
     cfg = config.trunks
@@ -438,7 +442,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     thin = rest & ~_open_thin(rest, cfg.arm_open_px) if cfg.arm_open_px > 1 and rest.any() else None
     n_lab, comp = cv2.connectedComponents(rest.view(np.uint8), connectivity=8)
     if n_lab > 1:
-        z = _person_depth(fg & finite, depth_f)
+        z = max(0.5, person_depth_m) if person_depth_m else _person_depth(fg & finite, depth_f)
         min_px = cfg.min_part_area_m2 * frame.intrinsics.fx * frame.intrinsics.fy / (z * z)
         # (rest's pixels in image order, so each component's sums run in the same order as
         # over the whole crop; the crop-sized temporaries are gone)
