@@ -106,7 +106,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
              for r in regions.regions if r.case in _CASE_NAMES]
     if n_joined:
         notes.append(f"{n_joined} skin piece(s) re-joined to the lower arm they continue (wrist gap)")
-    box = mask_box(fg.mask)
+    # (one person: extract_foreground's box of it is the mask's bounding rectangle)
+    box = fg.person_boxes[0] if len(fg.person_boxes) == 1 else mask_box(fg.mask)
     up = initialisation.up_cam if initialisation is not None else (0.0, -1.0, 0.0)
     geo = body_geometry(frame, box, up)
     fg_crop = fg.mask[box.y0:box.y1, box.x0:box.x1]

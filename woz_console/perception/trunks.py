@@ -75,8 +75,11 @@ def _crop(mask: np.ndarray | None, box: Box) -> np.ndarray:
     return np.ascontiguousarray(mask[box.y0:box.y1, box.x0:box.x1])
 
 
-def _median(values: np.ndarray) -> float | None:
-    v = values[:: max(1, values.size // 4000)]  # a 4000-sample median is exact enough
+def _median(values: np.ndarray, at: np.ndarray | None = None) -> float | None:
+    """Median of the finite values (of values[at]) on a 4000-sample subsample."""
+    n = values.size if at is None else at.size
+    # a 4000-sample median is exact enough (with at: only the subsample is gathered)
+    v = values[:: max(1, n // 4000)] if at is None else values.take(at[:: max(1, n // 4000)])
     v = v[np.isfinite(v)]
     return float(np_median(v)) if v.size else None
 
@@ -92,7 +95,7 @@ def _legs(low: np.ndarray, cfg) -> np.ndarray:
     y0, x0 = max(0, y - k), max(0, x - k)
     y1, x1 = min(low.shape[0], y + h + k), min(low.shape[1], x + w + k)
     sub = low[y0:y1, x0:x1]
-    opened = cv2.morphologyEx(sub.astype(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else sub.astype(np.uint8)
+    opened = cv2.morphologyEx(sub.view(np.uint8), cv2.MORPH_OPEN, np.ones((k, k), np.uint8)) if k > 1 else sub.view(np.uint8)
     # (labels without cv2's stats, areas by bincount: the same numbers; the stats pass costs
     # several times the labelling itself)
     n, comp = cv2.connectedComponents(opened, connectivity=8)
@@ -391,8 +394,8 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
     band_u = body_f & (hts > waist) & (hts <= shoulder)
     band_l = body_f & (hts > hip) & (hts <= waist)
     idx_u, idx_l = np.flatnonzero(band_u), np.flatnonzero(band_l)
-    mid_u = _median(lat_f[idx_u])
-    mid_l = _median(lat_f[idx_l])
+    mid_u = _median(lat_f, idx_u)
+    mid_l = _median(lat_f, idx_l)
     if mid_u is None:
         mid_u = mid_l
     if mid_l is None:
