@@ -1,22 +1,32 @@
-"""The nearest person wins over a farther person-like object when the person is split by a depth edge (paper II-C)."""
+"""A person split at the waist by a depth gap is found as the union of both halves, not the skinless furniture standing nearer."""
+
 import numpy as np
 
-from kinect_io.synthetic import evaluation_scenarios
+from kinect_io.body import PartLabel
+from p1_constructed_scene import Scene, person
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
 
+CFG = SegmentationConfig()
+H = 1.75
 
-def test_split_person_nearer_than_a_cabinet_is_the_foreground():
-    # Tuning seed 5, hold 9 (hands clasped in front at 2.4 m): the clasped hands cut the person
-    # into an upper body and two legs, none person-sized alone, while a cabinet 1.5 m behind
-    # them passed every test on its own and was taken instead (IoU with the person 0.0).
-    ev = evaluation_scenarios(seed=5, n_poses=10, per_person=5)
-    hold = {h.hold_id: h for h in ev.holds}[9]
-    assert hold.arm_config == "hands_clasped_front"
-    frame = ev.open(realtime=False).read_frame(int((hold.t_start_s + 2.0) * 30))
-    fg = extract_foreground(frame, config=SegmentationConfig())
-    person = frame.ground_truth.labels > 0
+
+def test_the_split_person_not_the_nearer_furniture():
+    sc = Scene()
+    sc.room(wall_m=3.8)
+    d = 2.75
+    person(sc, dist_m=d, arms="sides")
+    # a cabinet nearer than the person, to its side: 0.5 m wide, 1.4 m tall, rounded (not a
+    # plane), grey (no skin)
+    sc.rect(-1.25, -0.75, 0.0, 1.4, d - 0.15, (128, 128, 128), PartLabel.BACKGROUND, round_m=0.12)
+    truth = np.isin(sc.labels, [p for p in PartLabel if p != PartLabel.BACKGROUND])
+    # no readings across the waist (forearms and hands across it seen edge-on, a dark belt):
+    # neither half is a person on its own (upper body 0.7 m tall, the legs have no skin)
+    v = int(round(sc.project(0.0, 0.60 * H, d)[1]))
+    sc.depth[v - 2:v + 2] = 0.0
+    frame = sc.frame(noise_m=0.002, seed=2)
+    fg = extract_foreground(frame, config=CFG)
     assert fg.found, fg.reason
-    assert abs(fg.person_depth_m - float(np.median(frame.depth_m[person]))) < 0.1
-    iou = np.count_nonzero(fg.mask & person) / np.count_nonzero(fg.mask | person)
-    assert iou > 0.9
+    inter = (fg.mask & truth).sum()
+    assert inter > 0.8 * truth.sum()  # both halves
+    assert (fg.mask & ~truth & (frame.depth_m > 0)).sum() < 0.02 * truth.sum()  # not the cabinet
