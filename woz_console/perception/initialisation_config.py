@@ -78,6 +78,11 @@ class InitialisationConfig:
     # wrong). The lean from the trunk centres reads +2.8 to +3.7 deg forward on every upright
     # start pose with the old vertical (its -0.8 deg pitch error hid ~1 deg of that): with the
     # true vertical, upright holds come nearer the 5 deg upright limit.
+    # Session 8: with the upper trunk's centre from the anthropometric depth (EllipsoidConfig.
+    # anthropometric_centre_parts; oracle-label lean bias +0.95 -> -0.01 deg) and this on, seed
+    # 23's paper row equals the default's (91.7/91.7/0.846/100 %) but seed 7's loses hold 2
+    # (hands_clasped_front, 1.6 m; found 91.7 -> 83.3 %, one phantom, lower-trunk IoU .87 ->
+    # .79): the lean no longer blocks it, the segmentation under the new vertical does.
     body_axis_section_centres: bool = False
     # Ours: the outer
     # body_axis_edge_share of each run's pixels either side give that depth (their mean; a
