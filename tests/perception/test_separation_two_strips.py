@@ -10,20 +10,10 @@ from woz_console.perception.delaunay_split import RectCache
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.separation import _two_strips, separate_regions
 from woz_console.perception.types import Box, SkinRegion, SkinRegions
+from stroke_masks import lines as _lines
 
 CFG = SegmentationConfig()
 PX_PER_M = K.fx / 2.0  # at 2 m (~292 px/m: a 0.08 m forearm is ~23 px broad)
-
-
-def _lines(shape, *segments):
-    """(mask, [one mask per segment]) of thick lines ((x0, y0), (x1, y1), thickness)."""
-    out, parts = np.zeros(shape, np.uint8), []
-    for p0, p1, t in segments:
-        p = np.zeros(shape, np.uint8)
-        cv2.line(p, p0, p1, 1, thickness=t)
-        parts.append(p > 0)
-        out |= p
-    return out > 0, parts
 
 
 def _px(m):
