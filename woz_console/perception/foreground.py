@@ -476,22 +476,13 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
             ok = False
         if ok:
             people.append(c)
-    # A person split by a depth edge (e.g. forearms across the waist): try the union of each
-    # large component with its depth-compatible neighbours once -- also when a component
-    # FARTHER away passed on its own, for the paper's person is the nearest (tuning seed 5,
-    # hands clasped at 2.4 m: the hands cut the person into an upper body and two legs, none
-    # person-sized alone, while a cabinet 1.5 m behind passed every test and was taken; the
-    # several-candidates rule in extract_foreground then keeps the one with a head). Nearest
-    # first; a component attached to a person already found is a part of them (an arm in front).
-    nearest_z = min((c.depth_m for c in people), default=math.inf)
-    found = {c.label for c in people}
-    sizable = [c for c in comps if c.depth_m < nearest_z
-               and c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
-    if sizable:
+    if not people:
+        # A person split by a depth edge (e.g. forearms across the waist): try the union of
+        # each large component with its depth-compatible neighbours once.
+        # Nearest first: the paper's person is the nearest large component.
+        sizable = [c for c in comps if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
         for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
             members = _attached(c, comps, labels, cfg, ds, intr)
-            if found.intersection(m.label for m in members):
-                continue
             merged = _union_component(c, members, labels)
             ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
             # (skin on the union, as on any candidate: furniture nearer than a person split at
