@@ -227,10 +227,10 @@ def test_arm_memory_box_search_is_the_whole_frame_search():
     none_box = dict(parts_from_labels(labels).boxes, left_lower_arm=None)
     pipe._remember_arms(g, BodyParts(labels, none_box))
     assert pipe._arm_memory.left == () and len(pipe._arm_memory.right) == 1
-    # the median the memory takes (pipeline._median) is numpy's, odd and even sizes
-    from woz_console.perception.pipeline import _median
+    # the median the memory takes (partial_sort.np_median) is numpy's, odd and even sizes
+    from woz_console.perception.partial_sort import np_median
     for n in (1, 2, 7, 48, 1001):
         v = rng.random(n).astype(np.float32)
-        assert _median(v) == float(np.median(v))
+        assert float(np_median(v)) == float(np.median(v))
     z = depth[labels == PartLabel.UPPER_TRUNK]
-    assert _median(z[z > 0]) == float(np.median(z[z > 0]))
+    assert float(np_median(z[z > 0])) == float(np.median(z[z > 0]))

@@ -31,6 +31,7 @@ from woz_console.perception.initialisation import estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_features, update_arm_memory
+from woz_console.perception.partial_sort import np_median
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, NisaFeatures, StaticPose)
 
@@ -152,16 +153,6 @@ def _part_pixels(labels: np.ndarray, depth_m: np.ndarray, boxes: Mapping[str, Bo
 
 
 _NO_DEPTHS = np.zeros(0)
-
-
-def _median(a: np.ndarray) -> float:
-    """np.median of a 1-D array without NaNs, the same value (its partition and mean of the middle
-    one or two), without its ~25 us of generic machinery (three a frame in the arm memory)."""
-    h = a.size // 2
-    if a.size % 2:
-        return float(np.partition(a, h)[h])
-    p = np.partition(a, (h - 1, h))
-    return float((p[h - 1] + p[h]) / 2)
 
 
 def _ms(t0: int) -> float:
@@ -337,12 +328,12 @@ class Pipeline:
         trunk, _ = _part_pixels(labels, depth, parts.boxes, "upper_trunk", PartLabel.UPPER_TRUNK)
         if trunk.size < 20:
             return
-        trunk_z = _median(trunk)
+        trunk_z = float(np_median(trunk))  # (numpy's median without its overhead: partial_sort)
         for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
             z, vus = _part_pixels(labels, depth, parts.boxes, f"{side}_lower_arm", label)
             if z.size < 5:
                 continue  # not visible: the memory keeps what it had
-            rel = _median(z) - trunk_z
+            rel = float(np_median(z)) - trunk_z
             # (a sample of its points, where it was: nisa_features.sighted_arm_class)
             k = slice(None, None, -(-z.size // self.config.classification.sighting_points))
             vs, us = vus(k)
