@@ -672,6 +672,22 @@ def _union_component(seed: _Component, members: list[_Component], labels: np.nda
                       int(xs.max() - xs.min() + 1), int(ys.max() - ys.min() + 1)), lab
 
 
+def _rows_near_floor(ray_up: np.ndarray, d_max_m: float, floor: FloorPlane,
+                     cfg: ForegroundConfig) -> tuple[int, int] | None:
+    """The rows [r0, r1) of a box's ray grid (up_cam . ray, z = 1) where a reading up to d_max_m
+    deep may lie within cfg.floor_tol_m of the floor; None: nowhere. A row's rays are linear in
+    the column, so its lowest is at one end; a reading d on ray r is d r + camera_height_m above
+    the floor, least at d_max_m where r < 0 (at d = 0 where r >= 0: camera_height_m itself).
+    The 1 cm margin keeps float32 rounding (~1e-7 m) on the tested side: the rows left out
+    pass the height test for certain."""
+    low = np.minimum(ray_up[:, 0], ray_up[:, -1]).astype(np.float64)
+    least = floor.camera_height_m + d_max_m * np.minimum(low, 0.0)
+    need = np.flatnonzero(least <= cfg.floor_tol_m + 0.01)
+    if not need.size:
+        return None
+    return int(need[0]), int(need[-1]) + 1
+
+
 def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: np.ndarray, ds: int,
                  cfg: ForegroundConfig, floor: FloorPlane | None,
                  intr: CameraIntrinsics,
@@ -709,14 +725,21 @@ def _refine_full(labels: np.ndarray, labs: list[int], depth: np.ndarray, z_ds: n
     # keep = up & (d > 0) & (|d - zup| < thr), as 0/1 uint8 through cv2 (one pass per step,
     # no temporaries; cv2.absdiff is the same float32 |d - zup|)
     keep = cv2.bitwise_and(up, cv2.compare(cv2.absdiff(d, zup), thr, cv2.CMP_LT))
-    keep = cv2.bitwise_and(keep, cv2.compare(d, 0.0, cv2.CMP_GT))
+    if not thr_ds.max(initial=0.0) < cfg.min_depth_m:
+        # (where zup > 0 it is a reading beyond min_depth_m, so no reading (d = 0) is within
+        # thr of it when every thr is below min_depth_m -- the default's at most 0.32 m at 4 m
+        # against 0.5: the test then changes nothing)
+        keep = cv2.bitwise_and(keep, cv2.compare(d, 0.0, cv2.CMP_GT))
     if floor is not None:  # the floor next to the feet is at the feet's depth: cut by height
         # (the plane's full-resolution ray grid, kept with the plane: the same numbers as
         # forming them for this box, without doing it every frame)
         ray_up = floor.ray_dot_up((H, W), intr, 1)[fy0:fy1, fx0:fx1]
-        height = d * ray_up
-        height += floor.camera_height_m
-        keep &= (height > cfg.floor_tol_m).view(np.uint8)
+        rows = _rows_near_floor(ray_up, float(zref.max(initial=0.0) + thr_ds.max(initial=0.0)), floor, cfg)
+        if rows is not None:
+            r0, r1 = rows
+            height = d[r0:r1] * ray_up[r0:r1]
+            height += floor.camera_height_m
+            keep[r0:r1] &= (height > cfg.floor_tol_m).view(np.uint8)
     # Pixels with no reading inside the person (hair, dark cloth) stay the person's when
     # enclosed by it: a 3x3 closing, applied to the no-reading pixels only.
     closed = cv2.morphologyEx(keep, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))

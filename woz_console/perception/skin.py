@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import sys
 
 import cv2
 import numpy as np
@@ -209,23 +210,44 @@ def _colour_answers(model: tuple[float, ...], face_model_sigmas: float, pixel_no
 
 
 def _colour_keys(rgb: np.ndarray) -> np.ndarray:
-    """(n, 3) uint8 RGB -> (n,) R << 16 | G << 8 | B."""
-    key = rgb[:, 0].astype(np.intp)
+    """(n, 3) uint8 RGB -> (n,) B << 16 | G << 8 | R (the bytes R, G, B, 0 read as a
+    little-endian uint32: _keys_of an RGBA image gives them, masked by _KEY_MASK)."""
+    key = rgb[:, 2].astype(np.intp)
     key <<= 8
     key |= rgb[:, 1]
     key <<= 8
-    key |= rgb[:, 2]
+    key |= rgb[:, 0]
     return key
 
 
-def _remembered(table: np.ndarray, rgb: np.ndarray, known: int, yes: int, test) -> np.ndarray:
+_LITTLE_ENDIAN = sys.byteorder == "little"
+_KEY_MASK = np.uint32(0xFFFFFF)
+
+
+def _keys_of(rgba: np.ndarray) -> np.ndarray:
+    """(h, w, 4) contiguous uint8 -> (h, w) uint32 (the 4 bytes of each pixel, little-endian)."""
+    return rgba.view(np.uint32)[..., 0]
+
+
+def _key_colours(keys: np.ndarray) -> np.ndarray:
+    """(n,) _colour_keys -> (n, 3) uint8 RGB."""
+    out = np.empty((keys.size, 3), np.uint8)
+    out[:, 0] = keys & 255
+    out[:, 1] = (keys >> 8) & 255
+    out[:, 2] = (keys >> 16) & 255
+    return out
+
+
+def _remembered(table: np.ndarray, rgb: np.ndarray, known: int, yes: int, test,
+                keys: np.ndarray | None = None) -> np.ndarray:
     """(n, 3) uint8 RGB -> test(rgb), from the table where the colour was met before (and the
-    colours met now for the first time stored)."""
-    keys = _colour_keys(rgb)
+    colours met now for the first time stored). keys: the colours' _colour_keys when known
+    (rgb may then be None: the colours met for the first time are read back from their keys)."""
+    keys = _colour_keys(rgb) if keys is None else keys
     v = table.take(keys)
     miss = np.flatnonzero((v & known) == 0)
     if miss.size:
-        ans = test(np.take(rgb, miss, axis=0))
+        ans = test(np.take(rgb, miss, axis=0) if rgb is not None else _key_colours(keys.take(miss)))
         # (a colour met twice in the batch gets the same answer twice; the other test's bits
         # read with v are kept)
         new = v.take(miss) | np.where(ans, known | yes, known).astype(np.uint8)
@@ -269,6 +291,22 @@ def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
     return ok
 
 
+def _within_model_keys(keys: np.ndarray, mean_keys: np.ndarray | None, model: tuple[float, ...],
+                       config: SkinConfig) -> np.ndarray:
+    """_within_model(rgb, model, config, mean_rgb, remember=True) from the pixels' colour keys
+    (_colour_keys of rgb and of mean_rgb; mean_keys None: no garments' test or the pixels' own
+    colours): the same answers, without gathering the pixels' colours."""
+    model = tuple(model)
+    table = _colour_answers(model, float(config.face_model_sigmas), float(config.pixel_noise_counts))
+    ok = _remembered(table, None, _FACE_KNOWN, _FACE_YES, lambda px: _face_test(px, model, config), keys)
+    if len(model) >= 2 * MODEL_LEN:
+        idx = np.flatnonzero(ok)
+        src = mean_keys if mean_keys is not None else keys
+        ok[idx] = _remembered(table, None, _GARMENTS_KNOWN, _GARMENTS_YES,
+                              lambda p: _garments_test(p, model, config), src.take(idx))
+    return ok
+
+
 def _mask_box(foreground: Foreground) -> Box | None:
     """The foreground mask's bounding box: the union of extract_foreground's person boxes (each
     the bounding rectangle of its share of the mask), else measured on the mask."""
@@ -309,12 +347,24 @@ def detect_skin(frame: RGBDFrame, foreground: Foreground, *,
         # touching the neck would come back).
         idx = np.flatnonzero(skin)
         own = np.zeros(skin.shape, np.uint8)
-        # (np.take: ~5x cheaper than fancy indexing for rows of 3 bytes)
-        mean = None
-        if len(model) >= 2 * MODEL_LEN:  # the skin-vs-clothes test on 3 x 3 means
-            mean = np.take(_local_mean(rgb, config.skin).reshape(-1, 3), idx, axis=0)
-        own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin, mean,
-                                         remember=remember)
+        garments = len(model) >= 2 * MODEL_LEN  # the skin-vs-clothes test on 3 x 3 means
+        if remember and _LITTLE_ENDIAN:
+            # (the table looked up by the colours' keys, formed for the whole box in one pass
+            # -- RGBA's bytes, alpha 255, read as uint32 -- and masked on the pixels taken: no
+            # gathering of 3-byte rows; the 3 x 3 means of RGBA are those of RGB, alpha 255)
+            rgba = cv2.cvtColor(rgb, cv2.COLOR_RGB2RGBA)
+            px_keys = _keys_of(rgba).ravel().take(idx)
+            px_keys &= _KEY_MASK
+            mean_keys = None
+            if garments:
+                mean_keys = _keys_of(_local_mean(rgba, config.skin)).ravel().take(idx)
+                mean_keys &= _KEY_MASK
+            own.ravel()[idx] = _within_model_keys(px_keys, mean_keys, model, config.skin)
+        else:
+            # (np.take: ~5x cheaper than fancy indexing for rows of 3 bytes)
+            mean = np.take(_local_mean(rgb, config.skin).reshape(-1, 3), idx, axis=0) if garments else None
+            own.ravel()[idx] = _within_model(np.take(rgb.reshape(-1, 3), idx, axis=0), model, config.skin, mean,
+                                             remember=remember)
         ring = cv2.dilate(own, _KERNEL_3X3)  # own plus its ring, 0/1
         skin &= ring.view(bool)
     out[sl] = cv2.bitwise_and(_clean_u8(skin.view(np.uint8), config.skin), fg_u8).view(bool)
