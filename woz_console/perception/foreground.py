@@ -438,6 +438,15 @@ def _looks_like_person(comp: _Component, labels: np.ndarray, z_ds: np.ndarray, c
     return True, ""
 
 
+def _limb_piece_min_area_m2(z_m: float, cfg: ForegroundConfig, intr: CameraIntrinsics, ds: int) -> float:
+    """The least area (m^2 at depth z_m) of a piece that may be a limb's end cut off the person:
+    limb_piece_min_area_m2, or less where the grid's edge test leaves less of an edge-on hand
+    (ForegroundConfig.limb_piece_strip_fraction)."""
+    cell_m = ds * z_m / intr.fx
+    strip_m2 = cfg.limb_piece_hand_length_m * max(0.0, cfg.limb_piece_hand_thickness_m - 2.0 * cell_m)
+    return min(cfg.limb_piece_min_area_m2, cfg.limb_piece_strip_fraction * strip_m2)
+
+
 def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: ForegroundConfig,
                  config: SegmentationConfig, intr: CameraIntrinsics, ds: int, H: int,
                  floor: "FloorPlane | None") -> tuple[np.ndarray, list[_Component], list[_Component], list[_Component]]:
@@ -462,10 +471,10 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
     # candidates for attachment to a person (ForegroundConfig.limb_piece_min_area_m2).
     pieces = []
     if cfg.limb_piece_min_area_m2 > 0:
-        small = (counts >= 8) & (counts < max(8, min_px))
+        small = (counts >= cfg.limb_piece_min_cells) & (counts < max(8, min_px))
         small[0] = False
         pieces = [c for c in map(component, np.flatnonzero(small).tolist())
-                  if c.n_px * (ds * c.depth_m) ** 2 >= cfg.limb_piece_min_area_m2 * intr.fx * intr.fy]
+                  if c.n_px * (ds * c.depth_m) ** 2 >= _limb_piece_min_area_m2(c.depth_m, cfg, intr, ds) * intr.fx * intr.fy]
     # Skin anywhere on a candidate (face, neck, hands, forearms -- also from behind): furniture
     # the size and relief of a person has none. Chai & Ngan map on the downsampled image, only
     # inside the candidates that pass the depth tests (a pixel-wise map: same result).
@@ -491,7 +500,43 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
             if ok and _has_skin(merged[0], merged[1], rgb, config, intr, ds):
                 people.append(c)
                 break
+    elif cfg.split_person_before_candidate:
+        # ... and nearer than a component that passed on its own, for the paper's person is the
+        # nearest (tuning seed 5, hands clasped at 2.4 m: the hands cut the person into an upper
+        # body and two legs, none person-sized alone, while a cabinet 1.5 m behind passed every
+        # test and was taken). Such a union competes with a candidate, so it must show a person
+        # (ForegroundConfig.split_person_before_candidate): besides the tests above, a head on
+        # its top and clear of the image's side borders (furniture nearer than the person, cut
+        # by the image's border, unioned with a neighbour passed the size, relief and skin tests
+        # and made the frame 'two people in range': held-out, session 8).
+        nearest_z = min(c.depth_m for c in people)
+        found = {c.label for c in people}
+        sizable = [c for c in comps if c.depth_m < nearest_z and c.label not in found
+                   and c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
+        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
+            members = _attached(c, comps, labels, cfg, ds, intr)
+            if not members or found.intersection(m.label for m in members):
+                continue  # one piece alone failed already; attached to a candidate: a part of them
+            merged = _union_component(c, members, labels)
+            if _split_person_shows_a_person(merged, z, rgb, cfg, config, intr, ds, H, floor):
+                people.append(c)
+                break
     return labels, comps, pieces, people
+
+
+def _split_person_shows_a_person(merged: tuple[_Component, np.ndarray], z: np.ndarray, rgb: np.ndarray,
+                                 cfg: ForegroundConfig, config: SegmentationConfig, intr: CameraIntrinsics,
+                                 ds: int, H: int, floor: "FloorPlane | None") -> bool:
+    """A union of pieces competing with a candidate that passed alone: a person's size, relief
+    and skin, a head on its top, and wholly in view sideways (ForegroundConfig.split_person_before_candidate)."""
+    comp, lab = merged
+    W = lab.shape[1]
+    g = max(1, cfg.border_margin_px // ds)
+    if comp.x0 < g or comp.x0 + comp.w > W - g:
+        return False
+    ok, _ = _looks_like_person(comp, lab, z, cfg, intr, ds, H, floor)
+    return (ok and _has_head(comp, lab, cfg, intr, ds) and comp.y0 > 1
+            and _has_skin(comp, lab, rgb, config, intr, ds))
 
 
 def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,

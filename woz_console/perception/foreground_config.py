@@ -58,6 +58,21 @@ class ForegroundConfig:
     # evaluate --poses 30 --seed 11 (paper row): level 83.3 -> 90.6 %, found 83.3 -> 88.9 %
     # (finer 87.5 %, kappa 0.825), 0 phantoms; --quick seeds 7 and 23: rows unchanged.
     limb_piece_min_area_m2: float = 0.0014
+    # ... and farther out, where the coarse grid's edge test leaves less than that of a hand
+    # seen edge-on: it removes the cell on each depth-edge side, ds z / f (12 mm at 3.5 m), of a
+    # hand limb_piece_hand_thickness_m thick (ANSUR II hand thickness at the metacarpals ~0.03 m)
+    # and limb_piece_hand_length_m long (0.108 H at H = 1.75 m, Drillis & Contini 1966), so the
+    # strip left is L (t - 2 ds z / f) (0.0027 m^2 at 2.3 m: the 34-43-cell pieces measured
+    # above; 0.0011 m^2 at 3.5 m, under a cell wide, which the depth noise breaks into pieces
+    # of 3-9 cells: tuning seed 11 hold 14, at sides at 3.5 m, where the pieces under 0.0014 m^2
+    # were dropped and the lower arms' boxes jumped 5-6 % of the image). A piece needs
+    # limb_piece_strip_fraction of that strip (the same half as above) when that is less than
+    # limb_piece_min_area_m2, and never fewer than limb_piece_min_cells grid cells (one cell
+    # and its two neighbours: a lone cell or a pair is the noise's). Earlier a literal 8 cells.
+    limb_piece_hand_thickness_m: float = 0.03
+    limb_piece_hand_length_m: float = 0.19
+    limb_piece_strip_fraction: float = 0.5
+    limb_piece_min_cells: int = 3
     # "Looks like a person" (metric extents of a component at its median depth):
     # visible area >= 0.10 m^2 (a torso 0.30 x 0.35 m seen at 1 m with the head cut off);
     # width 0.20-1.20 m (a 5th percentile hip breadth 0.29 m seen side-on ~0.2 m; arms out);
@@ -86,6 +101,15 @@ class ForegroundConfig:
     # below (>= 0.45 m). Not tested when the top is cut off by the image's upper edge.
     head_top_m: float = 0.12
     head_top_max_width_m: float = 0.36
+    # A person cut into pieces by a depth edge (hands clasped or forearms across the waist: an
+    # upper body and two legs, none person-sized alone) is found by the union of the pieces
+    # when nobody passed alone; with this on, also when the union is NEARER than a component
+    # that passed (the paper's person is the nearest; tuning seed 5 holds 9 and 10, a cabinet
+    # 1.5 m behind the person taken instead). Such a union must also have a head on its top
+    # (head_top_m above, not cut by the image's top) and lie clear of the image's side borders
+    # by border_margin_px: furniture nearer than the person and cut by the image's border,
+    # unioned with a neighbour, passed the other tests (session 8's revert of this union).
+    split_person_before_candidate: bool = True
     # With a fitted floor: the top of a person is >= 1.2 m above it (a 1.45 m adult seated on
     # a chair: sitting height 0.52 H + seat 0.45 m; standing: >= 1.45 m). Tables, sofas and
     # chairs are lower.
