@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import functools
-import sys
 
 import cv2
 import numpy as np
@@ -220,7 +219,7 @@ def _colour_keys(rgb: np.ndarray) -> np.ndarray:
     return key
 
 
-_LITTLE_ENDIAN = sys.byteorder == "little"
+_LITTLE_ENDIAN = bool(np.little_endian)
 _KEY_MASK = np.uint32(0xFFFFFF)
 
 
