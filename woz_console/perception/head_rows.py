@@ -37,20 +37,22 @@ def _row_runs(crop: np.ndarray, max_gap: int) -> list[list[tuple[int, int]]]:
 
 
 def trace_face(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
-               expected_head_y_px: float | None = None) -> np.ndarray | None:
+               expected_head_y_px: float | None = None, start_x_px: float | None = None) -> np.ndarray | None:
     """The face (+ neck) pixels of a region whose top is the forehead: a (H, W) bool mask, or None
     when no face can be traced (the region's top is not broad enough to be a face).
 
     mask: the region ((H, W) bool); px_per_m: pixels per metre at the head's depth;
     expected_head_y_px: the image row where the head skin's centroid should be (the face
     and neck end as far below it as the forehead is above it; None = the longest head skin).
+    start_x_px: the image column the trace starts from (None = the median column of the
+    region's top band, the forehead).
     """
     x0, y_top, w, h = cv2.boundingRect(as_u8(mask))
     if w == 0:
         return None
     x1, y_bot = x0 + w, y_top + h - 1
     band = mask[y_top:int(y_top + cfg.head_rows_top_band_m * px_per_m) + 1, x0:x1]
-    c = float(np.median(np.nonzero(band)[1])) + x0
+    c = float(np.median(np.nonzero(band)[1])) + x0 if start_x_px is None else float(start_x_px)
     max_w = cfg.head_max_breadth_m * px_per_m
     jump = cfg.head_rows_edge_jump_m * px_per_m
     gap = int(cfg.head_rows_gap_px)

@@ -320,7 +320,11 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         None = no face traced."""
         if not cfg.head_rows:
             return None
-        face = trace_face(mask, px_per_m, cfg, None if expected_head_px is None else expected_head_px[1])
+        # (one lower arm: a hand on the head or at the temple, whose top band may be the hand --
+        # the trace starts from the expected head's column, the body midline)
+        start = expected_head_px[0] if n_arms == 1 and expected_head_px is not None else None
+        face = trace_face(mask, px_per_m, cfg, None if expected_head_px is None else expected_head_px[1],
+                          start_x_px=start)
         if face is None or headness(face) > 2.0:
             return None
         if n_arms == 1:
@@ -341,8 +345,8 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
 
     def head_and_arms(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         """Separate a region; its most head-like piece is a head candidate, the rest lower arms."""
-        if n_cuts == 2:
-            traced = head_and_forearms(mask)
+        if n_cuts == 2 or (cfg.head_rows_case_1 and expected_head_px is not None):
+            traced = head_and_forearms(mask, n_cuts)
             if traced is not None:
                 return traced
         pieces = split_3b(mask, n_cuts)
@@ -366,6 +370,15 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
                 regs[i] = dataclasses.replace(r, case="two_touching")
                 at_face.add(id(regs[i]))
                 notes.append("lower-arm region covers the head position: separated as Case 3b")
+    if expected_head_px is not None and cfg.head_sized_3b_is_head and not any(r.case == "head" for r in regs):
+        # Table I's fall-through calls a region just over eq. (1)'s area bound Case 3b; one that
+        # fits within the largest head skin region's rectangle and covers the head position is
+        # the head (face + neck), not a head and a forearm (SeparationConfig.head_sized_3b_is_head).
+        for i, r in enumerate(regs):
+            if r.case == "two_touching" and _contains(r.mask, expected_head_px, px_per_m) \
+                    and not _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects):
+                regs[i] = dataclasses.replace(r, case="head")
+                notes.append("Case 3b region no bigger than a head at the head position: the head (Case 1)")
     too_big = {id(r): r.case == "head" and _too_big_for_a_head(r.mask, intrinsics.fx / max(r.depth_m, 0.3), cfg, rects)
                for r in regs}
     # The most head-like region Table I itself calls a head (Case 1 and no bigger than a head):

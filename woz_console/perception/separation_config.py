@@ -147,6 +147,17 @@ class SeparationConfig:
     # edges, a tilted neck and pixel rounding at range. Then it is separated as Case 3b (ours).
     head_max_breadth_m: float = round(1.3 * _H.high, 3)
     head_max_length_m: float = round(1.2 * _A.high, 3)
+    # The converse (ours): a region Table I calls Case 3b that fits within that rectangle and
+    # covers the head position (separation._contains, 0.06 m) while no region is Case 1 is the
+    # head. Table I reaches 3b there only by its fall-through (N just over eq. (1)'s N_Hmax,
+    # below eq. (10)'s N_CAmax): a face on a long neck, the head bowed forward, measures
+    # 1.00-1.02 x N_Hmax and alternated Case 1 / 3b frame to frame; cut at the chin, the neck
+    # or the face was then a "lower arm" (tuning seeds 11 and 12 hold 7, hands behind the back
+    # leaning forward at 1.9 / 2.8 m: arms read N,N for A,A). A region that large is a large
+    # face (N_Hmax is the largest face's ellipse, 0.17 x 0.34 m); a hand touching it adds its
+    # breadth (LOWER_ARM_SKIN_BREADTH_M, >= 0.045 m) beside or its length (HAND_LENGTH_RATIO
+    # 0.108 H >= 0.15 m) below, and with the forearm past that rectangle. False = off.
+    head_sized_3b_is_head: bool = True
     # A region reaching the head that holds the head and two lower arms (Case 4, Case 3b found
     # to be three parts, or Case 3a reaching the head: a hand at the chin on the other forearm,
     # Fig. 4a) is not cut at its Delaunay necks, which moved between chin, wrist, elbow and
@@ -162,6 +173,12 @@ class SeparationConfig:
     # lies above it -- or at the longest head skin region (_A.high); a trace never broader than
     # a forearm (head_rows_min_breadth_m = _LAB.high) is not a face.
     head_rows: bool = True
+    # ... and so is a Case 1 region larger than a head (a hand on the head or at the temple,
+    # the forearm beside the face): the face traced by rows, the rest one lower arm (ours).
+    # Cut at its best Delaunay neck, the cut moved between the wrist and across the face frame
+    # to frame (tuning seed 5 hold 29, hand on head at 2.4 m: on 2 of 6 held frames the lower
+    # arm was the forehead + forearm, the head the chin below it; that arm read N for T).
+    head_rows_case_1: bool = True
     head_rows_top_band_m: float = 0.05
     head_rows_max_length_m: float = _A.high
     head_rows_edge_jump_m: float = round(0.5 * _LAB.low, 4)
