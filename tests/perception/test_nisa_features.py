@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from kinect_io.body import Ellipsoid
+from woz_console.perception.classification_config import ClassificationConfig
 from woz_console.perception.nisa_features import (ArmMemory, arm_class, lean_from_centres, nisa_features,
                                                   orientation_from_yaw, trunk_orientation, trunk_yaw_deg,
                                                   update_arm_memory, went_behind)
@@ -309,3 +310,24 @@ def test_going_behind_is_judged_on_the_arms_own_track_not_a_region_that_took_its
     for k, rel in enumerate((0.10, 0.17, -0.02, -0.02, -0.03)):
         short = update_arm_memory(short, "left", rel, 10.0 + k / 30)
     assert not went_behind(short.left, 12.0)
+
+
+def test_a_blip_after_the_arm_vanished_behind_the_back_is_not_the_arm():
+    mem = ArmMemory()
+    t = 10.0
+    for rel in (0.06, 0.08, 0.11, 0.13, 0.15):  # the forearm going behind the back, then gone
+        mem = update_arm_memory(mem, "left", rel, t)
+        t += 1 / 30
+    t += 0.3
+    blip = mem
+    for rel in (-0.056, -0.036):  # 2 frames of the other forearm's piece labelled left
+        blip = update_arm_memory(blip, "left", rel, t)
+        t += 1 / 30
+    assert went_behind(blip.left, 12.0)
+    assert not went_behind(blip.left, 12.0, ClassificationConfig(sighting_blip_s=0.0))
+    # seen again for longer than a blip: the arm came back
+    back = blip
+    for rel in (-0.04,) * 8:
+        back = update_arm_memory(back, "left", rel, t)
+        t += 1 / 30
+    assert not went_behind(back.left, 12.0)

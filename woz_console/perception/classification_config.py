@@ -102,6 +102,11 @@ class ClassificationConfig:
     # not the same arm: another region took its label (nisa_features.went_behind).
     hand_max_speed_mps: float = 3.0
     sighting_depth_noise_m: float = 0.03
+    # Ours: sightings after the arm was unseen for more than sighting_blip_s that last less than
+    # sighting_blip_s are not the arm (nisa_features.went_behind): the static pose's glitch
+    # length (StaticPoseConfig.max_glitch_s: a change that reverts within 0.2 s is noise, arm
+    # movements between postures last 0.5-1 s, Flash & Hogan 1985). 0 = off.
+    sighting_blip_s: float = 0.2
 
 
 def read_toml_config(path: str | Path, what: str) -> dict[str, Any]:

@@ -254,6 +254,18 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
         return False
     if _going_behind(sightings, config, min_rise_m):
         return True
+    # A blip after the arm vanished (ClassificationConfig.sighting_blip_s): seen again for less
+    # than that after more than that unseen is another region taking the label for a frame or
+    # two (tuning seed 5 hold 29: the left forearm 0.06 -> 0.15 m behind the trunk's surface,
+    # gone for 0.3 s, then 2 frames of the rising right forearm's piece labelled left at
+    # -0.05 m). The arm's own track is the one before the gap.
+    blip = config.sighting_blip_s
+    if blip > 0:
+        for k in range(len(sightings) - 1, 0, -1):
+            if sightings[k].t_s - sightings[k - 1].t_s > blip:
+                if sightings[-1].t_s - sightings[k].t_s < blip and _going_behind(sightings[:k], config, min_rise_m):
+                    return True
+                break
     # The label taken over by another region as the arm vanished (tuning seed 11 hold 10: the
     # left forearm going behind the back, its true depth 0.10 -> 0.27 m behind the trunk's
     # surface while shrinking to a few pixels; then 4 frames of 750-1340 px at -0.02 m, the other
