@@ -42,11 +42,11 @@ from typing import Mapping
 import cv2
 import numpy as np
 
-from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid
+from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid, PartLabel
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
 from woz_console.perception.section_geometry import hidden_flank_centre, hidden_flank_quadric, section_depth2
-from woz_console.perception.trunk_facing import (FacingConfig, facing_normal, front_profile_yaw,
+from woz_console.perception.trunk_facing import (FacingConfig, FacingFailure, facing_normal, front_profile_yaw,
                                                  rotate_about_vertical, trunk_yaw_deg)
 from woz_console.perception.types import EllipsoidModel
 
@@ -59,6 +59,13 @@ class FitFailure:
 
     def __bool__(self) -> bool:
         return False
+
+
+@dataclass(frozen=True, eq=False)
+class NotedEllipsoid(Ellipsoid):
+    """A fitted ellipsoid with a note on how one of its features was measured (nisa_features puts it in the feature's reason)."""
+
+    note: str = ""
 
 
 # Anthropometric depth/breadth ratios of each part's cross-section, used when the measured
@@ -219,6 +226,25 @@ class EllipsoidConfig:
     # (91.7 -> 88.9 %; a yaw 0.1 deg past the 3 deg threshold, a 3.5 m hold whose lattice fits
     # scattered -19..+12 deg and now +2..+7), seed 9 unchanged (97.2 %). () = the lattice.
     block_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
+    # Too little of a lower trunk visible to measure its yaw: arms in front hide an end of at
+    # least pelvis_yaw_min_share of its rows (grasping the other elbow, hands clasped in front), so
+    # where its visible window lies on the section is unknown, and no row bounded by its own
+    # contour gave a front profile. Its moments then read the window's place on a curved front
+    # as a turn: a window off the midline by m turns the yaw by ~m / ((1 - ratio^2) rho), ~7 deg
+    # per cm for a waist (front radius rho = a^2 / b ~ 0.19 m, ratio 0.78); tuning seed 23 hold 1
+    # (grasp, 2.6 m): 445 px below the forearms, -22..-24 deg for 0.3. The pelvis turns the lower
+    # trunk (the lower trunk is the band from the waist to the hips, paper II-F): the lower body's
+    # top pelvis_band_m (from the hip joints down: hip height 0.53 H to 0.47 H for H >= 1.6 m,
+    # Drillis & Contini 1966) is measured by the same front profile (trunk_facing: rows bounded
+    # by its own silhouette), and the lower trunk is turned to that yaw when most of the band's
+    # rows measured it (pelvis_min_row_share: hands on the hips that hide the band's ends too
+    # leave it as ill-conditioned as the trunk above; tuning seed 12 hold 4, hands on hips at
+    # 3.1 m, a lower trunk turned 39.7 deg: 9 of its 17 rows read 11.8); else its moments stand.
+    # () = off.
+    pelvis_yaw_parts: tuple[str, ...] = ("lower_trunk",)
+    pelvis_yaw_min_share: float = 0.5
+    pelvis_band_m: float = 0.10
+    pelvis_min_row_share: float = 0.6
 
     def __post_init__(self) -> None:
         if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]
@@ -431,6 +457,7 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
     """
     fits: dict[str, Ellipsoid | FitFailure] = {}
     points: dict[str, np.ndarray] = {}
+    hidden_share: dict[str, float] = {}  # per trunk, the share of its rows with an end hidden by an arm
     midline = _trunk_midline_px(labels) if config.symmetric_trunks else None
     occluders_full: dict[tuple[int, ...], np.ndarray] = {}
     for name in MODEL_PARTS:
@@ -455,6 +482,7 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
                                              behind_m=config.facing.occluder_behind_m,
                                              percentile=config.hidden_flank_percentile,
                                              min_share=config.hidden_flank_share)
+            hidden_share[name] = share
             if share >= config.hidden_flank_share and hb > 0:
                 section_hb = hb
         noise = 0.0
@@ -482,8 +510,11 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         axis = _trunk_axis_px(fits, up, intrinsics)
         for name in config.vertical_parts:
             if isinstance(fits.get(name), Ellipsoid):
-                fits[name] = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]), intrinsics,
-                                               up, name, config, axis)
+                fits[name], profiled = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
+                                                         intrinsics, up, name, config, axis)
+                if (not profiled and name in config.pelvis_yaw_parts
+                        and hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share):
+                    fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config)
     return fits, points
 
 
@@ -538,17 +569,58 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
     a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
+    Returns (the ellipsoid, whether the profile took part).
     """
     n, _ = facing_normal(e, up_cam)
     moment_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
     if abs(moment_yaw) > config.facing.max_yaw_deg:
-        return e
+        return e, False
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
     if not est:
-        return e
+        return e, False
     w = config.facing_profile_weight
-    return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw))
+    return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw)), True
+
+
+def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, up_cam: np.ndarray,
+                    *, band_m: float, depth_ratio: float, config: FacingConfig = FacingConfig()):
+    """The front-profile yaw (trunk_facing) of the lower body's top band_m: the hips, below the lower trunk.
+
+    The band's slices must be bounded by its own silhouette (an arm or a lower-trunk pixel
+    beyond a slice's end hides it). Returns (a FacingEstimate or FacingFailure, the band's image rows).
+    """
+    lb = int(PartLabel.LOWER_BODY)
+    rows = np.nonzero((labels[::2] == lb).any(axis=1))[0]
+    if len(rows) == 0:
+        return FacingFailure("no lower body in the image"), 0
+    top = 2 * int(rows[0])
+    z = depth_m[top:top + 8][labels[top:top + 8] == lb]
+    z = z[z > 0]
+    if z.size == 0:
+        return FacingFailure("no depth on the lower body's top"), 0
+    n_band = int(np.ceil(band_m * intrinsics.fy / float(np.median(z))))
+    band = labels.copy()
+    below = band[top + n_band:]
+    below[below == lb] = 0
+    occ = OCCLUDERS["lower_trunk"] + (int(PART_LABELS["lower_trunk"]),)
+    est = front_profile_yaw(depth_m, band, lb, intrinsics, up_cam, occluders=occ, depth_ratio=depth_ratio,
+                            config=config)
+    return est, n_band
+
+
+def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics,
+                     up_cam: np.ndarray, name: str, config: EllipsoidConfig) -> Ellipsoid:
+    """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured."""
+    est, n_band = pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
+                                  depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
+    if not est or est.n_rows < config.pelvis_min_row_share * n_band:
+        return e
+    n, _ = facing_normal(e, up_cam)
+    turned = rotate_about_vertical(e, up_cam, est.yaw_deg - trunk_yaw_deg(n, e.center_m, up_cam))
+    return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
+                          note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): arms hide "
+                               f"the ends of most of its own rows")
 
 
 def _trunk_axis_px(fits: Mapping[str, Ellipsoid | FitFailure], up_cam: np.ndarray, intrinsics: CameraIntrinsics,

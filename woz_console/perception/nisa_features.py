@@ -75,7 +75,9 @@ def trunk_orientation(e: Ellipsoid | None, up_cam: np.ndarray, *, name: str,
         # Ours: a near-circular cross-section has no measurable frontal plane.
         return Feature(UNKNOWN, reason=f"{name} cross-section nearly round (depth/breadth {ratio:.2f}): "
                                        "facing direction not measurable")
-    return orientation_from_yaw(trunk_yaw_deg(n, e.center_m, up_cam), config)
+    f = orientation_from_yaw(trunk_yaw_deg(n, e.center_m, up_cam), config)
+    note = getattr(e, "note", "")  # how the fit measured it, when not from the trunk's own pixels
+    return dataclasses.replace(f, reason=note) if note else f
 
 
 # --- lean --------------------------------------------------------------------------------------
