@@ -96,6 +96,43 @@ class TrunkConfig:
     # seed 7 hands_clasped_front, hold 2), such edges grew into the speckled chest below the
     # clasped forearms.
     front_seed_ratio: float = 0.016
+    # The upper arm's corridor: an upper arm drawn in over the chest (crossed, grasping the other
+    # elbow, a hand at the chin on the other arm) runs from its shoulder to its lower arm's elbow
+    # end, and where it meets the chest's side it stands only 1.5-4.4 cm in front of the chest's
+    # own surface (tuning seeds 3 and 23, those poses: GT upper-arm pixels left in the upper
+    # trunk, median 2.6-4.4 cm in front of a surface fitted to the GT chest), under the arm
+    # threshold above -- but also where 18-31 % of the chest's own points lie beyond 1.5 cm
+    # (the outer 30 % of its breadth), so no threshold alone separates them, and at this
+    # renderer's and a Kinect v1's disparity quantisation (1.2 cm at 1.9 m, 3.2 cm at 3.1 m)
+    # the arm's edge is no measurable depth step. Inside the corridor -- within
+    # arm_corridor_half_width_ratio x H of the segment from the shoulder (the midline at the
+    # neck +- half the biacromial breadth 0.259 H, at the shoulders' height) to the elbow end of
+    # that side's lower arm (its more lateral end; an end on the other side of the midline or
+    # farther than a stretched upper arm 1.25 x 0.186 H is no elbow: no corridor) -- a point in
+    # front by more than the trunk's own scatter (arm_corridor_grow_m + sigma(z), as
+    # front_fit_trim_m) that joins, through such points in the corridor, a limb-wide patch
+    # (front_seed_ratio) past the arm threshold is that arm's surface. Half width: the upper
+    # arm's radius 0.027 H (ANSUR II biceps circumference / 2 pi, Gordon et al. 2014) plus where
+    # its axis ends are placed: the biacromial point is not the arm's axis (a radius lateral to
+    # it) and an end's 5 % mean sits inside the hand/elbow (~ a forearm breadth 0.032 H in), so
+    # 0.027 + 0.027 + ~0.016 = 0.07 H. Tuning seeds 3, 5, 12, 23 (cached held frames of
+    # /work/brief/tools/utgap.py, 120 frames; /tmp/chest/replay.py): one arm diameter 0.054 H
+    # raised upper-trunk IoU on the arms-in-front poses .738 -> .749 but read 2 frames' yaw class
+    # wrong more; 0.07 H .752, 2 more right; checked on seeds 17, 11 (60 frames): .810 -> .824,
+    # 1 more right. evaluate --quick with 0.07 (paper rows): seed 7 100/100/1.000/91.7 % and
+    # seed 23 91.7/91.7/0.846/100 %, both unchanged, right upper-arm IoU .62 -> .67 and .61 ->
+    # .67, the other IoUs within .01.
+    # OFF by default (0.07 is the value measured): it costs segment_trunks +0.8-1.0 ms CPU per
+    # frame on the bench frames (/work/brief/tools/stages.py, interleaved with a HEAD snapshot,
+    # loaded 2-core machine), against a 0.3 ms budget -- mostly per-call numpy overhead of the
+    # lower arms' ends and the corridor growth, which run on 253 of the 269 bench frames (a
+    # limb-wide patch past the arm threshold is in front on nearly all of them) -- and the gain
+    # in yaw is small: it removes the arm's lower part, not its upper part near the shoulder,
+    # which lies at the chest's own depth (seed 23 hold 4: +13.5 -> +10.5 deg, oracle 0).
+    # 0 = off.
+    arm_corridor_half_width_ratio: float = 0.0
+    arm_corridor_grow_m: float = 0.015
+    arm_corridor_max_length_ratio: float = round(1.25 * anth.UPPER_ARM_LENGTH_RATIO, 4)
     # What remains beside the trunks (the upper arms' candidates): its strips thinner than
     # arm_open_px (what a square opening that wide removes) are not labelled as the part they
     # join but left to the gap filling below (fill_gap_px): a strip 1-3 px wide is where the

@@ -9,6 +9,7 @@ import numpy as np
 
 from kinect_io.body import PartLabel
 from kinect_io.frames import RGBDFrame
+from woz_console.perception import anthropometry as anth
 from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_median, np_percentile
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
@@ -155,7 +156,8 @@ def _trunk_midline(hts: np.ndarray, mid_low: float | None, h_low: float, neck_la
     return np.where(np.isfinite(s), mid_low + s * (neck_lat - mid_low), fallback)
 
 
-def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.ndarray, np.ndarray | None]:
+def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg,
+                  grow_m: float | None = None) -> tuple[np.ndarray, np.ndarray | None]:
     """Which trunk points are nearer than the trunk's own front surface (arms across the chest).
 
     z, a, b: (N,) float64 depth, lateral and height of the trunk's points (depth > 0), in
@@ -164,7 +166,7 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.
     so the trimming is one-sided; with TrunkConfig.front_fit_trim_behind the refits also leave
     out points further behind it than the arm threshold: a hand behind the back). Returns ((N,) bool in front by more than the threshold,
     (N,) bool in front by more than the trunk's own scatter TrunkConfig.front_grow_m + sigma(z),
-    or None when that is off).
+    or None when that is off; grow_m, when given, stands for front_grow_m).
     """
     n = len(z)
     none = np.zeros(n, bool)
@@ -224,7 +226,8 @@ def _front_points(z: np.ndarray, a: np.ndarray, b: np.ndarray, cfg) -> tuple[np.
     t *= b
     s += t
     np.subtract(z, s, out=s)
-    grow = cfg.front_grow_m + sigma if cfg.front_grow_m > 0 else None
+    g = cfg.front_grow_m if grow_m is None else grow_m
+    grow = g + sigma if g > 0 else None
     return s < -thr, (s < -min(thr, grow) if grow is not None else None)
 
 
@@ -258,24 +261,121 @@ def _grown_front(front: np.ndarray, near: np.ndarray, at: np.ndarray, shape: tup
     return front | seeded.take(comp.ravel().take(at))
 
 
+def _corridor_grown(front: np.ndarray, near: np.ndarray, at: np.ndarray, la: np.ndarray, hb: np.ndarray,
+                    w: int, seed_px: int, corridors) -> np.ndarray:
+    """front plus the ``near`` points inside an upper arm's corridor 8-connected through such
+    points to a limb-wide front patch (seed_px across: noise specks and 1-3 px rims start none).
+
+    front, near: (N,) bool over the crop's flat indices ``at`` (crop width w), la/hb their lateral
+    and height; corridors: a callable giving [(p, q, r)] (_in_corridor), asked only when a patch
+    exists and there are points to grow into. Worked on the box of those points only."""
+    k = max(1, int(seed_px))
+    fi = np.flatnonzero(front)
+    cand = np.flatnonzero(near & ~front)
+    if not cand.size or fi.size < k * k:
+        return front
+    fr, fc = np.divmod(at.take(fi), w)
+    r0, c0 = int(fr.min()), int(fc.min())
+    f = np.zeros((int(fr.max()) + 1 - r0, int(fc.max()) + 1 - c0), np.uint8)
+    f[fr - r0, fc - c0] = 1
+    core = cv2.erode(f, np.ones((k, k), np.uint8)) if k > 1 else f
+    if not core.any():
+        return front
+    # (only the points in front by more than the scatter and not past the threshold are tested
+    # against the corridors: a few hundred, not the trunk's thousands)
+    ca, cb = la.take(cand), hb.take(cand)
+    inside = np.zeros(cand.size, bool)
+    for p, q, r in corridors():
+        inside |= _in_corridor(ca, cb, p, q, r)
+    cand = cand[inside]
+    if not cand.size:
+        return front
+    cr, cc = np.divmod(at.take(cand), w)
+    R0, C0 = min(r0, int(cr.min())), min(c0, int(cc.min()))
+    R1, C1 = max(r0 + f.shape[0], int(cr.max()) + 1), max(c0 + f.shape[1], int(cc.max()) + 1)
+    m = np.zeros((R1 - R0, C1 - C0), np.uint8)
+    m[fr - R0, fc - C0] = 1
+    m[cr - R0, cc - C0] = 1
+    n, comp = cv2.connectedComponents(m, connectivity=8)
+    seeded = np.zeros(n, bool)
+    seeded[comp[r0 - R0:r0 - R0 + f.shape[0], c0 - C0:c0 - C0 + f.shape[1]][core > 0]] = True
+    seeded[0] = False
+    out = front.copy()
+    out[cand[seeded.take(comp[cr - R0, cc - C0])]] = True
+    return out
+
+
+def _arm_ends(sel: np.ndarray, hts: np.ndarray, latc: np.ndarray) -> list[tuple[float, float]]:
+    """(lateral, height) of a lower arm's two ends along its major axis (means of the extreme 5 %
+    of its pixels with a height; ``sel`` its mask); [] when it has too few."""
+    x, y, w, h = cv2.boundingRect(as_u8(sel))  # (its box only: the same pixels, in the same order)
+    if w * h < 20:
+        return []
+    ys, xs = np.nonzero(sel[y:y + h, x:x + w])
+    at = (ys + y) * sel.shape[1] + (xs + x)  # (flat crop indices: one gather per grid)
+    b = hts.ravel().take(at)
+    ok = np.isfinite(b)
+    if np.count_nonzero(ok) < 20:
+        return []
+    a, b = latc.ravel().take(at.compress(ok)).astype(np.float64), b.compress(ok).astype(np.float64)
+    n = len(a)
+    da, db = a - a.sum() / n, b - b.sum() / n
+    theta = 0.5 * np.arctan2(2 * float(da @ db), float(da @ da) - float(db @ db))
+    t = da * np.cos(theta) + db * np.sin(theta)
+    k = max(1, n // 20)
+    lo, hi = np.argpartition(t, k - 1)[:k], np.argpartition(t, n - k)[n - k:]
+    return [(float(a.take(lo).sum()) / k, float(b.take(lo).sum()) / k),
+            (float(a.take(hi).sum()) / k, float(b.take(hi).sum()) / k)]
+
+
+def _in_corridor(a: np.ndarray, b: np.ndarray, p: tuple[float, float], q: tuple[float, float],
+                 r: float) -> np.ndarray:
+    """Which points (a lateral, b height) lie within r of the segment p -> q."""
+    da, db = q[0] - p[0], q[1] - p[1]
+    L2 = da * da + db * db
+    pa, pb = a - p[0], b - p[1]
+    u = (pa * da + pb * db) / max(L2, 1e-12)
+    np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)  # (np.clip's values, without its overhead)
+    ea, eb = pa - u * da, pb - u * db
+    return ea * ea + eb * eb <= r * r
+
+
 def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg,
-                  shape: tuple[int, int] | None = None, seed_px: int = 1) -> np.ndarray:
+                  shape: tuple[int, int] | None = None, seed_px: int = 1,
+                  corridors=None) -> np.ndarray:
     """The flat crop indices ``idx`` (a trunk, ascending) without its points in front of its surface.
 
     shape: the crop's (h, w); with it (and TrunkConfig.front_grow_m on), a point in front by
     more than the trunk's own scatter that joins a limb-wide patch (seed_px across) of points
-    past the arm threshold through such points goes too (the rest of that arm's surface)."""
+    past the arm threshold through such points goes too (the rest of that arm's surface).
+    corridors: a callable giving [(shoulder, arm end, r)], the (lateral, height) segments of the
+    upper arms (_arm_corridors; with shape; asked only when there is a limb-wide front patch and
+    points to grow into): within one, a point in front by more than
+    TrunkConfig.arm_corridor_grow_m + sigma(z) joined through such points to a limb-wide front
+    patch goes too."""
     z = depth_f[idx].astype(np.float64)
     ok = z > 0
     n_ok = int(np.count_nonzero(ok))
     if n_ok < 60:
         return idx
     at = idx if n_ok == len(idx) else idx[ok]
-    front, near = _front_points(z if n_ok == len(idx) else z[ok], lat_f[at].astype(np.float64),
-                                hts_f[at].astype(np.float64), cfg)
+    la, hb = lat_f[at].astype(np.float64), hts_f[at].astype(np.float64)
+    use_corr = corridors is not None and shape is not None
+    if use_corr:
+        front, near_c = _front_points(z if n_ok == len(idx) else z[ok], la, hb, cfg, grow_m=cfg.arm_corridor_grow_m)
+        near = None
+        if cfg.front_grow_m > 0:  # (the general growth's own margin)
+            front, near = _front_points(z if n_ok == len(idx) else z[ok], la, hb, cfg)
+    else:
+        front, near = _front_points(z if n_ok == len(idx) else z[ok], la, hb, cfg)
     if not front.any():
         return idx
-    if near is not None and shape is not None:
+    if use_corr and near_c is not None:
+        base = front
+        front = _corridor_grown(base, near_c, at, la, hb, shape[1], seed_px, corridors)
+        if near is not None:
+            front |= _grown_front(base, near, at, shape, seed_px, 2 * seed_px)
+    elif near is not None and shape is not None:
         front = _grown_front(front, near, at, shape, seed_px, 2 * seed_px)
     if n_ok == len(idx):
         return idx[~front]
@@ -329,6 +429,35 @@ def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, 
             continue
         near = np.bincount(comp[cv2.dilate(as_u8(arm), kernel) > 0], minlength=n) > 0
         lut[small & side & near] = part
+
+
+def _arm_corridors(la_l: np.ndarray, la_r: np.ndarray, hts: np.ndarray, latc: np.ndarray, mid: float,
+                   shoulder_m: float, stature: float, cfg) -> list:
+    """The upper arms' corridors [(shoulder, arm end, half width)] in (lateral, height), one per
+    lower-arm end within a stretched upper arm's length of the shoulder on its side of the
+    midline (TrunkConfig.arm_corridor_*); [] when off."""
+    r = cfg.arm_corridor_half_width_ratio * stature
+    if r <= 0:
+        return []
+    half_sh = 0.5 * anth.SHOULDER_BREADTH_RATIO * stature
+    reach = cfg.arm_corridor_max_length_ratio * stature
+    out = []
+    # Either end of either lower arm may be where an upper arm ends: the elbow end (the elbow is
+    # the end nearer its own shoulder unless the hand is raised) or, with the forearms crossed or
+    # a hand at the other elbow, the other arm's hand lying at that elbow -- and separation's
+    # left/right can be swapped there (arm_sides.py settles them after this step). So each end
+    # within a stretched upper arm's length of the shoulder on its side of the midline ends a
+    # corridor.
+    for mask in (la_l, la_r):
+        for e in _arm_ends(mask, hts, latc):
+            if e[0] == mid:
+                continue
+            sign = 1.0 if e[0] > mid else -1.0  # (the person's left is +lateral)
+            s = (mid + sign * half_sh, shoulder_m)
+            if (e[0] - s[0]) ** 2 + (e[1] - s[1]) ** 2 > reach * reach:
+                continue
+            out.append((s, e, r))
+    return out
 
 
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
@@ -420,14 +549,20 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
         upper = idx_u[np.abs(lat_f[idx_u] - midline) <= half_u]
         grow_shape, seed_px = None, 1
-        if cfg.front_grow_m > 0:
+        corridors = None
+        if cfg.arm_corridor_half_width_ratio > 0:
+            c_mid = neck_lat if neck_lat is not None else mid_u
+            corridors = lambda: _arm_corridors(la_l, la_r, hts, latc, c_mid, shoulder, stature, cfg)  # noqa: E731
+        if cfg.front_grow_m > 0 or corridors is not None:
             # the narrowest limb's half breadth at the trunk's depth: the growth's seed patch
             zt = depth_f[upper[:: max(1, upper.size // 500)]] if upper.size else depth_f[:0]
             zt = float(np_median(zt[zt > 0])) if np.any(zt > 0) else 2.0
             grow_shape = (h, w)
             seed_px = int(round(cfg.front_seed_ratio * stature * frame.intrinsics.fx / max(zt, 0.3)))
-        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg, grow_shape, seed_px)] = PartLabel.UPPER_TRUNK
+        lab_f[_not_in_front(upper, hts_f, lat_f, depth_f, cfg, grow_shape, seed_px, corridors)] = PartLabel.UPPER_TRUNK
         lower = idx_l[np.abs(lat_f[idx_l] - mid_l) <= cfg.lower_trunk_half_width_ratio * stature]
+        if cfg.front_grow_m <= 0:
+            grow_shape = None  # (the corridors are the upper trunk's: the lower trunk as before)
         lab_f[_not_in_front(lower, hts_f, lat_f, depth_f, cfg, grow_shape, seed_px)] = PartLabel.LOWER_TRUNK
     else:
         notes.append("no trunk data between the shoulders and the hips")
