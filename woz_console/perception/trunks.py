@@ -267,7 +267,7 @@ def _corridor_grown(front: np.ndarray, near: np.ndarray, at: np.ndarray, la: np.
     points to a limb-wide front patch (seed_px across: noise specks and 1-3 px rims start none).
 
     front, near: (N,) bool over the crop's flat indices ``at`` (crop width w), la/hb their lateral
-    and height; corridors: a callable giving [(p, q, r)] (_in_corridor), asked only when a patch
+    and height; corridors: a callable giving [(p, q, r)] (_in_corridors), asked only when a patch
     exists and there are points to grow into. Worked on the box of those points only."""
     k = max(1, int(seed_px))
     fi = np.flatnonzero(front)
@@ -283,11 +283,10 @@ def _corridor_grown(front: np.ndarray, near: np.ndarray, at: np.ndarray, la: np.
         return front
     # (only the points in front by more than the scatter and not past the threshold are tested
     # against the corridors: a few hundred, not the trunk's thousands)
-    ca, cb = la.take(cand), hb.take(cand)
-    inside = np.zeros(cand.size, bool)
-    for p, q, r in corridors():
-        inside |= _in_corridor(ca, cb, p, q, r)
-    cand = cand[inside]
+    segs = corridors()
+    if not segs:
+        return front
+    cand = cand[_in_corridors(la.take(cand), hb.take(cand), segs)]
     if not cand.size:
         return front
     cr, cc = np.divmod(at.take(cand), w)
@@ -328,16 +327,19 @@ def _arm_ends(sel: np.ndarray, hts: np.ndarray, latc: np.ndarray) -> list[tuple[
             (float(a.take(hi).sum()) / k, float(b.take(hi).sum()) / k)]
 
 
-def _in_corridor(a: np.ndarray, b: np.ndarray, p: tuple[float, float], q: tuple[float, float],
-                 r: float) -> np.ndarray:
-    """Which points (a lateral, b height) lie within r of the segment p -> q."""
-    da, db = q[0] - p[0], q[1] - p[1]
-    L2 = da * da + db * db
-    pa, pb = a - p[0], b - p[1]
-    u = (pa * da + pb * db) / max(L2, 1e-12)
-    np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)  # (np.clip's values, without its overhead)
+def _in_corridors(a: np.ndarray, b: np.ndarray, segs: list) -> np.ndarray:
+    """Which points (a lateral, b height) lie within r of any segment p -> q of the corridors
+    [(p, q, r)] (all segments at once: one (segments, points) array)."""
+    P = np.array([s[0] for s in segs], np.float64)
+    D = np.array([s[1] for s in segs], np.float64) - P
+    r2 = np.array([s[2] * s[2] for s in segs], np.float64)[:, None]
+    L2 = np.maximum((D * D).sum(axis=1), 1e-12)[:, None]
+    pa, pb = a[None, :] - P[:, :1], b[None, :] - P[:, 1:]
+    da, db = D[:, :1], D[:, 1:]
+    u = (pa * da + pb * db) / L2
+    np.minimum(np.maximum(u, 0.0, out=u), 1.0, out=u)
     ea, eb = pa - u * da, pb - u * db
-    return ea * ea + eb * eb <= r * r
+    return (ea * ea + eb * eb <= r2).any(axis=0)
 
 
 def _not_in_front(idx: np.ndarray, hts_f: np.ndarray, lat_f: np.ndarray, depth_f: np.ndarray, cfg,
