@@ -66,11 +66,20 @@ def look_of(frame: RGBDFrame, foreground: Foreground, init: Initialisation, *,
     mid = float(np.median(p[face, 0])) if face.any() else float(np.median(p[:, 0]))
     own_skin = (within_skin_model(rgb[None], tuple(init.skin_rg[:MODEL_LEN]), config=skin)[0]
                 if len(init.skin_rg) >= MODEL_LEN else np.zeros(len(h), bool))
-    central = (np.abs(p[:, 0] - mid) <= config.clothes_half_breadth_ratio * stature) & ~own_skin
+    central = np.abs(p[:, 0] - mid) <= config.clothes_half_breadth_ratio * stature
     floor_h = init.head_top_height_m - stature
     garments = []
     for lo, hi in (config.clothes_band_ratios, config.trousers_band_ratios):
-        sel = central & (h >= floor_h + lo * stature) & (h <= floor_h + hi * stature)
+        band = central & (h >= floor_h + lo * stature) & (h <= floor_h + hi * stature)
+        sel = band & ~own_skin
+        if np.count_nonzero(sel) < min_px:
+            # A garment whose chromaticity lies within the person's skin model (beige, brown,
+            # dark grey: the model is of normalised r, g alone) is all "own skin": measured
+            # whole, or the person could never be re-identified after a loss (tuning seeds 5
+            # and 7: 2 of 12 start poses left neither garment; seed 5 hold 23, hands clasped
+            # at 1.85 m, was then waited through for a start pose). Bare forearms across such
+            # a garment shift its median little: their chromaticity is the garment's.
+            sel = band
         garments.append(_median_rg(rgb[sel], min_px))
     return PersonLook(top, face_rg, garments[0], garments[1])
 
