@@ -240,7 +240,9 @@ class EllipsoidConfig:
     # rows measured it (pelvis_min_row_share: hands on the hips that hide the band's ends too
     # leave it as ill-conditioned as the trunk above; tuning seed 12 hold 4, hands on hips at
     # 3.1 m, a lower trunk turned 39.7 deg: 9 of its 17 rows read 11.8); else its moments stand.
-    # () = off.
+    # Measured against 5cb6e3a: evaluate --oracle-only --poses 30, tuning seeds 3 / 5 / 11: level
+    # 88.9 -> 91.7 / 97.1 -> 100 / 94.3 -> 97.1 % (a hands-on-hips and two hands-clasped holds right,
+    # none lost); --quick paper rows: seed 23 91.7 -> 100 %, seeds 3, 7, 12 unchanged. () = off.
     pelvis_yaw_parts: tuple[str, ...] = ("lower_trunk",)
     pelvis_yaw_min_share: float = 0.5
     pelvis_band_m: float = 0.10
