@@ -75,6 +75,11 @@ def test_case_1_region_with_a_forearm_at_the_temple_is_traced_by_rows():
     face = np.zeros((480, 640), np.uint8)
     cx, cy = 320, 150
     cv2.ellipse(face, (cx, cy), (_px(0.075), _px(0.12)), 0, 0, 360, 1, -1)
+    # the neck below the chin, past where the trace ends (as far below the expected head as the
+    # forehead is above it): still the head's
+    neck = np.zeros_like(face)
+    cv2.rectangle(neck, (cx - _px(0.05), cy + _px(0.10)), (cx + _px(0.05), cy + _px(0.18)), 1, -1)
+    face |= neck
     arm = np.zeros_like(face)
     y = cy - _px(0.05)
     cv2.line(arm, (cx - _px(0.06), y), (cx - _px(0.30), y + _px(0.02)), 1, thickness=_px(0.07))
@@ -86,5 +91,6 @@ def test_case_1_region_with_a_forearm_at_the_temple_is_traced_by_rows():
     assert "head traced by rows, 1 lower arm" in sep.notes
     iou = lambda a, b: (a & b).sum() / max(1, (a | b).sum())  # noqa: E731
     assert iou(sep.head, face > 0) > 0.85
+    assert sep.head[cy + _px(0.13):cy + _px(0.18)][neck[cy + _px(0.13):cy + _px(0.18)] > 0].all()
     assert sep.right_lower_arm is not None and sep.left_lower_arm is None  # image left = person's right
     assert iou(sep.right_lower_arm, arm_only) > 0.85

@@ -314,15 +314,17 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             pieces = [res[0], res[1]] + pieces[1:]
         return pieces
 
-    def head_and_forearms(mask: np.ndarray, n_arms: int = 2) -> list[np.ndarray] | None:
+    def head_and_forearms(mask: np.ndarray, n_arms: int = 2, from_midline: bool = False) -> list[np.ndarray] | None:
         """A region holding the head and n_arms lower arms (a hand at the chin): the face traced
         by rows from the forehead, the rest n_arms forearms (SeparationConfig.head_rows);
         None = no face traced."""
         if not cfg.head_rows:
             return None
-        # (one lower arm: a hand on the head or at the temple, whose top band may be the hand --
-        # the trace starts from the expected head's column, the body midline)
-        start = expected_head_px[0] if n_arms == 1 and expected_head_px is not None else None
+        # (from_midline: a Case 1 region with a hand on the head or at the temple, whose top band
+        # may be the hand -- the trace starts from the expected head's column, the body midline;
+        # a lower-arm region over the face keeps the forehead band's column: with the hand at the
+        # chin the midline ran along the face's edge, tuning seed 5 hold 11 at 1.4 m)
+        start = expected_head_px[0] if from_midline and expected_head_px is not None else None
         face = trace_face(mask, px_per_m, cfg, None if expected_head_px is None else expected_head_px[1],
                           start_x_px=start)
         if face is None or headness(face) > 2.0:
@@ -331,6 +333,11 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             arm = _largest_piece(mask & ~face)
             if int(arm.sum()) < config.table_i.noise_area_m2 * px_per_m * px_per_m:
                 return None
+            if from_midline:
+                # (a Case 1 region is the head and that one arm: the rows below the trace's end,
+                # the neck down to the collar, are the head's -- given to the upper trunk they
+                # turned its yaw, tuning seed 3 hold 5 at 1.3 m: 15.5 deg for 8.1)
+                face = mask & ~arm
             heads.append(face)
             arms.append((arm, False))
             notes.append("head traced by rows, 1 lower arm")
@@ -346,7 +353,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
     def head_and_arms(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         """Separate a region; its most head-like piece is a head candidate, the rest lower arms."""
         if n_cuts == 2 or (cfg.head_rows_case_1 and expected_head_px is not None):
-            traced = head_and_forearms(mask, n_cuts)
+            traced = head_and_forearms(mask, n_cuts, from_midline=n_cuts == 1)
             if traced is not None:
                 return traced
         pieces = split_3b(mask, n_cuts)
