@@ -119,9 +119,12 @@ class TrunkConfig:
     # /work/brief/tools/utgap.py, 120 frames; /tmp/chest/replay.py): one arm diameter 0.054 H
     # raised upper-trunk IoU on the arms-in-front poses .738 -> .749 but read 2 frames' yaw class
     # wrong more; 0.07 H .752, 2 more right; checked on seeds 17, 11 (60 frames): .810 -> .824,
-    # 1 more right. evaluate --quick with 0.07 (paper rows): seed 7 100/100/1.000/91.7 % and
-    # seed 23 91.7/91.7/0.846/100 %, both unchanged, right upper-arm IoU .62 -> .67 and .61 ->
-    # .67, the other IoUs within .01.
+    # 1 more right. evaluate --quick with 0.07 (paper rows, each against the same tree with 0):
+    # seed 12 83.3/75.0/0.696/100 % -> 91.7/83.3/0.836/100 % (hold 10, crossed_front at 2.1 m:
+    # upper-trunk yaw -21.6 deg, A, for -8.4 -> N); seeds 7 (100/100/1.000/91.7 %), 23
+    # (91.7/91.7/0.846/100 %), 3 (91.7/91.7/0.818/100 %) and 5 (60.0/60.0/0.344/83.3 %)
+    # unchanged, 0 phantoms; right upper-arm IoU .62 -> .67 (seed 7), .61 -> .67 (23), other
+    # IoUs within .01-.02.
     # OFF by default (0.07 is the value measured): it costs segment_trunks +0.8-1.0 ms CPU per
     # frame on the bench frames (/work/brief/tools/stages.py, interleaved with a HEAD snapshot,
     # loaded 2-core machine), against a 0.3 ms budget -- mostly per-call numpy overhead of the
