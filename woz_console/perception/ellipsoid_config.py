@@ -1,0 +1,175 @@
+"""Options and anthropometric constants of the ellipsoid fit (paper II-F): EllipsoidConfig, depth ratios, occluders.
+
+Split out of ellipsoids.py unchanged; ellipsoids re-exports every name.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Mapping
+
+from kinect_io.body import PART_LABELS
+from woz_console.perception.trunk_facing import FacingConfig
+
+# Anthropometric depth/breadth ratios of each part's cross-section, used when the measured
+# depth extent is implausible or unmeasurable. Trunks: ANSUR II (Gordon et al. 2014) mean
+# chest depth / chest breadth ~ 0.25 / 0.33 m ~ 0.75 and waist depth / waist breadth
+# ~ 0.24 / 0.31 m ~ 0.78; head: head breadth / head length 0.155 / 0.195 ~ 0.8 (inverted as
+# depth = length here: depth/breadth ~ 1.25); limbs: near-circular cross-sections ~ 1.0.
+DEPTH_RATIO: Mapping[str, float] = {
+    "head": 1.25, "upper_trunk": 0.75, "lower_trunk": 0.78,
+    "left_upper_arm": 1.0, "right_upper_arm": 1.0, "left_lower_arm": 1.0, "right_lower_arm": 1.0,
+}
+PART_SHAPES: Mapping[str, str] = {"head": "ellipsoid", "upper_trunk": "cylinder", "lower_trunk": "cylinder",
+                                  "left_upper_arm": "ellipsoid", "right_upper_arm": "ellipsoid",
+                                  "left_lower_arm": "ellipsoid", "right_lower_arm": "ellipsoid"}
+# Plausible range of measured depth extent / smaller lateral semi-axis before it is replaced.
+DEPTH_RATIO_RANGE: tuple[float, float] = (0.4, 2.5)
+
+# Parts that can cover each rigid part from the camera (the arms in front of the trunks, a hand
+# in front of the face): their enclosed pixels are filled before the moments (fill_occlusions).
+_ARMS = tuple(int(PART_LABELS[n]) for n in ("left_upper_arm", "right_upper_arm", "left_lower_arm",
+                                             "right_lower_arm"))
+OCCLUDERS: Mapping[str, tuple[int, ...]] = {"upper_trunk": _ARMS, "lower_trunk": _ARMS,
+                                            "head": _ARMS[2:]}
+
+
+@dataclass(frozen=True)
+class EllipsoidConfig:
+    """Fitting options (ours; [17] gives none for depth data)."""
+
+    min_points: int = 25  # fewer = FitFailure("too few points")
+    max_points_per_part: int = 1500  # pixel-lattice subsample (speed); ~1500 keeps 3.5 m noise averaged
+    max_iterations: int = 8
+    # stable = fewer than this share of the points changed sides of the gate
+    stable_fraction: float = 0.002
+    # keep points whose normalised radius |Q^-1/2 (p - c)| <= gate: visible-surface points lie
+    # at ~1, noise spreads them; outliers (mixed pixels, mislabelled neighbours) lie beyond.
+    gate: float = 1.3
+    # corners of a cylinder's surface lie at normalised radius sqrt(2)
+    gate_cylinder: float = 1.6
+    # The surface model of each part's moments: trunks and limbs are closer to elliptic
+    # cylinders (cross-sections constant along the body axis) than to ellipsoids; the head is
+    # an ellipsoid. The fitted ellipsoid has the cylinder's semi-axes.
+    shapes: Mapping[str, str] = field(default_factory=lambda: dict(PART_SHAPES))
+    # subtract the depth noise variance estimated from the part's own pixels (see depth_noise_var)
+    correct_noise: bool = True
+    depth_ratio: Mapping[str, float] = field(default_factory=lambda: dict(DEPTH_RATIO))
+    depth_ratio_range: tuple[float, float] = DEPTH_RATIO_RANGE
+    # Parts whose cross-section is horizontal (the trunks stand on the vertical): with up_cam
+    # given, their depth ratio is taken against the breadth across the vertical, not the
+    # smaller lateral extent (for the short, wide lower trunk that is its height: a fallback
+    # depth of 0.78 x its half-height put its centre ~5 cm too near, leaning every pose back).
+    vertical_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
+    # Per-part plausible depth/breadth range (else depth_ratio_range). Trunks: ANSUR II
+    # (Gordon et al. 2014) chest depth / chest breadth 5th-95th percentile ~ 0.65-0.95, waist
+    # depth / waist breadth ~ 0.6-1.0; measured ratios beyond come from arms or mixed pixels
+    # behind the trunk's sides, and are replaced by depth_ratio.
+    depth_ratio_ranges: Mapping[str, tuple[float, float]] = field(
+        default_factory=lambda: {"upper_trunk": (0.5, 1.0), "lower_trunk": (0.5, 1.05)})
+    # Parts whose depth extent is never measured, always depth_ratio x breadth: the lower trunk
+    # is a band only 0.08 H tall (waist 0.61 H to hips 0.53 H), ~20 image rows at 3 m, where
+    # Kinect depth is quantised in ~3 cm steps; its measured depth scattered its yaw
+    # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
+    # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
+    anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
+    # Parts whose CENTRE lies behind their visible points by the anthropometric depth (depth_ratio x
+    # the measured breadth, turned as the slope says: section_depth2) while their quadric (shape,
+    # yaw) keeps the measured depth extent, when they face the camera within facing.max_yaw_deg.
+    # Facing the camera, a trunk's measured depth extent lies in its grazing rims: the pixels a
+    # depth camera loses first (mixed and dropped readings at grazing incidence: Khoshelham &
+    # Elberink 2012) and the ones the paper's segmentation gives to the arms hanging beside the
+    # chest (~7 % of the upper trunk's pixels, 4.4-4.7 cm behind its mean, on tuning seed 3's
+    # start poses). The measured extent then under-reads, the centre sits too near and the lean
+    # through the two centres reads forward (the lower trunk's centre, anthropometric_depth_parts,
+    # has no such error): +2.8..+4.5 deg on upright start poses. Turned past that range a flank
+    # faces the camera and the measured extent stands (the section model over-reads a turned
+    # chest: -2.1 deg mean on 74 frames at 25-38 deg).
+    # Measured (/tmp/fit8/lean.py: upright holds, oracle labels, the true vertical, tuning seeds
+    # 3,5,7,11,12,17,23, 2 frames a hold, 296 frames): pitch error +0.95 +- 2.06 -> -0.01 +- 1.96
+    # deg; with the paper's labels (/tmp/fit8/replay.py, --quick seeds 3 and 5): start poses
+    # +4.52 -> +3.20 deg, other upright holds +3.19 -> +2.82 (the rest: the label's breadth is
+    # cut too, so the anthropometric depth under-reads a little). Oracle labels, all holds of seed
+    # 3 (err.py, 108 frames): +0.52 +- 1.89 -> -0.01 +- 1.82, no class changed. () = the
+    # measured depth everywhere.
+    anthropometric_centre_parts: tuple[str, ...] = ("upper_trunk",)
+    # Hidden flanks (part_points.hidden_flank_breadth): when at least this share of such a part's
+    # rows has an end hidden by an arm in front (hands clasped in front of the belly, hands on
+    # the hips), its visible pixels are only the middle of its front surface: their lateral
+    # spread under-reads its breadth (so its anthropometric depth), and their mean lies nearer
+    # than a whole front's (the cap moments' mu_w). The centre is then placed behind each visible
+    # point by the depth of the section's front surface at that point's lateral offset, for a
+    # section as broad as the given percentile of its rows' measured widths (a row's extent
+    # between its outermost own pixels is a lower bound of the section's width there), of the
+    # anthropometric depth ratio and turned as its measured slope says (hidden_flank_centre).
+    # Only when the visible spread is also narrower than those rows by more than a whole band's
+    # own variation: its lateral RMS x sqrt 3 (the moments' half-breadth) over the widest rows
+    # is ~0.9 for a band from waist to hips (ANSUR II waist / hip breadth ~ 0.31 / 0.36; measured
+    # 0.89-0.94 on fully visible lower trunks, oracle labels, tuning seeds 1-3; hands on the hips,
+    # which hide the flanks' edges only, 0.87-0.88; hands clasped in front 0.73-0.86).
+    # Ours: a half of the rows, the share past which the visible spread is more hidden than seen;
+    # the 90th percentile, the widest rows without one stray row; 0.85, below a whole band's
+    # spread. None = off.
+    hidden_flank_share: float | None = 0.5
+    hidden_flank_percentile: float = 90.0
+    hidden_flank_spread_max: float = 0.85
+    # With hidden flanks, the ellipsoid's shape (so the lower trunk's yaw) is also that of a
+    # section of the measured breadth (hidden_flank_quadric), not of the visible middle's spread.
+    hidden_flank_section: bool = True
+    # Clip the trunks' rows symmetric about their midline where an arm hides one end (clip_symmetric).
+    symmetric_trunks: bool = True
+    # docs/nisa_definitions.md: a trunk's yaw is "the normal of its frontal plane, e.g. from the
+    # ellipsoid's thin axis or the shoulder / hip line". The trunks' thin axes are turned about
+    # the vertical to the weighted mean of their own yaw and the front-profile yaw of
+    # trunk_facing (a second, largely independent measurement of the same frontal plane: slice
+    # by slice, between the trunk's own contour points); the radii and centre stay the moment
+    # fit's. Weight of the profile; 0 = moments only. Ours: equal weights (/tmp diagnostic,
+    # oracle labels, one frame per hold; tuning seeds 1-5, 150 holds: trunk class agreement
+    # upper 86.0 -> 91.3 %, lower 84.0 -> 91.3 %, level 85.3 -> 88.7 %; confirmed on seeds 6,
+    # 8-12, 180 holds not used while developing: upper 86.1 -> 91.7 %, lower 91.7 -> 92.8 %,
+    # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
+    # short lower trunk).
+    facing_profile_weight: float = 0.5
+    facing: FacingConfig = field(default_factory=FacingConfig)
+    # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
+    # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a
+    # lattice keeps or drops a silhouette's edge columns depending on where the grid falls (the
+    # same for every frame of a still pose, so the median of a hold's fits keeps the error), and
+    # those columns are where a turned trunk's surface curves away, which carries its yaw (a
+    # cylinder turned 35 deg at 2 m read 29.5 deg from all pixels, 24.5 on the lattice). Block
+    # means use every pixel at about the lattice's cost. Oracle labels, /tmp diagnostic, tuning
+    # seeds 1-3 (108 holds x 5 frames): upper-trunk yaw sd within a hold 1.67 -> 1.03 deg, holds
+    # whose median upper yaw is off by > 3 deg 23 -> 19 %, level over all frames 87.2 -> 89.1 %
+    # (every pixel: 88.5 %); seed 12, not used to choose it, with FacingConfig.min_rows = 3:
+    # upper yaw sd per hold 4.32 -> 3.53 deg, level over all frames 83.9 -> 90.8 %. evaluate.py
+    # --oracle-only --poses 30 (one pooled pose per hold): seeds 3 and 12 lose one hold each
+    # (91.7 -> 88.9 %; a yaw 0.1 deg past the 3 deg threshold, a 3.5 m hold whose lattice fits
+    # scattered -19..+12 deg and now +2..+7), seed 9 unchanged (97.2 %). () = the lattice.
+    block_parts: tuple[str, ...] = ("upper_trunk", "lower_trunk")
+    # Too little of a lower trunk visible to measure its yaw: arms in front hide an end of at
+    # least pelvis_yaw_min_share of its rows (grasping the other elbow, hands clasped in front), so
+    # where its visible window lies on the section is unknown, and no row bounded by its own
+    # contour gave a front profile. Its moments then read the window's place on a curved front
+    # as a turn: a window off the midline by m turns the yaw by ~m / ((1 - ratio^2) rho), ~7 deg
+    # per cm for a waist (front radius rho = a^2 / b ~ 0.19 m, ratio 0.78); tuning seed 23 hold 1
+    # (grasp, 2.6 m): 445 px below the forearms, -22..-24 deg for 0.3. The pelvis turns the lower
+    # trunk (the lower trunk is the band from the waist to the hips, paper II-F): the lower body's
+    # top pelvis_band_m (from the hip joints down: hip height 0.53 H to 0.47 H for H >= 1.6 m,
+    # Drillis & Contini 1966) is measured by the same front profile (trunk_facing: rows bounded
+    # by its own silhouette), and the lower trunk is turned to that yaw when most of the band's
+    # rows measured it (pelvis_min_row_share: hands on the hips that hide the band's ends too
+    # leave it as ill-conditioned as the trunk above; tuning seed 12 hold 4, hands on hips at
+    # 3.1 m, a lower trunk turned 39.7 deg: 9 of its 17 rows read 11.8); else its moments stand.
+    # Measured against 5cb6e3a: evaluate --oracle-only --poses 30, tuning seeds 3 / 5 / 11: level
+    # 88.9 -> 91.7 / 97.1 -> 100 / 94.3 -> 97.1 % (a hands-on-hips and two hands-clasped holds right,
+    # none lost); --quick paper rows: seed 23 91.7 -> 100 %, seeds 3, 7, 12 unchanged. () = off.
+    pelvis_yaw_parts: tuple[str, ...] = ("lower_trunk",)
+    pelvis_yaw_min_share: float = 0.5
+    pelvis_band_m: float = 0.10
+    pelvis_min_row_share: float = 0.6
+
+    def __post_init__(self) -> None:
+        if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]
+            from woz_console.perception.classification_config import config_from_mapping
+            object.__setattr__(self, "facing", config_from_mapping(FacingConfig, self.facing,
+                                                                   origin="[ellipsoids] facing"))
