@@ -203,11 +203,9 @@ def test_refine_full_keeps_pixels_at_the_components_depth_and_enclosed_holes():
     """The full-resolution refinement (cv2 masks) = the rule written out in numpy: inside the grown
     coarse mask, a reading within 1.5 edge steps of the neighbouring component depth and above the
     floor, plus no-reading pixels the 3x3 closing encloses."""
-    import cv2
-
     from kinect_io.frames import CameraIntrinsics
+    from refine_reference import plain_refine
     from woz_console.perception.foreground import _refine_full
-    from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 
     cfg = CFG.foreground
     intr = CameraIntrinsics(fx=525.0, fy=525.0, cx=39.5, cy=29.5, width=80, height=60)
@@ -218,19 +216,9 @@ def test_refine_full_keeps_pixels_at_the_components_depth_and_enclosed_holes():
         labels = np.zeros(z_ds.shape, np.int32)
         labels[6:19, 11:34] = 3  # the near surface's coarse component (and some of its border)
         got, (fy0, fx0) = _refine_full(labels, [3], depth, z_ds, 2, cfg, floor, intr, (6, 11, 19, 34))
-        y0, x0, y1, x1 = 5, 10, 20, 35
-        assert (fy0, fx0) == (2 * y0, 2 * x0)
-        msk = labels[y0:y1, x0:x1] == 3
-        k3 = np.ones((3, 3), np.uint8)
-        up = np.kron(cv2.dilate(msk.astype(np.uint8), k3), np.ones((2, 2), np.uint8)) > 0
-        zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32), k3)
-        zup = np.kron(zref, np.ones((2, 2), np.float32))
-        thr = np.kron(kinect_edge_threshold_m(zref.copy(), cfg) * np.float32(1.5), np.ones((2, 2), np.float32))
-        d = depth[fy0:fy0 + up.shape[0], fx0:fx0 + up.shape[1]]
-        ray_v = (np.arange(fy0, fy0 + d.shape[0], dtype=np.float32) - np.float32(intr.cy)) / np.float32(intr.fy)
-        want = up & (d > 0) & (np.abs(d - zup) < thr) & (d * -ray_v[:, None] + 1.0 > cfg.floor_tol_m)
-        closed = cv2.morphologyEx(want.astype(np.uint8), cv2.MORPH_CLOSE, k3) > 0
-        want |= closed & (d == 0)
+        want, at = plain_refine(labels, depth, z_ds, cfg, floor, intr, (6, 11, 19, 34))
+        assert (fy0, fx0) == at == (10, 20)
+        d = depth[fy0:fy0 + want.shape[0], fx0:fx0 + want.shape[1]]
         assert got.dtype == bool and got.shape == want.shape
         assert np.array_equal(got, want), seed
         assert want.sum() > 100 and (want & (d == 0)).any()  # (kept readings and enclosed holes both occur)

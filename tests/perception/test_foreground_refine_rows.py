@@ -5,41 +5,15 @@ from __future__ import annotations
 
 import dataclasses
 
-import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.foreground import FloorPlane, _refine_full, _rows_near_floor
-from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 from woz_console.perception.segmentation_config import ForegroundConfig
 
+from refine_reference import plain_refine
+
 INTR = CameraIntrinsics(fx=262.5, fy=262.5, cx=159.5, cy=119.5, width=320, height=240)
-
-
-def _plain(labels, depth, z_ds, cfg, floor, bbox):
-    """The rule written out on every pixel of the box: inside the grown coarse mask, a reading
-    within 1.5 edge steps of the neighbouring component depth and above the floor, plus the
-    no-reading pixels a 3x3 closing encloses."""
-    y0, x0 = max(0, bbox[0] - 1), max(0, bbox[1] - 1)
-    y1, x1 = min(labels.shape[0], bbox[2] + 1), min(labels.shape[1], bbox[3] + 1)
-    msk = labels[y0:y1, x0:x1] == 3
-    k3 = np.ones((3, 3), np.uint8)
-    up = np.kron(cv2.dilate(msk.astype(np.uint8), k3), np.ones((2, 2), np.uint8)) > 0
-    zref = cv2.dilate(np.where(msk, z_ds[y0:y1, x0:x1], 0).astype(np.float32), k3)
-    zup = np.kron(zref, np.ones((2, 2), np.float32))
-    thr = np.kron(kinect_edge_threshold_m(zref.copy(), cfg) * np.float32(1.5), np.ones((2, 2), np.float32))
-    fy0, fx0 = 2 * y0, 2 * x0
-    H, W = depth.shape
-    up, zup, thr = up[:H - fy0, :W - fx0], zup[:H - fy0, :W - fx0], thr[:H - fy0, :W - fx0]
-    d = depth[fy0:fy0 + up.shape[0], fx0:fx0 + up.shape[1]]
-    want = up & (d > 0) & (np.abs(d - zup) < thr)
-    if floor is not None:
-        ray = floor.ray_dot_up((H, W), INTR, 1)[fy0:fy0 + d.shape[0], fx0:fx0 + d.shape[1]]
-        height = d * ray
-        height += floor.camera_height_m
-        want &= height > cfg.floor_tol_m
-    closed = cv2.morphologyEx(want.astype(np.uint8), cv2.MORPH_CLOSE, k3) > 0
-    return want | (closed & (d == 0)), (fy0, fx0)
 
 
 def _scene(seed: int, floor: FloorPlane):
@@ -78,9 +52,9 @@ def test_refine_keeps_the_plain_rules_pixels_on_a_tilted_floor():
         floor = FloorPlane(tuple(float(x) for x in n), 0.9 + 0.05 * seed, 100)
         depth, z_ds, labels, bbox = _scene(seed, floor)
         got, at = _refine_full(labels, [3], depth, z_ds, 2, cfg, floor, INTR, bbox)
-        want, at_want = _plain(labels, depth, z_ds, cfg, floor, bbox)
+        want, at_want = plain_refine(labels, depth, z_ds, cfg, floor, INTR, bbox)
         assert at == at_want and np.array_equal(got, want), seed
-        no_floor, _ = _plain(labels, depth, z_ds, cfg, None, bbox)
+        no_floor, _ = plain_refine(labels, depth, z_ds, cfg, None, INTR, bbox)
         cut += int((no_floor & ~want).sum())
     assert cut > 100  # (the floor's height did cut pixels next to the feet)
 
@@ -109,6 +83,6 @@ def test_refine_tests_no_readings_where_a_threshold_could_admit_one():
     labels = np.where((z_ds > 0) & (z_ds < 1.0), 3, 1).astype(np.int32)
     bbox = (20, 50, 100, 110)
     got, _ = _refine_full(labels, [3], depth, z_ds, 2, cfg, None, INTR, bbox)
-    want, _ = _plain(labels, depth, z_ds, cfg, None, bbox)
+    want, _ = plain_refine(labels, depth, z_ds, cfg, None, INTR, bbox)
     assert np.array_equal(got, want)
     assert (got & (depth[38:202, 98:222] == 0)).any()  # (enclosed holes are kept: the closing ran)
