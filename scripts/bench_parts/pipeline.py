@@ -49,7 +49,8 @@ def run(args) -> dict:
     cv2.setNumThreads(1)
     from woz_console.perception import static_pose as sp
     from woz_console.perception.accessibility import accessibility
-    from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
+    from woz_console.perception.floor_plane import FloorTrack, track_floor
+    from woz_console.perception.foreground import extract_foreground
     from woz_console.perception.init_tracker import InitialisationTracker
     from woz_console.perception.pipeline import features_of_fit, fit_model_on_frame
     from woz_console.perception.segmentation import segment_body_parts

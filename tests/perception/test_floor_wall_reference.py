@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kinect_io.synthetic import evaluation_scenarios
-from woz_console.perception.foreground import FloorPlane, _wall_normal, fit_floor_plane
+from woz_console.perception.floor_plane import FloorPlane, _wall_normal, fit_floor_plane
 from woz_console.perception.segmentation_config import SegmentationConfig
 
 CFG = SegmentationConfig()

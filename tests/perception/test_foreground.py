@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from p1_constructed_scene import Scene, person, person_frame
-from woz_console.perception.foreground import FloorPlane, extract_foreground, fit_floor_plane
+from woz_console.perception.floor_plane import FloorPlane, fit_floor_plane
+from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
 
 CFG = SegmentationConfig()
@@ -111,7 +112,7 @@ def test_percentile_and_median_match_numpy():
 def test_track_floor_keeps_the_plane_while_it_fits_and_refits_when_the_camera_moves():
     import dataclasses
 
-    from woz_console.perception.foreground import FloorTrack, track_floor
+    from woz_console.perception.floor_plane import FloorTrack, track_floor
 
     cfg = CFG.floor
     f0, _ = person_frame(dist_m=2.5, cam_height_m=1.15, noise_m=0.002, t_s=0.0)
@@ -142,7 +143,7 @@ def test_track_floor_keeps_the_plane_while_it_fits_and_refits_when_the_camera_mo
 
 
 def test_a_person_on_part_of_the_floor_does_not_force_a_refit():
-    from woz_console.perception.foreground import FloorTrack, track_floor
+    from woz_console.perception.floor_plane import FloorTrack, track_floor
 
     sc = Scene(cam_height_m=1.2)
     sc.room()

@@ -8,7 +8,8 @@ import dataclasses
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.foreground import FloorPlane, _refine_full, _rows_near_floor
+from woz_console.perception.floor_plane import FloorPlane
+from woz_console.perception.foreground import _refine_full, _rows_near_floor
 from woz_console.perception.segmentation_config import ForegroundConfig
 
 from refine_reference import plain_refine

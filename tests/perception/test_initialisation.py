@@ -8,7 +8,8 @@ import pytest
 
 from p1_constructed_scene import person_frame
 from woz_console.perception import anthropometry as anth
-from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
+from woz_console.perception.floor_plane import FloorTrack, track_floor
+from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.init_tracker import InitialisationTracker
 from woz_console.perception.initialisation import (detect_initialisation, estimate_vertical, person_points,
                                                    section_centre_axis)

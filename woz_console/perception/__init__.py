@@ -21,11 +21,11 @@ from woz_console.perception.types import SkinRegion as SkinRegion
 from woz_console.perception.types import SkinRegions as SkinRegions
 from woz_console.perception.types import StaticPose as StaticPose
 
-# --- segmentation steps (foreground, initialisation, skin, regions, separation, trunks) ---
-from woz_console.perception.foreground import FloorFailure as FloorFailure
-from woz_console.perception.foreground import FloorPlane as FloorPlane
+# --- segmentation steps (floor, foreground, initialisation, skin, regions, separation, trunks) ---
+from woz_console.perception.floor_plane import FloorFailure as FloorFailure
+from woz_console.perception.floor_plane import FloorPlane as FloorPlane
+from woz_console.perception.floor_plane import fit_floor_plane as fit_floor_plane
 from woz_console.perception.foreground import extract_foreground as extract_foreground
-from woz_console.perception.foreground import fit_floor_plane as fit_floor_plane
 from woz_console.perception.initialisation import InitFailure as InitFailure
 from woz_console.perception.init_tracker import InitialisationTracker as InitialisationTracker
 from woz_console.perception.init_tracker import InitTrackerState as InitTrackerState

@@ -219,7 +219,7 @@ class FloorConfig:
     refine_min_spread_m: float = 0.3
     thin_refine_iterations: int = 2
     thin_refine_max_deg: float = 3.0
-    # Carrying the plane across frames (foreground.track_floor): the robot's Kinect is fixed
+    # Carrying the plane across frames (floor_plane.track_floor): the robot's Kinect is fixed
     # while a session runs, so a fit is kept for refit_after_s of source time (a fresh fit a
     # second catches a slow change at ~0.1 ms a frame amortised), and refused at once when
     # fewer than recheck_min_fraction of its supporting pixels with a reading still lie within

@@ -14,7 +14,7 @@ from woz_console.perception.mask_views import label_mask
 from woz_console.perception.segmentation_config import ForegroundConfig
 
 if TYPE_CHECKING:
-    from woz_console.perception.foreground import FloorPlane
+    from woz_console.perception.floor_plane import FloorPlane
 
 
 def near_side_free(z: np.ndarray, valid: np.ndarray, cfg: ForegroundConfig, with_same: bool = False):

@@ -12,7 +12,7 @@ import numpy as np
 
 from kinect_io.frames import RGBDFrame
 from woz_console.perception import anthropometry as anth
-from woz_console.perception.foreground import FloorPlane, fit_floor_plane
+from woz_console.perception.floor_plane import FloorPlane, fit_floor_plane
 from woz_console.perception.mask_views import row_runs
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.skin import (MODEL_LEN, detect_skin, face_skin_model, skin_map,

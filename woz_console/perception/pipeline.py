@@ -25,7 +25,8 @@ from woz_console.perception.accessibility import accessibility
 from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig, read_toml_config,
                                                           config_from_mapping)
 from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
-from woz_console.perception.foreground import FloorTrack, extract_foreground, track_floor
+from woz_console.perception.floor_plane import FloorTrack, track_floor
+from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.init_tracker import InitialisationTracker
 from woz_console.perception.initialisation import estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
