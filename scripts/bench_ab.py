@@ -34,8 +34,11 @@ import woz_console.perception.segmentation as seg
 import kinect_io
 assert seg.__file__.startswith(root) and kinect_io.__file__.startswith(root), (seg.__file__, kinect_io.__file__)
 from kinect_io.source import open_source
-from woz_console.perception.floor_plane import FloorTrack, track_floor
 from woz_console.perception.foreground import extract_foreground
+try:
+    from woz_console.perception.floor_plane import FloorTrack, track_floor
+except ImportError:  # a tree from before the floor left foreground.py (a0ee2f7)
+    from woz_console.perception.foreground import FloorTrack, track_floor
 from woz_console.perception.init_tracker import InitialisationTracker
 from woz_console.perception.segmentation_config import SegmentationConfig
 cfg = SegmentationConfig()
