@@ -162,8 +162,9 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
         # A person split by a depth edge (e.g. forearms across the waist): try the union of
         # each large component with its depth-compatible neighbours once.
         # Nearest first: the paper's person is the nearest large component.
-        sizable = [c for c in comps if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
-        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
+        sizable = [c for c in comps
+                   if c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= cfg.union_seed_min_area_m2]
+        for c in sorted(sizable, key=lambda c: c.depth_m)[:cfg.union_max_seeds]:
             members = _attached(c, comps, labels, cfg, ds, intr)
             merged = _union_component(c, members, labels)
             ok, _ = _looks_like_person(merged[0], merged[1], z, cfg, intr, ds, H, floor)
@@ -185,8 +186,8 @@ def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: Foregro
         nearest_z = min(c.depth_m for c in people)
         found = {c.label for c in people}
         sizable = [c for c in comps if c.depth_m < nearest_z and c.label not in found
-                   and c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= 0.03]
-        for c in sorted(sizable, key=lambda c: c.depth_m)[:6]:
+                   and c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy) >= cfg.union_seed_min_area_m2]
+        for c in sorted(sizable, key=lambda c: c.depth_m)[:cfg.union_max_seeds]:
             members = _attached(c, comps, labels, cfg, ds, intr)
             if not members or found.intersection(m.label for m in members):
                 continue  # one piece alone failed already; attached to a candidate: a part of them

@@ -110,6 +110,12 @@ class ForegroundConfig:
     # by border_margin_px: furniture nearer than the person and cut by the image's border,
     # unioned with a neighbour, passed the other tests (session 8's revert of this union).
     split_person_before_candidate: bool = True
+    # The union is seeded from pieces of at least union_seed_min_area_m2 (about a face seen from
+    # the front, 0.15 x 0.20 m; smaller pieces are limbs' ends, which _attached joins to a seed),
+    # nearest first, at most union_max_seeds per frame (a cost bound: each try is a union and a
+    # person test).
+    union_seed_min_area_m2: float = 0.03
+    union_max_seeds: int = 6
     # With a fitted floor: the top of a person is >= 1.2 m above it (a 1.45 m adult seated on
     # a chair: sitting height 0.52 H + seat 0.45 m; standing: >= 1.45 m). Tables, sofas and
     # chairs are lower.
