@@ -237,16 +237,13 @@ def _key_colours(keys: np.ndarray) -> np.ndarray:
     return out
 
 
-def _remembered(table: np.ndarray, rgb: np.ndarray, known: int, yes: int, test,
-                keys: np.ndarray | None = None) -> np.ndarray:
-    """(n, 3) uint8 RGB -> test(rgb), from the table where the colour was met before (and the
-    colours met now for the first time stored). keys: the colours' _colour_keys when known
-    (rgb may then be None: the colours met for the first time are read back from their keys)."""
-    keys = _colour_keys(rgb) if keys is None else keys
+def _remembered(table: np.ndarray, keys: np.ndarray, known: int, yes: int, test) -> np.ndarray:
+    """(n,) _colour_keys -> test(their (n, 3) uint8 RGB), from the table where the colour was met
+    before (and the colours met now for the first time stored; their colours read back from the keys)."""
     v = table.take(keys)
     miss = np.flatnonzero((v & known) == 0)
     if miss.size:
-        ans = test(np.take(rgb, miss, axis=0) if rgb is not None else _key_colours(keys.take(miss)))
+        ans = test(_key_colours(keys.take(miss)))
         # (a colour met twice in the batch gets the same answer twice; the other test's bits
         # read with v are kept)
         new = v.take(miss) | np.where(ans, known | yes, known).astype(np.uint8)
@@ -265,44 +262,35 @@ def _within_model(rgb: np.ndarray, model: tuple[float, ...], config: SkinConfig,
     remember: answers kept per colour for this model (_colour_answers): for a model used frame
     after frame (detect_skin's), not for one made and used once (the initialisation's)."""
     model = tuple(model)
-    garments = len(model) >= 2 * MODEL_LEN
-    if (not remember or rgb.dtype != np.uint8 or rgb.shape[-1] != 3
-            or (mean_rgb is not None and mean_rgb.dtype != np.uint8)):
-        ok = _face_test(rgb, model, config)  # (not 8-bit colours: no table)
-        table = None
-    else:
-        table = _colour_answers(model, float(config.face_model_sigmas), float(config.pixel_noise_counts))
-        ok = _remembered(table, rgb.reshape(-1, 3), _FACE_KNOWN, _FACE_YES,
-                         lambda px: _face_test(px, model, config)).reshape(rgb.shape[:-1])
-    if garments:
+    if (remember and rgb.dtype == np.uint8 and rgb.shape[-1] == 3
+            and (mean_rgb is None or mean_rgb.dtype == np.uint8)):
+        mean_keys = None if mean_rgb is None else _colour_keys(mean_rgb.reshape(-1, 3))
+        return _within_model_keys(_colour_keys(rgb.reshape(-1, 3)), mean_keys, model,
+                                  config).reshape(rgb.shape[:-1])
+    ok = _face_test(rgb, model, config)  # (no table: not 8-bit colours, or a model used once)
+    if len(model) >= 2 * MODEL_LEN:
         # (only the pixels that passed need the garments' test)
         src = (mean_rgb if mean_rgb is not None else rgb).reshape(-1, 3)
         flat = ok.reshape(-1)
         idx = np.flatnonzero(flat)
-        px = np.take(src, idx, axis=0)
-        if table is None:
-            keep = _garments_test(px, model, config)
-        else:
-            keep = _remembered(table, px, _GARMENTS_KNOWN, _GARMENTS_YES,
-                               lambda p: _garments_test(p, model, config))
-        flat[idx] = keep
+        flat[idx] = _garments_test(np.take(src, idx, axis=0), model, config)
         ok = flat.reshape(ok.shape)
     return ok
 
 
 def _within_model_keys(keys: np.ndarray, mean_keys: np.ndarray | None, model: tuple[float, ...],
                        config: SkinConfig) -> np.ndarray:
-    """_within_model(rgb, model, config, mean_rgb, remember=True) from the pixels' colour keys
-    (_colour_keys of rgb and of mean_rgb; mean_keys None: no garments' test or the pixels' own
-    colours): the same answers, without gathering the pixels' colours."""
+    """_within_model's remembered answers (its table path) from the pixels' colour keys
+    (_colour_keys of rgb and of mean_rgb; mean_keys None: the garments' test, if the model has
+    one, on the pixels' own colours). detect_skin forms the keys for a whole box at once."""
     model = tuple(model)
     table = _colour_answers(model, float(config.face_model_sigmas), float(config.pixel_noise_counts))
-    ok = _remembered(table, None, _FACE_KNOWN, _FACE_YES, lambda px: _face_test(px, model, config), keys)
+    ok = _remembered(table, keys, _FACE_KNOWN, _FACE_YES, lambda px: _face_test(px, model, config))
     if len(model) >= 2 * MODEL_LEN:
         idx = np.flatnonzero(ok)
         src = mean_keys if mean_keys is not None else keys
-        ok[idx] = _remembered(table, None, _GARMENTS_KNOWN, _GARMENTS_YES,
-                              lambda p: _garments_test(p, model, config), src.take(idx))
+        ok[idx] = _remembered(table, src.take(idx), _GARMENTS_KNOWN, _GARMENTS_YES,
+                              lambda p: _garments_test(p, model, config))
     return ok
 
 
