@@ -385,7 +385,7 @@ def block_points(depth_m: np.ndarray, mask: np.ndarray, origin: tuple[int, int],
 
 def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
                       intrinsics: CameraIntrinsics, up_cam: np.ndarray, name: str,
-                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None) -> Ellipsoid:
+                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None) -> tuple[Ellipsoid, bool]:
     """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
