@@ -11,7 +11,8 @@ from ellipsoid_render import kinect_noise, render, rot_y, trunk  # noqa: E402
 
 from kinect_io.body import Ellipsoid
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.ellipsoids import FitFailure, build_model, fit_ellipsoid, fit_parts
+from woz_console.perception.ellipsoids import FitFailure, fit_ellipsoid, fit_parts
+from woz_console.perception.reverse_tree import build_model
 from woz_console.perception.part_points import depth_noise_var, part_points
 
 INTR = CameraIntrinsics()

@@ -52,11 +52,11 @@ from woz_console.perception.trunks import segment_trunks as segment_trunks
 from woz_console.perception.accessibility import accessibility as accessibility
 from woz_console.perception.classification_config import ClassificationConfig as ClassificationConfig
 from woz_console.perception.classification_config import StaticPoseConfig as StaticPoseConfig
-from woz_console.perception.ellipsoids import EllipsoidConfig as EllipsoidConfig
+from woz_console.perception.ellipsoid_config import EllipsoidConfig as EllipsoidConfig
 from woz_console.perception.ellipsoids import FitFailure as FitFailure
-from woz_console.perception.ellipsoids import build_model as build_model
 from woz_console.perception.ellipsoids import fit_ellipsoid as fit_ellipsoid
 from woz_console.perception.ellipsoids import fit_parts as fit_parts
+from woz_console.perception.reverse_tree import build_model as build_model
 from woz_console.perception.trunk_facing import FacingConfig as FacingConfig
 from woz_console.perception.trunk_facing import FacingEstimate as FacingEstimate
 from woz_console.perception.trunk_facing import FacingFailure as FacingFailure

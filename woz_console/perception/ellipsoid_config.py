@@ -1,6 +1,6 @@
 """Options and anthropometric constants of the ellipsoid fit (paper II-F): EllipsoidConfig, depth ratios, occluders.
 
-Split out of ellipsoids.py unchanged; ellipsoids re-exports every name.
+Split out of ellipsoids.py unchanged (ef05785).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ where C is the points' covariance in a frame whose third axis v is the line of s
 their mean and Q = R diag(r^2) R'. (A solid ellipsoid's moments, as used by [17] on voxels,
 would give r = sqrt(5) sigma; a front surface seen per pixel gives r = 2 sigma laterally.)
 The depth extent d is the one quantity the camera measures poorly (a few centimetres of sensor
-noise at 3 m); when it is implausible it is replaced from anthropometry (DEPTH_RATIO below), as
+noise at 3 m); when it is implausible it is replaced from anthropometry (ellipsoid_config.DEPTH_RATIO), as
 the depth extent of a section of that depth/breadth ratio turned as the measured slope C_pv says
 (section_depth2; the projected breadth times the ratio under-read turned trunks' yaws).
 A trunk facing the camera takes its centre from that anthropometric depth even where its depth
@@ -46,12 +46,8 @@ import numpy as np
 
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid, PartLabel
 from kinect_io.frames import CameraIntrinsics
-# the config and the reverse tree live in their own modules; their names stay importable from here
-from woz_console.perception.ellipsoid_config import (DEPTH_RATIO, DEPTH_RATIO_RANGE, OCCLUDERS,  # noqa: F401
-                                                     PART_SHAPES, EllipsoidConfig)
+from woz_console.perception.ellipsoid_config import OCCLUDERS, EllipsoidConfig
 from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
-from woz_console.perception.reverse_tree import (DEFAULT_RADII_M, TREE_ORDER, TREE_PARENTS, axis_end,  # noqa: F401
-                                                 build_model, long_axis, person_axes, shoulder_point)
 from woz_console.perception.section_geometry import hidden_flank_centre, hidden_flank_quadric, section_depth2
 from woz_console.perception.trunk_facing import (FacingConfig, FacingFailure, facing_normal, front_profile_yaw,
                                                  rotate_about_vertical, trunk_yaw_deg)

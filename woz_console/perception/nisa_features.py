@@ -35,7 +35,7 @@ import numpy as np
 from kinect_io.body import Ellipsoid
 from woz_console.perception import anthropometry as anth
 from woz_console.perception.classification_config import ClassificationConfig
-from woz_console.perception.ellipsoids import shoulder_point
+from woz_console.perception.reverse_tree import shoulder_point
 from woz_console.perception.table_ii import Lean, Orientation, combine_arms
 from woz_console.perception.trunk_facing import facing_normal, toward_robot_dir, trunk_yaw_deg, vertical_axis
 from woz_console.perception.types import UNKNOWN, EllipsoidModel, Feature, NisaFeatures

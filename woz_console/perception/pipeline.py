@@ -24,7 +24,9 @@ from woz_console.perception import static_pose as sp
 from woz_console.perception.accessibility import accessibility
 from woz_console.perception.classification_config import (ClassificationConfig, StaticPoseConfig, read_toml_config,
                                                           config_from_mapping)
-from woz_console.perception.ellipsoids import EllipsoidConfig, build_model, fit_parts
+from woz_console.perception.ellipsoid_config import EllipsoidConfig
+from woz_console.perception.ellipsoids import fit_parts
+from woz_console.perception.reverse_tree import build_model
 from woz_console.perception.floor_plane import FloorTrack, track_floor
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.init_tracker import InitialisationTracker

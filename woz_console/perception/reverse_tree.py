@@ -1,6 +1,6 @@
 """Paper II-F / Results: the seven-ellipsoid reverse-tree model, with occluded parts estimated from adjoining ones.
 
-Split out of ellipsoids.py unchanged; ellipsoids re-exports every name.
+Split out of ellipsoids.py unchanged (ef05785).
 """
 
 from __future__ import annotations

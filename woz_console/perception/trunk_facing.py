@@ -17,7 +17,7 @@ same frontal plane directly, per horizontal slice of the trunk:
   no yaw is measurable). The slope and the curvature (rho = 1 / 2|c2|) come from a quadratic
   fit of the row's depth against its lateral position about the bisecting ray, which a
   one-sided or central gap in the points does not bias; b from the anthropometric depth/breadth
-  ratio (ANSUR II, see ellipsoids.DEPTH_RATIO) times the row's measured half-breadth.
+  ratio (ANSUR II, see ellipsoid_config.DEPTH_RATIO) times the row's measured half-breadth.
 
 Only rows whose two ends are the trunk's own silhouette count: where an arm (or the image
 border) bounds a row, its true contour is hidden and the bisector unknown. A trunk leaning
