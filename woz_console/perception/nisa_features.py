@@ -453,9 +453,18 @@ def combine_fits(fits: Sequence[tuple[NisaFeatures, EllipsoidModel]], *, up_cam:
     need = 0.5 * len(fits)
 
     def yaw(name: str) -> Feature:
-        known = [getattr(f, name).measure_deg for f, _ in fits
-                 if getattr(f, name).known and getattr(f, name).measure_deg is not None]
-        return orientation_from_yaw(float(np.median(known)), config) if len(known) >= need else getattr(last, name)
+        used = [getattr(f, name) for f, _ in fits if getattr(f, name).known and getattr(f, name).measure_deg is not None]
+        if len(used) < need:
+            return getattr(last, name)
+        combined = orientation_from_yaw(float(np.median([f.measure_deg for f in used])), config)
+        # how the fits measured it (trunk_orientation's note, e.g. the pelvis band's): the
+        # detection frame's note, else the latest fit's, with how many of the fits it holds for
+        noted = [f.reason for f in used if f.reason]
+        if not noted:
+            return combined
+        mine = getattr(last, name).reason
+        note = mine if mine and mine in noted else noted[-1]
+        return dataclasses.replace(combined, reason=f"{noted.count(note)} of {len(used)} fits: {note}")
 
     axes, hips = [], []
     for _, model in fits:
