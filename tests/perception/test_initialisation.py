@@ -248,7 +248,7 @@ def test_chest_half_breadth_is_measured_in_the_start_pose(seed):
     # start pose's silhouette minus a hanging upper arm, against the true upper trunk's extent.
     from kinect_io.body import PartLabel
     from kinect_io.synthetic import evaluation_scenarios
-    from woz_console.perception.trunks import body_geometry
+    from woz_console.perception.body_geometry import body_geometry
     from woz_console.perception.types import Box
 
     ev = evaluation_scenarios(seed=seed, n_poses=1, per_person=1)

@@ -10,7 +10,8 @@ from kinect_io.frames import CameraIntrinsics
 from p1_constructed_scene import person_frame
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
-from woz_console.perception.trunks import _front_points, _ray_grids
+from woz_console.perception.body_geometry import _ray_grids
+from woz_console.perception.trunk_front import _front_points
 
 CFG = SegmentationConfig()
 

@@ -11,7 +11,8 @@ from woz_console.perception.segmentation_config import SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms, separate_regions
 from woz_console.perception.skin import detect_skin
 from woz_console.perception.skin_regions import classify_skin_regions
-from woz_console.perception.trunks import body_geometry, segment_trunks
+from woz_console.perception.body_geometry import body_geometry
+from woz_console.perception.trunks import segment_trunks
 from woz_console.perception.types import Box
 
 CFG = SegmentationConfig()
@@ -92,7 +93,7 @@ def test_points_in_front_of_the_chest_surface_are_not_trunk():
     # A curved chest (turned 25 deg: depth slopes across it) with a forearm-thick bar lying
     # 8 cm in front of it: the bar is flagged, the chest is not (the fit trims one side only).
     from woz_console.perception.segmentation_config import TrunkConfig
-    from woz_console.perception.trunks import _in_front_of_surface
+    from woz_console.perception.trunk_front import _in_front_of_surface
 
     lat = np.linspace(-0.16, 0.16, 120)[None, :] * np.ones((150, 1))
     hts = np.linspace(0.45, 0.0, 150)[:, None] * np.ones((1, 120))
@@ -175,7 +176,7 @@ def test_partial_sort_quantiles_are_numpys_to_the_bit():
 
 
 def _front_points_plain(z, a, b, cfg):
-    """trunks._front_points as first written (stacked design matrix, boolean-indexed refits)."""
+    """trunk_front._front_points as first written (stacked design matrix, boolean-indexed refits)."""
     none = np.zeros(len(z), bool)
     if len(z) < 60:
         return none
@@ -205,7 +206,7 @@ def _front_points_plain(z, a, b, cfg):
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_front_surface_test_is_its_plain_formulation_to_the_bit(seed):
-    from woz_console.perception.trunks import _front_points
+    from woz_console.perception.trunk_front import _front_points
 
     rng = np.random.default_rng(seed)
     cfg = CFG.trunks
@@ -234,7 +235,7 @@ def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     # it. Trimmed only at the arm threshold, the first least-squares surface sits ~1.8 cm in
     # front of the chest and the arms stay "trunk"; trimmed at the chest's own scatter, they go.
     from dataclasses import replace
-    from woz_console.perception.trunks import _front_points
+    from woz_console.perception.trunk_front import _front_points
 
     lat, hgt, z = _chest_band_points(seed=11, depth_m=2.0, noise_m=0.006)
     arm = (np.abs(lat) > 0.07) & (hgt < 1.3) & (hgt > 1.05)
@@ -262,7 +263,7 @@ def test_an_arm_drawn_in_over_the_chest_side_is_cut_whole_by_hysteresis():
     # front by more than the trunk's own scatter, it comes whole. A lone 2.5 cm bulge and a
     # 2 px rim of near readings start no growth.
     from woz_console.perception.segmentation_config import TrunkConfig
-    from woz_console.perception.trunks import _in_front_of_surface
+    from woz_console.perception.trunk_front import _in_front_of_surface
 
     lat, hts, chest, depth = _flat_chest()
     arm = np.zeros(lat.shape, bool)
@@ -330,7 +331,7 @@ def test_a_hand_behind_the_back_does_not_bend_the_chest_surface():
     # the least-squares surface bends back towards it and 40 % of the chest goes "in front";
     # left out as it is left out in front (TrunkConfig.front_fit_trim_behind), none does.
     from dataclasses import replace
-    from woz_console.perception.trunks import _front_points
+    from woz_console.perception.trunk_front import _front_points
 
     lat, hgt, z = _chest_band_points(seed=3, depth_m=1.5, noise_m=0.004)
     hand = (lat > 0.12) & (hgt < 1.12)  # 4 % of the band's points

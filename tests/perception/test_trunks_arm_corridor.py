@@ -5,7 +5,7 @@ from dataclasses import replace
 import numpy as np
 
 from woz_console.perception.segmentation_config import TrunkConfig
-from woz_console.perception.trunks import _arm_corridors, _arm_ends, _in_corridors, _not_in_front
+from woz_console.perception.trunk_front import _arm_corridors, _arm_ends, _in_corridors, _not_in_front
 
 STATURE_M = 1.70
 ON = TrunkConfig(arm_corridor_half_width_ratio=0.07)  # (the measured value; off by default)

@@ -15,7 +15,8 @@ from woz_console.perception.separation import separate_regions
 from woz_console.perception.skin import detect_skin
 from woz_console.perception.skin_fragments import rejoin_fragments
 from woz_console.perception.skin_regions import classify_skin_regions, skin_components
-from woz_console.perception.trunks import body_geometry, segment_trunks
+from woz_console.perception.body_geometry import body_geometry
+from woz_console.perception.trunks import segment_trunks
 from woz_console.perception.types import BodyParts, Box, Foreground, Initialisation
 
 PART_NAMES: tuple[str, ...] = MODEL_PARTS + ("lower_body",)
