@@ -32,3 +32,32 @@ def test_a_cached_body_layer_renders_the_same_frame_as_a_fresh_renderer():
         assert np.array_equal(a.depth_m.view(np.uint32), b.depth_m.view(np.uint32)), i
         assert np.array_equal(a.ground_truth.labels, b.ground_truth.labels), i
     assert warm.renderer._cache, "the held frames should have re-used a cached layer"
+
+
+def test_the_prepared_sensor_matches_the_plain_per_frame_rule():
+    # sensor_depth_prepared's noisy surface is zt + noise * sigma on the surface and +0 off it
+    # (formed without a masking pass: a sigma of 0 off the surface); the rest written out plainly.
+    import cv2
+
+    from kinect_io.synthetic.kinect_depth import DEFAULT_KINECT as cfg
+    from kinect_io.synthetic.kinect_depth import quantise, sensor_depth_prepared
+
+    rng = np.random.default_rng(11)
+    z_true = rng.uniform(0.3, 4.6, (90, 120)).astype(np.float32)
+    z_true[30:60, 40:80] = 1.1
+    z_true[rng.random(z_true.shape) < 0.1] = np.inf
+    prep = prepare_sensor(z_true)
+    noise = rng.standard_normal(z_true.shape).astype(np.float32)
+    noise[~prep.valid] = -np.abs(noise[~prep.valid])  # negative noise off the surface: -0 * ... must give +0
+    u1, u2 = rng.random((2,) + z_true.shape, np.float32)
+    dark = rng.random(z_true.shape) < 0.3
+    z = noise * prep.sigma_m + prep.zt
+    z[~prep.valid] = 0.0
+    want = quantise(z, cfg)
+    want[(want == 0) & prep.in_range] = prep.zq_clean[(want == 0) & prep.in_range]
+    holes = cv2.dilate(((u2 < cfg.hole_rate) | (dark & (u2 > 1.0 - cfg.dark_material_drop_p))).view(np.uint8),
+                       cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (3, 3))).view(bool)
+    want[((u1 < cfg.edge_drop_p) & prep.edges) | prep.lost_static | holes] = 0.0
+    got = sensor_depth_prepared(prep, noise, (u1, u2), dark=dark, cfg=cfg)
+    assert np.array_equal(got.view(np.uint32), want.view(np.uint32))  # bit for bit, +0 included
+    assert (got == 0).any() and (got > 0).any()

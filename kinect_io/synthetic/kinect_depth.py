@@ -117,6 +117,7 @@ class SensorPrep:
     valid: np.ndarray       # (H, W) bool, a surface is there
     zt: np.ndarray          # (H, W) float32 true depth, 0 where no surface
     sigma_m: np.ndarray     # (H, W) float32 axial noise sigma at zt
+    sigma_on_m: np.ndarray  # (H, W) float32 sigma_m on the surface, 0 where there is none
     zq_clean: np.ndarray    # (H, W) float32 quantised noise-free reading
     in_range: np.ndarray    # (H, W) bool, a surface inside the working range
     lost_static: np.ndarray  # (H, W) bool, out of range or in the projector's shadow
@@ -135,16 +136,19 @@ def prepare_sensor(z_true: np.ndarray, *, cfg: KinectDepthConfig = DEFAULT_KINEC
     if shadow:
         lost = lost | (projector_shadow(np.where(valid, z_true, np.inf), cfg, fx_px) & valid)
     edges = depth_edges(np.where(valid, z_true, np.inf), cfg)
-    return SensorPrep(valid=valid, zt=zt, sigma_m=noise_sigma_m(zt, cfg).astype(np.float32),
+    sigma = noise_sigma_m(zt, cfg).astype(np.float32)
+    return SensorPrep(valid=valid, zt=zt, sigma_m=sigma, sigma_on_m=np.where(valid, sigma, np.float32(0.0)),
                       zq_clean=quantise(zt, cfg), in_range=in_range, lost_static=lost, edges=edges)
 
 
 def sensor_depth_prepared(prep: SensorPrep, noise_std: np.ndarray, uniform: tuple[np.ndarray, np.ndarray], *,
                           dark: np.ndarray | None = None, cfg: KinectDepthConfig = DEFAULT_KINECT) -> np.ndarray:
     """sensor_depth's per-frame part: this frame's noise and dropouts on a prepared surface."""
-    z = noise_std * prep.sigma_m
-    z += prep.zt  # zt + noise * sigma (float addition commutes exactly)
-    np.copyto(z, np.float32(0.0), where=~prep.valid)
+    # zt + noise * sigma on the surface (float addition commutes exactly); off it zt is +0 and
+    # the (finite) noise times a sigma of 0 is +-0, so z is +0 there: the same bits as setting
+    # it to 0 afterwards, without the mask's pass
+    z = noise_std * prep.sigma_on_m
+    z += prep.zt
     out = quantise(z, cfg)
     # noise pushing a just-in-range surface out of range: keep its noise-free reading
     np.copyto(out, prep.zq_clean, where=(out == 0) & prep.in_range)

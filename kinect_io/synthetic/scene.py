@@ -289,7 +289,8 @@ class SceneRenderer:
         depth[R0:R1, C0:C1] = d
         oy, ox = (int(v) for v in rng.integers(0, self._pad, 2))
         col = pasted.colour_blurred + self._colour_noise[oy:oy + h, ox:ox + w]
-        rgb[R0:R1, C0:C1] = np.clip(col, 0, 255).astype(np.uint8)
+        # (clipped in its buffer; the assignment's float -> uint8 cast truncates like astype)
+        rgb[R0:R1, C0:C1] = np.clip(col, 0, 255, out=col)
         v0, v1, u0, u1 = layer.hits.box
         labels[v0:v1, u0:u1] = pasted.labels
 
