@@ -41,7 +41,7 @@ def _part_changes(ref: dict, cur: dict, tol: float) -> list[str]:
         if a is None or b is None:
             out.append(f"{name}:{'appeared' if a is None else 'vanished'}")
             continue
-        d = max(abs(x - y) for x, y in zip(a, b))
+        d = a.deviation(b)  # (the four box values: not the marginal flag)
         if d > tol:
             out.append(f"{name}:{d * 100:.1f}%")
     return out
@@ -131,6 +131,7 @@ def main() -> int:
     cfg = pipe.config.static_pose
     per_hold: dict[int, list[dict]] = defaultdict(list)
     found: set[int] = set()
+    poses: dict = {}  # hold id -> the static pose found in it (its features, printed per hold)
     init_changes: list[tuple[float, str, str]] = []
     last_phase = None
     source = ev.open(realtime=False)
@@ -147,6 +148,7 @@ def main() -> int:
             last_phase = r.init_state
         if r.new_static_pose is not None and gt.held:
             found.add(gt.hold_id)
+            poses[gt.hold_id] = r.new_static_pose
         if gt.held and gt.hold_id is not None:
             boxes = r.parts.boxes if r.parts is not None else None
             per_hold[gt.hold_id].append({"t": frame.t_s, "phase": r.init_state, "status": r.status,
@@ -181,6 +183,14 @@ def main() -> int:
               f"{h.t_end_s - h.t_start_s:.1f} s: {mark}; longest run {best:.1f} s; phases {dict(phases)}")
         for why, n in reasons.most_common(3):
             print(f"  no parts x{n}: {why[:100]}")
+        if hid in poses:  # the arms read against the truth (a wrong arm is named with its reason)
+            f = poses[hid].features
+            print(f"  arms {f.arm_left.value},{f.arm_right.value} (truth {h.arm_left},{h.arm_right}); "
+                  f"level {poses[hid].accessibility.level} (truth {h.level})")
+            for side in ("left", "right"):
+                got = getattr(f, f"arm_{side}")
+                if got.value != getattr(h, f"arm_{side}"):
+                    print(f"    arm_{side} {got.value}: {got.reason or ''} measure {got.measure_m}")
         # per-part jitter against the hold's first segmented frame (after 0.5 s settling)
         seg = [f for f in frames if f["measure"] is not None and f["t"] >= h.t_start_s + 0.5]
         if seg:
@@ -193,7 +203,7 @@ def main() -> int:
                 if ref.get(name) is None or not present:
                     dev = float("nan")
                 else:
-                    dev = max(max(abs(x - y) for x, y in zip(ref[name], v)) for v in present)
+                    dev = max(ref[name].deviation(v) for v in present)
                 flag = " <-- over" if (dev == dev and dev > cfg.tolerance) or flips else ""
                 # its size over the sliver limit (< 1 - marginal_band: absent; within the band
                 # of 1: marginal), over the frames where it has a box at all
