@@ -142,6 +142,14 @@ class ForegroundConfig:
     background_tol_m: float = 0.10
     # Components are labelled on a grid downsampled by this factor (exactness not needed to
     # find people; the mask is then refined at full resolution by depth agreement).
+    # 3 saves ~1.1 ms a frame (paired bench_ab, 120 frames) but costs accuracy whatever the
+    # person search's cell thresholds (session 10, evaluate --quick, snapshots of f2404cf):
+    # seed 7 loses hold 2 (hands clasped at 1.6 m: lower-trunk yaw 12 for 30 deg, level
+    # 100 -> 90.9 %) and lower-arm IoU .744/.776 -> .718/.744; seed 23 keeps its row but lower
+    # arms .678/.741 -> .648/.727, head .936 -> .923. The grid's 3 px cell is a third of an
+    # edge-on forearm at 2-3 m, and the edge test's cut cells leave less than a cell of a hand
+    # at >= 2.9 m (test_foreground_limb_pieces*). Cutting only an edge's far side on the grid
+    # (foreground_growth.near_side_free) keeps those hands but not seed 7 (same hold lost).
     downsample: int = 2
     # The person's depth (Foreground.person_depth_m) is the median of the silhouette's readings
     # on every depth_median_step-th row and column: at step 2 a person at 3.5 m still gives
