@@ -167,6 +167,24 @@ class EllipsoidConfig:
     pelvis_yaw_min_share: float = 0.5
     pelvis_band_m: float = 0.10
     pelvis_min_row_share: float = 0.6
+    # The pelvis band also for a lower trunk whose own rows gave a front profile, when arms hide
+    # an end of most of its rows (hands clasped in front of the belly, grasping the other elbow:
+    # the few rows left bounded by its own contour -- above or below the forearms, 4-11 of them --
+    # and the moments of a window of unknown place on the section read it by degrees off, where
+    # the band below, 16-33 rows, measures it within ~1 deg). And a band with fewer rows than
+    # pelvis_min_row_share is used when the lower trunk's own front profile (measured whatever its
+    # moments read) agrees with it within pelvis_agree_deg: two measurements of one frontal plane
+    # (hands on the hips: moments -26..-28 deg for -9.2, the band -9.0..-9.6 on 10-12 of 21 rows,
+    # the trunk's own 9 rows -5..-8; a band reading -1.9 on 24 of 41 rows for a pelvis turned
+    # -34.8 has no own profile to agree and is not used). Ours: 5 deg, about the axial rotation
+    # the lumbar spine allows between the waist and the sacrum (~1-2 deg per segment, L3-S1:
+    # White & Panjabi 1990), so the lower trunk and the pelvis face alike within it. None = off.
+    # Measured (ground-truth labels, /tmp diagnostic, two frames per hold of evaluate --poses 30,
+    # tuning seeds 1-6, 8-14: 1008 frames): lower-trunk class right 932 -> 947; of the 62 frames
+    # whose yaw changed 57 moved nearer the truth, 5 farther; 16 classes right that were wrong,
+    # one wrong (hands clasped at 3.1 m, -3.1 for -1.3).
+    pelvis_yaw_when_profiled: bool = True
+    pelvis_agree_deg: float | None = 5.0
 
     def __post_init__(self) -> None:
         if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]

@@ -329,9 +329,10 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
             if isinstance(fits.get(name), Ellipsoid):
                 fits[name], profiled = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
                                                          intrinsics, up, name, config, axis)
-                if (not profiled and name in config.pelvis_yaw_parts
-                        and hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share):
-                    fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config)
+                if (name in config.pelvis_yaw_parts and hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share
+                        and (not profiled or config.pelvis_yaw_when_profiled)):
+                    fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config,
+                                                  profiled, axis)
     return fits, points
 
 
@@ -427,17 +428,33 @@ def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraI
 
 
 def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics,
-                     up_cam: np.ndarray, name: str, config: EllipsoidConfig) -> Ellipsoid:
-    """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured."""
+                     up_cam: np.ndarray, name: str, config: EllipsoidConfig, profiled: bool = False,
+                     axis_px: tuple[float, float] | None = None) -> Ellipsoid:
+    """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured.
+
+    A band with fewer rows than pelvis_min_row_share counts when the trunk's own front profile
+    (measured on its few rows bounded by its own contour, whatever its moments read) agrees with
+    it within EllipsoidConfig.pelvis_agree_deg: two measurements of one frontal plane.
+    """
     est, n_band = pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
                                   depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
-    if not est or est.n_rows < config.pelvis_min_row_share * n_band:
+    if not est:
         return e
     n, _ = facing_normal(e, up_cam)
+    if est.n_rows < config.pelvis_min_row_share * n_band:
+        if config.pelvis_agree_deg is None:
+            return e
+        own = front_profile_yaw(depth_m, labels, int(PART_LABELS[name]), intrinsics, up_cam,
+                                occluders=OCCLUDERS.get(name, ()), depth_ratio=config.depth_ratio.get(name, 1.0),
+                                axis_px=axis_px, config=config.facing)
+        if not own or abs(own.yaw_deg - est.yaw_deg) > config.pelvis_agree_deg:
+            return e
+        why = f"its own {own.n_rows} rows' profile agrees ({own.yaw_deg:.1f} deg)"
+    else:
+        why = ("arms hide most of its own rows" if profiled else "arms hide the ends of most of its own rows")
     turned = rotate_about_vertical(e, up_cam, est.yaw_deg - trunk_yaw_deg(n, e.center_m, up_cam))
     return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
-                          note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): arms hide "
-                               f"the ends of most of its own rows")
+                          note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): {why}")
 
 
 def _trunk_axis_px(fits: Mapping[str, Ellipsoid | FitFailure], up_cam: np.ndarray, intrinsics: CameraIntrinsics,
