@@ -175,8 +175,89 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     # Final assignment by distance to each forearm's segment (its extent along its axis), so
     # a pixel beyond one forearm's end on its extended line goes to the other.
     segs = []
-    for (c, u), sel in zip(lines, (one, ~one)):
+    sels = (one, ~one)
+    if config.crossed_extent_margin > 0:
+        # (each forearm's extent from the points clearly nearer its axis than the other's, by
+        # crossed_extent_margin half-breadths: where near-parallel axes lie less than a forearm
+        # apart, the one forearm's end beyond the other's is split between them by distance)
+        d0, d1 = _line_distance(sx, sy, *lines[0]), _line_distance(sx, sy, *lines[1])
+        m = config.crossed_extent_margin * hw
+        clear = (d0 + m <= d1, d1 + m <= d0)
+        if min(np.count_nonzero(clear[0]), np.count_nonzero(clear[1])) >= 10:
+            sels = clear
+    for (c, u), sel in zip(lines, sels):
         t = (sx[sel] - c[0]) * u[0] + (sy[sel] - c[1]) * u[1]
         segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
     one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
     return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)
+
+
+def split_by_depth(mask: np.ndarray, depth_image_m: np.ndarray, px_per_m: float, *,
+                   config: SeparationConfig, edge_threshold_m: float, min_piece_px: float,
+                   rects: RectCache | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """Two forearms of one skin region as the one in front and the one behind it (ours).
+
+    Where one forearm lies across the other (arms crossed, a hand grasping the other elbow)
+    the front one occludes the other along its whole outline: a depth step of about a
+    forearm's thickness (LOWER_ARM_SKIN_BREADTH_M, 0.045-0.10 m) against neighbours on one
+    surface that differ by at most edge_threshold_m (the Kinect v1 surface-continuity rule of
+    the foreground, kinect_noise.kinect_edge_threshold_m at the region's depth). The skin
+    region is cut at those steps (the farther pixel of each step); the nearest piece of at
+    least crossed_min_rest_fraction of the region is the front forearm, the pieces behind it
+    by more than the threshold (each >= min_piece_px, together >= crossed_min_rest_fraction:
+    the visible parts of the occluded forearm, one on either side of the front one when they
+    cross) are the other. The pixels on the cuts, and crumbs, go to the nearer of the two.
+    None when the region holds no such step (forearms side by side at one depth: then the
+    strips of split_crossed decide). Returns (front, back).
+    """
+    x, y, w, h = _rect(mask, rects)
+    if w < 2 or h < 2:
+        return None
+    sub = mask[y:y + h, x:x + w]
+    z = depth_image_m[y:y + h, x:x + w]
+    valid = sub & (z > 0)
+    n = int(np.count_nonzero(valid))
+    if n < 40:
+        return None
+    # The farther pixel of each 4-neighbour step larger than one surface allows is cut.
+    cut = np.zeros_like(valid)
+    dx = z[:, 1:] - z[:, :-1]
+    step = valid[:, 1:] & valid[:, :-1] & (np.abs(dx) > edge_threshold_m)
+    cut[:, 1:] |= step & (dx > 0)
+    cut[:, :-1] |= step & (dx < 0)
+    dy = z[1:, :] - z[:-1, :]
+    step = valid[1:, :] & valid[:-1, :] & (np.abs(dy) > edge_threshold_m)
+    cut[1:, :] |= step & (dy > 0)
+    cut[:-1, :] |= step & (dy < 0)
+    if not cut.any():
+        return None
+    keep = valid & ~cut
+    k, lab, stats, _ = cv2.connectedComponentsWithStats(keep.view(np.uint8), connectivity=4)
+    if k < 3:
+        return None
+    areas = stats[1:, cv2.CC_STAT_AREA]
+    big = [i + 1 for i in np.flatnonzero(areas >= min_piece_px)]
+    if len(big) < 2:
+        return None
+    med = {i: float(np.median(z[lab == i])) for i in big}
+    min_front = config.crossed_min_rest_fraction * n
+    fronts = [i for i in big if areas[i - 1] >= min_front]
+    if not fronts:
+        return None
+    front = min(fronts, key=lambda i: med[i])
+    back = [i for i in big if i != front and med[i] > med[front] + edge_threshold_m]
+    if sum(int(areas[i - 1]) for i in back) < min_front:
+        return None
+    f_mask = lab == front
+    b_mask = np.isin(lab, back)
+    # the rest (cut pixels, crumbs, pieces at neither depth) to the nearer of the two in the image
+    df = cv2.distanceTransform((~f_mask).view(np.uint8), cv2.DIST_L2, 3)
+    db = cv2.distanceTransform((~b_mask).view(np.uint8), cv2.DIST_L2, 3)
+    f_mask = sub & (f_mask | (~b_mask & (df <= db)))
+    b_mask = sub & ~f_mask
+    out = []
+    for m in (f_mask, b_mask):
+        full = np.zeros_like(mask)
+        full[y:y + h, x:x + w] = m
+        out.append(full)
+    return out[0], out[1]

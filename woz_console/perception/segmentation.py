@@ -126,7 +126,8 @@ def segment_body_parts(frame: RGBDFrame, *, initialisation: Initialisation | Non
     top = (rows[0] if rows.size else 0) + box.y0
     expected_head = (mid, top + 0.09 * stature * px_per_m)
     sep = separate_regions(regions, midline_x_px=mid, depth_m=fg.person_depth_m,
-                           intrinsics=frame.intrinsics, config=config, expected_head_px=expected_head)
+                           intrinsics=frame.intrinsics, config=config, expected_head_px=expected_head,
+                           depth_image_m=frame.depth_m)
     notes += list(sep.notes)
     if initialisation is None:
         labels = np.zeros((H, W), np.uint8)

@@ -12,7 +12,9 @@ import numpy as np
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.delaunay_split import RectCache, _rect, split_delaunay
 from woz_console.perception.elbow_trim import _ends, _nonzero, elbow_end, trim_upper_arm_skin
-from woz_console.perception.forearm_strips import _line_distance, _pixels_mask, _strip_fit, split_crossed
+from woz_console.perception.forearm_strips import (_line_distance, _pixels_mask, _strip_fit, split_by_depth,
+                                                   split_crossed)
+from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 from woz_console.perception.head_rows import trace_face
 from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_percentile
@@ -268,7 +270,8 @@ def _lies_across(mask: np.ndarray, midline_x_px: float, reach_px: float, rects: 
 def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: float,
                      intrinsics: CameraIntrinsics,
                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
-                     expected_head_px: tuple[float, float] | None = None) -> HeadAndLowerArms:
+                     expected_head_px: tuple[float, float] | None = None,
+                     depth_image_m: np.ndarray | None = None) -> HeadAndLowerArms:
     """Paper II-D-1: head and lower arms from the classified skin regions.
 
     Args:
@@ -280,12 +283,16 @@ def separate_regions(regions: SkinRegions, *, midline_x_px: float, depth_m: floa
             person on the midline. Table I classifies each region on its own; when several
             regions or pieces could be the head, the one nearest this point is (hands clasped
             in front can look like a face by size and shape alone).
+        depth_image_m: the frame's (H, W) depth; when given, two forearms of one region are
+            first told apart by the depth step where one lies in front of the other
+            (SeparationConfig.crossed_depth_split).
     """
-    return _separate_regions(regions, midline_x_px, depth_m, intrinsics, config, expected_head_px)
+    return _separate_regions(regions, midline_x_px, depth_m, intrinsics, config, expected_head_px, depth_image_m)
 
 
 def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float, intrinsics: CameraIntrinsics,
-                      config: SegmentationConfig, expected_head_px: tuple[float, float] | None) -> HeadAndLowerArms:
+                      config: SegmentationConfig, expected_head_px: tuple[float, float] | None,
+                      depth_image_m: np.ndarray | None = None) -> HeadAndLowerArms:
     cfg = config.separation
     px_per_m = intrinsics.fx / max(depth_m, 0.3)
     notes: list[str] = []
@@ -302,6 +309,18 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
         if hit is None or hit[0] is not m:
             hit = scores[id(m)] = (m, _headness(m, expected_head_px, px_per_m, rects))
         return hit[1]
+
+    def crossed(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Case 3a's two forearms: the one in front and the one behind when a depth step shows
+        them (SeparationConfig.crossed_depth_split), else split_crossed's two strips."""
+        if cfg.crossed_depth_split and depth_image_m is not None:
+            thr = float(kinect_edge_threshold_m(np.array([max(depth_m, 0.3)]), config.foreground)[0])
+            res = split_by_depth(mask, depth_image_m, px_per_m, config=cfg, edge_threshold_m=thr,
+                                 min_piece_px=config.table_i.noise_area_m2 * px_per_m * px_per_m, rects=rects)
+            if res is not None:
+                notes.append("Case 3a: the forearm in front and the one behind it, by the depth step")
+                return res
+        return split_crossed(mask, px_per_m, config=cfg, rects=rects)
 
     def split_3b(mask: np.ndarray, n_cuts: int) -> list[np.ndarray]:
         pieces = [mask]
@@ -427,7 +446,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             pieces = head_and_arms(r.mask, 2)
             notes.append(f"Case 3a region reaches the head: separated as 3b into {len(pieces)} parts")
         elif r.case == "crossed_arms":
-            a, b = split_crossed(r.mask, px_per_m, config=cfg, rects=rects)
+            a, b = crossed(r.mask)
             arms += [(a, True), (b, True)]
             notes.append("Case 3a split into two forearm strips")
         elif r.case in ("two_touching", "all_three"):
@@ -502,7 +521,7 @@ def _separate_regions(regions: SkinRegions, midline_x_px: float, depth_m: float,
             notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
     if len(arms) == 1 and not arms[0][1] \
             and _lies_across(arms[0][0], midline_x_px, px_per_m * cfg.crossed_straddle_m, rects):
-        a, b = split_crossed(arms[0][0], px_per_m, config=cfg, rects=rects)
+        a, b = crossed(arms[0][0])
         arms = [(a, True), (b, True)]
         notes.append("lone lower-arm region across the body: crossed arms, Case 3a split into two forearm strips")
     if len(arms) > 2:

@@ -41,6 +41,25 @@ class SeparationConfig:
     crossed_angle_step_deg: float = 3.0
     crossed_min_rest_fraction: float = 0.2
     crossed_refine_iterations: int = 6  # two-line k-means steps after the strip fit
+    # Before the strips: where one forearm lies in front of the other the region holds a depth
+    # step of a forearm's thickness (LOWER_ARM_SKIN_BREADTH_M >= 0.045 m) all along the front
+    # one's outline, against at most the Kinect v1 surface-continuity threshold between
+    # neighbours on one surface (kinect_noise.kinect_edge_threshold_m: the foreground's edge
+    # rule); cut there, the nearest piece is one forearm and the pieces behind it the other
+    # (forearm_strips.split_by_depth; ours). The strips cut stacked near-parallel forearms
+    # (a hand grasping the other elbow) along the region's length, each "forearm" then half of
+    # both. OFF (measured, session 10): in the synthetic sets the two forearms' depths where
+    # they meet differ by 0-1.8 cm (every crossed / grasp hold of tuning seeds 3, 5, 7, 11, 12,
+    # 23; the renderer lets the arms interpenetrate), under the 4 cm continuity threshold, so it
+    # never cut (0 of 860 held frames of seeds 3, 5 changed). A pending fix for real recordings,
+    # where the front forearm lies a forearm's thickness nearer: turn on and measure there.
+    crossed_depth_split: bool = False
+    # Each forearm's extent along its axis is measured on the points nearer its axis than the
+    # other's by crossed_extent_margin half-breadths (forearm_strips.split_crossed): stacked
+    # forearms' axes lie about one forearm breadth apart, so the points of one forearm's end
+    # beyond the other's straddle the midway line and stretched both segments over the
+    # region's whole length (tuning seed 5 hold 10). 0 = the nearer axis alone.
+    crossed_extent_margin: float = 1.0
     # Left/right of the two crossed forearms: who holds the region's extreme ends, the outer
     # crossed_end_fraction of its pixels on each side (separation._end_reach; the ends are the
     # hands, ~0.1-0.2 m of a 0.5-0.8 m wide region of two forearms).
