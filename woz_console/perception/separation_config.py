@@ -51,7 +51,8 @@ class SeparationConfig:
     # both. OFF (measured, session 10): in the synthetic sets the two forearms' depths where
     # they meet differ by 0-1.8 cm (every crossed / grasp hold of tuning seeds 3, 5, 7, 11, 12,
     # 23; the renderer lets the arms interpenetrate), under the 4 cm continuity threshold, so it
-    # never cut (0 of 860 held frames of seeds 3, 5 changed). A pending fix for real recordings,
+    # never cut (0 of seed 3's 430 cached held frames, 0 of 80 crossed / grasp / clasped frames
+    # of seeds 3 and 5). A pending fix for real recordings,
     # where the front forearm lies a forearm's thickness nearer: turn on and measure there.
     crossed_depth_split: bool = False
     # Each forearm's extent along its axis is measured on the points nearer its axis than the
