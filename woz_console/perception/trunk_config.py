@@ -134,6 +134,29 @@ class TrunkConfig:
     # which lies at the chest's own depth (seed 23 hold 4: +13.5 -> +10.5 deg, oracle 0).
     # 0 = off.
     arm_corridor_half_width_ratio: float = 0.0
+    # An arm's occluding edge (trunk_occlusion.py): going outward from the midline along a row,
+    # an upper-trunk candidate beyond a step TOWARDS the camera of more than occluding_step_min_m
+    # + occluding_step_levels Kinect v1 disparity steps (2.87e-3 z^2 m each) between pixels
+    # occluding_step_gap_px apart, and before a step back, is not chest but what lies over it
+    # (an upper arm hanging beside a turned chest or drawn in across it). A convex chest
+    # only recedes outward, or approaches smoothly when turned (< 0.5 cm per 2 px at 30 deg
+    # and 2 m); the arm's outline stands up to its radius (0.027 H ~ 4.6 cm) off the surface
+    # behind it. Mechanism (tuning seeds 3, 5, 12, 23, utgap's held frames): a hanging or
+    # drawn-in upper arm inside the chest's half-width at the chest's own depth (seed 3 hold 8,
+    # crossed_front 1.7 m, turned: 1324 GT left-upper-arm px labelled upper trunk, yaw -25 deg
+    # for -5 with GT labels) shows a 3-6 cm step at its inner outline, none along the chest;
+    # the trunk's midline itself is not the cause (neck -> lower-trunk line within 0.7 / 0.9 cm
+    # median, 1.6 / 2.2 cm p90, of the true axis at the shoulders / waist on the arms-in-front
+    # frames, /tmp/midline/mid.py). Measured with 0.01 (replayed frames, 150, seeds 3, 5, 12, 23,
+    # 11): see the commit message; evaluate --quick paper rows unchanged on seeds 7, 23, 12, 3, 5,
+    # 11 (seed 12 hold 10 crossed_front yaw -21.6 -> -17.0 for -8.4, still A), 0 phantoms.
+    # OFF by default (0.01 is the value measured): it costs segment_trunks +0.5-0.8 ms per frame
+    # (/work/brief/tools/stages.py interleaved with a HEAD snapshot, loaded 2-core machine; budget
+    # 0.3): the bench frames' arms at the sides make ~450 steps a frame inside the chest's band.
+    # 0 = off.
+    occluding_step_min_m: float = 0.0
+    occluding_step_levels: float = 1.0
+    occluding_step_gap_px: int = 2
     arm_corridor_grow_m: float = 0.015
     arm_corridor_max_length_ratio: float = round(1.25 * anth.UPPER_ARM_LENGTH_RATIO, 4)
     # What remains beside the trunks (the upper arms' candidates): its strips thinner than

@@ -13,6 +13,7 @@ from woz_console.perception.partial_sort import np_median, np_percentile
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms
 from woz_console.perception.trunk_front import _arm_corridors, _not_in_front
+from woz_console.perception.trunk_occlusion import behind_occluding_edge, step_threshold_m
 from woz_console.perception.types import Box, Initialisation
 
 
@@ -139,6 +140,17 @@ def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, 
 
 
 
+def _behind_edge(upper: np.ndarray, midline, lat_f: np.ndarray, depth_f: np.ndarray, w: int,
+                 stature: float, fx: float, cfg) -> np.ndarray:
+    """(len(upper),) bool: the upper trunk's candidates beyond an arm's occluding edge
+    (trunk_occlusion.behind_occluding_edge, TrunkConfig.occluding_step_*)."""
+    zs = depth_f.take(upper[:: max(1, upper.size // 500)])
+    zt = float(np_median(zs)) if zs.size else 2.0
+    thr = step_threshold_m(zt, cfg.occluding_step_min_m, cfg.occluding_step_levels)
+    open_px = int(round(cfg.front_seed_ratio * stature * fx / max(zt, 0.3)))
+    return behind_occluding_edge(upper, w, depth_f, lat_f.take(upper) > midline, thr,
+                                 cfg.occluding_step_gap_px, open_px)
+
 
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
                    initialisation: Initialisation, *,
@@ -227,7 +239,11 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         # (the bands hold no head pixel: skin is out of body, the hair is above the shoulders)
         midline = _trunk_midline(hts_f[idx_u], mid_l, 0.5 * (waist + hip), neck_lat, shoulder, mid_u)
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
-        upper = idx_u[np.abs(lat_f[idx_u] - midline) <= half_u]
+        in_u = np.abs(lat_f[idx_u] - midline) <= half_u
+        upper = idx_u[in_u]
+        if cfg.occluding_step_min_m > 0 and upper.size:
+            upper = upper[~_behind_edge(upper, (midline[in_u] if isinstance(midline, np.ndarray) else midline),
+                                        lat_f, depth_f, w, stature, frame.intrinsics.fx, cfg)]
         grow_shape, seed_px = None, 1
         corridors = None
         if cfg.arm_corridor_half_width_ratio > 0:

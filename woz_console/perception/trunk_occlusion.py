@@ -1,0 +1,112 @@
+"""Upper-trunk pixels behind an occluding edge: an arm lying over or beside the chest, cut at the depth step of its outline (paper II-D-2, step 6)."""
+
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+# The Kinect v1 disparity quantisation: one disparity step (1/8 px) is
+# z^2 / (8 f b) = z^2 / (8 x 580 px x 0.075 m) = 2.87e-3 z^2 m (Khoshelham & Elberink 2012,
+# Sensors 12: depth resolution grows with z^2 / (f b); the v1's focal length and baseline):
+# 0.8 cm at 1.7 m, 2.6 cm at 3 m.
+DISPARITY_STEP_PER_M2 = 2.87e-3
+
+
+def step_threshold_m(depth_m: float, min_m: float, levels: float) -> float:
+    """The least depth step (m) taken for an occluding edge at ``depth_m``: min_m plus
+    ``levels`` disparity steps (a smooth surface never jumps that much between two pixels)."""
+    return min_m + levels * DISPARITY_STEP_PER_M2 * depth_m * depth_m
+
+
+def _runs(pos: np.ndarray, near: np.ndarray, ww: int, outward: int) -> np.ndarray:
+    """Flat grid indices of the runs that start at each step nearer and end before the next
+    event met going outward along its row (or at the row's end).
+
+    pos: one side's events' flat (row * ww + column) grid indices, in outward order (ascending
+    for outward +1, columns increasing; descending for -1); near: which are steps nearer (the
+    others are steps back)."""
+    i = np.flatnonzero(near)
+    if not i.size:
+        return i
+    row = pos // ww
+    has_next = i + 1 < len(pos)
+    j = np.where(has_next, i + 1, i)
+    has_next &= row.take(j) == row.take(i)
+    if outward > 0:
+        start = pos.take(i)
+        end = np.where(has_next, pos.take(j), (row.take(i) + 1) * ww)  # (exclusive)
+    else:
+        end = pos.take(i) + 1
+        start = np.where(has_next, pos.take(j) + 1, row.take(i) * ww)
+    n = end - start
+    # every index of every run: the starts repeated, plus 0, 1, ... within each run
+    offs = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)
+    return np.repeat(start, n) + offs
+
+
+def behind_occluding_edge(idx: np.ndarray, width: int, depth_f: np.ndarray, side: np.ndarray,
+                          threshold_m: float, gap_px: int, open_px: int) -> np.ndarray:
+    """Which of the trunk pixels ``idx`` lie beyond a NEARER depth step met going outward from
+    the midline along their row, and before a step back (the outline of an arm in front).
+
+    idx: (N,) flat crop indices (crop width ``width``) of the upper trunk's candidates, all with
+    a reading; depth_f the crop's flat depth; side: (N,) bool, True on the +lateral (image +x)
+    side of the midline. A step is a depth change of more than threshold_m between pixels
+    gap_px apart on the same side (gap_px 2: the one mixed pixel at an edge is stepped over).
+    Going outward from the trunk's midline a convex chest only recedes or, turned, approaches
+    smoothly; what starts with a jump towards the camera is in front of it until a jump back.
+    The marked pixels are then opened by an open_px square (a limb is at least that broad:
+    a noise spike or a 1-2 px rim marks nothing). Returns (N,) bool."""
+    n = len(idx)
+    out = np.zeros(n, bool)
+    g = int(gap_px)
+    ww = int(width)
+    if n < 60 or g < 1 or ww <= g:
+        return out
+    # the candidates' rows (idx ascending) at the crop's whole width: their depth (NaN
+    # elsewhere: the background and the other parts make no steps) and side
+    r0 = int(idx[0]) // ww
+    base = r0 * ww
+    size = (int(idx[-1]) // ww + 1) * ww - base
+    at = idx - base
+    zc = np.full(size, np.nan, np.float32)
+    zc[at] = depth_f.take(idx)
+    sg = np.zeros(size, np.int8)  # 0 no candidate, 1 -x side, 2 +x side
+    sg[at] = side.view(np.int8) + np.int8(1)
+    d = zc[g:] - zc[:-g]  # pairs (i, i + g): g columns apart on one row unless they wrap
+    e = np.flatnonzero(np.abs(d) > threshold_m)  # (the steps are few: sparse from here)
+    if not e.size:
+        return out
+    si = sg.take(e)
+    e_ok = (sg.take(e + g) == si) & (e % ww < ww - g)
+    e, si = e[e_ok], si[e_ok]
+    if not e.size:
+        return out
+    nearer_px = d.take(e) < 0  # nearer going +x
+    painted = []
+    plus = si == 2
+    if plus.any():  # +x side: the event at the outer pixel, i + g; going +x
+        pp = _runs(e[plus] + g, nearer_px[plus], ww, 1)
+        painted.append(pp[sg.take(pp) == 2])  # (a run covers only its side's candidates)
+    minus = ~plus
+    if minus.any():  # -x side: the event at the outer pixel, i; going -x (nearer: not nearer going +x)
+        pm = _runs(e[minus][::-1], ~nearer_px[minus][::-1], ww, -1)
+        painted.append(pm[sg.take(pm) == 1])
+    p = np.concatenate(painted) if len(painted) > 1 else painted[0]
+    if not p.size:
+        return out
+    # opened on the painted pixels' box only (plus the kernel's reach)
+    k = int(open_px) | 1  # (odd: an even opening's one anchor shifts the result a pixel)
+    pr, pc = np.divmod(p, ww)
+    y0, x0 = max(0, int(pr.min()) - k), max(0, int(pc.min()) - k)
+    y1, x1 = int(pr.max()) + 1 + k, min(ww, int(pc.max()) + 1 + k)
+    arm = np.zeros((y1 - y0, x1 - x0), np.uint8)
+    arm[pr - y0, pc - x0] = 1
+    if k > 1:
+        # (outside the box is no arm: cv2's default border would let a strip at its edge stay)
+        arm = cv2.morphologyEx(arm, cv2.MORPH_OPEN, np.ones((k, k), np.uint8),
+                               borderType=cv2.BORDER_CONSTANT, borderValue=0)
+    qr, qc = np.nonzero(arm)  # (painted pixels only: all candidates)
+    if qr.size:
+        out[np.searchsorted(idx, (qr + y0) * ww + (qc + x0) + base)] = True
+    return out
