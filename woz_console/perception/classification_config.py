@@ -40,6 +40,29 @@ class StaticPoseConfig:
     # consistent with being absent (see static_pose). The peeking hand of hands-behind-the-back
     # at 1.4 m measured 8.0-8.3 % of the trunk's box from frame to frame, straddling the 8 % limit.
     marginal_band: float = 0.3
+    # Ours (the paper does not say where a hold's "previous consecutive set of images" begins):
+    # when a run that has not yet reached hold_s breaks, the new run may begin at an earlier
+    # frame of it instead of at the current one -- the earliest of its frames, tried every
+    # rebase_step_s (the glitch length: finer starts differ by less than the tracker resolves),
+    # from which the same rule (every frame within tolerance of the mean of the frames before
+    # it, glitches up to max_glitch_s) holds through the current frame. A run that began in the
+    # last 0.1-0.2 s of the movement into the pose carries the settling limb in its mean; 4 s
+    # later the limb, still, sits just outside 2.5 % of that mean and the hold broke with too
+    # little of it left (tuning seed 17 hold 22, grasp_other_elbow at 3.0 m: a run from 0.13 s
+    # before the hold broke after 3.9 s on the right arm's boxes at 3.4-3.6 %; from the hold's
+    # start the same rule holds 6.0 s). The 2.5 % and the 4 s are unchanged: every frame of the
+    # rebased run passes the rule. 0 = off. The new start is looked for within rebase_window_s
+    # of the old one: the movement's tail it skips is its last 0.2-0.3 s (minimum-jerk profile,
+    # Flash & Hogan 1985: in the last 0.2 s of a 1.5 s movement the hand covers < 2 % of its
+    # path), so three starts 0.2 s apart cover it, and a break costs at most three replays of
+    # the run (~2-7 ms each, once per broken run) instead of one per 0.2 s of it.
+    # Only a run that held rebase_min_held_s before it broke is begun again: the late break of
+    # a settled pose is what the tail's frames cause; runs that break sooner are the movement
+    # itself (between postures runs last a few tenths of a second), and replaying them would
+    # cost every frame of a movement (0.06 -> 0.32 ms a frame on a slow constructed one).
+    rebase_step_s: float = 0.2
+    rebase_window_s: float = 0.6
+    rebase_min_held_s: float = 2.0
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
     # Paper II-E tracks the boxes of the body parts the model is built from (II-F: the seven

@@ -23,7 +23,9 @@ Rules for parts that come and go (ours; the paper is silent):
 - a change must persist for more than ``max_glitch_s`` of source time to break the hold
   (segmentation dropouts of a few frames are forgiven, and do not enter the reference); the
   hold then ended at the first frame of that run (``t_end``), and a new hold starts at the
-  current frame.
+  current frame -- or, for a run that broke before it was a static pose, at an earlier frame of
+  it from which the same rule holds through the current frame (``StaticPoseConfig.rebase_*``:
+  a run begun in the movement's tail carries the settling limb in its mean).
 
 The paper segmented every 10th frame to save time; here segmentation is fast enough for every
 frame (scripts/bench.py), which gives t_start / t_end to one frame period instead of ten, and
@@ -65,6 +67,9 @@ class StaticTrackerState:
     glitch_frames: int = 0  # consecutive frames that differ from the reference
     glitch_t: float | None = None  # time of the first of them (source clock)
     last_t: float | None = None
+    # (t, measurement) of the run's frames within hold_s, while it is not yet a static pose:
+    # where a broken run may begin again (StaticPoseConfig.rebase_step_s)
+    history: tuple[tuple[float, Mapping[str, PartMeasure] | None], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -148,6 +153,13 @@ def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_
         image_size: (width, height) in pixels, for the normalisation.
     """
     current = measure_boxes(boxes, image_size, config=config)
+    return _advance(state, current, t_s, config, rebase=config.rebase_step_s > 0)
+
+
+def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None] | None, t_s: float,
+             config: StaticPoseConfig, *, rebase: bool) -> tuple[StaticTrackerState, StaticUpdate]:
+    """update() on a frame's measurement (measure_boxes); rebase: a broken run may begin again
+    at an earlier frame of it (_rebased)."""
     if state.last_t is not None and t_s < state.last_t:
         state = StaticTrackerState()  # the clock went backwards (a new source): start over
     if state.reference is None:
@@ -156,24 +168,30 @@ def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_
         return _start(current, t_s), StaticUpdate(held_s=0.0)
 
     assert state.t_start is not None
+    history = _history(state, current, t_s, config)
     if current is not None and same_pose(state.reference, current, config.tolerance):
         held = t_s - state.t_start
         reference, n = _add_to_mean(state.reference, state.n_frames, current)
         if state.t_detected is None and held >= config.hold_s:
             new = replace(state, reference=reference, n_frames=n, t_detected=t_s, glitch_frames=0,
-                          glitch_t=None, last_t=t_s)
+                          glitch_t=None, last_t=t_s, history=())
             return new, StaticUpdate(held_s=held, detected=True, t_start=state.t_start, t_detected=t_s)
-        return (replace(state, reference=reference, n_frames=n, glitch_frames=0, glitch_t=None, last_t=t_s),
+        return (replace(state, reference=reference, n_frames=n, glitch_frames=0, glitch_t=None, last_t=t_s,
+                        history=history),
                 StaticUpdate(held_s=held, t_start=state.t_start, t_detected=state.t_detected))
 
     # This frame differs from the reference.
     glitch_t = state.glitch_t if state.glitch_frames else t_s
     glitches = state.glitch_frames + 1
     if t_s - glitch_t <= config.max_glitch_s:
-        return (replace(state, glitch_frames=glitches, glitch_t=glitch_t, last_t=t_s),
+        return (replace(state, glitch_frames=glitches, glitch_t=glitch_t, last_t=t_s, history=history),
                 StaticUpdate(held_s=t_s - state.t_start, t_start=state.t_start, t_detected=state.t_detected))
     # The change persisted: the hold ended at the first differing frame.
     ended = state.t_detected is not None
+    if rebase and not ended and current is not None and glitch_t - state.t_start >= config.rebase_min_held_s:
+        again = _rebased(history, state.t_start, config)
+        if again is not None:
+            return again
     result = StaticUpdate(held_s=0.0, ended=ended, t_start=state.t_start if ended else None,
                           t_detected=state.t_detected, t_end=glitch_t if ended else None)
     new = _start(current, t_s) if current is not None else StaticTrackerState(last_t=t_s)
@@ -189,7 +207,56 @@ def finish(state: StaticTrackerState) -> tuple[StaticTrackerState, StaticUpdate]
 
 
 def _start(current: Mapping[str, PartMeasure | None], t_s: float) -> StaticTrackerState:
-    return StaticTrackerState(reference=dict(current), n_frames=1, t_start=t_s, last_t=t_s)
+    return StaticTrackerState(reference=dict(current), n_frames=1, t_start=t_s, last_t=t_s,
+                              history=((t_s, current),))
+
+
+def _history(state: StaticTrackerState, current: Mapping[str, PartMeasure | None] | None, t_s: float,
+             config: StaticPoseConfig) -> tuple:
+    """The run's frames with this one, within hold_s of it (none once the run is a static pose)."""
+    if config.rebase_step_s <= 0 or state.t_detected is not None:
+        return ()
+    kept = state.history
+    k = 0
+    while k < len(kept) and t_s - kept[k][0] > config.hold_s:
+        k += 1
+    return kept[k:] + ((t_s, current),)
+
+
+def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig
+             ) -> tuple[StaticTrackerState, StaticUpdate] | None:
+    """The broken run begun again at the earliest of its frames (one every rebase_step_s, after
+    its old start and within rebase_window_s of it) from which the rule holds through the last
+    frame; None when none does.
+
+    Tried from the earliest start on; the current frame must itself be within the tolerance of
+    the rebased run (not a glitch of it). A start on a frame the old run forgave as a glitch
+    fails where a later one may not, so every start is tried until one holds."""
+    t_now = history[-1][0]
+    starts, last = [], None
+    for k, (t, m) in enumerate(history[:-1]):
+        if t - t_old_start > config.rebase_window_s + 1e-9:
+            break
+        if t > t_old_start and m is not None and (last is None or t - last >= config.rebase_step_s - 1e-9):
+            starts.append(k)
+            last = t
+    for k in starts:
+        t0, m0 = history[k]
+        state = _start(m0, t0)
+        for t, m in history[k + 1:]:
+            state, _ = _advance(state, m, t, config, rebase=False)
+            if state.t_start != t0:
+                break
+        else:
+            if state.glitch_frames == 0:
+                break
+    else:
+        return None
+    if state.t_detected is not None:  # (held hold_s by now: a static pose as of this frame)
+        state = replace(state, t_detected=t_now, history=())
+        return state, StaticUpdate(held_s=t_now - state.t_start, detected=True, t_start=state.t_start,
+                                   t_detected=t_now)
+    return state, StaticUpdate(held_s=t_now - state.t_start, t_start=state.t_start)
 
 
 def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
