@@ -149,7 +149,11 @@ class TrunkConfig:
     # median, 1.6 / 2.2 cm p90, of the true axis at the shoulders / waist on the arms-in-front
     # frames, /tmp/midline/mid.py). Measured with 0.01 (replayed frames, 150, seeds 3, 5, 12, 23,
     # 11): see the commit message; evaluate --quick paper rows unchanged on seeds 7, 23, 12, 3, 5,
-    # 11 (seed 12 hold 10 crossed_front yaw -21.6 -> -17.0 for -8.4, still A), 0 phantoms.
+    # 11 (seed 12 hold 10 crossed_front yaw -21.6 -> -17.0 for -8.4, still A), 0 phantoms; but
+    # evaluate --poses 30 --seed 17 worse: 90.3/83.9/0.851/86.1 % -> 83.9/77.4/0.754/86.1 %
+    # (upper-trunk agreement 87 -> 94 %, lower trunk 90 -> 87 %, lean 100 -> 97 %; hold 9
+    # grasp_other_elbow 3.2 m lower-trunk yaw 3.8 for -0.6; hold 27 found with a wrong level,
+    # hold 34 crossed_front 2.6 m lost), 0 phantoms.
     # OFF by default (0.01 is the value measured): it costs segment_trunks +0.5-0.8 ms per frame
     # (/work/brief/tools/stages.py interleaved with a HEAD snapshot, loaded 2-core machine; budget
     # 0.3): the bench frames' arms at the sides make ~450 steps a frame inside the chest's band.
