@@ -117,15 +117,9 @@ def test_points_in_front_of_the_chest_surface_are_not_trunk():
 def synthetic_person():
     # A seeded synthetic person (another body model than the constructed one): start pose at
     # 1.9 m, then arms crossed in front at 1.6 m.
-    from kinect_io.synthetic import evaluation_scenarios
+    from seeded_crossed_person import crossed_arms_person
 
-    ev = evaluation_scenarios(seed=2, n_poses=1, per_person=1)
-    src = ev.open(realtime=False)
-    start = src.read_frame(int(2.0 * ev.scenario.fps))
-    crossed = src.read_frame(int(11.5 * ev.scenario.fps))
-    init = detect_initialisation(start, extract_foreground(start, config=CFG), config=CFG)
-    assert init, init
-    return init, start, crossed
+    return crossed_arms_person(CFG)
 
 
 def _segment(frame, init):

@@ -146,20 +146,13 @@ def test_segment_trunks_with_the_edge_test_on_gives_the_crossed_arms_back():
     from dataclasses import replace
 
     from kinect_io.body import PartLabel
-    from kinect_io.synthetic import evaluation_scenarios
-    from woz_console.perception.foreground import extract_foreground
-    from woz_console.perception.initialisation import detect_initialisation
+    from seeded_crossed_person import crossed_arms_person
     from woz_console.perception.segmentation import segment_body_parts
     from woz_console.perception.segmentation_config import SegmentationConfig
 
     off = SegmentationConfig()
     on = replace(off, trunks=replace(off.trunks, occluding_step_min_m=0.01))
-    ev = evaluation_scenarios(seed=2, n_poses=1, per_person=1)
-    src = ev.open(realtime=False)
-    start = src.read_frame(int(2.0 * ev.scenario.fps))
-    crossed = src.read_frame(int(11.5 * ev.scenario.fps))
-    init = detect_initialisation(start, extract_foreground(start, config=off), config=off)
-    assert init, init
+    init, start, crossed = crossed_arms_person(off)
     ut = int(PartLabel.UPPER_TRUNK)
 
     def arm_in_trunk(frame, cfg):

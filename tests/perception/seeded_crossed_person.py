@@ -1,0 +1,19 @@
+"""A seeded synthetic person for trunk tests: the start pose at 1.9 m, then arms crossed in front at 1.6 m."""
+from __future__ import annotations
+
+from kinect_io.synthetic import evaluation_scenarios
+from woz_console.perception.foreground import extract_foreground
+from woz_console.perception.initialisation import detect_initialisation
+from woz_console.perception.segmentation_config import SegmentationConfig
+
+
+def crossed_arms_person(config: SegmentationConfig):
+    """(initialisation, start frame, crossed-arms frame) of evaluation seed 2's first person:
+    another body model than the constructed scenes', initialised on its start pose with config."""
+    ev = evaluation_scenarios(seed=2, n_poses=1, per_person=1)
+    src = ev.open(realtime=False)
+    start = src.read_frame(int(2.0 * ev.scenario.fps))
+    crossed = src.read_frame(int(11.5 * ev.scenario.fps))
+    init = detect_initialisation(start, extract_foreground(start, config=config), config=config)
+    assert init, init
+    return init, start, crossed
