@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from chest_grid import curved_chest
 from p1_constructed_scene import person_frame
 from kinect_io.body import PartLabel
 from woz_console.perception.foreground import extract_foreground
@@ -241,15 +242,6 @@ def test_arms_covering_a_quarter_of_the_chest_do_not_pull_its_surface_forward():
     assert old[arm].mean() < 0.5  # the behaviour this replaces (the test can tell them apart)
 
 
-
-def _flat_chest(shape=(150, 120), seed=7):
-    lat = np.linspace(-0.16, 0.16, shape[1])[None, :] * np.ones((shape[0], 1))
-    hts = np.linspace(0.45, 0.0, shape[0])[:, None] * np.ones((1, shape[1]))
-    chest = 2.0 + 0.12 * (1.0 - np.sqrt(np.clip(1.0 - (lat / 0.17) ** 2, 0.0, 1.0)))
-    depth = chest + np.random.default_rng(seed).normal(0.0, 0.004, chest.shape)
-    return lat, hts, chest, depth
-
-
 def test_an_arm_drawn_in_over_the_chest_side_is_cut_whole_by_hysteresis():
     # An upper arm lying over the chest: 8 cm in front over most of it, only 2.5 cm where it
     # meets the chest's side (under the 3.5 cm + 2 sigma arm threshold). The arm threshold alone
@@ -259,7 +251,7 @@ def test_an_arm_drawn_in_over_the_chest_side_is_cut_whole_by_hysteresis():
     from woz_console.perception.segmentation_config import TrunkConfig
     from woz_console.perception.trunk_front import _in_front_of_surface
 
-    lat, hts, chest, depth = _flat_chest()
+    lat, hts, chest, depth = curved_chest(seed=7)
     arm = np.zeros(lat.shape, bool)
     arm[20:110, 10:25] = True  # 15 px: 0.048 H at seed_px = 5 (= 0.016 H)
     side = np.zeros(lat.shape, bool)

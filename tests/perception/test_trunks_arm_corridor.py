@@ -4,20 +4,12 @@ from dataclasses import replace
 
 import numpy as np
 
+from chest_grid import curved_chest
 from woz_console.perception.segmentation_config import TrunkConfig
 from woz_console.perception.trunk_front import _arm_corridors, _arm_ends, _in_corridors, _not_in_front
 
 STATURE_M = 1.70
 ON = TrunkConfig(arm_corridor_half_width_ratio=0.07)  # (the measured value; off by default)
-
-
-def _chest(shape=(150, 120), seed=5):
-    """A chest 2 m away, 0.32 m broad: lateral/height grids (m), its surface and noisy depth."""
-    lat = np.linspace(-0.16, 0.16, shape[1])[None, :] * np.ones((shape[0], 1))
-    hts = np.linspace(0.45, 0.0, shape[0])[:, None] * np.ones((1, shape[1]))
-    chest = 2.0 + 0.12 * (1.0 - np.sqrt(np.clip(1.0 - (lat / 0.17) ** 2, 0.0, 1.0)))
-    depth = chest + np.random.default_rng(seed).normal(0.0, 0.004, chest.shape)
-    return lat, hts, chest, depth
 
 
 def _band(a, b, p, q, r):
@@ -29,7 +21,7 @@ def _scene():
     # front of the chest's side (+0.10 m, 0.10 m high): 8 cm in front of the chest where it lies
     # on it, only 3 cm over its upper part, where it meets the chest's side (under the 3.5 cm
     # + 2 sigma arm threshold). A 2.5 cm bulge of the chest on the other side, outside it.
-    lat, hts, chest, depth = _chest()
+    lat, hts, chest, depth = curved_chest()
     shoulder, elbow = (0.22, 0.45), (0.10, 0.10)
     arm = _band(lat, hts, shoulder, elbow, 0.045)
     upper = arm & (hts > 0.28)
@@ -67,7 +59,7 @@ def test_the_arm_over_the_chest_side_goes_whole_and_the_chest_stays():
 def test_a_corridor_without_an_arm_in_front_takes_nothing():
     # Arms at the sides: the corridor runs down the chest's side, where its own points lie up to
     # 2.5 cm forward of the quadratic -- but no limb-wide patch past the arm threshold starts one.
-    lat, hts, chest, depth = _chest()
+    lat, hts, chest, depth = curved_chest()
     side = (lat > 0.09) & (hts < 0.40)
     depth[side] = chest[side] - 0.025
     corridor = [((0.22, 0.45), (0.12, 0.05), ON.arm_corridor_half_width_ratio * STATURE_M)]
