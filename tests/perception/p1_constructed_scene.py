@@ -109,6 +109,16 @@ class Scene:
         return RGBDFrame(self.rgb.copy(), depth.astype(np.float32), t_s, index, self.intr)
 
 
+def forearm_line(stature_m: float = 1.75, lateral_m: float = 0.0, side: str = "left") -> tuple[float, float]:
+    """Where person() draws a forearm with arms="sides": (its centre line's lateral x, its hand's
+    tip height), metres -- beside the upper trunk's half-breadth (0.10 H) by 0.55 of the sleeve's
+    half-width (0.045 H); the tip is the elbow (0.630 H) less forearm + hand (0.146 + 0.108 H).
+    The drawn skin ends 0.02 H above the tip."""
+    H = stature_m
+    s = 1 if side == "left" else -1  # person's left = image right (+lateral)
+    return lateral_m + s * (0.10 * H + 0.045 * H * 0.55), 0.630 * H - (0.146 + 0.108) * H
+
+
 def person(scene: Scene, *, dist_m: float = 2.0, stature_m: float = 1.75, lateral_m: float = 0.0,
            arms: str = "sides", skin=SKIN_RGB) -> None:
     """Draw a frontal person; arms: "sides" | "crossed" | "hand_on_head" | "behind" | "none"."""
@@ -117,7 +127,7 @@ def person(scene: Scene, *, dist_m: float = 2.0, stature_m: float = 1.75, latera
     d = dist_m
     L = PartLabel
     hip, waist, sho, elbow = 0.530 * H, 0.610 * H, 0.818 * H, 0.630 * H
-    tip = elbow - (0.146 + 0.108) * H
+    _, tip = forearm_line(H, X)
     # legs
     for s in (-1, 1):
         scene.rect(X + s * 0.015 * H, X + s * 0.09 * H, 0.0, hip, d, TROUSERS_RGB, L.LOWER_BODY, round_m=0.06)
@@ -134,7 +144,7 @@ def person(scene: Scene, *, dist_m: float = 2.0, stature_m: float = 1.75, latera
         s = 1 if side == "left" else -1  # person's left = image right (+lateral)
         ul = L.LEFT_UPPER_ARM if side == "left" else L.RIGHT_UPPER_ARM
         ll = L.LEFT_LOWER_ARM if side == "left" else L.RIGHT_LOWER_ARM
-        xs = X + s * (0.10 * H + ua * 0.55)
+        xs, _ = forearm_line(H, X, side)  # (0.55 of the sleeve's half-width ua beside the trunk)
         if arms == "none":
             continue
         if arms == "behind":

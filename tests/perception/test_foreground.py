@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from p1_constructed_scene import Scene, person, person_frame
+from p1_constructed_scene import Scene, forearm_line, person, person_frame
 from woz_console.perception.floor_plane import FloorPlane, fit_floor_plane
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
@@ -256,8 +256,8 @@ def test_a_thin_hand_past_a_reading_gap_stays_the_persons(dist_m):
     sc.room(wall_m=3.6)
     person(sc, dist_m=dist_m, arms="sides")
     H = 1.75
-    xs = 0.10 * H + 0.045 * H * 0.55  # the left forearm's centre line (person(), arms="sides")
-    wrist = 0.630 * H - 0.254 * H + 0.02 * H
+    xs, tip = forearm_line(H)  # the left forearm's centre line and hand tip (person(), arms="sides")
+    wrist = tip + 0.02 * H
     hand = np.zeros(sc.depth.shape, bool)
     u = int(round(sc.project(xs, wrist, dist_m)[0]))
     v0 = int(round(sc.project(xs, wrist, dist_m)[1]))

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from kinect_io.body import PartLabel
-from p1_constructed_scene import Scene, person
+from p1_constructed_scene import Scene, forearm_line, person
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
 
@@ -24,8 +24,7 @@ def _hand_below_a_gap(dist_m: float, beside_px: int = 0):
     sc = Scene()
     sc.room(wall_m=3.6)
     person(sc, dist_m=dist_m, arms="sides")
-    xs = 0.10 * H + 0.045 * H * 0.55  # the left forearm's centre line (person(), arms="sides")
-    tip = 0.630 * H - 0.254 * H
+    xs, tip = forearm_line(H)  # the left forearm's centre line and hand tip (person(), arms="sides")
     u, v0 = (int(round(c)) for c in sc.project(xs, tip, dist_m))
     v1 = int(round(sc.project(xs, tip - 0.10 * H, dist_m)[1]))
     u += beside_px

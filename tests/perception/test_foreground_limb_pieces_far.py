@@ -7,7 +7,7 @@ import pytest
 
 from kinect_io.body import PartLabel
 from kinect_io.frames import KINECT_V1_INTRINSICS as K
-from p1_constructed_scene import Scene, person
+from p1_constructed_scene import Scene, forearm_line, person
 from woz_console.perception.foreground import _limb_piece_min_area_m2, extract_foreground
 from woz_console.perception.segmentation_config import SegmentationConfig
 
@@ -23,8 +23,7 @@ def _hand_piece_below_a_gap(dist_m: float, width_px: int, length_px: int):
     sc = Scene()
     sc.room(wall_m=3.9)
     person(sc, dist_m=dist_m, arms="sides")
-    xs = 0.10 * H + 0.045 * H * 0.55  # the left forearm's centre line (person(), arms="sides")
-    tip = 0.630 * H - 0.254 * H
+    xs, tip = forearm_line(H)  # the left forearm's centre line and hand tip (person(), arms="sides")
     u, v0 = (int(round(c)) for c in sc.project(xs, tip, dist_m))
     u -= u % 2  # (on the grid's cells)
     v0 -= v0 % 2
