@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from woz_console.perception.segmentation_config import TrunkConfig
+from woz_console.perception.segmentation_config import ForegroundConfig, TrunkConfig
 from woz_console.perception.trunk_occlusion import behind_occluding_edge, step_threshold_m
 
 FX = 580.0
@@ -31,7 +31,7 @@ def _turned_chest(depth_m=1.8, yaw_deg=25.0, noise_m=0.0, seed=0, quantise=True)
 
 def _run(lat, z, mask, depth_m, cfg=TrunkConfig(occluding_step_min_m=0.01)):
     idx = np.flatnonzero(mask)
-    thr = step_threshold_m(depth_m, cfg.occluding_step_min_m, cfg.occluding_step_levels)
+    thr = step_threshold_m(depth_m, cfg.occluding_step_min_m, cfg.occluding_step_levels, ForegroundConfig())
     open_px = int(round(cfg.front_seed_ratio * 1.75 * FX / depth_m))
     flags = behind_occluding_edge(idx, mask.shape[1], z.ravel(), lat.ravel().take(idx) > 0, thr,
                                   cfg.occluding_step_gap_px, open_px)

@@ -136,7 +136,7 @@ class TrunkConfig:
     arm_corridor_half_width_ratio: float = 0.0
     # An arm's occluding edge (trunk_occlusion.py): going outward from the midline along a row,
     # an upper-trunk candidate beyond a step TOWARDS the camera of more than occluding_step_min_m
-    # + occluding_step_levels Kinect v1 disparity steps (2.87e-3 z^2 m each) between pixels
+    # + occluding_step_levels Kinect v1 disparity steps (kinect_noise: z^2 / (8 f b), 2.87e-3 z^2 m) between pixels
     # occluding_step_gap_px apart, and before a step back, is not chest but what lies over it
     # (an upper arm hanging beside a turned chest or drawn in across it). A convex chest
     # only recedes outward, or approaches smoothly when turned (< 0.5 cm per 2 px at 30 deg

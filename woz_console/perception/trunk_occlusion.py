@@ -5,17 +5,14 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
-# The Kinect v1 disparity quantisation: one disparity step (1/8 px) is
-# z^2 / (8 f b) = z^2 / (8 x 580 px x 0.075 m) = 2.87e-3 z^2 m (Khoshelham & Elberink 2012,
-# Sensors 12: depth resolution grows with z^2 / (f b); the v1's focal length and baseline):
-# 0.8 cm at 1.7 m, 2.6 cm at 3 m.
-DISPARITY_STEP_PER_M2 = 2.87e-3
+from woz_console.perception.foreground_config import ForegroundConfig
+from woz_console.perception.kinect_noise import kinect_disparity_step_m
 
-
-def step_threshold_m(depth_m: float, min_m: float, levels: float) -> float:
+def step_threshold_m(depth_m: float, min_m: float, levels: float, foreground: ForegroundConfig) -> float:
     """The least depth step (m) taken for an occluding edge at ``depth_m``: min_m plus
-    ``levels`` disparity steps (a smooth surface never jumps that much between two pixels)."""
-    return min_m + levels * DISPARITY_STEP_PER_M2 * depth_m * depth_m
+    ``levels`` Kinect v1 disparity steps (kinect_noise.kinect_disparity_step_m, z^2 / (8 f b):
+    0.8 cm at 1.7 m, 2.6 cm at 3 m; a smooth surface never jumps that much between two pixels)."""
+    return min_m + levels * float(kinect_disparity_step_m(float(depth_m), foreground))
 
 
 def _runs(pos: np.ndarray, near: np.ndarray, ww: int, outward: int) -> np.ndarray:

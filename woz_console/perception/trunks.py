@@ -141,12 +141,12 @@ def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, 
 
 
 def _behind_edge(upper: np.ndarray, midline, lat_f: np.ndarray, depth_f: np.ndarray, w: int,
-                 stature: float, fx: float, cfg) -> np.ndarray:
+                 stature: float, fx: float, cfg, foreground) -> np.ndarray:
     """(len(upper),) bool: the upper trunk's candidates beyond an arm's occluding edge
     (trunk_occlusion.behind_occluding_edge, TrunkConfig.occluding_step_*)."""
     zs = depth_f.take(upper[:: max(1, upper.size // 500)])
     zt = float(np_median(zs)) if zs.size else 2.0
-    thr = step_threshold_m(zt, cfg.occluding_step_min_m, cfg.occluding_step_levels)
+    thr = step_threshold_m(zt, cfg.occluding_step_min_m, cfg.occluding_step_levels, foreground)
     open_px = int(round(cfg.front_seed_ratio * stature * fx / max(zt, 0.3)))
     return behind_occluding_edge(upper, w, depth_f, lat_f.take(upper) > midline, thr,
                                  cfg.occluding_step_gap_px, open_px)
@@ -243,7 +243,7 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         upper = idx_u[in_u]
         if cfg.occluding_step_min_m > 0 and upper.size:
             upper = upper[~_behind_edge(upper, (midline[in_u] if isinstance(midline, np.ndarray) else midline),
-                                        lat_f, depth_f, w, stature, frame.intrinsics.fx, cfg)]
+                                        lat_f, depth_f, w, stature, frame.intrinsics.fx, cfg, config.foreground)]
         grow_shape, seed_px = None, 1
         corridors = None
         if cfg.arm_corridor_half_width_ratio > 0:
