@@ -49,8 +49,8 @@ from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.ellipsoid_config import OCCLUDERS, EllipsoidConfig
 from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
 from woz_console.perception.section_geometry import hidden_flank_centre, hidden_flank_quadric, section_depth2
-from woz_console.perception.trunk_facing import (FacingConfig, FacingFailure, facing_normal, front_profile_yaw,
-                                                 rotate_about_vertical, trunk_yaw_deg)
+from woz_console.perception.trunk_facing import (FacingConfig, FacingEstimate, FacingFailure, facing_normal,
+                                                 front_profile_yaw, rotate_about_vertical, trunk_yaw_deg)
 
 
 @dataclass(frozen=True)
@@ -327,12 +327,12 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         axis = _trunk_axis_px(fits, up, intrinsics)
         for name in config.vertical_parts:
             if isinstance(fits.get(name), Ellipsoid):
-                fits[name], profiled = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
+                fits[name], profile = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
                                                          intrinsics, up, name, config, axis)
                 if (name in config.pelvis_yaw_parts and hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share
-                        and (not profiled or config.pelvis_yaw_when_profiled)):
+                        and (profile is None or config.pelvis_yaw_when_profiled)):
                     fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config,
-                                                  profiled, axis)
+                                                  profile, axis)
     return fits, points
 
 
@@ -382,23 +382,24 @@ def block_points(depth_m: np.ndarray, mask: np.ndarray, origin: tuple[int, int],
 
 def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
                       intrinsics: CameraIntrinsics, up_cam: np.ndarray, name: str,
-                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None) -> tuple[Ellipsoid, bool]:
+                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None
+                      ) -> tuple[Ellipsoid, FacingEstimate | None]:
     """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
     a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
-    Returns (the ellipsoid, whether the profile took part).
+    Returns (the ellipsoid, the profile's estimate when it took part, else None).
     """
     n, _ = facing_normal(e, up_cam)
     moment_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
     if abs(moment_yaw) > config.facing.max_yaw_deg:
-        return e, False
+        return e, None
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
     if not est:
-        return e, False
+        return e, None
     w = config.facing_profile_weight
-    return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw)), True
+    return rotate_about_vertical(e, up_cam, w * (est.yaw_deg - moment_yaw)), est
 
 
 def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, up_cam: np.ndarray,
@@ -428,13 +429,16 @@ def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraI
 
 
 def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics,
-                     up_cam: np.ndarray, name: str, config: EllipsoidConfig, profiled: bool = False,
+                     up_cam: np.ndarray, name: str, config: EllipsoidConfig,
+                     own_profile: FacingEstimate | None = None,
                      axis_px: tuple[float, float] | None = None) -> Ellipsoid:
     """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured.
 
     A band with fewer rows than pelvis_min_row_share counts when the trunk's own front profile
     (measured on its few rows bounded by its own contour, whatever its moments read) agrees with
     it within EllipsoidConfig.pelvis_agree_deg: two measurements of one frontal plane.
+    own_profile: that profile when _with_profile_yaw measured it already (it took part in the
+    fit); measured here otherwise.
     """
     est, n_band = pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
                                   depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
@@ -444,14 +448,15 @@ def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intr
     if est.n_rows < config.pelvis_min_row_share * n_band:
         if config.pelvis_agree_deg is None:
             return e
-        own = front_profile_yaw(depth_m, labels, int(PART_LABELS[name]), intrinsics, up_cam,
-                                occluders=OCCLUDERS.get(name, ()), depth_ratio=config.depth_ratio.get(name, 1.0),
-                                axis_px=axis_px, config=config.facing)
+        own = own_profile if own_profile is not None else front_profile_yaw(
+            depth_m, labels, int(PART_LABELS[name]), intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
+            depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
         if not own or abs(own.yaw_deg - est.yaw_deg) > config.pelvis_agree_deg:
             return e
         why = f"its own {own.n_rows} rows' profile agrees ({own.yaw_deg:.1f} deg)"
     else:
-        why = ("arms hide most of its own rows" if profiled else "arms hide the ends of most of its own rows")
+        why = ("arms hide most of its own rows" if own_profile is not None
+               else "arms hide the ends of most of its own rows")
     turned = rotate_about_vertical(e, up_cam, est.yaw_deg - trunk_yaw_deg(n, e.center_m, up_cam))
     return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
                           note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): {why}")
