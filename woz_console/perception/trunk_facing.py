@@ -288,8 +288,12 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     # toward its flanks (an ellipse's), and where a gap (a forearm in front) removes points on
     # one side only, an unmodelled even term would tilt the slope.
     powers = (0, 1, 2, 4)
-    S = {k: np.bincount(ri, weights=xs ** k, minlength=n_rows) for k in sorted({i + j for i in powers for j in powers})}
-    T = [np.bincount(ri, weights=ws * xs ** k, minlength=n_rows) for k in powers]
+    # x^k by products (a float power per point cost ~0.4 ms a call)
+    x2 = xs * xs
+    x4 = x2 * x2
+    xk = {0: np.ones_like(xs), 1: xs, 2: x2, 3: x2 * xs, 4: x4, 5: x4 * xs, 6: x4 * x2, 8: x4 * x4}
+    S = {k: np.bincount(ri, weights=xk[k], minlength=n_rows) for k in sorted({i + j for i in powers for j in powers})}
+    T = [np.bincount(ri, weights=ws * xk[k], minlength=n_rows) for k in powers]
     good = (S[0] >= config.min_row_px) & ok
     idx = np.nonzero(good)[0]
     if len(idx) < config.min_rows:
