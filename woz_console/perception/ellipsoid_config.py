@@ -185,6 +185,25 @@ class EllipsoidConfig:
     # one wrong (hands clasped at 3.1 m, -3.1 for -1.3).
     pelvis_yaw_when_profiled: bool = True
     pelvis_agree_deg: float | None = 5.0
+    # A visible lower trunk (arms hide an end of fewer than pelvis_yaw_min_share of its rows)
+    # takes the pelvis band's yaw too, when at least pelvis_min_row_share of the band's rows
+    # measured it and the trunk's own fit (moments and profile) reads within this many degrees
+    # of it. docs/nisa_definitions.md measures a trunk's yaw by its frontal plane "or the
+    # shoulder / hip line": the band below the hip joints is the hip line's, and on a lower trunk
+    # of only ~20-80 image rows its front profile reads a few degrees off where the band's does
+    # not (ground-truth labels, 936 held frames, 2 per hold of evaluate --poses 30, tuning seeds
+    # 1-6, 8-14: median |error| lower trunk's fit 1.1 deg, band 0.4 where it measured, 719 of
+    # them). Within the tolerance the two are taken as one frontal plane; beyond it the trunk is
+    # turned against its pelvis (or the band, past the small-yaw model, reads a turned one
+    # small: 35-40 deg trunks read 4-15) and keeps its own fit. Ours: 8 deg, the lumbar spine's
+    # axial rotation between waist and sacrum (pelvis_agree_deg, 5) plus the trunk fit's own
+    # error (its 90th percentile on those frames, 3.0 deg). Measured (those frames; tolerance 3 /
+    # 5 / 8 / 12: lower-trunk class right 904 / 914 / 919 / 921): lower trunk right 893 -> 919
+    # of 936 (27 right that were wrong, 1 wrong: 0.6 read 4.3, reach at 3.4 m), level 890 -> 900;
+    # the paper pipeline's own labels (cached held frames, seeds 3, 5, 11, 12, 276 frames):
+    # lower trunk 254 -> 264, level 248 -> 252, none lost; upper trunk and arms unchanged.
+    # None = off.
+    pelvis_visible_agree_deg: float | None = 8.0
 
     def __post_init__(self) -> None:
         if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]

@@ -329,10 +329,15 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
             if isinstance(fits.get(name), Ellipsoid):
                 fits[name], profile = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
                                                          intrinsics, up, name, config, axis)
-                if (name in config.pelvis_yaw_parts and hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share
-                        and (profile is None or config.pelvis_yaw_when_profiled)):
+                if name not in config.pelvis_yaw_parts:
+                    continue
+                if hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share:
+                    if profile is None or config.pelvis_yaw_when_profiled:
+                        fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config,
+                                                      profile, axis)
+                elif config.pelvis_visible_agree_deg is not None:
                     fits[name] = _with_pelvis_yaw(fits[name], depth_m, labels, intrinsics, up, name, config,
-                                                  profile, axis)
+                                                  profile, axis, visible_agree_deg=config.pelvis_visible_agree_deg)
     return fits, points
 
 
@@ -431,21 +436,31 @@ def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraI
 def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics,
                      up_cam: np.ndarray, name: str, config: EllipsoidConfig,
                      own_profile: FacingEstimate | None = None,
-                     axis_px: tuple[float, float] | None = None) -> Ellipsoid:
+                     axis_px: tuple[float, float] | None = None,
+                     visible_agree_deg: float | None = None) -> Ellipsoid:
     """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured.
 
     A band with fewer rows than pelvis_min_row_share counts when the trunk's own front profile
     (measured on its few rows bounded by its own contour, whatever its moments read) agrees with
     it within EllipsoidConfig.pelvis_agree_deg: two measurements of one frontal plane.
     own_profile: that profile when _with_profile_yaw measured it already (it took part in the
-    fit); measured here otherwise.
+    fit); measured here otherwise. visible_agree_deg: for a lower trunk whose own rows are
+    visible (EllipsoidConfig.pelvis_visible_agree_deg), the band counts only with most of its rows
+    and within this many degrees of the trunk's own fit.
     """
     est, n_band = pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
                                   depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
     if not est:
         return e
     n, _ = facing_normal(e, up_cam)
-    if est.n_rows < config.pelvis_min_row_share * n_band:
+    fit_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
+    if visible_agree_deg is not None:
+        # a visible lower trunk: the band's yaw when most of its rows measured it and the
+        # trunk's own fit (moments and profile) reads the same frontal plane within the tolerance
+        if est.n_rows < config.pelvis_min_row_share * n_band or abs(est.yaw_deg - fit_yaw) > visible_agree_deg:
+            return e
+        why = f"its own fit agrees ({fit_yaw:.1f} deg)"
+    elif est.n_rows < config.pelvis_min_row_share * n_band:
         if config.pelvis_agree_deg is None:
             return e
         own = own_profile if own_profile is not None else front_profile_yaw(
@@ -457,7 +472,7 @@ def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intr
     else:
         why = ("arms hide most of its own rows" if own_profile is not None
                else "arms hide the ends of most of its own rows")
-    turned = rotate_about_vertical(e, up_cam, est.yaw_deg - trunk_yaw_deg(n, e.center_m, up_cam))
+    turned = rotate_about_vertical(e, up_cam, est.yaw_deg - fit_yaw)
     return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
                           note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): {why}")
 

@@ -1,0 +1,69 @@
+"""A visible lower trunk takes the pelvis band's yaw when its own fit reads the same frontal plane within EllipsoidConfig.pelvis_visible_agree_deg."""
+
+import functools
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from ellipsoid_render import kinect_noise, render, trunk  # noqa: E402
+
+from kinect_io.frames import CameraIntrinsics
+from woz_console.perception.ellipsoids import EllipsoidConfig, fit_parts
+from woz_console.perception.trunk_facing import facing_normal, trunk_yaw_deg
+
+INTR = CameraIntrinsics()
+UP = np.array([0.0, -1.0, 0.0])
+OFF = EllipsoidConfig(pelvis_visible_agree_deg=None)
+
+
+@functools.lru_cache(maxsize=None)
+def _scene(lower_yaw_deg, pelvis_yaw_deg, seed=5):
+    """A lower trunk (3) over the lower body (8), no arm in front of either."""
+    z = 2.4
+    lt = trunk((0.0, 0.33, z), lower_yaw_deg, radii=(0.08, 0.155, 0.115))
+    lb = trunk((0.0, 0.71, z), pelvis_yaw_deg, radii=(0.30, 0.16, 0.115))
+    depth, lab = render([(3, lt, "cylinder"), (8, lb, "cylinder")])
+    truth = tuple(trunk_yaw_deg(facing_normal(e, UP)[0], e.center_m, UP) for e in (lt, lb))
+    return kinect_noise(depth, np.random.default_rng(seed)), lab, truth
+
+
+def _lower(depth, lab, config):
+    fits, _ = fit_parts(depth, lab, INTR, config=config, up_cam=UP)
+    e = fits["lower_trunk"]
+    return e, trunk_yaw_deg(facing_normal(e, UP)[0], e.center_m, UP)
+
+
+def test_a_visible_lower_trunk_within_the_tolerance_takes_the_pelvis_band_yaw():
+    # the lower trunk turned 6 deg, its pelvis 1 deg: within 8 deg, the band's
+    depth, lab, (lower, pelvis) = _scene(6.0, 1.0)
+    own_e, own = _lower(depth, lab, OFF)
+    assert abs(own - lower) < 1.5 and getattr(own_e, "note", "") == ""  # guard: off = its own fit
+    e, y = _lower(depth, lab, EllipsoidConfig())
+    assert abs(y - pelvis) < 1.0, (y, pelvis)
+    assert "pelvis band" in e.note and "its own fit agrees" in e.note
+
+
+def test_a_visible_lower_trunk_turned_otherwise_than_its_pelvis_keeps_its_own_yaw():
+    # 12 deg apart (past 8): the two are not one frontal plane; nothing changes
+    depth, lab, _ = _scene(8.0, -4.0)
+    assert _lower(depth, lab, EllipsoidConfig())[1] == _lower(depth, lab, OFF)[1]
+
+
+def test_seeded_synthetic_round_trip_lower_trunk_class():
+    # tuning seed 4, hold 7 (arms at the sides, leaning forward, 3.4 m), ground-truth labels:
+    # true lower-trunk yaw -0.3 deg (T); its own fit read -5.3 (N), the band 0.0
+    from kinect_io.synthetic import evaluation_scenarios
+    from woz_console.perception.nisa_features import trunk_orientation
+
+    ev = evaluation_scenarios(seed=4, n_poses=30, per_person=5)
+    frame = ev.open(realtime=False).read_frame(1650)
+    gt = frame.ground_truth
+    up = np.asarray(gt.extra["up_cam"], float)
+    assert gt.lower_trunk == "T" and gt.arm_config == "at_sides"
+    classes = []
+    for config in (OFF, EllipsoidConfig()):
+        fits, _ = fit_parts(frame.depth_m, gt.labels, frame.intrinsics, config=config, up_cam=up)
+        classes.append(trunk_orientation(fits["lower_trunk"], up, name="lower trunk").value)
+    assert classes == ["N", "T"], classes
