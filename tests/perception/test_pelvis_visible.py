@@ -67,3 +67,22 @@ def test_seeded_synthetic_round_trip_lower_trunk_class():
         fits, _ = fit_parts(frame.depth_m, gt.labels, frame.intrinsics, config=config, up_cam=up)
         classes.append(trunk_orientation(fits["lower_trunk"], up, name="lower trunk").value)
     assert classes == ["N", "T"], classes
+
+
+def test_a_visible_lower_trunk_whose_moments_read_far_off_takes_the_band_when_its_profile_agrees():
+    # the pipeline's labels can turn a lower trunk's moments by tens of degrees (tuning seed 17,
+    # hands behind the back at 3.0 m: moments 36.2, its own 21-row profile -7.8, the band -9.4
+    # on 16 of 18 rows, truth -9.3): stand-in here, its fit turned 30 deg off
+    from woz_console.perception.ellipsoids import _with_pelvis_yaw
+    from woz_console.perception.trunk_facing import rotate_about_vertical
+
+    depth, lab, (lower, pelvis) = _scene(-4.0, -5.0)
+    fits, _ = fit_parts(depth, lab, INTR, config=OFF, up_cam=UP)
+    off = rotate_about_vertical(fits["lower_trunk"], UP, 30.0)
+    cfg = EllipsoidConfig()
+    out = _with_pelvis_yaw(off, depth, lab, INTR, UP, "lower_trunk", cfg, visible_agree_deg=8.0)
+    y = trunk_yaw_deg(facing_normal(out, UP)[0], out.center_m, UP)
+    assert abs(y - pelvis) < 1.0 and "profile agrees" in out.note, (y, out.note)
+    # without the profile's agreement rule, the far-off fit stands
+    no_agree = EllipsoidConfig(pelvis_agree_deg=None)
+    assert _with_pelvis_yaw(off, depth, lab, INTR, UP, "lower_trunk", no_agree, visible_agree_deg=8.0) is off

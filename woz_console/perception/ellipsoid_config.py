@@ -202,6 +202,12 @@ class EllipsoidConfig:
     # of 936 (27 right that were wrong, 1 wrong: 0.6 read 4.3, reach at 3.4 m), level 890 -> 900;
     # the paper pipeline's own labels (cached held frames, seeds 3, 5, 11, 12, 276 frames):
     # lower trunk 254 -> 264, level 248 -> 252, none lost; upper trunk and arms unchanged.
+    # Beyond the tolerance the band still counts when the trunk's own front profile (measured
+    # whatever its moments read) agrees with it within pelvis_agree_deg, as for a band with few
+    # rows: the pipeline's labels can turn the moments by tens of degrees (tuning seed 17, hands
+    # behind the back at 3.0 m: moments 36.2, its own 21-row profile -7.8, the band -9.4, truth
+    # -9.3). Cached frames, seeds 3, 5, 11, 12, 17 (348, the pipeline's labels): lower trunk right
+    # 333 -> 335, level unchanged (317); ground-truth labels: no frame changed.
     # None = off.
     pelvis_visible_agree_deg: float | None = 8.0
 

@@ -454,13 +454,13 @@ def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intr
         return e
     n, _ = facing_normal(e, up_cam)
     fit_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
-    if visible_agree_deg is not None:
-        # a visible lower trunk: the band's yaw when most of its rows measured it and the
-        # trunk's own fit (moments and profile) reads the same frontal plane within the tolerance
-        if est.n_rows < config.pelvis_min_row_share * n_band or abs(est.yaw_deg - fit_yaw) > visible_agree_deg:
-            return e
+    few_rows = est.n_rows < config.pelvis_min_row_share * n_band
+    if visible_agree_deg is not None and few_rows:
+        return e
+    if visible_agree_deg is not None and abs(est.yaw_deg - fit_yaw) <= visible_agree_deg:
+        # a visible lower trunk whose own fit (moments and profile) reads the same frontal plane
         why = f"its own fit agrees ({fit_yaw:.1f} deg)"
-    elif est.n_rows < config.pelvis_min_row_share * n_band:
+    elif visible_agree_deg is not None or few_rows:
         if config.pelvis_agree_deg is None:
             return e
         own = own_profile if own_profile is not None else front_profile_yaw(
