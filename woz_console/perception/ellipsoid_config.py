@@ -208,6 +208,13 @@ class EllipsoidConfig:
     # behind the back at 3.0 m: moments 36.2, its own 21-row profile -7.8, the band -9.4, truth
     # -9.3). Cached frames, seeds 3, 5, 11, 12, 17 (348, the pipeline's labels): lower trunk right
     # 333 -> 335, level unchanged (317); ground-truth labels: no frame changed.
+    # evaluate.py, paper row (HEAD 9799576 -> this): --poses 30 --seed 17 90.9/84.8/0.862 ->
+    # 97.0/90.9/0.954 % (lower-trunk agreement 97 %), holds found 91.7 % either way; --quick
+    # seeds 3, 5, 7, 11, 12, 23 unchanged (91.7, 66.7, 100, 100, 91.7, 100 %), 0 phantoms.
+    # Tried and not kept: the band cut across the trunk's image axis when it leans sideways
+    # (ground-truth labels lower trunk 919 -> 889, sideways leans 118 -> 88 of 128); the band
+    # starting below the lower trunk's lowest row (the pipeline's labels 335 -> 338, ground truth
+    # 919 -> 919 with 2 gained, 2 lost: a 35 deg hands-clasped trunk read 7).
     # None = off.
     pelvis_visible_agree_deg: float | None = 8.0
 
