@@ -159,6 +159,48 @@ class TrunkConfig:
     # 0.3): the bench frames' arms at the sides make ~450 steps a frame inside the chest's band.
     # 0 = off.
     occluding_step_min_m: float = 0.0
+    # An upper arm drawn in over the chest's flank (grasping the other elbow, crossed, a hand at
+    # the chin) lies inside the chest's half-width (measured in the start pose, arms hanging
+    # beside it) at the chest's own depth: tuning seeds 3, 23, 12, 5 (held frames), GT visible
+    # chest half-width 0.087-0.128 m on those poses against a band of 0.127-0.184 m; 1100-1300
+    # GT upper-arm px a frame labelled upper trunk on crossed / grasp. What of the arm lies
+    # outside the band still shows where it ends: along a row, the run of body pixels (and
+    # sensor holes) beyond the band's outermost candidate is the arm's visible part, and an
+    # upper arm is arm_strip_breadth_ratio x H across (its diameter 2 x 0.027 H: ANSUR II biceps
+    # circumference / pi, Gordon et al. 2014; GT arm runs beside the chest measured 0.045-0.058 H,
+    # median per hold, seeds 3 and 23), so the band's candidates within that breadth of the run's
+    # outer end are the arm's (trunk_occlusion.arm_strip). Not when the run is shorter than
+    # arm_strip_min_out_px or arm_strip_min_out_share of the breadth (a flank spilling past the
+    # half-width, an arm's rounded end), nor when it is short of the breadth by less than
+    # arm_strip_min_take_share of it (an arm a little thinner than the mean hanging beside the
+    # chest: 0 took 1-3 px of chest a row there; lower-trunk class 642 -> 643 of the 715
+    # frames below with 0.25), nor when it lies more than arm_strip_behind_m behind those candidates on
+    # average (an arm behind the back or the far flank shows a sliver: the chest beside it is
+    # chest; 0.05 cut 2382 chest px beside hands behind the back, seed 23 hold 7; 0 missed the
+    # crossed arms: crossed_front 14 of 36 frames right as without the strip, 0.02 27).
+    # Measured on held frames (upper-trunk yaw class right / lower trunk / lean / UT IoU / GT
+    # upper-arm px in UT per frame), all 715 of seeds 3, 23, 12, 5 (tuned on) and 7, 11, 17:
+    # 613 -> 628 / 643 -> 643 / 699 -> 687 / .859 -> .870 / 294 -> 138 (crossed_front 36 -> 52
+    # of 72); the lean losses are upright -> forward (hand_to_chin, hands_clasped: the lean
+    # reads ~1-4 deg more forward once the arm's strip is out of the chest; level-neutral).
+    # Breadth 0.035 / 0.045 H (seeds 3, 23, 12, 5, without the take share): UT 300 / 305 of 360
+    # (0.054: 309; none: 297). evaluate (paper rows, against HEAD 9799576 at /tmp/base11):
+    # --quick --seed 12 91.7/91.7/0.850/100 % -> 100/100/1.000/100 % (hold 10, crossed_front at
+    # 2.1 m: upper-trunk yaw -21 -> -8 deg, N as true); seeds 3, 5, 7, 23, 11 rows unchanged
+    # (without the take share; seed 3 kappa .818 -> .821); --poses 30 --seed 17 93.9/87.9/0.907/
+    # 91.7 % -> 88.2/82.4/0.822/94.4 %: hold 27 (hand_to_chin, 1.1 m) found, read with lean upright
+    # for left (the pipeline reads it upright without the strip too, frame level), hold 35
+    # (at_sides, 2.1 m) lower-trunk yaw 3.9 deg for 1.3 (T/N threshold 3; 3 of 6 held frames N
+    # with and without the strip) -> level II for IV; upper-trunk agreement 88 -> 94 %; IoU upper
+    # arms .65/.61 -> .70/.68, 0 phantoms. Costs segment +0.52 ms per frame (bench_ab --reps 2,
+    # quartiles -0.15 / +1.15; arm_strip itself ~0.17 ms min-of-7 on arms-at-sides frames).
+    # OFF by default (0.054 is the value measured): levels +1 -1 on the quick seeds + seed 17,
+    # the lean's upright -> forward shift, and over the 0.3 ms budget. 0 = off.
+    arm_strip_breadth_ratio: float = 0.0
+    arm_strip_min_out_px: int = 4
+    arm_strip_min_out_share: float = 0.3
+    arm_strip_behind_m: float = 0.02
+    arm_strip_min_take_share: float = 0.25
     occluding_step_levels: float = 1.0
     occluding_step_gap_px: int = 2
     arm_corridor_grow_m: float = 0.015

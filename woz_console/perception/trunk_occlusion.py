@@ -1,4 +1,4 @@
-"""Upper-trunk pixels behind an occluding edge: an arm lying over or beside the chest, cut at the depth step of its outline (paper II-D-2, step 6)."""
+"""Upper-trunk candidates that are an arm lying over or beside the chest: beyond its outline's depth step, or the inner strip of an upper arm adjoining the chest band (paper II-D-2, step 6)."""
 
 from __future__ import annotations
 
@@ -107,3 +107,85 @@ def behind_occluding_edge(idx: np.ndarray, width: int, depth_f: np.ndarray, side
     if qr.size:
         out[np.searchsorted(idx, (qr + y0) * ww + (qc + x0) + base)] = True
     return out
+
+
+def arm_strip(upper: np.ndarray, outside: np.ndarray, width: int, depth_f: np.ndarray, breadth_px: float,
+              min_out_px: int, behind_m: float, holes: np.ndarray | None = None,
+              min_take_px: int = 1) -> np.ndarray:
+    """Which of the upper trunk's candidates ``upper`` are the inner strip of an upper arm that
+    adjoins the chest band from outside along their row, short of its breadth.
+
+    upper: (N,) ascending flat crop indices (crop width ``width``) of the chest band's candidates
+    (within the trunk's half-width of its midline); outside: flat indices of the band's other
+    body pixels (beyond the half-width); holes: (h, w) bool, the crop's foreground pixels
+    without a reading (a run crosses the sensor's holes in the arm), or None. Per row and
+    side, the run of outside pixels that starts next to the band's outermost candidate is an
+    arm's visible part when it is at least min_out_px long (a 1-3 px flank beyond a half-width
+    cut is no arm); an upper arm is breadth_px across, so the band's candidates within
+    breadth_px of the run's outer end are the arm's too -- unless the run lies more than
+    behind_m behind them on average (an arm hidden behind the back or the far flank shows a
+    sliver: the chest beside it is chest). A run a full breadth long takes nothing (an arm
+    hanging beside the chest). Returns (N,) bool."""
+    n = len(upper)
+    ww = int(width)
+    b = int(round(breadth_px))
+    none = np.zeros(n, bool)
+    if n < 60 or not len(outside) or b <= min_out_px:
+        return none
+    r0 = int(upper[0]) // ww
+    r1 = int(upper[-1]) // ww + 1
+    nr, base = r1 - r0, r0 * ww
+    at = upper - base
+    row = at // ww
+    col = at - row * ww
+    ox = np.asarray(outside)
+    ox = ox[(ox >= base) & (ox < r1 * ww)] - base
+    oz_f = np.zeros(nr * ww, bool)
+    oz_f[ox] = True
+    OZ = oz_f.reshape(nr, ww)  # outside, with a reading
+    O = OZ | holes[r0:r1] if holes is not None else OZ
+    # each row's outermost candidates (upper is in image order)
+    new = np.flatnonzero(row[1:] != row[:-1]) + 1
+    first = np.concatenate(([0], new))
+    last = np.concatenate((new - 1, [n - 1]))
+    rows = row.take(first)
+    k = np.arange(b)
+    sides = []
+    for side, edge in ((1, col.take(last)), (-1, col.take(first))):
+        oc = edge[:, None] + side * (1 + k)  # the b columns beyond the edge, outward
+        ov = (oc >= 0) & (oc < ww)
+        occ = np.clip(oc, 0, ww - 1)
+        run = O[rows[:, None], occ] & ov
+        n_out = np.where(run.all(1), b, np.argmin(run, 1))  # (the run's length, up to b)
+        cand = (n_out >= min_out_px) & (n_out <= b - max(1, int(min_take_px)))
+        if cand.any():
+            sides.append((side, edge, occ, ov, n_out, cand))
+    if not sides:  # (the common case: no arm, or arms wholly beside the chest)
+        return none
+    Z = depth_f[base:r1 * ww].reshape(nr, ww)
+    c_f = np.zeros(nr * ww, bool)
+    c_f[at] = True
+    C = c_f.reshape(nr, ww)
+    take_from = np.full(nr, ww)  # per row: candidates at columns >= take_from are the arm's (+x side)
+    take_to = np.full(nr, -1)  # ... and at columns < take_to (-x side)
+    for side, edge, occ, ov, n_out, cand in sides:
+        i = np.flatnonzero(cand)
+        rr, e, no = rows.take(i), edge.take(i), n_out.take(i)
+        occ, ov = occ[i], ov[i]
+        m = b - no  # the arm's breadth not seen outside: taken from the band
+        oz = OZ[rr[:, None], occ] & ov & (k[None, :] < no[:, None])
+        z_out = np.where(oz, Z[rr[:, None], occ], 0.0).sum(1, dtype=np.float64) / np.maximum(oz.sum(1), 1)
+        cc = e[:, None] - side * k  # the b columns from the edge inward
+        cv = (cc >= 0) & (cc < ww) & (k[None, :] < m[:, None])
+        ccc = np.clip(cc, 0, ww - 1)
+        cw = C[rr[:, None], ccc] & cv
+        nc = cw.sum(1)
+        # (the mean over the m columns' readings, per candidate there)
+        sel = cw | (OZ[rr[:, None], ccc] & cv)
+        z_c = np.where(sel, Z[rr[:, None], ccc], 0.0).sum(1, dtype=np.float64) / np.maximum(nc, 1)
+        ok = (nc > 0) & (z_out <= z_c + behind_m)
+        if side > 0:
+            take_from[rr[ok]] = (e - m + 1)[ok]
+        else:
+            take_to[rr[ok]] = (e + m)[ok]
+    return (col >= take_from.take(row)) | (col < take_to.take(row))

@@ -13,7 +13,7 @@ from woz_console.perception.partial_sort import np_median, np_percentile
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.separation import HeadAndLowerArms
 from woz_console.perception.trunk_front import _arm_corridors, _not_in_front
-from woz_console.perception.trunk_occlusion import behind_occluding_edge, step_threshold_m
+from woz_console.perception.trunk_occlusion import arm_strip, behind_occluding_edge, step_threshold_m
 from woz_console.perception.types import Box, Initialisation
 
 
@@ -152,6 +152,19 @@ def _behind_edge(upper: np.ndarray, midline, lat_f: np.ndarray, depth_f: np.ndar
                                  cfg.occluding_step_gap_px, open_px)
 
 
+def _arm_strip(upper: np.ndarray, outside: np.ndarray, depth_f: np.ndarray, w: int, stature: float,
+               fx: float, cfg, holes: np.ndarray) -> np.ndarray:
+    """(len(upper),) bool: the chest band's candidates that are an adjoining upper arm's inner
+    strip (trunk_occlusion.arm_strip, TrunkConfig.arm_strip_*); holes: (h, w) the crop's
+    foreground pixels without a reading."""
+    zs = depth_f.take(upper[:: max(1, upper.size // 500)])
+    zt = max(float(np_median(zs)) if zs.size else 2.0, 0.3)
+    b_px = cfg.arm_strip_breadth_ratio * stature * fx / zt
+    return arm_strip(upper, outside, w, depth_f, b_px,
+                     max(cfg.arm_strip_min_out_px, int(np.ceil(cfg.arm_strip_min_out_share * b_px))),
+                     cfg.arm_strip_behind_m, holes, int(np.ceil(cfg.arm_strip_min_take_share * b_px)))
+
+
 def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAndLowerArms,
                    initialisation: Initialisation, *,
                    config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG,
@@ -241,9 +254,16 @@ def segment_trunks(frame: RGBDFrame, foreground_mask: np.ndarray, parts: HeadAnd
         half_u = initialisation.chest_half_breadth_m or cfg.upper_trunk_half_width_ratio * stature
         in_u = np.abs(lat_f[idx_u] - midline) <= half_u
         upper = idx_u[in_u]
+        keep = None
+        if cfg.arm_strip_breadth_ratio > 0 and upper.size:
+            keep = ~_arm_strip(upper, idx_u[~in_u], depth_f, w, stature, frame.intrinsics.fx, cfg, fg & ~finite)
+            upper = upper[keep]
         if cfg.occluding_step_min_m > 0 and upper.size:
-            upper = upper[~_behind_edge(upper, (midline[in_u] if isinstance(midline, np.ndarray) else midline),
-                                        lat_f, depth_f, w, stature, frame.intrinsics.fx, cfg, config.foreground)]
+            mid_up = midline[in_u] if isinstance(midline, np.ndarray) else midline  # (at upper's pixels)
+            if keep is not None and isinstance(mid_up, np.ndarray):
+                mid_up = mid_up[keep]
+            upper = upper[~_behind_edge(upper, mid_up, lat_f, depth_f, w, stature, frame.intrinsics.fx, cfg,
+                                        config.foreground)]
         grow_shape, seed_px = None, 1
         corridors = None
         if cfg.arm_corridor_half_width_ratio > 0:
