@@ -208,7 +208,7 @@ class EllipsoidConfig:
     # behind the back at 3.0 m: moments 36.2, its own 21-row profile -7.8, the band -9.4, truth
     # -9.3). Cached frames, seeds 3, 5, 11, 12, 17 (348, the pipeline's labels): lower trunk right
     # 333 -> 335, level unchanged (317); ground-truth labels: no frame changed.
-    # evaluate.py, paper row (HEAD 9799576 -> this): --poses 30 --seed 17 90.9/84.8/0.862 ->
+    # evaluate.py, paper row (HEAD 9799576 -> this): --poses 30 --seed 17 93.9/87.9/0.907 ->
     # 97.0/90.9/0.954 % (lower-trunk agreement 97 %), holds found 91.7 % either way; --quick
     # seeds 3, 5, 7, 11, 12, 23 unchanged (91.7, 66.7, 100, 100, 91.7, 100 %), 0 phantoms.
     # Tried and not kept: the band cut across the trunk's image axis when it leans sideways
