@@ -8,7 +8,8 @@ import numpy as np
 from kinect_io.frames import KINECT_V1_INTRINSICS as K
 from woz_console.perception.delaunay_split import RectCache
 from woz_console.perception.segmentation_config import SegmentationConfig
-from woz_console.perception.separation import _two_strips, separate_regions
+from woz_console.perception.region_shapes import _two_strips
+from woz_console.perception.separation import separate_regions
 from woz_console.perception.types import Box, SkinRegion, SkinRegions
 from stroke_masks import lines as _lines
 

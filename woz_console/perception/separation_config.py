@@ -62,7 +62,7 @@ class SeparationConfig:
     # region's whole length (tuning seed 5 hold 10). 0 = the nearer axis alone.
     crossed_extent_margin: float = 1.0
     # Left/right of the two crossed forearms: who holds the region's extreme ends, the outer
-    # crossed_end_fraction of its pixels on each side (separation._end_reach; the ends are the
+    # crossed_end_fraction of its pixels on each side (lower_arm_sides._end_reach; the ends are the
     # hands, ~0.1-0.2 m of a 0.5-0.8 m wide region of two forearms).
     crossed_end_fraction: float = 0.1
     # Upper-arm skin below a short sleeve joined to the forearm (elbow_trim.trim_upper_arm_skin,
@@ -78,7 +78,7 @@ class SeparationConfig:
     # on every frame of a still pose, and several necks of about the same concavity competed).
     two_arms_even_split: bool = True
     # ... "away from the head" also when a Case 1 region no bigger than a head scores better
-    # than every piece by away_head_margin in separation._headness (1 = a quarter metre nearer
+    # than every piece by away_head_margin in region_shapes._headness (1 = a quarter metre nearer
     # the expected head, more than any shape difference): the head is that one. A Case 1 region
     # too big for a head that is away so is two lower arms touching too (tuning seed 11 hold 3,
     # hands clasped at 2.2 m: the V of both forearms passes eqs. (1)-(3), and its best neck went
@@ -168,7 +168,7 @@ class SeparationConfig:
     head_max_breadth_m: float = round(1.3 * _H.high, 3)
     head_max_length_m: float = round(1.2 * _A.high, 3)
     # The converse (ours): a region Table I calls Case 3b that fits within that rectangle and
-    # covers the head position (separation._contains, 0.06 m) while no region is Case 1 is the
+    # covers the head position (region_shapes._contains, 0.06 m) while no region is Case 1 is the
     # head. Table I reaches 3b there only by its fall-through (N just over eq. (1)'s N_Hmax,
     # below eq. (10)'s N_CAmax): a face on a long neck, the head bowed forward, measures
     # 1.00-1.02 x N_Hmax and alternated Case 1 / 3b frame to frame; cut at the chin, the neck
