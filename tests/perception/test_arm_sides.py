@@ -100,3 +100,32 @@ def test_only_the_box_is_searched():
     big[50:250, 100:300], bd[50:250, 100:300] = lab, depth
     out, notes = assign_arm_sides(big, bd, Box(100, 50, 300, 250), PX_PER_M, CFG)
     assert notes and (out[150:200, 140:160] == P.RIGHT_LOWER_ARM).all()
+
+
+def _crossed_scene():
+    """Forearms crossed in front, stacked across the body on one surface with the upper arms:
+    the person's left one (image right elbow) on top, its hand past the other elbow against the
+    RIGHT upper arm; the right one below, its hand against the LEFT upper arm. Labelled right
+    by who holds each end, their own elbows hidden under each other / labelled trunk."""
+    lab = np.zeros((200, 200), np.uint8)
+    depth = np.zeros((200, 200), np.float32)
+    lab[40:130, 30:50] = P.RIGHT_UPPER_ARM  # image left
+    lab[40:130, 150:170] = P.LEFT_UPPER_ARM  # image right
+    lab[40:160, 50:150] = P.UPPER_TRUNK
+    lab[100:112, 50:135] = P.LEFT_LOWER_ARM  # its hand at the right upper arm
+    lab[112:124, 65:150] = P.RIGHT_LOWER_ARM  # its hand at the left upper arm
+    depth[lab > 0] = 2.0
+    return lab, depth
+
+
+def test_crossed_forearms_keep_the_sides_of_who_holds_each_end():
+    # Each hand lies against the other side's upper arm, which the contacts read as the
+    # forearms' own (they would be exchanged); stacked across the body they are crossed
+    # forearms, sided by separation (SeparationConfig.two_arms_overlap_crossed).
+    lab, depth = _crossed_scene()
+    ev = side_evidence(lab, depth, PX_PER_M, CFG)
+    assert ev.swapped_m > 0.03 and ev.straight_m == 0.0  # (the test can fail)
+    off = replace(CFG, separation=replace(CFG.separation, two_arms_overlap_crossed=0.0))
+    assert assign_arm_sides(lab, depth, BOX, PX_PER_M, off)[1]
+    out, notes = assign_arm_sides(lab, depth, BOX, PX_PER_M, CFG)
+    assert out is lab and notes == ()

@@ -83,6 +83,23 @@ def side_evidence(lab: np.ndarray, depth_m: np.ndarray, px_per_m: float,
     return SideEvidence((out[0], out[1]))
 
 
+def _stacked_across(lab: np.ndarray, overlap_min: float) -> bool:
+    """Both lower arms lie across the body (wider than tall), one above the other: the
+    narrower one's columns lie at least overlap_min within the other's
+    (SeparationConfig.two_arms_overlap_crossed, separation's own test for crossed forearms).
+    Each hand then rests on or tucks round the other arm -- beside its upper arm, on one
+    surface with it -- so upper-arm contact weighs both pairings alike (tuning seed 5 hold 3,
+    arms crossed at 1.5 m: 22 cm of "exchanged" contact against 10 cm, the forearms sided right
+    by who holds each end of their region). 0 = off."""
+    if overlap_min <= 0:
+        return False
+    rects = [cv2.boundingRect((lab == int(p)).view(np.uint8)) for p in _FOREARMS]
+    if any(w <= h for _, _, w, h in rects):
+        return False
+    (xa, _, wa, _), (xb, _, wb, _) = rects
+    return max(0, min(xa + wa, xb + wb) - max(xa, xb)) >= overlap_min * min(wa, wb)
+
+
 def assign_arm_sides(labels: np.ndarray, depth_m: np.ndarray, box: Box, px_per_m: float,
                      config: SegmentationConfig = DEFAULT_SEGMENTATION_CONFIG) -> tuple[np.ndarray, tuple[str, ...]]:
     """Exchange the two lower arms' labels when their upper-arm contacts clearly say so.
@@ -96,6 +113,8 @@ def assign_arm_sides(labels: np.ndarray, depth_m: np.ndarray, box: Box, px_per_m
     if not cfg.arm_sides:
         return labels, ()
     crop = labels[box.y0:box.y1, box.x0:box.x1]
+    if _stacked_across(crop, config.separation.two_arms_overlap_crossed):
+        return labels, ()
     ev = side_evidence(crop, depth_m[box.y0:box.y1, box.x0:box.x1], px_per_m, config)
     if ev.reason:
         return labels, ()

@@ -125,6 +125,53 @@ def _segment_distance(xs: np.ndarray, ys: np.ndarray, c: np.ndarray, u: np.ndarr
     return np.hypot(xs - (c[0] + t * u[0]), ys - (c[1] + t * u[1]))
 
 
+def _segments(sx: np.ndarray, sy: np.ndarray, lines: list, one: np.ndarray, hw: float,
+              config: SeparationConfig) -> list[tuple[np.ndarray, np.ndarray, float, float]]:
+    """Each forearm's axis segment (centre, direction, t0, t1): its extent along its line
+    between the 1st and 99th percentiles of its points."""
+    segs = []
+    sels = (one, ~one)
+    if config.crossed_extent_margin > 0:
+        # (each forearm's extent from the points clearly nearer its axis than the other's, by
+        # crossed_extent_margin half-breadths: where near-parallel axes lie less than a forearm
+        # apart, the one forearm's end beyond the other's is split between them by distance)
+        d0, d1 = _line_distance(sx, sy, *lines[0]), _line_distance(sx, sy, *lines[1])
+        m = config.crossed_extent_margin * hw
+        clear = (d0 + m <= d1, d1 + m <= d0)
+        if min(np.count_nonzero(clear[0]), np.count_nonzero(clear[1])) >= 10:
+            sels = clear
+    for (c, u), sel in zip(lines, sels):
+        t = (sx[sel] - c[0]) * u[0] + (sy[sel] - c[1]) * u[1]
+        segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
+    return segs
+
+
+def _nearer_first(xs: np.ndarray, ys: np.ndarray, segs: list) -> np.ndarray:
+    """The points nearer the first forearm's axis segment than the second's."""
+    return _segment_distance(xs, ys, *segs[0]) <= _segment_distance(xs, ys, *segs[1])
+
+
+class _EndShares:
+    """A region's two ends along its major axis (the outer end_fraction of its points each):
+    how far apart two forearms hold them, and the two lines through its end thirds."""
+
+    def __init__(self, xs: np.ndarray, ys: np.ndarray, theta: float, end_fraction: float) -> None:
+        self.xs, self.ys = xs, ys
+        self.t = xs * math.cos(theta) + ys * math.sin(theta)
+        self.lo = self.t <= np_percentile(self.t, 100 * end_fraction)
+        self.hi = self.t >= np_percentile(self.t, 100 * (1 - end_fraction))
+
+    def apart(self, first: np.ndarray) -> float:
+        """|share of one end - share of the other| the first forearm holds (first: bool per
+        point): 1 = each forearm holds one end whole, 0 = both hold as much of each."""
+        return abs(float(first[self.lo].mean()) - float(first[self.hi].mean()))
+
+    def start_lines(self) -> list:
+        lo = self.t <= np_percentile(self.t, 100.0 / 3.0)
+        hi = self.t >= np_percentile(self.t, 200.0 / 3.0)
+        return [_pca_line(self.xs[lo], self.ys[lo]), _pca_line(self.xs[hi], self.ys[hi])]
+
+
 def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig,
                   rects: RectCache | None = None,
                   fit_max_points: int | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -139,7 +186,10 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     settles on two forearm axes; the start whose lines fit the region better (mean squared
     distance) wins, so forearms stacked in parallel still split as the paper does. Every
     pixel then goes to the nearer forearm's axis segment. When the rest after the first strip
-    is too small to be a forearm the major-axis split is kept.
+    is too small to be a forearm the major-axis split is kept. Each crossed forearm holds one
+    end of the region: a fit (or major-axis split) whose two forearms do not hold the ends
+    apart gives way to one that does, from a third start through the region's end thirds
+    (SeparationConfig.crossed_end_exclusive_min).
 
     fit_max_points: the two forearm axes are found on a regular subsample of at most this many
     pixels (None = all); every pixel is then assigned to the nearer one.
@@ -156,39 +206,57 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     sx, sy = (fx, fy) if step == 1 else (fx[::step], fy[::step])
     c1, u1, in1 = _strip_fit(sx, sy, hw, angles)
     rest = ~in1
+    theta = 0.5 * math.atan2(2 * (sx * sy).mean(), (sx * sx).mean() - (sy * sy).mean())
+    excl_min = config.crossed_end_exclusive_min
+    ends = _EndShares(sx, sy, theta, config.crossed_end_fraction) if excl_min > 0 else None
     if rest.sum() < config.crossed_min_rest_fraction * sx.size:
-        return split_major_axis(mask, rects)
+        halves = split_major_axis(mask, rects)
+        if ends is None:
+            return halves
+        # (the paper's cut too must leave each forearm one end; else the end-thirds fit, when
+        # that does: SeparationConfig.crossed_end_exclusive_min)
+        first = halves[0][ys, xs]
+        if ends.apart(first if step == 1 else first[::step]) >= excl_min:
+            return halves
+        fit = _two_lines(sx, sy, ends.start_lines(), config.crossed_refine_iterations)
+        segs = _segments(sx, sy, fit[0], fit[1], hw, config)
+        if fit[2] == float("inf") or ends.apart(_nearer_first(sx, sy, segs)) < excl_min:
+            return halves
+        one = _nearer_first(fx, fy, segs)
+        return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)
     c2, u2, _ = _strip_fit(sx[rest], sy[rest], hw, angles)
     # Second start: the paper's major-axis halves (right for forearms stacked in parallel,
     # where a strip of a forearm's width can also lie diagonally across both).
-    theta = 0.5 * math.atan2(2 * (sx * sy).mean(), (sx * sx).mean() - (sy * sy).mean())
     half = sx * -math.sin(theta) + sy * math.cos(theta) >= 0
     starts = [[(c1, u1), (c2, u2)]]
     if min(half.sum(), (~half).sum()) >= 10:
         starts.append([_pca_line(sx[half], sy[half]), _pca_line(sx[~half], sy[~half])])
-    best = None
-    for lines in starts:
-        lines, one, resid = _two_lines(sx, sy, lines, config.crossed_refine_iterations)
-        if best is None or resid < best[2] - 1e-9:
-            best = (lines, one, resid)
-    lines, one, _ = best
+    if ends is not None:
+        # Third start: the lines through the region's two end thirds along its major axis,
+        # each forearm's hand end (SeparationConfig.crossed_end_exclusive_min).
+        starts.append(ends.start_lines())
+    fits = [_two_lines(sx, sy, lines, config.crossed_refine_iterations) for lines in starts]
+    best = 0
+    for k in range(1, len(fits)):
+        if fits[k][2] < fits[best][2] - 1e-9:
+            best = k
+    if ends is None:
+        segs = _segments(sx, sy, fits[best][0], fits[best][1], hw, config)
+    else:
+        segs = [_segments(sx, sy, lines, one, hw, config) for lines, one, _ in fits]
+        # Each forearm holds one of the region's two ends (each hand reaches farther out than
+        # the other forearm's elbow): a fit whose two forearms hold about as much of each end
+        # is the two parallel diagonals of forearms stacked across the body; the best fit that
+        # holds them apart is taken instead.
+        apart = [ends.apart(_nearer_first(sx, sy, sg)) for sg in segs]
+        if apart[best] < excl_min:
+            held = [k for k in range(len(fits)) if apart[k] >= excl_min and fits[k][2] < float("inf")]
+            if held:
+                best = min(held, key=lambda k: fits[k][2])
+        segs = segs[best]
     # Final assignment by distance to each forearm's segment (its extent along its axis), so
     # a pixel beyond one forearm's end on its extended line goes to the other.
-    segs = []
-    sels = (one, ~one)
-    if config.crossed_extent_margin > 0:
-        # (each forearm's extent from the points clearly nearer its axis than the other's, by
-        # crossed_extent_margin half-breadths: where near-parallel axes lie less than a forearm
-        # apart, the one forearm's end beyond the other's is split between them by distance)
-        d0, d1 = _line_distance(sx, sy, *lines[0]), _line_distance(sx, sy, *lines[1])
-        m = config.crossed_extent_margin * hw
-        clear = (d0 + m <= d1, d1 + m <= d0)
-        if min(np.count_nonzero(clear[0]), np.count_nonzero(clear[1])) >= 10:
-            sels = clear
-    for (c, u), sel in zip(lines, sels):
-        t = (sx[sel] - c[0]) * u[0] + (sy[sel] - c[1]) * u[1]
-        segs.append((c, u, float(np_percentile(t, 1)), float(np_percentile(t, 99))))
-    one = _segment_distance(fx, fy, *segs[0]) <= _segment_distance(fx, fy, *segs[1])
+    one = _nearer_first(fx, fy, segs)
     return _pixels_mask(mask, ys, xs, one, rects), _pixels_mask(mask, ys, xs, ~one, rects)
 
 

@@ -61,6 +61,18 @@ class SeparationConfig:
     # beyond the other's straddle the midway line and stretched both segments over the
     # region's whole length (tuning seed 5 hold 10). 0 = the nearer axis alone.
     crossed_extent_margin: float = 1.0
+    # A third start for the two-line fit: the lines through the region's two end thirds along
+    # its major axis, each forearm's hand end (forearm_strips.split_crossed). A fit whose two
+    # forearms hold about as much of each of the region's ends (the outer crossed_end_fraction
+    # of its pixels) -- |share of one end - share of the other| held by the first forearm below
+    # crossed_end_exclusive_min -- is the two parallel diagonals of forearms stacked across the
+    # body (each hand reaches past the other's elbow, so each forearm holds one end): the best
+    # fit holding them apart is taken instead; so is the end-thirds fit for a region split by
+    # the major axis (one strip nearly covering it). Measured (separate_regions replayed on
+    # every 5th held frame of quick tuning seeds 3, 5, 7, 11, 12, 23): diagonal fits hold the
+    # ends 0.01-0.16 apart, fits along the forearms 0.4-1.0 (0.47-0.52 for seed 12 hold 8's
+    # stacked grasp, kept); 0.3 between. 0 = off.
+    crossed_end_exclusive_min: float = 0.3
     # Left/right of the two crossed forearms: who holds the region's extreme ends, the outer
     # crossed_end_fraction of its pixels on each side (lower_arm_sides._end_reach; the ends are the
     # hands, ~0.1-0.2 m of a 0.5-0.8 m wide region of two forearms).
