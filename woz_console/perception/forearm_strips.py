@@ -240,20 +240,20 @@ def split_crossed(mask: np.ndarray, px_per_m: float, *, config: SeparationConfig
     for k in range(1, len(fits)):
         if fits[k][2] < fits[best][2] - 1e-9:
             best = k
-    if ends is None:
-        segs = _segments(sx, sy, fits[best][0], fits[best][1], hw, config)
-    else:
-        segs = [_segments(sx, sy, lines, one, hw, config) for lines, one, _ in fits]
+    segs = _segments(sx, sy, fits[best][0], fits[best][1], hw, config)
+    if ends is not None and ends.apart(_nearer_first(sx, sy, segs)) < excl_min:
         # Each forearm holds one of the region's two ends (each hand reaches farther out than
         # the other forearm's elbow): a fit whose two forearms hold about as much of each end
         # is the two parallel diagonals of forearms stacked across the body; the best fit that
         # holds them apart is taken instead.
-        apart = [ends.apart(_nearer_first(sx, sy, sg)) for sg in segs]
-        if apart[best] < excl_min:
-            held = [k for k in range(len(fits)) if apart[k] >= excl_min and fits[k][2] < float("inf")]
-            if held:
-                best = min(held, key=lambda k: fits[k][2])
-        segs = segs[best]
+        held = []
+        for k, (lines, one, resid) in enumerate(fits):
+            if k != best and resid < float("inf"):
+                sg = _segments(sx, sy, lines, one, hw, config)
+                if ends.apart(_nearer_first(sx, sy, sg)) >= excl_min:
+                    held.append((resid, k, sg))
+        if held:
+            _, best, segs = min(held, key=lambda h: (h[0], h[1]))
     # Final assignment by distance to each forearm's segment (its extent along its axis), so
     # a pixel beyond one forearm's end on its extended line goes to the other.
     one = _nearer_first(fx, fy, segs)
