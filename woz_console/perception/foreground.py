@@ -346,14 +346,23 @@ def _has_skin(comp: _Component, labels: np.ndarray, rgb: np.ndarray, config: Seg
 def _attached(seed: _Component, comps: list[_Component], labels: np.ndarray, cfg: ForegroundConfig,
               ds: int, intr: CameraIntrinsics, rounds: int = 4) -> list[_Component]:
     """Components touching the seed, or touching those (within merge_gap_px, a few hops: head
-    -> neck -> trunk across the self-occlusion under the chin), at a depth an arm could be at."""
+    -> neck -> trunk across the self-occlusion under the chin), at a depth an arm could be at,
+    and within a person's size of the seed: the seed's box and the piece's together at most
+    person_max_width_m wide and person_max_height_m tall at the seed's depth, as a person must
+    be (_looks_like_person; ForegroundConfig.attach_within_person_size: a desk beside the
+    person, touched by their hand, is smaller than a wall but runs on sideways)."""
     g = cfg.merge_gap_px
     by_label = {c.label: c for c in comps}
     ok_labels = set()
+    m_per_cell_x, m_per_cell_y = ds * seed.depth_m / intr.fx, ds * seed.depth_m / intr.fy
     for c in comps:
         area = c.n_px * (ds * c.depth_m) ** 2 / (intr.fx * intr.fy)
+        width_m = (max(seed.x0 + seed.w, c.x0 + c.w) - min(seed.x0, c.x0)) * m_per_cell_x
+        height_m = (max(seed.y0 + seed.h, c.y0 + c.h) - min(seed.y0, c.y0)) * m_per_cell_y
         if (c.label != seed.label and area < 0.5  # not a wall or a table
-                and seed.depth_m - cfg.merge_front_m <= c.depth_m <= seed.depth_m + cfg.merge_behind_m):
+                and seed.depth_m - cfg.merge_front_m <= c.depth_m <= seed.depth_m + cfg.merge_behind_m
+                and (not cfg.attach_within_person_size
+                     or (width_m <= cfg.person_max_width_m and height_m <= cfg.person_max_height_m))):
             ok_labels.add(c.label)
     members: set[int] = set()
     frontier = {seed.label}

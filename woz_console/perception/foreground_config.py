@@ -36,6 +36,13 @@ class ForegroundConfig:
     merge_gap_px: int = 3
     merge_front_m: float = 0.7
     merge_behind_m: float = 0.35
+    # ... and only within a person's size: the seed's box and the piece's together at most
+    # person_max_width_m wide and person_max_height_m tall (below), the person test's own
+    # bounds. A desk or table beside the person (smaller than a wall, at the person's depth)
+    # touched by their hand was attached, and the person's box ran on to the image's border
+    # (tuning seed 11 hold 10, reach at 3.4 m: a desk with its monitor, 0.30 m^2, on alternate
+    # frames; the box 1.9 m wide, the tracker then took it for something else 0.8 m away).
+    attach_within_person_size: bool = True
     # ... and so may a piece smaller than the speck floor (0.01 m^2 at max_depth_m, which
     # candidates for the person must pass): a hand split off at the wrist. A hanging hand is seen
     # edge-on, ~0.03 m thick (hand thickness at the metacarpals, ANSUR II ~0.03 m) and 0.19 m long
