@@ -21,12 +21,12 @@ def _boxes(dx=0, dy=0, drop=()):
     return out
 
 
-def _run(seq, config=StaticPoseConfig()):
+def _run(seq, config=StaticPoseConfig(), estimate_occluded_s=0.0):
     """seq: list of (t_s, boxes). Returns (detections, ends) as lists of StaticUpdate."""
     state = StaticTrackerState()
     detected, ended = [], []
     for t, boxes in seq:
-        state, upd = update(state, boxes, t, image_size=SIZE, config=config)
+        state, upd = update(state, boxes, t, image_size=SIZE, config=config, estimate_occluded_s=estimate_occluded_s)
         if upd.detected:
             detected.append(upd)
         if upd.ended:
@@ -233,3 +233,38 @@ def test_sliver_ratio_is_the_limit_measure_boxes_applies():
         assert (m is not None) == present == (r >= 1 - cfg.marginal_band)
         if present:
             assert m.marginal == marginal == (r < 1 + cfg.marginal_band)
+
+
+def test_an_occluded_part_is_estimated_from_its_adjoining_part():
+    """Paper, Results: occluded parts are estimated "from previous frames and the present location
+    of adjoining body parts" (update's estimate_occluded_s). A lower arm hidden for 0.5 s at a time
+    (longer than max_glitch_s) while its upper arm stays: the hold goes on; hidden while its
+    upper arm moves 20 px: a change; with no upper arm seen: a change as before."""
+
+    def boxes(i, upper_dx=0, upper=True):
+        b = _boxes(drop=("left_lower_arm",) if (i // 15) % 2 else ())
+        b["left_upper_arm"] = Box(375 + upper_dx, 120, 405 + upper_dx, 200) if upper else None
+        return b
+
+    seq = [(i / FPS, boxes(i)) for i in range(int(5 * FPS))]
+    detected, _ = _run(seq, estimate_occluded_s=1.5)
+    assert len(detected) == 1 and detected[0].t_start == 0.0
+    assert _run(seq)[0] == []  # off (the default so far): each hiding broke the hold
+    moved = [(i / FPS, boxes(i, upper_dx=20 if i >= 2 * FPS else 0)) for i in range(int(5 * FPS))]
+    assert _run(moved, estimate_occluded_s=1.5)[0] == []  # 2 s, then 3 s: neither 4 s
+    no_upper = [(i / FPS, boxes(i, upper=False)) for i in range(int(5 * FPS))]
+    assert _run(no_upper, estimate_occluded_s=1.5)[0] == []
+
+
+def test_a_part_missing_longer_than_the_estimate_window_is_gone_from_its_first_missing_frame():
+    """An arm moved behind the back while its upper arm stays: estimated for estimate_occluded_s,
+    then a change that ended the static pose at the frame the lower arm went missing."""
+    def boxes(i):
+        b = _boxes(drop=("left_lower_arm",) if i >= 5 * FPS else ())
+        b["left_upper_arm"] = Box(375, 120, 405, 200)
+        return b
+
+    seq = [(i / FPS, boxes(i)) for i in range(int(9 * FPS))]
+    detected, ended = _run(seq, estimate_occluded_s=1.5)
+    assert len(detected) == 1 and detected[0].t_start == 0.0
+    assert abs(ended[0].t_end - 5.0) < 1e-9  # not 6.5 s, when it was found gone

@@ -58,6 +58,14 @@ class PipelineSettings:
     # detection fit's CPU (fit_classify_ms) on its frame, 1 s apart. 1 = the detection frame only.
     pose_fits: int = 4
     pose_fit_interval_s: float = 1.0
+    # Paper, Results: "we estimate occluded body parts by utilizing ellipsoid parameters from
+    # previous frames and the present location of adjoining body parts". > 0: so also for the
+    # static-pose comparison (II-E) -- a part seen in the hold's reference but missing from a
+    # frame is, for up to this long (source s), its reference box moved with an adjoining part
+    # seen in both, instead of a change (static_pose.update's estimate_occluded_s); missing
+    # longer, it is gone. Appearing stays a change. 0: off. (A static-pose rule: its home is
+    # StaticPoseConfig, in classification_config.py.)
+    estimate_occluded_s: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -219,7 +227,8 @@ class Pipeline:
         boxes = parts.boxes if parts is not None else None
         h, w = frame.depth_m.shape
         self._static_state, upd = sp.update(self._static_state, boxes, frame.t_s, image_size=(w, h),
-                                            config=self.config.static_pose)
+                                            config=self.config.static_pose,
+                                            estimate_occluded_s=self.config.pipeline.estimate_occluded_s)
         if parts is not None:
             self._remember_arms(frame, parts)
         timings["static_ms"] = _ms(t0)

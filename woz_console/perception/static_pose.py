@@ -10,7 +10,7 @@ pose). Comparing with the set's mean rather than its first frame is deliberate t
 often begins while the limbs are still settling (the last 1-2 % of the movement), and a first
 frame from that tail would leave the settled pose near the tolerance for the whole hold.
 
-Rules for parts that come and go (ours; the paper is silent):
+Rules for parts that come and go (ours, but for the occluded parts of the paper's Results):
 - a part missing in both the reference and the frame is consistent; a sliver of a part (box
   below ``min_part_box`` of the image in both dimensions, or below ``min_part_area_of_trunk``
   of the upper trunk's box area) counts as missing (a peeking hand or upper arm);
@@ -19,6 +19,15 @@ Rules for parts that come and go (ours; the paper is silent):
   just over it and sometimes just under, with no change of pose. A marginal part is consistent
   with its absence and with another marginal measurement; it compares normally with a fully
   visible one (the hand coming out from behind the back is a change);
+- a part seen in the reference but missing from the frame is occluded, and for up to
+  ``estimate_occluded_s`` (update's keyword) of source time it is estimated as the paper's
+  Results estimate occluded parts, "from previous frames and the present location of
+  adjoining body parts": the reference's box, moved with an adjoining part of the reverse tree
+  (reverse_tree.TREE_PARENTS) seen in both. Missing longer, it is gone (an arm moved behind
+  the back, not a forearm hidden for a moment): a change from its first missing frame.
+  That estimate (its size kept, its centroid moved as the adjoining part's) is within the
+  tolerance whenever the adjoining part is, whose own comparison decides; with no adjoining
+  part seen in both, the disappearance is a change;
 - otherwise a part appearing or disappearing is a change, like leaving the tolerance;
 - a change must persist for more than ``max_glitch_s`` of source time to break the hold
   (segmentation dropouts of a few frames are forgiven, and do not enter the reference); the
@@ -38,7 +47,13 @@ from dataclasses import dataclass, replace
 from typing import Mapping, NamedTuple
 
 from woz_console.perception.classification_config import StaticPoseConfig
+from woz_console.perception.reverse_tree import TREE_PARENTS
 from woz_console.perception.types import Box
+
+# The reverse tree's links, both ways: the parts an occluded part is estimated against.
+ADJOINING: Mapping[str, tuple[str, ...]] = {
+    name: tuple(sorted(set(parents) | {child for child, ps in TREE_PARENTS.items() if name in ps}))
+    for name, parents in TREE_PARENTS.items()}
 
 
 class PartMeasure(NamedTuple):
@@ -67,6 +82,8 @@ class StaticTrackerState:
     glitch_frames: int = 0  # consecutive frames that differ from the reference
     glitch_t: float | None = None  # time of the first of them (source clock)
     last_t: float | None = None
+    # (part, time it went missing) of the parts estimated as occluded (update's estimate_occluded_s)
+    occluded_since: tuple[tuple[str, float], ...] = ()
     # (t, measurement) of the run's frames within hold_s, while it is not yet a static pose:
     # where a broken run may begin again (StaticPoseConfig.rebase_step_s)
     history: tuple[tuple[float, Mapping[str, PartMeasure] | None], ...] = ()
@@ -124,15 +141,21 @@ def sliver_ratio(box: Box, trunk: Box | None, image_size: tuple[int, int], *,
 
 
 def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str, PartMeasure | None],
-              tolerance: float) -> bool:
+              tolerance: float, *, estimate_occluded: bool = False, gone: frozenset[str] = frozenset()) -> bool:
     """True when every part is within tolerance of the reference (missing in both = consistent;
-    a marginal part is consistent with absence and with another marginal one)."""
+    a marginal part is consistent with absence and with another marginal one; with
+    estimate_occluded, a part missing from the frame -- but those in gone -- is consistent when
+    an adjoining part is seen in both: its estimate moves with that part, compared in its own
+    right)."""
     for name in set(reference) | set(current):
         a, b = reference.get(name), current.get(name)
         if a is None and b is None:
             continue
         if a is None or b is None:
             if (a or b).marginal:
+                continue
+            if b is None and estimate_occluded and name not in gone and any(
+                    reference.get(k) is not None and current.get(k) is not None for k in ADJOINING.get(name, ())):
                 continue
             return False
         if a.marginal and b.marginal:
@@ -143,21 +166,26 @@ def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str,
 
 
 def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_s: float, *,
-           image_size: tuple[int, int],
-           config: StaticPoseConfig = StaticPoseConfig()) -> tuple[StaticTrackerState, StaticUpdate]:
+           image_size: tuple[int, int], config: StaticPoseConfig = StaticPoseConfig(),
+           estimate_occluded_s: float = 0.0) -> tuple[StaticTrackerState, StaticUpdate]:
     """Advance the tracker by one frame.
 
     Args:
         boxes: the frame's part boxes (BodyParts.boxes), or None when no person was segmented.
         t_s: the frame's source timestamp (seconds).
         image_size: (width, height) in pixels, for the normalisation.
+        estimate_occluded_s: for up to this long a part missing from the frame is estimated
+            from the reference and an adjoining part (paper, Results; see the module doc), not
+            counted as a change; 0: never.
     """
     current = measure_boxes(boxes, image_size, config=config)
-    return _advance(state, current, t_s, config, rebase=config.rebase_step_s > 0)
+    return _advance(state, current, t_s, config, rebase=config.rebase_step_s > 0,
+                    estimate_occluded_s=estimate_occluded_s)
 
 
 def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None] | None, t_s: float,
-             config: StaticPoseConfig, *, rebase: bool) -> tuple[StaticTrackerState, StaticUpdate]:
+             config: StaticPoseConfig, *, rebase: bool,
+             estimate_occluded_s: float = 0.0) -> tuple[StaticTrackerState, StaticUpdate]:
     """update() on a frame's measurement (measure_boxes); rebase: a broken run may begin again
     at an earlier frame of it (_rebased)."""
     if state.last_t is not None and t_s < state.last_t:
@@ -169,7 +197,11 @@ def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
 
     assert state.t_start is not None
     history = _history(state, current, t_s, config)
-    if current is not None and same_pose(state.reference, current, config.tolerance):
+    since, gone = _occluded(state, current, t_s, estimate_occluded_s)
+    if since != state.occluded_since:
+        state = replace(state, occluded_since=since)
+    if current is not None and same_pose(state.reference, current, config.tolerance,
+                                         estimate_occluded=estimate_occluded_s > 0, gone=gone):
         held = t_s - state.t_start
         reference, n = _add_to_mean(state.reference, state.n_frames, current)
         if state.t_detected is None and held >= config.hold_s:
@@ -180,8 +212,8 @@ def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
                         history=history),
                 StaticUpdate(held_s=held, t_start=state.t_start, t_detected=state.t_detected))
 
-    # This frame differs from the reference.
-    glitch_t = state.glitch_t if state.glitch_frames else t_s
+    # This frame differs from the reference (a part gone since it went missing).
+    glitch_t = state.glitch_t if state.glitch_frames else min([t_s] + [t for n, t in since if n in gone])
     glitches = state.glitch_frames + 1
     if t_s - glitch_t <= config.max_glitch_s:
         return (replace(state, glitch_frames=glitches, glitch_t=glitch_t, last_t=t_s, history=history),
@@ -189,7 +221,7 @@ def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
     # The change persisted: the hold ended at the first differing frame.
     ended = state.t_detected is not None
     if rebase and not ended and current is not None and glitch_t - state.t_start >= config.rebase_min_held_s:
-        again = _rebased(history, state.t_start, config)
+        again = _rebased(history, state.t_start, config, estimate_occluded_s)
         if again is not None:
             return again
     result = StaticUpdate(held_s=0.0, ended=ended, t_start=state.t_start if ended else None,
@@ -204,6 +236,20 @@ def finish(state: StaticTrackerState) -> tuple[StaticTrackerState, StaticUpdate]
         return StaticTrackerState(), StaticUpdate(held_s=0.0)
     return StaticTrackerState(), StaticUpdate(held_s=0.0, ended=True, t_start=state.t_start,
                                               t_detected=state.t_detected, t_end=state.last_t)
+
+
+def _occluded(state: StaticTrackerState, current: Mapping[str, PartMeasure | None] | None, t_s: float,
+              window_s: float) -> tuple[tuple[tuple[str, float], ...], frozenset[str]]:
+    """(part, time it went missing) of the reference's parts missing from this frame, and those
+    missing longer than window_s (gone: no longer estimated). Nothing when window_s is 0."""
+    if window_s <= 0 or state.reference is None:
+        return (), frozenset()
+    if current is None:  # (no person on this frame: a glitch or the end of the run)
+        return state.occluded_since, frozenset()
+    was = dict(state.occluded_since)
+    since = tuple((n, was.get(n, t_s)) for n, a in state.reference.items()
+                  if a is not None and not a.marginal and current.get(n) is None)
+    return since, frozenset(n for n, t in since if t_s - t > window_s)
 
 
 def _start(current: Mapping[str, PartMeasure | None], t_s: float) -> StaticTrackerState:
@@ -223,7 +269,7 @@ def _history(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
     return kept[k:] + ((t_s, current),)
 
 
-def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig
+def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig, estimate_occluded_s: float = 0.0
              ) -> tuple[StaticTrackerState, StaticUpdate] | None:
     """The broken run begun again at the earliest of its frames (one every rebase_step_s, after
     its old start and within rebase_window_s of it) from which the rule holds through the last
@@ -244,7 +290,7 @@ def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig
         t0, m0 = history[k]
         state = _start(m0, t0)
         for t, m in history[k + 1:]:
-            state, _ = _advance(state, m, t, config, rebase=False)
+            state, _ = _advance(state, m, t, config, rebase=False, estimate_occluded_s=estimate_occluded_s)
             if state.t_start != t0:
                 break
         else:
@@ -269,9 +315,9 @@ def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
     for name in set(reference) | set(current):
         a, b = reference.get(name), current.get(name)
         if a is None or b is None:
-            # A marginal part seen on one side only: keep what the reference had. Once it
-            # has been marginal in this hold, its absence stays consistent.
-            out[name] = a._replace(marginal=True) if a is not None else None
+            # A marginal part seen on one side only, or an occluded one (estimate_occluded_s:
+            # its estimate is the reference's box): keep what the reference had.
+            out[name] = a
             continue
         out[name] = PartMeasure((a.cx * n + b.cx) / (n + 1), (a.cy * n + b.cy) / (n + 1),
                                 (a.w * n + b.w) / (n + 1), (a.h * n + b.h) / (n + 1),
