@@ -268,3 +268,17 @@ def test_a_part_missing_longer_than_the_estimate_window_is_gone_from_its_first_m
     detected, ended = _run(seq, estimate_occluded_s=1.5)
     assert len(detected) == 1 and detected[0].t_start == 0.0
     assert abs(ended[0].t_end - 5.0) < 1e-9  # not 6.5 s, when it was found gone
+
+
+def test_the_pipeline_estimates_occluded_parts_by_default():
+    """PipelineSettings.estimate_occluded_s (on at 1 s): the hidden-forearm hold above is held."""
+    from woz_console.perception.pipeline import PipelineSettings
+
+    window = PipelineSettings().estimate_occluded_s
+    seq = []
+    for i in range(int(5 * FPS)):
+        b = _boxes(drop=("left_lower_arm",) if (i // 15) % 2 else ())
+        b["left_upper_arm"] = Box(375, 120, 405, 200)
+        seq.append((i / FPS, b))
+    assert window >= 0.5  # (each hiding lasts 0.5 s)
+    assert len(_run(seq, estimate_occluded_s=window)[0]) == 1
