@@ -47,14 +47,13 @@ def _part_changes(ref: dict, cur: dict, tol: float) -> list[str]:
     return out
 
 
-def _replay(frames: list[dict], cfg, estimate_occluded_s: float = 0.0) -> tuple[float, list[tuple[float, list[str]]]]:
+def _replay(frames: list[dict], cfg) -> tuple[float, list[tuple[float, list[str]]]]:
     """The pipeline's own static-pose tracker (II-E) over one hold's frames ->
-    (longest run s, [(t, parts that broke a run)]); estimate_occluded_s as PipelineSettings'."""
+    (longest run s, [(t, parts that broke a run)])."""
     state, breaks, best = sp.StaticTrackerState(), [], 0.0
     for f in frames:
         before = state
-        state, upd = sp.update(state, f["boxes"], f["t"], image_size=f["size"], config=cfg,
-                               estimate_occluded_s=estimate_occluded_s)
+        state, upd = sp.update(state, f["boxes"], f["t"], image_size=f["size"], config=cfg)
         best = max(best, upd.held_s)
         if before.reference is not None and state.t_start != before.t_start:
             cur = f["measure"]
@@ -63,7 +62,7 @@ def _replay(frames: list[dict], cfg, estimate_occluded_s: float = 0.0) -> tuple[
     return best, breaks
 
 
-def _cause(frames: list[dict], hold, cfg, estimate_occluded_s: float = 0.0) -> str:
+def _cause(frames: list[dict], hold, cfg) -> str:
     """One line: why a missed hold was missed (most frames without parts: their reason; else
     the part that broke the static-pose runs most often)."""
     no_parts = Counter(f["status"] for f in frames if f["measure"] is None)
@@ -71,7 +70,7 @@ def _cause(frames: list[dict], hold, cfg, estimate_occluded_s: float = 0.0) -> s
         why = no_parts.most_common(1)[0][0]
         # (numbers in the reason vary frame to frame: keep its words)
         return why.split(":")[0] + (": " + why.split(":")[1].strip()[:60] if ":" in why else "")
-    _, breaks = _replay(frames, cfg, estimate_occluded_s)
+    _, breaks = _replay(frames, cfg)
     parts = Counter(ch.split(":")[0] for _, chs in breaks for ch in chs)
     return f"box jitter ({', '.join(p for p, _ in parts.most_common(2))})" if parts else "segmented but no run of 4 s"
 
@@ -130,7 +129,6 @@ def main() -> int:
     holds = {h.hold_id: h for h in ev.holds}
     pipe = Pipeline(PipelineConfig())
     cfg = pipe.config.static_pose
-    occluded = pipe.config.pipeline.estimate_occluded_s
     per_hold: dict[int, list[dict]] = defaultdict(list)
     found: set[int] = set()
     poses: dict = {}  # hold id -> the static pose found in it (its features, printed per hold)
@@ -165,7 +163,7 @@ def main() -> int:
     for hid, frames in per_hold.items():
         if hid in found or (args.hold and hid not in args.hold):
             continue
-        tally[_cause(frames, holds[hid], cfg, occluded)] += 1
+        tally[_cause(frames, holds[hid], cfg)] += 1
     n_holds = len([h for h in per_hold if not args.hold or h in args.hold])
     print(f"holds found: {n_holds - sum(tally.values())} of {n_holds}; missed by cause:")
     for why, n in tally.most_common():
@@ -179,7 +177,7 @@ def main() -> int:
         h, frames = holds[hid], per_hold[hid]
         phases = Counter(f["phase"] for f in frames)
         reasons = Counter(f["status"] for f in frames if f["measure"] is None)
-        best, breaks = _replay(frames, cfg, occluded)
+        best, breaks = _replay(frames, cfg)
         mark = "FOUND" if hid in found else "MISSED"
         print(f"\nhold {hid} {h.pose_name}/{h.arm_config} at {h.distance_m:.1f} m, "
               f"{h.t_end_s - h.t_start_s:.1f} s: {mark}; longest run {best:.1f} s; phases {dict(phases)}")

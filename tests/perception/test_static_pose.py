@@ -1,5 +1,7 @@
 """Static-pose timing [II-E] on constructed box sequences: hold length, jitter, jumps, dropouts."""
 
+from dataclasses import replace
+
 import numpy as np
 
 from woz_console.perception.classification_config import StaticPoseConfig
@@ -22,11 +24,13 @@ def _boxes(dx=0, dy=0, drop=()):
 
 
 def _run(seq, config=StaticPoseConfig(), estimate_occluded_s=0.0):
-    """seq: list of (t_s, boxes). Returns (detections, ends) as lists of StaticUpdate."""
+    """seq: list of (t_s, boxes). Returns (detections, ends) as lists of StaticUpdate.
+    estimate_occluded_s replaces the config's (0: these tests' rules without the estimate)."""
+    config = replace(config, estimate_occluded_s=estimate_occluded_s)
     state = StaticTrackerState()
     detected, ended = [], []
     for t, boxes in seq:
-        state, upd = update(state, boxes, t, image_size=SIZE, config=config, estimate_occluded_s=estimate_occluded_s)
+        state, upd = update(state, boxes, t, image_size=SIZE, config=config)
         if upd.detected:
             detected.append(upd)
         if upd.ended:
@@ -237,7 +241,7 @@ def test_sliver_ratio_is_the_limit_measure_boxes_applies():
 
 def test_an_occluded_part_is_estimated_from_its_adjoining_part():
     """Paper, Results: occluded parts are estimated "from previous frames and the present location
-    of adjoining body parts" (update's estimate_occluded_s). A lower arm hidden for 0.5 s at a time
+    of adjoining body parts" (StaticPoseConfig.estimate_occluded_s). A lower arm hidden for 0.5 s at a time
     (longer than max_glitch_s) while its upper arm stays: the hold goes on; hidden while its
     upper arm moves 20 px: a change; with no upper arm seen: a change as before."""
 
@@ -249,7 +253,7 @@ def test_an_occluded_part_is_estimated_from_its_adjoining_part():
     seq = [(i / FPS, boxes(i)) for i in range(int(5 * FPS))]
     detected, _ = _run(seq, estimate_occluded_s=1.5)
     assert len(detected) == 1 and detected[0].t_start == 0.0
-    assert _run(seq)[0] == []  # off (the default so far): each hiding broke the hold
+    assert _run(seq)[0] == []  # off: each hiding broke the hold
     moved = [(i / FPS, boxes(i, upper_dx=20 if i >= 2 * FPS else 0)) for i in range(int(5 * FPS))]
     assert _run(moved, estimate_occluded_s=1.5)[0] == []  # 2 s, then 3 s: neither 4 s
     no_upper = [(i / FPS, boxes(i, upper=False)) for i in range(int(5 * FPS))]
@@ -271,10 +275,11 @@ def test_a_part_missing_longer_than_the_estimate_window_is_gone_from_its_first_m
 
 
 def test_the_pipeline_estimates_occluded_parts_by_default():
-    """PipelineSettings.estimate_occluded_s (on at 1 s): the hidden-forearm hold above is held."""
-    from woz_console.perception.pipeline import PipelineSettings
+    """StaticPoseConfig.estimate_occluded_s (on at 1 s, the pipeline's static_pose config): the
+    hidden-forearm hold above is held."""
+    from woz_console.perception.pipeline import PipelineConfig
 
-    window = PipelineSettings().estimate_occluded_s
+    window = PipelineConfig().static_pose.estimate_occluded_s
     seq = []
     for i in range(int(5 * FPS)):
         b = _boxes(drop=("left_lower_arm",) if (i // 15) % 2 else ())

@@ -63,6 +63,19 @@ class StaticPoseConfig:
     rebase_step_s: float = 0.2
     rebase_window_s: float = 0.6
     rebase_min_held_s: float = 2.0
+    # Paper, Results: "we estimate occluded body parts by utilizing ellipsoid parameters from
+    # previous frames and the present location of adjoining body parts". > 0: so also for the
+    # static-pose comparison (II-E) -- a part seen in the hold's reference but missing from a
+    # frame is, for up to this long (source s), its reference box moved with an adjoining part
+    # seen in both, instead of a change (static_pose.same_pose); missing longer, it is gone.
+    # Appearing stays a change. 0: off. 1 s: an arm's movement between postures lasts 0.5-1 s (Flash & Hogan 1985, J. Neurosci. 5(7), as for max_glitch_s), so a part
+    # missing longer than a movement takes has moved (behind the back), not been hidden for a
+    # moment. Measured (part boxes of quick seeds 3, 5, 7, 11, 12, 23 + --poses 30 --seed 17
+    # replayed, 108 holds): found 103 at 0, 105 at 0.5-2 s and unbounded, 100 and 1 phantom at
+    # 3 s; evaluate at 1 s: seed 7 found 91.7 -> 100 %, seed 17 91.7 -> 94.4 % (level 93.9 ->
+    # 91.2 %, 31 right either way: the hold found, 27, hand to chin at 1.1 m, reads a left lean
+    # upright), the others' rows unchanged, 0 phantoms.
+    estimate_occluded_s: float = 1.0
     # Ours: a frame with none of these parts found is "no person": no pose can be held.
     required_parts: tuple[str, ...] = ("upper_trunk",)
     # Paper II-E tracks the boxes of the body parts the model is built from (II-F: the seven

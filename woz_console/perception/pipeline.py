@@ -58,20 +58,6 @@ class PipelineSettings:
     # detection fit's CPU (fit_classify_ms) on its frame, 1 s apart. 1 = the detection frame only.
     pose_fits: int = 4
     pose_fit_interval_s: float = 1.0
-    # Paper, Results: "we estimate occluded body parts by utilizing ellipsoid parameters from
-    # previous frames and the present location of adjoining body parts". > 0: so also for the
-    # static-pose comparison (II-E) -- a part seen in the hold's reference but missing from a
-    # frame is, for up to this long (source s), its reference box moved with an adjoining part
-    # seen in both, instead of a change (static_pose.update's estimate_occluded_s); missing
-    # longer, it is gone. Appearing stays a change. 0: off. (A static-pose rule: its home is
-    # StaticPoseConfig, in classification_config.py.) 1 s: an arm's movement between postures
-    # lasts 0.5-1 s (Flash & Hogan 1985, J. Neurosci. 5(7), as for max_glitch_s), so a part
-    # missing longer than a movement takes has moved (behind the back), not been hidden for a
-    # moment. Measured (part boxes of quick seeds 3, 5, 7, 11, 12, 23 + --poses 30 --seed 17
-    # replayed, 108 holds): found 103 at 0, 105 at 0.5-2 s and unbounded, 100 and 1 phantom at
-    # 3 s; evaluate at 1 s: seed 7 found 91.7 -> 100 %, seed 17 91.7 -> 94.4 % (level 90.9 ->
-    # 91.2 %), the others' rows unchanged, 0 phantoms.
-    estimate_occluded_s: float = 1.0
 
 
 @dataclass(frozen=True)
@@ -233,8 +219,7 @@ class Pipeline:
         boxes = parts.boxes if parts is not None else None
         h, w = frame.depth_m.shape
         self._static_state, upd = sp.update(self._static_state, boxes, frame.t_s, image_size=(w, h),
-                                            config=self.config.static_pose,
-                                            estimate_occluded_s=self.config.pipeline.estimate_occluded_s)
+                                            config=self.config.static_pose)
         if parts is not None:
             self._remember_arms(frame, parts)
         timings["static_ms"] = _ms(t0)

@@ -20,7 +20,7 @@ Rules for parts that come and go (ours, but for the occluded parts of the paper'
   with its absence and with another marginal measurement; it compares normally with a fully
   visible one (the hand coming out from behind the back is a change);
 - a part seen in the reference but missing from the frame is occluded, and for up to
-  ``estimate_occluded_s`` (update's keyword) of source time it is estimated as the paper's
+  ``StaticPoseConfig.estimate_occluded_s`` of source time it is estimated as the paper's
   Results estimate occluded parts, "from previous frames and the present location of
   adjoining body parts": the reference's box, moved with an adjoining part of the reverse tree
   (reverse_tree.TREE_PARENTS) seen in both. Missing longer, it is gone (an arm moved behind
@@ -82,7 +82,7 @@ class StaticTrackerState:
     glitch_frames: int = 0  # consecutive frames that differ from the reference
     glitch_t: float | None = None  # time of the first of them (source clock)
     last_t: float | None = None
-    # (part, time it went missing) of the parts estimated as occluded (update's estimate_occluded_s)
+    # (part, time it went missing) of the parts estimated as occluded (StaticPoseConfig.estimate_occluded_s)
     occluded_since: tuple[tuple[str, float], ...] = ()
     # (t, measurement) of the run's frames within hold_s, while it is not yet a static pose:
     # where a broken run may begin again (StaticPoseConfig.rebase_step_s)
@@ -166,26 +166,21 @@ def same_pose(reference: Mapping[str, PartMeasure | None], current: Mapping[str,
 
 
 def update(state: StaticTrackerState, boxes: Mapping[str, Box | None] | None, t_s: float, *,
-           image_size: tuple[int, int], config: StaticPoseConfig = StaticPoseConfig(),
-           estimate_occluded_s: float = 0.0) -> tuple[StaticTrackerState, StaticUpdate]:
+           image_size: tuple[int, int],
+           config: StaticPoseConfig = StaticPoseConfig()) -> tuple[StaticTrackerState, StaticUpdate]:
     """Advance the tracker by one frame.
 
     Args:
         boxes: the frame's part boxes (BodyParts.boxes), or None when no person was segmented.
         t_s: the frame's source timestamp (seconds).
         image_size: (width, height) in pixels, for the normalisation.
-        estimate_occluded_s: for up to this long a part missing from the frame is estimated
-            from the reference and an adjoining part (paper, Results; see the module doc), not
-            counted as a change; 0: never.
     """
     current = measure_boxes(boxes, image_size, config=config)
-    return _advance(state, current, t_s, config, rebase=config.rebase_step_s > 0,
-                    estimate_occluded_s=estimate_occluded_s)
+    return _advance(state, current, t_s, config, rebase=config.rebase_step_s > 0)
 
 
 def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None] | None, t_s: float,
-             config: StaticPoseConfig, *, rebase: bool,
-             estimate_occluded_s: float = 0.0) -> tuple[StaticTrackerState, StaticUpdate]:
+             config: StaticPoseConfig, *, rebase: bool) -> tuple[StaticTrackerState, StaticUpdate]:
     """update() on a frame's measurement (measure_boxes); rebase: a broken run may begin again
     at an earlier frame of it (_rebased)."""
     if state.last_t is not None and t_s < state.last_t:
@@ -197,11 +192,11 @@ def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
 
     assert state.t_start is not None
     history = _history(state, current, t_s, config)
-    since, gone = _occluded(state, current, t_s, estimate_occluded_s)
+    since, gone = _occluded(state, current, t_s, config.estimate_occluded_s)
     if since != state.occluded_since:
         state = replace(state, occluded_since=since)
     if current is not None and same_pose(state.reference, current, config.tolerance,
-                                         estimate_occluded=estimate_occluded_s > 0, gone=gone):
+                                         estimate_occluded=config.estimate_occluded_s > 0, gone=gone):
         held = t_s - state.t_start
         reference, n = _add_to_mean(state.reference, state.n_frames, current)
         if state.t_detected is None and held >= config.hold_s:
@@ -221,7 +216,7 @@ def _advance(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
     # The change persisted: the hold ended at the first differing frame.
     ended = state.t_detected is not None
     if rebase and not ended and current is not None and glitch_t - state.t_start >= config.rebase_min_held_s:
-        again = _rebased(history, state.t_start, config, estimate_occluded_s)
+        again = _rebased(history, state.t_start, config)
         if again is not None:
             return again
     result = StaticUpdate(held_s=0.0, ended=ended, t_start=state.t_start if ended else None,
@@ -269,7 +264,7 @@ def _history(state: StaticTrackerState, current: Mapping[str, PartMeasure | None
     return kept[k:] + ((t_s, current),)
 
 
-def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig, estimate_occluded_s: float = 0.0
+def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig
              ) -> tuple[StaticTrackerState, StaticUpdate] | None:
     """The broken run begun again at the earliest of its frames (one every rebase_step_s, after
     its old start and within rebase_window_s of it) from which the rule holds through the last
@@ -290,7 +285,7 @@ def _rebased(history: tuple, t_old_start: float, config: StaticPoseConfig, estim
         t0, m0 = history[k]
         state = _start(m0, t0)
         for t, m in history[k + 1:]:
-            state, _ = _advance(state, m, t, config, rebase=False, estimate_occluded_s=estimate_occluded_s)
+            state, _ = _advance(state, m, t, config, rebase=False)
             if state.t_start != t0:
                 break
         else:
@@ -315,8 +310,8 @@ def _add_to_mean(reference: Mapping[str, PartMeasure | None], n: int,
     for name in set(reference) | set(current):
         a, b = reference.get(name), current.get(name)
         if a is None or b is None:
-            # A marginal part seen on one side only, or an occluded one (estimate_occluded_s:
-            # its estimate is the reference's box): keep what the reference had.
+            # A marginal part seen on one side only, or an occluded one (its estimate is the
+            # reference's box, StaticPoseConfig.estimate_occluded_s): keep what the reference had.
             out[name] = a
             continue
         out[name] = PartMeasure((a.cx * n + b.cx) / (n + 1), (a.cy * n + b.cy) / (n + 1),
