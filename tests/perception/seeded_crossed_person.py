@@ -1,9 +1,13 @@
 """A seeded synthetic person for trunk tests: the start pose at 1.9 m, then arms crossed in front at 1.6 m."""
 from __future__ import annotations
 
+import numpy as np
+
+from kinect_io.body import PartLabel
 from kinect_io.synthetic import evaluation_scenarios
 from woz_console.perception.foreground import extract_foreground
 from woz_console.perception.initialisation import detect_initialisation
+from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
 
 
@@ -17,3 +21,14 @@ def crossed_arms_person(config: SegmentationConfig):
     init = detect_initialisation(start, extract_foreground(start, config=config), config=config)
     assert init, init
     return init, start, crossed
+
+
+def arm_in_upper_trunk(frame, init, config: SegmentationConfig) -> tuple[int, float]:
+    """(ground-truth upper-arm pixels labelled upper trunk, upper-trunk IoU) of frame segmented
+    with config from init."""
+    labels = segment_body_parts(frame, initialisation=init, config=config).labels
+    gt = frame.ground_truth.labels
+    ut = int(PartLabel.UPPER_TRUNK)
+    arms = np.isin(gt, [PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM])
+    iou = ((labels == ut) & (gt == ut)).sum() / max(1, ((labels == ut) | (gt == ut)).sum())
+    return int((labels[arms] == ut).sum()), float(iou)

@@ -90,26 +90,16 @@ def test_segment_trunks_with_the_strip_gives_the_crossed_arms_back_and_keeps_the
     # trunk; the start pose (arms hanging beside the chest) keeps its upper trunk.
     from dataclasses import replace
 
-    from kinect_io.body import PartLabel
-    from seeded_crossed_person import crossed_arms_person
-    from woz_console.perception.segmentation import segment_body_parts
+    from seeded_crossed_person import arm_in_upper_trunk, crossed_arms_person
     from woz_console.perception.segmentation_config import SegmentationConfig
 
     off = SegmentationConfig()
     on = replace(off, trunks=replace(off.trunks, arm_strip_breadth_ratio=0.054))
     init, start, crossed = crossed_arms_person(off)
-    ut = int(PartLabel.UPPER_TRUNK)
 
-    def arm_in_trunk(frame, cfg):
-        labels = segment_body_parts(frame, initialisation=init, config=cfg).labels
-        gt = frame.ground_truth.labels
-        arms = np.isin(gt, [PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM])
-        iou = ((labels == ut) & (gt == ut)).sum() / max(1, ((labels == ut) | (gt == ut)).sum())
-        return int((labels[arms] == ut).sum()), iou
-
-    n_off, iou_off = arm_in_trunk(crossed, off)
-    n_on, iou_on = arm_in_trunk(crossed, on)
-    assert n_on < n_off, (n_on, n_off)
-    _, start_off = arm_in_trunk(start, off)
-    _, start_on = arm_in_trunk(start, on)
+    n_off, iou_off = arm_in_upper_trunk(crossed, init, off)
+    n_on, iou_on = arm_in_upper_trunk(crossed, init, on)
+    assert n_on < n_off and iou_on > iou_off, (n_on, n_off, iou_on, iou_off)  # (992 -> 107, .794 -> .863)
+    _, start_off = arm_in_upper_trunk(start, init, off)
+    _, start_on = arm_in_upper_trunk(start, init, on)
     assert start_on > start_off - 0.01
