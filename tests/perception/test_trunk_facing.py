@@ -130,3 +130,20 @@ def test_three_clean_rows_give_a_profile_two_do_not():
     d2, l2 = _hide_flank_except(depth, lab, {mid - 20, mid + 20})
     est2 = front_profile_yaw(d2, l2, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
     assert not est2 and "rows" in est2.reason
+
+
+@pytest.mark.parametrize("yaw", [8.0, -6.0, 0.0])
+def test_rows_an_arm_bounds_are_bisected_at_the_midline(yaw):
+    # An arm covers the trunk's right flank over its whole height (arms beside or across the
+    # chest): no row is bounded by the trunk's own contour on both sides, so the profile has no
+    # estimate; with the trunk's midline given, those rows are bisected there and read its yaw.
+    arm = Ellipsoid(np.array([-0.12, 0.0, 1.85]), np.array([0.4, 0.05, 0.05]),
+                    np.stack([np.array([0, 1.0, 0]), np.array([1.0, 0, 0]), np.array([0, 0, -1.0])], 1))
+    depth, lab, ut = _scene(yaw, 2.0, arm=arm, seed=3)
+    assert not front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17)
+    ends = INTR.project(np.stack([ut.center_m + [0.0, -0.2, 0.0], ut.center_m + [0.0, 0.2, 0.0]]))
+    midline = ((float(ends[0, 0]), float(ends[0, 1])), (float(ends[1, 0]), float(ends[1, 1])))
+    est = front_profile_yaw(depth, lab, 2, INTR, UP, occluders=ARMS, depth_ratio=0.12 / 0.17, midline_px=midline)
+    truth = trunk_yaw_deg(facing_normal(ut, UP)[0], ut.center_m, UP)
+    assert est, est
+    assert abs(est.yaw_deg - truth) < 2.0, (est, truth)

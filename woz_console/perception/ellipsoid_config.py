@@ -130,6 +130,22 @@ class EllipsoidConfig:
     # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
     # short lower trunk).
     facing_profile_weight: float = 0.5
+    # Trunks whose front profile, when too few slices are bounded by the trunk's own contour
+    # (arms across or beside the chest: docs/nisa_definitions.md's frontal plane is then hidden
+    # at both flanks), is measured on the slices an arm bounds, each bisected where it crosses
+    # the trunk's image midline (head -> lower trunk centroids, the axis clip_symmetric uses)
+    # instead of between its contour points (trunk_facing._slices). () = off. Measured (frame
+    # harness: fit + classify on cached held frames, 2 per hold of evaluate --poses 30, OFF ->
+    # ('upper_trunk',)): ground-truth labels, tuning seeds 1-6, 8-14 (936 frames): upper-trunk
+    # class right 885 -> 896 (11 gained: grasp_other_elbow 8, hand_to_chin 3; none lost), level
+    # 900 -> 904 (none lost); the pipeline's labels, seeds 3, 5, 11, 12, 17 (348 frames): upper
+    # trunk 305 -> 309 (5 gained, 1 lost: 2.8 -> 3.1 deg, truth 0.4), level 317 -> 314 (two
+    # upper trunks read right expose a lower trunk read wrong: seed 11 hold 21, reach, T/N ->
+    # N/N; the lost one). Off: the pipeline's arm pixels labelled trunk bias the midline rows
+    # (grasp_other_elbow, seed 3 hold 11: -24 deg, truth -0.3; ground-truth labels -4.5).
+    # evaluate.py (main e2e526c, paper row): --poses 30 --seed 17 94.1/88.2/0.911/94.4 % and
+    # --quick --seed 3 91.7/91.7/0.818/100 % either way (reports identical but for timing).
+    profile_midline_parts: tuple[str, ...] = ()
     facing: FacingConfig = field(default_factory=FacingConfig)
     # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
     # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a

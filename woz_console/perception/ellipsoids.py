@@ -328,7 +328,9 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         for name in config.vertical_parts:
             if isinstance(fits.get(name), Ellipsoid):
                 fits[name], profile = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
-                                                         intrinsics, up, name, config, axis)
+                                                         intrinsics, up, name, config, axis,
+                                                         midline if midline is not None or not config.profile_midline_parts
+                                                         else _trunk_midline_px(labels))
                 if name not in config.pelvis_yaw_parts:
                     continue
                 if hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share:
@@ -387,12 +389,14 @@ def block_points(depth_m: np.ndarray, mask: np.ndarray, origin: tuple[int, int],
 
 def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, label: int,
                       intrinsics: CameraIntrinsics, up_cam: np.ndarray, name: str,
-                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None
+                      config: EllipsoidConfig, axis_px: tuple[float, float] | None = None,
+                      midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None
                       ) -> tuple[Ellipsoid, FacingEstimate | None]:
     """The trunk ellipsoid turned about the vertical to the weighted mean of its yaw and its front-profile yaw.
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
     a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
+    midline_px: the trunk's image midline, for EllipsoidConfig.profile_midline_parts.
     Returns (the ellipsoid, the profile's estimate when it took part, else None).
     """
     n, _ = facing_normal(e, up_cam)
@@ -401,6 +405,11 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
         return e, None
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
+    if not est and name in config.profile_midline_parts and midline_px is not None:
+        # too few slices bounded by the trunk's own contour: those an arm bounds, bisected at the midline
+        est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
+                                depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px,
+                                midline_px=midline_px, config=config.facing)
     if not est:
         return e, None
     w = config.facing_profile_weight

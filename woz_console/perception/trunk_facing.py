@@ -167,7 +167,8 @@ class _Slices:
 
 def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
             axis_px: tuple[float, float] = (0.0, -1.0), depth_m: np.ndarray | None = None,
-            behind_m: float | None = None) -> _Slices | None:
+            behind_m: float | None = None,
+            midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None) -> _Slices | None:
     """Bin a part's pixels into slices perpendicular to axis_px (its image axis, (du, dv) pointing up).
 
     A slice's end is the part's silhouette when the pixel just beyond it (and, for slices
@@ -176,6 +177,9 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
     contour there) nor off the image. With depth_m and behind_m, an occluder pixel more than
     behind_m farther than the slice's end pixel is behind the part there (an arm hanging beside
     or behind the trunk): it hides nothing, so that end is the part's own silhouette.
+    With midline_px (two image points of the trunk's midline), a slice with a hidden end is
+    bisected where it crosses the midline instead, its half-width the longer of its two sides
+    from there (the hidden end lies at least that far out), and counts as clean.
     """
     H, W = labels.shape
     a = np.asarray(axis_px, float)
@@ -219,8 +223,19 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
                 hides &= ~((z_end > 0) & (z_n > z_end + behind_m))
             clean &= inside & ~hides
     t_mid = 0.5 * (np.where(has, lo, 0.0) + np.where(has, hi, 0.0))
-    mid = np.stack([s_c * a[0] + t_mid * p[0], s_c * a[1] + t_mid * p[1]], axis=1)
     width = np.where(has, np.where(has, hi, 0.0) - np.where(has, lo, 0.0) + 1.0, 0.0)
+    if midline_px is not None:
+        m0, m1 = np.asarray(midline_px[0], float), np.asarray(midline_px[1], float)
+        d = m1 - m0
+        if abs(d @ a) > 1e-6 * np.linalg.norm(d) + 1e-12:
+            # where each slice (s = s_c) crosses the midline m0 + lam d
+            t_line = (m0 + ((s_c - m0 @ a) / (d @ a))[:, None] * d) @ p
+            hidden = has & ~clean & (t_line > lo) & (t_line < hi)
+            t_mid = np.where(hidden, t_line, t_mid)
+            width = np.where(hidden, 2.0 * np.maximum(t_line - np.where(has, lo, 0.0),
+                                                      np.where(has, hi, 0.0) - t_line) + 1.0, width)
+            clean = clean | hidden
+    mid = np.stack([s_c * a[0] + t_mid * p[0], s_c * a[1] + t_mid * p[1]], axis=1)
     return _Slices(us, vs, b, clean, mid, width)
 
 
@@ -237,6 +252,7 @@ def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np
 def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intrinsics: CameraIntrinsics,
                       up_cam: np.ndarray, *, occluders: tuple[int, ...], depth_ratio: float,
                       axis_px: tuple[float, float] | None = None,
+                      midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None,
                       config: FacingConfig = FacingConfig()) -> FacingEstimate | FacingFailure:
     """The yaw of one trunk part from its slices' front-surface slopes (see the module docstring).
 
@@ -249,11 +265,13 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
         axis_px: the trunk's axis in the image, (du, dv) pointing up: slices are cut across it,
             so that a trunk leaning sideways is cut across its own axis (a slice along the
             image rows would cross its end caps asymmetrically). Default: the image rows.
+        midline_px: the trunk's midline in the image ((u, v), (u, v)): slices whose contour an
+            arm hides are bisected where they cross it instead of dropped (see _slices).
     """
     up = _unit(np.asarray(up_cam, float))
     sl = _slices(labels, label, occluders, axis_px if axis_px is not None else (0.0, -1.0),
                  depth_m=depth_m if config.occluder_behind_m is not None else None,
-                 behind_m=config.occluder_behind_m)
+                 behind_m=config.occluder_behind_m, midline_px=midline_px)
     if sl is None:
         return FacingFailure("part not in the image")
     n_rows = len(sl.clean)
