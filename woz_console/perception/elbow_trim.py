@@ -39,14 +39,16 @@ def _ends(mask: np.ndarray, offset_px: tuple[int, int] = (0, 0),
 
 def elbow_end(mask: np.ndarray, midline_x_px: float, px_per_m: float, *,
               lateral_tie_m: float = 0.08, offset_px: tuple[int, int] = (0, 0),
-              rects: RectCache | None = None) -> np.ndarray:
+              rects: RectCache | None = None,
+              ends: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """The end of a lower arm nearer the elbow (image x, y).
 
     The elbow is the more lateral end (farther from the body midline): the hand reaches in
     towards the head, chin, other arm or lap. When both ends are about equally lateral (arm
-    hanging) the elbow is the upper end. (Crossed arms: see separate_regions.)
+    hanging) the elbow is the upper end. (Crossed arms: see separate_regions.) ends: _ends(mask,
+    offset_px) when the caller has them.
     """
-    e0, e1 = _ends(mask, offset_px, rects)
+    e0, e1 = _ends(mask, offset_px, rects) if ends is None else ends
     lat0, lat1 = abs(e0[0] - midline_x_px), abs(e1[0] - midline_x_px)
     if abs(lat0 - lat1) > lateral_tie_m * px_per_m:
         return e0 if lat0 > lat1 else e1

@@ -7,6 +7,7 @@ import math
 import cv2
 import numpy as np
 
+from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.delaunay_split import RectCache, _rect
 from woz_console.perception.elbow_trim import _ends, _nonzero, elbow_end, trim_upper_arm_skin
 from woz_console.perception.partial_sort import np_percentile
@@ -64,16 +65,66 @@ def _end_reach(a: np.ndarray, b: np.ndarray, end_fraction: float, rects: RectCac
     return out
 
 
+def _end_point_m(mask: np.ndarray, end_px: np.ndarray, depth_image_m: np.ndarray, radius_px: int,
+                 intrinsics: CameraIntrinsics) -> np.ndarray | None:
+    """Camera-frame (x, y, z) metres of a region's end: the median depth of its pixels within
+    radius_px of the end point (None without a valid depth there)."""
+    h, w = mask.shape
+    x, y = int(round(end_px[0])), int(round(end_px[1]))
+    y0, y1 = max(0, y - radius_px), min(h, y + radius_px + 1)
+    x0, x1 = max(0, x - radius_px), min(w, x + radius_px + 1)
+    z = depth_image_m[y0:y1, x0:x1][mask[y0:y1, x0:x1]]
+    z = z[np.isfinite(z) & (z > 0)]
+    if z.size == 0:
+        return None
+    zm = float(np.median(z))
+    return np.array([(end_px[0] - intrinsics.cx) * zm / intrinsics.fx,
+                     (end_px[1] - intrinsics.cy) * zm / intrinsics.fy, zm])
+
+
+def reaching_elbow_end(mask: np.ndarray, depth_image_m: np.ndarray | None, intrinsics: CameraIntrinsics | None,
+                       px_per_m: float, cfg: SeparationConfig, person_depth_m: float,
+                       rects: RectCache | None = None,
+                       ends: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray | None:
+    """The elbow end (image x, y) of a forearm pointing at the camera, or None.
+
+    A forearm whose line between its two ends leaves the image plane by more than
+    SeparationConfig.reach_elbow_min_deg, its nearer end at least reach_hand_front_min_m in
+    front of the person's depth, reaches forwards (towards the robot): its hand is the nearer
+    end and its elbow the farther one, at the body's side of the reach. There "the more lateral
+    end" (elbow_end) can be the hand: a hand reaching across the midline lies farther out than
+    its elbow (tuning seed 17 hold 8). (A hand on the head or hip can lie behind its elbow,
+    the forearm as steep, but not in front of the body.) ends: _ends(mask) when the caller has them.
+    """
+    if cfg.reach_elbow_min_deg <= 0 or depth_image_m is None or intrinsics is None:
+        return None
+    e0, e1 = _ends(mask, rects=rects) if ends is None else ends
+    r = max(2, int(round(cfg.reach_end_radius_m * px_per_m)))
+    p0 = _end_point_m(mask, e0, depth_image_m, r, intrinsics)
+    p1 = _end_point_m(mask, e1, depth_image_m, r, intrinsics)
+    if p0 is None or p1 is None:
+        return None
+    d = p1 - p0
+    if math.degrees(math.atan2(abs(d[2]), math.hypot(d[0], d[1]))) <= cfg.reach_elbow_min_deg \
+            or min(p0[2], p1[2]) > person_depth_m - cfg.reach_hand_front_min_m:
+        return None
+    return e0 if p0[2] > p1[2] else e1
+
+
 def side_lower_arms(arms: list[tuple[np.ndarray, bool]], head: np.ndarray | None,
                     strip_pairs: list[tuple[int, int]], *, midline_x_px: float, px_per_m: float,
                     cfg: SeparationConfig, rects: RectCache,
-                    notes: list[str]) -> tuple[np.ndarray | None, np.ndarray | None]:
+                    notes: list[str], depth_image_m: np.ndarray | None = None,
+                    intrinsics: CameraIntrinsics | None = None,
+                    person_depth_m: float = 0.0) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The person's (left, right) lower arm among at most two separated pieces.
 
     arms: (mask, from crossed arms) pairs; strip_pairs: ids of the two forearm strips of one
     region away from the head (two lower arms touching). The person faces the camera, so the
     person's left is the image's right. Upper-arm skin below a sleeve is trimmed here
-    (SeparationConfig.upper_arm_trim); notes are appended to.
+    (SeparationConfig.upper_arm_trim); notes are appended to. depth_image_m / intrinsics /
+    person_depth_m: the frame's depth and the person's, for a forearm reaching at the camera
+    (reaching_elbow_end; without them, off).
     """
     if len(arms) == 2 and not any(c for _, c in arms) and cfg.two_arms_overlap_crossed > 0 \
             and {id(arms[0][0]), id(arms[1][0])} in [set(p) for p in strip_pairs] \
@@ -89,6 +140,7 @@ def side_lower_arms(arms: list[tuple[np.ndarray, bool]], head: np.ndarray | None
     reach = _end_reach(pair[0], pair[1], cfg.crossed_end_fraction, rects) if len(pair) == 2 else {}
     sided = []
     elbows: dict[int, np.ndarray] = {}
+    reaching = False
     for m, crossed in arms:
         if crossed and id(m) in reach:
             # (see below) the forearm holding more of the region's image-right end is the
@@ -105,7 +157,13 @@ def side_lower_arms(arms: list[tuple[np.ndarray, bool]], head: np.ndarray | None
             xs = _nonzero(m, rects)[1]
             ex = -(0.5 * (xs.min() + xs.max()) - midline_x_px) + midline_x_px
         else:
-            elbows[id(m)] = elbow_end(m, midline_x_px, px_per_m, rects=rects)
+            ends = _ends(m, rects=rects)
+            reach_elbow = reaching_elbow_end(m, depth_image_m, intrinsics, px_per_m, cfg, person_depth_m, rects, ends)
+            if reach_elbow is not None:
+                reaching = True
+                notes.append("a forearm reaches at the camera: its elbow is its farther end")
+            elbows[id(m)] = elbow_end(m, midline_x_px, px_per_m, rects=rects, ends=ends) \
+                if reach_elbow is None else reach_elbow
             ex = elbows[id(m)][0]
         sided.append((ex - midline_x_px, m))
     if cfg.upper_arm_trim:
@@ -114,7 +172,10 @@ def side_lower_arms(arms: list[tuple[np.ndarray, bool]], head: np.ndarray | None
                   else trim_upper_arm_skin(m, midline_x_px, px_per_m, cfg, elbow_px=elbows.get(id(m)), rects=rects))
                  for e, m in sided]
     left = right = None
-    if len(sided) == 2 and head is not None and cfg.hand_at_head_sides and not any(c for _, c in arms):
+    if len(sided) == 2 and head is not None and cfg.hand_at_head_sides and not any(c for _, c in arms) \
+            and not reaching:
+        # (A forearm pointing at the camera can overlap the face in the image while its hand is
+        # far in front of it: its depth, not its touching the head, says where its elbow is.)
         at_head = [_touches(m, head, cfg.hand_at_head_gap_m * px_per_m, rects) for _, m in sided]
         if at_head[0] != at_head[1]:
             # One hand is at the head (chin, cheek, crown): that forearm's elbow is its end

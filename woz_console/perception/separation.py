@@ -413,5 +413,7 @@ class _Separation:
         head = self.pick_head()
         self.two_lower_arms()
         left, right = side_lower_arms(self.arms, head, self.strip_pairs, midline_x_px=self.midline_x_px,
-                                      px_per_m=self.px_per_m, cfg=self.cfg, rects=self.rects, notes=self.notes)
+                                      px_per_m=self.px_per_m, cfg=self.cfg, rects=self.rects, notes=self.notes,
+                                      depth_image_m=self.depth_image_m, intrinsics=self.intrinsics,
+                                      person_depth_m=self.depth_m)
         return HeadAndLowerArms(head, left, right, tuple(self.notes))

@@ -149,6 +149,20 @@ class SeparationConfig:
     # within a hand's breadth, _LAB.high, of it), the other hand holds that elbow (Fig. 4a): the
     # other forearm's far end is its elbow and decides (ours).
     hand_at_head_support_gap_m: float = _LAB.high
+    # A lower arm whose ends' 3D line leaves the image plane by more than reach_elbow_min_deg
+    # and whose nearer end lies at least reach_hand_front_min_m in front of the person's depth
+    # points at the camera (a reach towards the robot): its elbow is its farther end, not its
+    # more lateral one (lower_arm_sides.reaching_elbow_end; ours). The hand is then farther in
+    # front of the body than the smallest person's forearm (FOREARM_LENGTH_RATIO 0.146 H at
+    # STATURE_MIN_M 1.40 m = 0.20 m) could bring a hand resting on it. Measured (tuning seeds 3,
+    # 5, 7, 23 every 10th held frame, seed 17 holds 8/23/29; person depth - nearer end, angle):
+    # the seven reach holds 0.41-0.57 m, 48-73 deg; the steep forearms that are not reaching --
+    # hand on head 0.04 / 0.10 m, 46 / 51 deg (there the farther end is the hand), hands on hips
+    # -0.06 m, 46 deg. Each end's depth is the median over the region's pixels within
+    # reach_end_radius_m of it (a hand's breadth / 3). 0 = off.
+    reach_elbow_min_deg: float = 45.0
+    reach_hand_front_min_m: float = round(anth.FOREARM_LENGTH_RATIO * anth.STATURE_MIN_M, 3)
+    reach_end_radius_m: float = 0.03
     upper_arm_trim: bool = True
     # The elbow's neck is looked for among chords whose both ends lie within
     # upper_arm_neck_reach_m of the elbow end (below), not as the region's best neck checked
