@@ -29,6 +29,9 @@ class FloorPlane:
     # the floor's height there but hardly its tilt, so it should not define the vertical.
     depth_spread_m: float = 0.0
     support_cam_m: np.ndarray | None = None  # (N, 3) the supporting floor points, camera frame
+    # The room's far wall, seen in the same fit (_far_wall): camera-frame unit normal (pointing
+    # away from the camera) and offset, a point p on it where normal . p = offset_m; None: none.
+    far_wall: tuple[float, float, float, float] | None = None
 
     def as_tuple(self) -> tuple[float, float, float, float]:
         return (*self.up_cam, self.camera_height_m)
@@ -42,6 +45,19 @@ class FloorPlane:
             n = self.up_cam
             return n[0] * ru + n[1] * rv + n[2]
         return self._kept(self._ray_cache, (shape, intr, ds), make)
+
+    def ray_dot_wall(self, shape: tuple[int, int], intr: CameraIntrinsics, ds: int) -> np.ndarray:
+        """(h, w) float32 far-wall normal . (pixel ray with z = 1) on a grid of every ds-th pixel:
+        a reading z lies z * this - offset behind the wall (kept like ray_dot_up)."""
+        def make() -> np.ndarray:
+            ru, rv = _rays(shape, intr, ds)
+            n = self.far_wall
+            return n[0] * ru + n[1] * rv + n[2]
+        return self._kept(self._wall_ray_cache, (shape, intr, ds), make)
+
+    @cached_property
+    def _wall_ray_cache(self) -> dict:
+        return {}
 
     def support_pixels(self, shape: tuple[int, int], intr: CameraIntrinsics) -> tuple[np.ndarray, np.ndarray]:
         """(u, v) intp pixels of the supporting points inside an image of this shape (kept per
@@ -127,7 +143,8 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
     norm = np.linalg.norm(n, axis=1)
     good = norm > 1e-9
     n[good] /= norm[good, None]
-    wall = _wall_normal(depth_m, intrinsics, config) if config.wall_reference else None
+    wall_plane = _wall_plane(depth_m, intrinsics, config) if config.wall_reference else None
+    wall = wall_plane[0] if wall_plane is not None else None
     if wall is not None:
         # Walls are vertical: the floor's normal is perpendicular to the wall's (FloorConfig.wall_reference).
         n -= np.outer(n @ wall, wall)
@@ -191,11 +208,43 @@ def fit_floor_plane(depth_m: np.ndarray, intrinsics: CameraIntrinsics, *, config
             break
     inl = pts[np.abs(pts @ normal + height) < tol]
     spread = percentile(inl[:, 2], 95) - percentile(inl[:, 2], 5) if inl.shape[0] else 0.0
-    return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread, inl[::max(1, len(inl) // 500)])
+    far = _far_wall(depth_m, intrinsics, wall_plane, config) if wall_plane is not None else None
+    return FloorPlane(tuple(float(x) for x in normal), height, int(counts[best]), spread,
+                      inl[::max(1, len(inl) // 500)], far)
+
+
+def _far_wall(depth_m: np.ndarray, intr: CameraIntrinsics, wall: tuple[np.ndarray, float],
+              config: FloorConfig) -> tuple[float, float, float, float] | None:
+    """The wall plane as (normal away from the camera, offset) when it bounds the room: at most
+    max_below_fraction of the readings lie more than below_margin_m behind it, as the floor has
+    nothing below it (a cabinet front has the wall behind it; FloorConfig.far_wall)."""
+    if not config.far_wall:
+        return None
+    normal, offset = wall
+    if offset < 0:
+        normal, offset = -normal, -offset
+    step = max(1, config.wall_grid_step_px)
+    h, w = depth_m.shape
+    sub = depth_m[::step, ::step]
+    vv, uu = np.mgrid[0:h:step, 0:w:step]
+    ok = sub > 0
+    if not ok.any():
+        return None
+    behind = intr.backproject(uu[ok], vv[ok], sub[ok]) @ normal - offset
+    if float((behind > config.below_margin_m).mean()) > config.max_below_fraction:
+        return None
+    return (*(float(x) for x in normal), float(offset))
 
 
 def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> np.ndarray | None:
     """Unit normal of the largest vertical plane in view (a wall, a cabinet front), or None
+    when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
+    plane = _wall_plane(depth_m, intr, config)
+    return None if plane is None else plane[0]
+
+
+def _wall_plane(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> tuple[np.ndarray, float] | None:
+    """The largest vertical plane in view as (unit normal, offset: normal . p on it), or None
     when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
     h, w = depth_m.shape
     step = max(1, config.wall_grid_step_px)
@@ -278,7 +327,8 @@ def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfi
     span_v = percentile(inl @ vert, 98) - percentile(inl @ vert, 2)
     if span_h < config.wall_min_width_m or span_v < config.wall_min_height_m:
         return None
-    return normal / np.linalg.norm(normal)
+    scale = float(np.linalg.norm(normal))
+    return normal / scale, offset / scale
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,7 +10,7 @@ import numpy as np
 
 from kinect_io.frames import CameraIntrinsics, RGBDFrame
 from woz_console.perception.floor_plane import FloorFailure, FloorPlane, fit_floor_plane
-from woz_console.perception.foreground_growth import add_limb_ends, grow_full_resolution
+from woz_console.perception.foreground_growth import add_limb_ends, grow_full_resolution, on_far_wall
 from woz_console.perception.kinect_noise import (kinect_axial_sigma_m, kinect_disparity_step_m,
                                                kinect_edge_threshold_m)
 from woz_console.perception.mask_views import label_mask
@@ -122,11 +122,15 @@ def _limb_piece_min_area_m2(z_m: float, cfg: ForegroundConfig, intr: CameraIntri
 
 def _find_people(z: np.ndarray, valid: np.ndarray, rgb: np.ndarray, cfg: ForegroundConfig,
                  config: SegmentationConfig, intr: CameraIntrinsics, ds: int, H: int,
-                 floor: "FloorPlane | None") -> tuple[np.ndarray, list[_Component], list[_Component], list[_Component]]:
+                 floor: "FloorPlane | None", wall: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, list[_Component], list[_Component], list[_Component]]:
     """The downsampled grid's depth components at cfg's edge threshold -> (labels, components,
     pieces (attachment candidates below the speck floor), the person-like components).
-    rgb: the full-resolution image (skin is looked for on the grid's pixels of it)."""
+    rgb: the full-resolution image (skin is looked for on the grid's pixels of it);
+    wall: grid readings on the far wall (_on_far_wall), in no component; None: none."""
     free = _edge_free(z, valid, cfg)
+    if wall is not None:
+        free &= ~wall
     n_lab, labels, stats, _ = cv2.connectedComponentsWithStats(free.view(np.uint8), connectivity=4)
     counts = stats[:, cv2.CC_STAT_AREA].astype(np.float64)
     # (label 0 collects every non-free pixel; only the components' sums are used, so only the
@@ -247,15 +251,19 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         height = z * floor.ray_dot_up(z.shape, intr, ds)
         height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
+    # The far wall's readings join no component, but stay readings for the edge test: the
+    # person's border against the wall is cut as against any background, not moved.
+    wall = (_on_far_wall(z, floor, intr, ds, cfg)
+            if floor is not None and floor.far_wall is not None and cfg.far_wall_sigmas > 0 else None)
     floor_t = floor.as_tuple() if floor is not None else None
-    labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
+    labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor, wall)
     if not people and cfg.edge_retry_sigmas > 0:
         # Nobody at the noise model's edge threshold: a person can be joined to what stands
         # behind through a single pair of readings one threshold apart (ForegroundConfig.
         # edge_retry_sigmas); once more at the tighter threshold, which the union with the
         # attached pieces and the person tests still judge.
         cfg = replace(cfg, edge_sigmas=cfg.edge_retry_sigmas)
-        labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
+        labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor, wall)
     attached = {c.label: _attached(c, comps + pieces, labels, cfg, ds, intr) for c in people}
     if len(people) > 1:
         # Several person-like components: furniture cut by the image's lower edge (a chair back,
@@ -306,6 +314,12 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
                           f"{len(people)} people in range (nearest at {depths[0]:.2f} m): no single person facing the robot",
                           depths[0], len(people), floor_t, boxes)
     return Foreground(full, True, "", depths[0], 1, floor_t, boxes)
+
+
+def _on_far_wall(z: np.ndarray, floor: FloorPlane, intr: CameraIntrinsics, ds: int,
+                 cfg: ForegroundConfig) -> np.ndarray:
+    """Grid readings on the room's far wall or behind it (on_far_wall)."""
+    return on_far_wall(z, floor.ray_dot_wall(z.shape, intr, ds), floor.far_wall[3], cfg)
 
 
 def _has_head(comp: _Component, labels: np.ndarray, cfg: ForegroundConfig, intr: CameraIntrinsics, ds: int) -> bool:

@@ -144,6 +144,15 @@ class ForegroundConfig:
     # Floor removal: points within floor_tol_m of the floor plane (2.5 x sigma at 4 m plus a
     # disparity step) belong to the floor, not to the feet standing on it.
     floor_tol_m: float = 0.06
+    # Far-wall removal (FloorPlane.far_wall): a reading less than far_wall_sigmas x the axial
+    # noise plus one disparity step in front of the wall (or behind it) is the wall's: 2.5 sigma
+    # holds ~99 % of the noise, the step the quantisation (a reading is up to half a step off,
+    # the plane's offset fitted on such readings as much again): 0.086 m at 3.55 m. A person
+    # 0.3 m in front of the wall joined it through their flank at both edge thresholds and was
+    # never found (tuning seed 12 --poses 30 hold 17, reach at 3.4 m: person 3.27 m, wall
+    # 3.55 m); their front stays (a back or an arm touching the wall loses only what lies
+    # within the margin of it). 0: no removal.
+    far_wall_sigmas: float = 2.5
     # Background model (optional): a pixel is background when it is no more than
     # background_tol_m in front of the recorded empty-scene depth.
     background_tol_m: float = 0.10
@@ -266,6 +275,11 @@ class FloorConfig:
     # grid's points (readings or not) and an extent of >= wall_min_width_m x wall_min_height_m (wider than a person
     # with arms akimbo, ~0.9 m; so a person's front is never the reference).
     wall_reference: bool = True
+    # ... and that plane, when it bounds the room (no more than max_below_fraction of the
+    # readings more than below_margin_m behind it, as the floor has nothing below it; a cabinet
+    # front has the wall behind it), is kept with the floor as its far wall (FloorPlane.far_wall),
+    # whose readings the foreground removes (ForegroundConfig.far_wall_sigmas).
+    far_wall: bool = True
     wall_grid_step_px: int = 8
     wall_iterations: int = 120
     wall_neighbourhood_px: int = 48

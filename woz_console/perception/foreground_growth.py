@@ -9,12 +9,33 @@ import cv2
 import numpy as np
 
 from kinect_io.frames import CameraIntrinsics
-from woz_console.perception.kinect_noise import kinect_edge_threshold_m
+from woz_console.perception.kinect_noise import (kinect_axial_sigma_m, kinect_disparity_step_m,
+                                               kinect_edge_threshold_m)
 from woz_console.perception.mask_views import label_mask
 from woz_console.perception.segmentation_config import ForegroundConfig
 
 if TYPE_CHECKING:
     from woz_console.perception.floor_plane import FloorPlane
+
+
+def on_far_wall(z: np.ndarray, ray_dot_wall: np.ndarray, offset_m: float, cfg: ForegroundConfig) -> np.ndarray:
+    """Readings on the room's far wall or behind it: less than far_wall_sigmas x the axial noise
+    plus one disparity step at their depth in front of it (ForegroundConfig.far_wall_sigmas).
+    z: float32 depths (0: no reading); ray_dot_wall: the wall's normal . each pixel's ray (z = 1),
+    FloorPlane.ray_dot_wall."""
+    # z r - offset > -(k sigma(z) + step(z)), with sigma = s0 + s2 (z - 0.4)^2 and step = z^2 / (8 f b)
+    # (kinect_noise), is a quadratic in z: z (A z + r + B) > offset - C -- three passes, no temporaries
+    k = cfg.far_wall_sigmas
+    s0, s2 = float(kinect_axial_sigma_m(0.4)), float(kinect_axial_sigma_m(1.4) - kinect_axial_sigma_m(0.4))
+    a2 = k * s2 + float(kinect_disparity_step_m(1.0, cfg))
+    b1, c0 = -0.8 * k * s2, k * (s0 + 0.16 * s2)
+    t = cv2.scaleAdd(z, a2, ray_dot_wall)
+    t += b1
+    t *= z
+    on = t > offset_m - c0
+    if offset_m - c0 <= 0:
+        on &= z > 0
+    return on
 
 
 def near_side_free(z: np.ndarray, valid: np.ndarray, cfg: ForegroundConfig, with_same: bool = False):
@@ -142,6 +163,9 @@ def _grow_in_box(labels: np.ndarray, labs: list[int], depth: np.ndarray, ds: int
     valid &= 1  # (cv2.compare's 0 / 255 as 0 / 1: a bool view)
     valid = valid.view(bool)
     free, same = near_side_free(zc, valid, cfg, with_same=True)
+    if floor is not None and floor.far_wall is not None and cfg.far_wall_sigmas > 0:
+        # (as on the grid: the wall's readings in no component, still readings for the edge test)
+        free &= ~on_far_wall(zc, floor.ray_dot_wall((H, W), intr, 1)[y0:y1, x0:x1], floor.far_wall[3], cfg)
     # the coarse samples of the components: full-resolution pixels (ds i, ds j), as strided views
     cy0, cx0 = -(-y0 // ds), -(-x0 // ds)
     coarse = label_mask(labels[cy0:-(-y1 // ds), cx0:-(-x1 // ds)], labs)
