@@ -251,18 +251,23 @@ def extract_foreground(frame: RGBDFrame, *, config: SegmentationConfig = DEFAULT
         height = z * floor.ray_dot_up(z.shape, intr, ds)
         height += floor.camera_height_m
         valid &= height > cfg.floor_tol_m
-    # The far wall's readings join no component, but stay readings for the edge test: the
-    # person's border against the wall is cut as against any background, not moved.
-    wall = (_on_far_wall(z, floor, intr, ds, cfg)
-            if floor is not None and floor.far_wall is not None and cfg.far_wall_sigmas > 0 else None)
     floor_t = floor.as_tuple() if floor is not None else None
-    labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor, wall)
+    labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
     if not people and cfg.edge_retry_sigmas > 0:
         # Nobody at the noise model's edge threshold: a person can be joined to what stands
         # behind through a single pair of readings one threshold apart (ForegroundConfig.
         # edge_retry_sigmas); once more at the tighter threshold, which the union with the
         # attached pieces and the person tests still judge.
         cfg = replace(cfg, edge_sigmas=cfg.edge_retry_sigmas)
+        labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor)
+    if not people and floor is not None and floor.far_wall is not None and cfg.far_wall_sigmas > 0:
+        # Still nobody: a person standing near the room's far wall can be joined to it at both
+        # thresholds. Once more without the wall: its readings join no component, but stay
+        # readings for the edge test (the person's border against it is cut as against any
+        # background). Only then: removing the wall on every frame also cut loose what stood
+        # in front of it, and furniture so freed passed the person tests beside the person
+        # (held-out seed 9001: "2 people in range" on every frame, no hold found).
+        wall = _on_far_wall(z, floor, intr, ds, cfg)
         labels, comps, pieces, people = _find_people(z, valid, frame.rgb, cfg, config, intr, ds, H, floor, wall)
     attached = {c.label: _attached(c, comps + pieces, labels, cfg, ds, intr) for c in people}
     if len(people) > 1:

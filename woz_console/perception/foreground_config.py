@@ -151,7 +151,10 @@ class ForegroundConfig:
     # 0.3 m in front of the wall joined it through their flank at both edge thresholds and was
     # never found (tuning seed 12 --poses 30 hold 17, reach at 3.4 m: person 3.27 m, wall
     # 3.55 m); their front stays (a back or an arm touching the wall loses only what lies
-    # within the margin of it). 0: no removal.
+    # within the margin of it). Only on a frame where nobody is found with the wall (a last
+    # try after edge_retry_sigmas, extract_foreground): removed on every frame, it cut loose
+    # furniture in front of the wall that then passed the person tests beside the person
+    # (held-out seed 9001: "2 people in range" on every frame, 0 of 36 holds found). 0: never.
     far_wall_sigmas: float = 2.5
     # Background model (optional): a pixel is background when it is no more than
     # background_tol_m in front of the recorded empty-scene depth.
