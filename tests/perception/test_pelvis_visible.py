@@ -54,18 +54,10 @@ def test_a_visible_lower_trunk_turned_otherwise_than_its_pelvis_keeps_its_own_ya
 def test_seeded_synthetic_round_trip_lower_trunk_class():
     # tuning seed 4, hold 7 (arms at the sides, leaning forward, 3.4 m), ground-truth labels:
     # true lower-trunk yaw -0.3 deg (T); its own fit read -5.3 (N), the band 0.0
-    from kinect_io.synthetic import evaluation_scenarios
-    from woz_console.perception.nisa_features import trunk_orientation
+    from seeded_trunk_class import trunk_classes
 
-    ev = evaluation_scenarios(seed=4, n_poses=30, per_person=5)
-    frame = ev.open(realtime=False).read_frame(1650)
-    gt = frame.ground_truth
-    up = np.asarray(gt.extra["up_cam"], float)
+    gt, classes = trunk_classes(4, 1650, "lower_trunk", (OFF, EllipsoidConfig()))
     assert gt.lower_trunk == "T" and gt.arm_config == "at_sides"
-    classes = []
-    for config in (OFF, EllipsoidConfig()):
-        fits, _ = fit_parts(frame.depth_m, gt.labels, frame.intrinsics, config=config, up_cam=up)
-        classes.append(trunk_orientation(fits["lower_trunk"], up, name="lower trunk").value)
     assert classes == ["N", "T"], classes
 
 
