@@ -70,7 +70,7 @@ class EllipsoidConfig:
     # Parts whose depth extent is never measured, always depth_ratio x breadth: the lower trunk
     # is a band only 0.08 H tall (waist 0.61 H to hips 0.53 H), ~20 image rows at 3 m, where
     # Kinect depth is quantised in ~3 cm steps; its measured depth scattered its yaw
-    # (/tmp diagnostic, oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
+    # (oracle labels, seeds 2,3,6,9,11: lower-trunk agreement 87 % measured,
     # 93 % from the ratio; paper segmentation 65 -> 73 %, lean 85 -> 88 %).
     anthropometric_depth_parts: tuple[str, ...] = ("lower_trunk",)
     # Parts whose CENTRE lies behind their visible points by the anthropometric depth (depth_ratio x
@@ -85,9 +85,9 @@ class EllipsoidConfig:
     # has no such error): +2.8..+4.5 deg on upright start poses. Turned past that range a flank
     # faces the camera and the measured extent stands (the section model over-reads a turned
     # chest: -2.1 deg mean on 74 frames at 25-38 deg).
-    # Measured (/tmp/fit8/lean.py: upright holds, oracle labels, the true vertical, tuning seeds
+    # Measured (upright holds, oracle labels, the true vertical, tuning seeds
     # 3,5,7,11,12,17,23, 2 frames a hold, 296 frames): pitch error +0.95 +- 2.06 -> -0.01 +- 1.96
-    # deg; with the paper's labels (/tmp/fit8/replay.py, --quick seeds 3 and 5): start poses
+    # deg; with the paper's labels (per-hold replays, --quick seeds 3 and 5): start poses
     # +4.52 -> +3.20 deg, other upright holds +3.19 -> +2.82 (the rest: the label's breadth is
     # cut too, so the anthropometric depth under-reads a little). Oracle labels, all holds of seed
     # 3 (err.py, 108 frames): +0.52 +- 1.89 -> -0.01 +- 1.82, no class changed. () = the
@@ -123,8 +123,8 @@ class EllipsoidConfig:
     # the vertical to the weighted mean of their own yaw and the front-profile yaw of
     # trunk_facing (a second, largely independent measurement of the same frontal plane: slice
     # by slice, between the trunk's own contour points); the radii and centre stay the moment
-    # fit's. Weight of the profile; 0 = moments only. Ours: equal weights (/tmp diagnostic,
-    # oracle labels, one frame per hold; tuning seeds 1-5, 150 holds: trunk class agreement
+    # fit's. Weight of the profile; 0 = moments only. Ours: equal weights (oracle
+    # labels, one frame per hold; tuning seeds 1-5, 150 holds: trunk class agreement
     # upper 86.0 -> 91.3 %, lower 84.0 -> 91.3 %, level 85.3 -> 88.7 %; confirmed on seeds 6,
     # 8-12, 180 holds not used while developing: upper 86.1 -> 91.7 %, lower 91.7 -> 92.8 %,
     # level 85.6 -> 87.8 %; weights 0.3-0.7 within 3 points; the profile alone is worse on the
@@ -153,7 +153,7 @@ class EllipsoidConfig:
     # same for every frame of a still pose, so the median of a hold's fits keeps the error), and
     # those columns are where a turned trunk's surface curves away, which carries its yaw (a
     # cylinder turned 35 deg at 2 m read 29.5 deg from all pixels, 24.5 on the lattice). Block
-    # means use every pixel at about the lattice's cost. Oracle labels, /tmp diagnostic, tuning
+    # means use every pixel at about the lattice's cost. Oracle labels, tuning
     # seeds 1-3 (108 holds x 5 frames): upper-trunk yaw sd within a hold 1.67 -> 1.03 deg, holds
     # whose median upper yaw is off by > 3 deg 23 -> 19 %, level over all frames 87.2 -> 89.1 %
     # (every pixel: 88.5 %); seed 12, not used to choose it, with FacingConfig.min_rows = 3:
@@ -195,7 +195,7 @@ class EllipsoidConfig:
     # -34.8 has no own profile to agree and is not used). Ours: 5 deg, about the axial rotation
     # the lumbar spine allows between the waist and the sacrum (~1-2 deg per segment, L3-S1:
     # White & Panjabi 1990), so the lower trunk and the pelvis face alike within it. None = off.
-    # Measured (ground-truth labels, /tmp diagnostic, two frames per hold of evaluate --poses 30,
+    # Measured (ground-truth labels, two frames per hold of evaluate --poses 30,
     # tuning seeds 1-6, 8-14: 1008 frames): lower-trunk class right 932 -> 947; of the 62 frames
     # whose yaw changed 57 moved nearer the truth, 5 farther; 16 classes right that were wrong,
     # one wrong (hands clasped at 3.1 m, -3.1 for -1.3).

@@ -217,7 +217,7 @@ def _moment_fit(pts: np.ndarray, noise_var_m2: float, part: str, config: Ellipso
             # implausible (an arm or mixed pixels behind one side): the slope is suspect as well, so
             # the ratio x the projected breadth, which does not turn the section further (the
             # turned section's depth read upper trunks with an arm across them 20-25 deg too far
-            # turned: /tmp diagnostic, oracle labels, tuning seeds 1-3)
+            # turned: oracle labels, tuning seeds 1-3)
             depth2 = (config.depth_ratio.get(part, 1.0) * r_lat_min) ** 2
         d = float(np.sqrt(depth2))
         dist = float(np.linalg.norm(mean)) + mu_w * d

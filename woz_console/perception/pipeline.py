@@ -51,7 +51,7 @@ class PipelineSettings:
     # same hold, one every pose_fit_interval_s of held time (held 1, 2, 3 s: the frames of a
     # static pose all show that pose, paper II-E), combined by nisa_features.combine_fits
     # (median yaws and lean axis, arm votes). Ours: a fit's yaw varies by ~1.5 deg (sd) from frame
-    # to frame of a hold (sensor noise, sway), against class bands 3 deg wide; /tmp diagnostic,
+    # to frame of a hold (sensor noise, sway), against class bands 3 deg wide;
     # oracle labels, tuning seeds 1-6, 8-11 (360 holds): level 90.8 % on the detection frame
     # alone, 93.1 % with 4 fits; scripts/evaluate.py --oracle-only --seed 3 / --seed 12 (36 holds
     # each; with session 4's fit changes): level 86.1 -> 91.7 % on both. Each fit costs one

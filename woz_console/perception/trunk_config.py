@@ -84,7 +84,7 @@ class TrunkConfig:
     # (both as with 0), 0 phantoms, hands_behind_leaning_forward found and read right on both
     # (likely the hands behind the back the surface fit had bent back to); IoU upper arms
     # .652/.603 -> .641/.663 (seed 23), .717/.640 -> .685/.680 (seed 7), upper trunk -.01. But
-    # the gain is smaller than measured in session 6 (per-hold replay, /tmp/hand7/jit.py):
+    # the gain is smaller than measured in session 6 (per-hold replay):
     # seed 7 hold 9 right upper arm absent on 98 -> 81 of 165 frames (still flickering), hold 5
     # on 164 -> 0 (IoU 0 -> .53; that hold is broken by its right lower arm, 37 frames off). Still
     # off: no larger tuning set (--poses 30) was run with it, and its cost is unmeasured.
@@ -115,8 +115,8 @@ class TrunkConfig:
     # arm's radius 0.027 H (ANSUR II biceps circumference / 2 pi, Gordon et al. 2014) plus where
     # its axis ends are placed: the biacromial point is not the arm's axis (a radius lateral to
     # it) and an end's 5 % mean sits inside the hand/elbow (~ a forearm breadth 0.032 H in), so
-    # 0.027 + 0.027 + ~0.016 = 0.07 H. Tuning seeds 3, 5, 12, 23 (cached held frames of
-    # /work/brief/tools/utgap.py, 120 frames; /tmp/chest/replay.py): one arm diameter 0.054 H
+    # 0.027 + 0.027 + ~0.016 = 0.07 H. Tuning seeds 3, 5, 12, 23 (cached held frames,
+    # 120, re-segmented): one arm diameter 0.054 H
     # raised upper-trunk IoU on the arms-in-front poses .738 -> .749 but read 2 frames' yaw class
     # wrong more; 0.07 H .752, 2 more right; checked on seeds 17, 11 (60 frames): .810 -> .824,
     # 1 more right. evaluate --quick with 0.07 (paper rows, each against the same tree with 0):
@@ -126,7 +126,7 @@ class TrunkConfig:
     # unchanged, 0 phantoms; right upper-arm IoU .62 -> .67 (seed 7), .61 -> .67 (23), other
     # IoUs within .01-.02.
     # OFF by default (0.07 is the value measured): it costs segment_trunks +0.8-1.0 ms CPU per
-    # frame on the bench frames (/work/brief/tools/stages.py, interleaved with a HEAD snapshot,
+    # frame on the bench frames (per stage, interleaved with a HEAD snapshot,
     # loaded 2-core machine), against a 0.3 ms budget -- mostly per-call numpy overhead of the
     # lower arms' ends and the corridor growth, which run on 253 of the 269 bench frames (a
     # limb-wide patch past the arm threshold is in front on nearly all of them) -- and the gain
@@ -147,7 +147,7 @@ class TrunkConfig:
     # for -5 with GT labels) shows a 3-6 cm step at its inner outline, none along the chest;
     # the trunk's midline itself is not the cause (neck -> lower-trunk line within 0.7 / 0.9 cm
     # median, 1.6 / 2.2 cm p90, of the true axis at the shoulders / waist on the arms-in-front
-    # frames, /tmp/midline/mid.py). Measured with 0.01 (replayed frames, 150, seeds 3, 5, 12, 23,
+    # frames). Measured with 0.01 (replayed frames, 150, seeds 3, 5, 12, 23,
     # 11): see the commit message; evaluate --quick paper rows unchanged on seeds 7, 23, 12, 3, 5,
     # 11 (seed 12 hold 10 crossed_front yaw -21.6 -> -17.0 for -8.4, still A), 0 phantoms; but
     # evaluate --poses 30 --seed 17 worse: 90.3/83.9/0.851/86.1 % -> 83.9/77.4/0.754/86.1 %
@@ -155,7 +155,7 @@ class TrunkConfig:
     # grasp_other_elbow 3.2 m lower-trunk yaw 3.8 for -0.6; hold 27 found with a wrong level,
     # hold 34 crossed_front 2.6 m lost), 0 phantoms.
     # OFF by default (0.01 is the value measured): it costs segment_trunks +0.5-0.8 ms per frame
-    # (/work/brief/tools/stages.py interleaved with a HEAD snapshot, loaded 2-core machine; budget
+    # (per stage, interleaved with a HEAD snapshot, loaded 2-core machine; budget
     # 0.3): the bench frames' arms at the sides make ~450 steps a frame inside the chest's band.
     # 0 = off.
     occluding_step_min_m: float = 0.0
@@ -184,7 +184,7 @@ class TrunkConfig:
     # of 72); the lean losses are upright -> forward (hand_to_chin, hands_clasped: the lean
     # reads ~1-4 deg more forward once the arm's strip is out of the chest; level-neutral).
     # Breadth 0.035 / 0.045 H (seeds 3, 23, 12, 5, without the take share): UT 300 / 305 of 360
-    # (0.054: 309; none: 297). evaluate (paper rows, against HEAD 9799576 at /tmp/base11):
+    # (0.054: 309; none: 297). evaluate (paper rows, against HEAD 9799576):
     # --quick --seed 12 91.7/91.7/0.850/100 % -> 100/100/1.000/100 % (hold 10, crossed_front at
     # 2.1 m: upper-trunk yaw -21 -> -8 deg, N as true); seeds 3, 5, 7, 23, 11 rows unchanged
     # (without the take share; seed 3 kappa .818 -> .821); --poses 30 --seed 17 93.9/87.9/0.907/

@@ -47,7 +47,7 @@ class FacingConfig:
     # At least this many usable rows, else no estimate: 3, the fewest whose median slope (the
     # outlier_mad test) rejects one outlying row. Arms across the chest (grasping the other
     # elbow, a hand to the chin) leave an upper trunk only 3-4 rows bounded by its own contour,
-    # where the moments alone read it 5-12 deg off (was 5; oracle labels, /tmp diagnostic,
+    # where the moments alone read it 5-12 deg off (was 5; oracle labels,
     # tuning seeds 1-3, 108 holds x 5 frames: the 7 holds that changed all moved nearer the
     # truth, holds whose median upper yaw is off by > 3 deg 19 -> 17 %, level over all frames
     # 89.1 -> 90.2 %; confirmed on seeds 4-6, not used to choose it: > 3 deg 19 -> 16 %, level
