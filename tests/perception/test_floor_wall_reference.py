@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kinect_io.synthetic import evaluation_scenarios
-from woz_console.perception.floor_plane import FloorPlane, _wall_normal, fit_floor_plane
+from woz_console.perception.floor_plane import FloorPlane, _wall_plane, fit_floor_plane
 from woz_console.perception.segmentation_config import SegmentationConfig
 
 CFG = SegmentationConfig()
@@ -43,8 +43,9 @@ def test_the_wall_pins_the_tilt_of_a_floor_strip(strip_frame):
 
 
 def test_the_wall_normal_is_horizontal(strip_frame):
-    w = _wall_normal(strip_frame.depth_m, strip_frame.intrinsics, CFG.floor)
-    assert w is not None
+    plane = _wall_plane(strip_frame.depth_m, strip_frame.intrinsics, CFG.floor)
+    assert plane is not None
+    w = plane[0]
     up = np.asarray(strip_frame.ground_truth.extra["up_cam"])
     assert abs(math.degrees(math.asin(abs(float(w @ up))))) < 1.0
 
@@ -58,7 +59,7 @@ def test_no_wall_reference_from_a_few_objects_at_one_depth():
     depth = np.zeros((480, 640), np.float32)
     for u0 in (20, 240, 460):
         depth[40:440, u0:u0 + 120] = 3.5  # three cabinets 0.8 m wide, 2.7 m tall, 1.5 m apart
-    assert _wall_normal(depth, intr, CFG.floor) is None
+    assert _wall_plane(depth, intr, CFG.floor) is None
     depth[40:440, 20:580] = 3.5  # one wall
-    w = _wall_normal(depth, intr, CFG.floor)
-    assert w is not None and abs(abs(w[2]) - 1.0) < 1e-3
+    plane = _wall_plane(depth, intr, CFG.floor)
+    assert plane is not None and abs(abs(plane[0][2]) - 1.0) < 1e-3

@@ -236,16 +236,9 @@ def _far_wall(depth_m: np.ndarray, intr: CameraIntrinsics, wall: tuple[np.ndarra
     return (*(float(x) for x in normal), float(offset))
 
 
-def _wall_normal(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> np.ndarray | None:
-    """Unit normal of the largest vertical plane in view (a wall, a cabinet front), or None
-    when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
-    plane = _wall_plane(depth_m, intr, config)
-    return None if plane is None else plane[0]
-
-
 def _wall_plane(depth_m: np.ndarray, intr: CameraIntrinsics, config: FloorConfig) -> tuple[np.ndarray, float] | None:
-    """The largest vertical plane in view as (unit normal, offset: normal . p on it), or None
-    when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
+    """The largest vertical plane in view (a wall, a cabinet front) as (unit normal, offset:
+    normal . p on it), or None when no plane is large enough to pin the vertical (FloorConfig.wall_reference)."""
     h, w = depth_m.shape
     step = max(1, config.wall_grid_step_px)
     sub = depth_m[::step, ::step]
