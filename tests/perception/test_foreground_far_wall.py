@@ -61,3 +61,25 @@ def test_a_cabinet_front_with_the_wall_behind_it_is_no_far_wall():
     fg = extract_foreground(frame, config=CFG, floor=fit)
     assert fg.found, fg.reason
     assert fg.mask.sum() == extract_foreground(frame, config=NO_REMOVAL, floor=fit).mask.sum()
+
+
+def test_the_folded_margin_is_the_noise_models():
+    # on_far_wall folds "k sigma_axial(z) + one disparity step(z) in front of the wall, or behind
+    # it" into one quadratic in z; it must stay kinect_noise's model (a change to the model
+    # would otherwise leave the fold behind). Rays 20-40 deg off the wall's normal, z 0.5-4.5 m.
+    from woz_console.perception.foreground_growth import on_far_wall
+    from woz_console.perception.kinect_noise import kinect_axial_sigma_m, kinect_disparity_step_m
+
+    rng = np.random.default_rng(3)
+    fg = CFG.foreground
+    z = rng.uniform(0.5, 4.5, (200, 200)).astype(np.float32)
+    z[::7, ::5] = 0.0  # no reading
+    ray = rng.uniform(np.cos(np.radians(40)), np.cos(np.radians(20)), z.shape).astype(np.float32)
+    for offset_m in (1.5, 3.0, 3.55):
+        got = on_far_wall(z, ray, offset_m, fg)
+        z64 = z.astype(np.float64)
+        margin = fg.far_wall_sigmas * kinect_axial_sigma_m(z64) + kinect_disparity_step_m(z64, fg)
+        want = (z64 * ray - offset_m > -margin) & (z > 0)
+        near = np.abs(z64 * ray - offset_m + margin) < 1e-4  # (float32 rounding at the boundary)
+        assert np.array_equal(got[~near], want[~near]), offset_m
+        assert want.any() and (~want).any()
