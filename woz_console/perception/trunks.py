@@ -140,12 +140,18 @@ def _join_occluded_pieces(lut: np.ndarray, comp: np.ndarray, small: np.ndarray, 
 
 
 
+def _band_depth_m(upper: np.ndarray, depth_f: np.ndarray) -> float:
+    """The chest band's depth: the median of at most ~500 of its candidates' readings (2 m
+    without any), for the image sizes of _behind_edge's and _arm_strip's metric widths."""
+    zs = depth_f.take(upper[:: max(1, upper.size // 500)])
+    return float(np_median(zs)) if zs.size else 2.0
+
+
 def _behind_edge(upper: np.ndarray, midline, lat_f: np.ndarray, depth_f: np.ndarray, w: int,
                  stature: float, fx: float, cfg, foreground) -> np.ndarray:
     """(len(upper),) bool: the upper trunk's candidates beyond an arm's occluding edge
     (trunk_occlusion.behind_occluding_edge, TrunkConfig.occluding_step_*)."""
-    zs = depth_f.take(upper[:: max(1, upper.size // 500)])
-    zt = float(np_median(zs)) if zs.size else 2.0
+    zt = _band_depth_m(upper, depth_f)
     thr = step_threshold_m(zt, cfg.occluding_step_min_m, cfg.occluding_step_levels, foreground)
     open_px = int(round(cfg.front_seed_ratio * stature * fx / max(zt, 0.3)))
     return behind_occluding_edge(upper, w, depth_f, lat_f.take(upper) > midline, thr,
@@ -157,9 +163,7 @@ def _arm_strip(upper: np.ndarray, outside: np.ndarray, depth_f: np.ndarray, w: i
     """(len(upper),) bool: the chest band's candidates that are an adjoining upper arm's inner
     strip (trunk_occlusion.arm_strip, TrunkConfig.arm_strip_*); holes: (h, w) the crop's
     foreground pixels without a reading."""
-    zs = depth_f.take(upper[:: max(1, upper.size // 500)])
-    zt = max(float(np_median(zs)) if zs.size else 2.0, 0.3)
-    b_px = cfg.arm_strip_breadth_ratio * stature * fx / zt
+    b_px = cfg.arm_strip_breadth_ratio * stature * fx / max(_band_depth_m(upper, depth_f), 0.3)
     return arm_strip(upper, outside, w, depth_f, b_px,
                      max(cfg.arm_strip_min_out_px, int(np.ceil(cfg.arm_strip_min_out_share * b_px))),
                      cfg.arm_strip_behind_m, holes, int(np.ceil(cfg.arm_strip_min_take_share * b_px)))
