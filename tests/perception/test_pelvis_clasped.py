@@ -60,10 +60,11 @@ def test_a_pelvis_band_with_few_rows_counts_only_when_the_trunks_own_profile_agr
     depth, lab, lt = _clasped(-8.0)
     fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(pelvis_yaw_parts=()), up_cam=UP)
     e = fits["lower_trunk"]
-    # every band row share is "too few": the agreement test decides
-    strict = EllipsoidConfig(pelvis_min_row_share=1.01, pelvis_agree_deg=None)
+    # every band row share is "too few" and the fit's tolerance is off: the agreement test decides
+    alone = dict(pelvis_min_row_share=1.01, pelvis_hidden_agree_deg=None, pelvis_midline_band=False)
+    strict = EllipsoidConfig(pelvis_agree_deg=None, **alone)
     assert _with_pelvis_yaw(e, depth, lab, INTR, UP, "lower_trunk", strict) is e
-    agree = EllipsoidConfig(pelvis_min_row_share=1.01, pelvis_agree_deg=5.0)
+    agree = EllipsoidConfig(pelvis_agree_deg=5.0, **alone)
     noted = _with_pelvis_yaw(e, depth, lab, INTR, UP, "lower_trunk", agree)
     assert "agrees" in getattr(noted, "note", "")
     # a trunk whose own rows read far from the band (here: the lower trunk turned otherwise) keeps its fit

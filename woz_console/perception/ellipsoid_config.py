@@ -232,7 +232,51 @@ class EllipsoidConfig:
     # starting below the lower trunk's lowest row (the pipeline's labels 335 -> 338, ground truth
     # 919 -> 919 with 2 gained, 2 lost: a 35 deg hands-clasped trunk read 7).
     # None = off.
-    pelvis_visible_agree_deg: float | None = 8.0
+    pelvis_visible_agree_deg: float | None = 12.0
+    # --- lower trunk's yaw from the pelvis band (lower_trunk_yaw.band_choice) ---
+    # The tolerance above was 8 deg: the lumbar spine's rotation (5) plus the trunk fit's 90th
+    # percentile error on ground-truth labels (3.0). On the pipeline's own labels the fit errs
+    # more (held frames with |yaw| < 15 deg: 90th percentile 4.7 deg on seeds 3, 5, 11 at an
+    # older segmentation, 9.3 on seed 12 at 099cd2f) while the band stays within 1.0 / 0.8 deg;
+    # the band's own failure, a pelvis turned 25-40 deg read 3-15, lies 24-54 deg from the fit
+    # on every such frame measured (5 of 200 frames with |yaw| >= 15 measured a band at all).
+    # Ours: 12 deg = 5 + ~7 (between the two percentiles), for a visible trunk
+    # (pelvis_visible_agree_deg) and, with pelvis_hidden_agree_deg, for a hidden one whose band
+    # measured fewer than pelvis_min_row_share of its rows (there only the own-profile rule
+    # applied: hands clasped in front, seed 12 hold 9, band -0.8 on 12 of 25 rows, its own
+    # 9-row profile -15.3, fit -11.1, truth -1.4).
+    # Either rule needs pelvis_fit_min_row_share of the band's rows (was pelvis_min_row_share,
+    # 0.6, for the visible one): measured band error by share of rows measured (ground-truth
+    # labels 936 frames + the pipeline's labels, seed 12, 70): shares 0.2-0.6 median 0.5-0.8 deg,
+    # 90th percentile 1.1-1.6 deg but for turned pelvises (far from the fit); below 0.2 a
+    # 1.2 deg pelvis read -6.8. Ours: 0.4, with a margin from 0.2.
+    # A visible trunk's band measuring fewer rows than that (hands on the hips, a sideways lean:
+    # its ends hidden) is measured again with those rows bisected where they cross the trunk's
+    # image midline (pelvis_midline_band; trunk_facing._slices' midline_px, as
+    # profile_midline_parts does for the upper trunk) and taken on the same two conditions,
+    # before the own-profile rule (pelvis_agree_deg) may take the few-row band: tuning seed 5
+    # --quick hold 7 (reach, leaning right, 2.7 m): band 4.2 / 6.4 on 6 / 3 of 20 rows, the own
+    # profile agreeing with it, bisected 2.4 / 2.5 on 16 / 17, truth 1.2. Not for a hidden trunk:
+    # its arms lie across the band's middle too (ground-truth labels, hands clasped at 1.3 m:
+    # bisected 7.0 for -0.1, where the few-row band read 0.7 and its own profile agreed).
+    # Measured (lower_trunk_yaw.band_choice; fit + classify, 2 held frames per hold of evaluate
+    # --poses 30, one frame not the hold's median; before = 8 deg / no hidden tolerance / 0.6 /
+    # no midline band): ground-truth labels, tuning seeds 1-6, 8-14 (936 frames): lower trunk
+    # right 919 -> 931 (12 gained, none lost: grasp at 1.9 m -15.9 -> -5.8 for -7.0, hands on
+    # hips at 1.1 m -3.6 -> -1.7 for -0.9, reach at 3.4 m -5.9 -> -0.5 for -1.3), level 900 ->
+    # 908, other features unchanged; the pipeline's labels (380 frames: seeds 12, 17 at
+    # 099cd2f; seeds 3, 5, 11 and seed 5 --quick at an older segmentation): lower trunk 363 ->
+    # 373 (10 gained, none lost), level 341 -> 349, finer 273 -> 281, upper trunk, lean and
+    # arms unchanged. fit_parts +0.0 / +1.7 ms (paired medians, seeds 12 / 17's cached frames).
+    # evaluate.py, paper row, level / finer / kappa (099cd2f -> this): --quick --seed 5 75.0 /
+    # 75.0 / 0.586 -> 83.3 / 83.3 / 0.700 (hold 7), --seed 11 81.8 / 81.8 / 0.607 -> 90.9 /
+    # 90.9 / 0.792 (hold 3); --poses 30 --seed 12 84.8 / 84.8 / 0.747 -> 87.9 / 87.9 / 0.793
+    # (lower-trunk agreement 100 %); --quick seeds 3, 7, 12, 23 and --poses 30 --seed 17
+    # unchanged; holds found unchanged, 0 phantoms.
+    # None / False = off.
+    pelvis_hidden_agree_deg: float | None = 12.0
+    pelvis_fit_min_row_share: float = 0.4
+    pelvis_midline_band: bool = True
 
     def __post_init__(self) -> None:
         if isinstance(self.facing, Mapping):  # a TOML table [ellipsoids.facing]

@@ -47,6 +47,7 @@ import numpy as np
 from kinect_io.body import MODEL_PARTS, PART_LABELS, Ellipsoid, PartLabel
 from kinect_io.frames import CameraIntrinsics
 from woz_console.perception.ellipsoid_config import OCCLUDERS, EllipsoidConfig
+from woz_console.perception.lower_trunk_yaw import band_choice
 from woz_console.perception.part_points import _PartCrop, clip_symmetric, hidden_flank_breadth
 from woz_console.perception.section_geometry import hidden_flank_centre, hidden_flank_quadric, section_depth2
 from woz_console.perception.trunk_facing import (FacingConfig, FacingEstimate, FacingFailure, facing_normal,
@@ -417,11 +418,14 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
 
 
 def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrinsics, up_cam: np.ndarray,
-                    *, band_m: float, depth_ratio: float, config: FacingConfig = FacingConfig()):
+                    *, band_m: float, depth_ratio: float, config: FacingConfig = FacingConfig(),
+                    midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None):
     """The front-profile yaw (trunk_facing) of the lower body's top band_m: the hips, below the lower trunk.
 
     The band's slices must be bounded by its own silhouette (an arm or a lower-trunk pixel
-    beyond a slice's end hides it). Returns (a FacingEstimate or FacingFailure, the band's image rows).
+    beyond a slice's end hides it), or, with midline_px (the trunk's image midline), a slice
+    with a hidden end is bisected where it crosses the midline (trunk_facing._slices).
+    Returns (a FacingEstimate or FacingFailure, the band's image rows).
     """
     lb = int(PartLabel.LOWER_BODY)
     rows = np.nonzero((labels[::2] == lb).any(axis=1))[0]
@@ -438,7 +442,7 @@ def pelvis_band_yaw(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraI
     below[below == lb] = 0
     occ = OCCLUDERS["lower_trunk"] + (int(PART_LABELS["lower_trunk"]),)
     est = front_profile_yaw(depth_m, band, lb, intrinsics, up_cam, occluders=occ, depth_ratio=depth_ratio,
-                            config=config)
+                            midline_px=midline_px, config=config)
     return est, n_band
 
 
@@ -449,38 +453,44 @@ def _with_pelvis_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, intr
                      visible_agree_deg: float | None = None) -> Ellipsoid:
     """The lower trunk turned about the vertical to its pelvis band's yaw (EllipsoidConfig.pelvis_yaw_parts), if measured.
 
-    A band with fewer rows than pelvis_min_row_share counts when the trunk's own front profile
-    (measured on its few rows bounded by its own contour, whatever its moments read) agrees with
-    it within EllipsoidConfig.pelvis_agree_deg: two measurements of one frontal plane.
-    own_profile: that profile when _with_profile_yaw measured it already (it took part in the
-    fit); measured here otherwise. visible_agree_deg: for a lower trunk whose own rows are
-    visible (EllipsoidConfig.pelvis_visible_agree_deg), the band counts only with most of its rows
-    and within this many degrees of the trunk's own fit.
+    Whether the band counts is lower_trunk_yaw.band_choice's: for a hidden lower trunk (arms hide
+    an end of most of its rows; visible_agree_deg None) a band with pelvis_min_row_share of its
+    rows; a band with pelvis_fit_min_row_share of its rows within the tolerance of the trunk's
+    own fit (pelvis_hidden_agree_deg, or visible_agree_deg for a visible trunk:
+    EllipsoidConfig.pelvis_visible_agree_deg); for a visible trunk whose band measured fewer
+    rows, the band with its hidden rows bisected at the trunk's midline, on the same terms
+    (EllipsoidConfig.pelvis_midline_band); or a band the trunk's own front profile (measured on
+    its rows bounded by its own contour, whatever its moments read) agrees with within
+    pelvis_agree_deg: two measurements of one frontal plane. own_profile: that profile when
+    _with_profile_yaw measured it already (it took part in the fit); measured here otherwise.
     """
+    ratio = config.depth_ratio.get(name, 1.0)
     est, n_band = pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
-                                  depth_ratio=config.depth_ratio.get(name, 1.0), config=config.facing)
-    if not est:
+                                  depth_ratio=ratio, config=config.facing)
+    if not est and not n_band:
         return e
     n, _ = facing_normal(e, up_cam)
     fit_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
-    few_rows = est.n_rows < config.pelvis_min_row_share * n_band
-    if visible_agree_deg is not None and few_rows:
-        return e
-    if visible_agree_deg is not None and abs(est.yaw_deg - fit_yaw) <= visible_agree_deg:
-        # a visible lower trunk whose own fit (moments and profile) reads the same frontal plane
-        why = f"its own fit agrees ({fit_yaw:.1f} deg)"
-    elif visible_agree_deg is not None or few_rows:
-        if config.pelvis_agree_deg is None:
-            return e
-        own = own_profile if own_profile is not None else front_profile_yaw(
+    hidden = visible_agree_deg is None
+    agree_deg = config.pelvis_hidden_agree_deg if hidden else visible_agree_deg
+
+    def own() -> FacingEstimate | FacingFailure:
+        return own_profile if own_profile is not None else front_profile_yaw(
             depth_m, labels, int(PART_LABELS[name]), intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
-            depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
-        if not own or abs(own.yaw_deg - est.yaw_deg) > config.pelvis_agree_deg:
-            return e
-        why = f"its own {own.n_rows} rows' profile agrees ({own.yaw_deg:.1f} deg)"
-    else:
-        why = ("arms hide most of its own rows" if own_profile is not None
-               else "arms hide the ends of most of its own rows")
+            depth_ratio=ratio, axis_px=axis_px, config=config.facing)
+
+    def bisected() -> FacingEstimate | FacingFailure:
+        midline = _trunk_midline_px(labels)
+        if midline is None:
+            return FacingFailure("no trunk midline")
+        return pelvis_band_yaw(depth_m, labels, intrinsics, up_cam, band_m=config.pelvis_band_m,
+                               depth_ratio=ratio, config=config.facing, midline_px=midline)[0]
+
+    choice = band_choice(est, n_band, fit_yaw, hidden=hidden, agree_deg=agree_deg, own_profile=own,
+                         midline_band=bisected, config=config)
+    if choice is None:
+        return e
+    est, why = choice
     turned = rotate_about_vertical(e, up_cam, est.yaw_deg - fit_yaw)
     return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
                           note=f"yaw from the pelvis band below ({est.n_rows} of {n_band} rows): {why}")
