@@ -331,3 +331,17 @@ def test_a_blip_after_the_arm_vanished_behind_the_back_is_not_the_arm():
         back = update_arm_memory(back, "left", rel, t)
         t += 1 / 30
     assert not went_behind(back.left, 12.0)
+
+
+def test_a_hand_seen_behind_the_back_is_A_despite_a_few_mixed_pixels():
+    # tuning seed 19 hold 1 (both hands behind the back, 1.5 m): the sighting's points 4-6 cm
+    # behind the back surface, one of ~40 (a mixed pixel at the flank) in front of it
+    model = _model_with_right_arm_hidden()  # upper trunk centre z = 2.0, half depth 0.12
+    pts = _forearm_points([-0.05, 0.25, 2.0 + 0.12 + 0.035 + 0.05], n=39)
+    pts[7, 2] = 2.0 - 0.02  # the mixed pixel
+    mem = update_arm_memory(ArmMemory(), "right", 0.1, 5.5, points_cam_m=pts)
+    f = nisa_features(model, up_cam=UP, arm_memory=mem, t_s=8.0, hold_start_t_s=5.0)
+    assert f.arm_right.value == "A" and "last seen in this hold" in f.arm_right.reason
+    # beside the trunk (its surface at the trunk's centre plane): N
+    side = update_arm_memory(ArmMemory(), "right", 0.1, 5.5, points_cam_m=_forearm_points([-0.25, 0.25, 2.0], n=39))
+    assert nisa_features(model, up_cam=UP, arm_memory=side, t_s=8.0, hold_start_t_s=5.0).arm_right.value == "N"

@@ -309,14 +309,20 @@ def sighted_arm_class(sighting: ArmSighting, frame: "TrunkFrame", chest_front_m:
     where it is now, hidden (behind the other arm, cut off by the segmentation). Its points go
     into this frame's upper trunk frame; its axis's most forward stretch is the surface's
     (lower_arm_surface_axis) less a forearm's radius (anthropometry.FOREARM_RADIUS_M), and
-    arm_class decides with all its points as the hand's.
+    arm_class decides with its points up to that percentile as the hand's.
     """
     pts = frame.to_trunk(np.asarray(sighting.points_cam_m, float))
     axis = lower_arm_surface_axis(pts, anth.FOREARM_RADIUS_M, config.arm_surface_percentile)
     if axis is None:
         return Feature(UNKNOWN, reason="too few points in its last sighting")
-    behind = pts.copy()
-    behind[:, 2] -= anth.FOREARM_RADIUS_M  # the hand's axis lies behind its visible surface
+    # the hand's axis lies behind its visible surface; "all of it behind the back" is judged
+    # on its points up to the same percentile as the front test, for the same reason: a few
+    # mixed pixels in the sample (tuning seed 19 hold 1, both hands behind the back at 1.5 m:
+    # the 95th percentile 4-6 cm behind the back surface, the most forward of 37-39 points
+    # 12 cm in front of it, read N)
+    fwd = pts[:, 2]
+    behind = pts[fwd <= np.percentile(fwd, config.arm_surface_percentile)].copy()
+    behind[:, 2] -= anth.FOREARM_RADIUS_M
     f = arm_class(axis, chest_front_m, frame.back_m, hand_points_in_trunk_frame=behind, config=config)
     return dataclasses.replace(f, reason=f"not visible on this frame; measured where last seen in this hold "
                                          f"(t={sighting.t_s:.2f} s)")
