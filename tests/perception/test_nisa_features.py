@@ -333,6 +333,29 @@ def test_a_blip_after_the_arm_vanished_behind_the_back_is_not_the_arm():
     assert not went_behind(back.left, 12.0)
 
 
+def test_a_one_frame_blip_in_front_after_a_short_gap_is_not_the_arm():
+    # tuning seed 12 hold 20 (hand on head, the other hand behind the back): the left forearm
+    # rising 0.09 -> 0.16 m behind the trunk's surface, unseen 0.13 s, one frame of another region
+    # labelled left 4 cm in front of it, then never seen in the 4 s hold
+    mem = ArmMemory()
+    t = 144.77
+    for rel in (0.090, 0.092, 0.080, 0.082, 0.102, 0.105, 0.127, 0.131, 0.135, 0.139, 0.163):
+        mem = update_arm_memory(mem, "left", rel, t)
+        t += 1 / 30
+    t += 3 / 30
+    blip = update_arm_memory(mem, "left", -0.041, t)
+    assert went_behind(blip.left, t + 1.2)
+    assert not went_behind(blip.left, t + 1.2, ClassificationConfig(sighting_blip_gap_s=1.0))
+    # the same gap followed by sightings still behind the surface: the arm's own track, not a blip
+    cont = update_arm_memory(mem, "left", 0.12, t)
+    assert went_behind(cont.left, t + 1.2)  # (its own track ends behind the trunk)
+    fwd = mem
+    for rel in (0.05, 0.0, -0.03):  # coming forward past the surface over more frames than the gap
+        fwd = update_arm_memory(fwd, "left", rel, t)
+        t += 2 / 30
+    assert not went_behind(fwd.left, t + 1.2)
+
+
 def test_a_hand_seen_behind_the_back_is_A_despite_a_few_mixed_pixels():
     # tuning seed 19 hold 1 (both hands behind the back, 1.5 m): the sighting's points 4-6 cm
     # behind the back surface, one of ~40 (a mixed pixel at the flank) in front of it
@@ -345,3 +368,15 @@ def test_a_hand_seen_behind_the_back_is_A_despite_a_few_mixed_pixels():
     # beside the trunk (its surface at the trunk's centre plane): N
     side = update_arm_memory(ArmMemory(), "right", 0.1, 5.5, points_cam_m=_forearm_points([-0.25, 0.25, 2.0], n=39))
     assert nisa_features(model, up_cam=UP, arm_memory=side, t_s=8.0, hold_start_t_s=5.0).arm_right.value == "N"
+
+
+def test_blips_are_stripped_one_by_one():
+    # the head labelled a lower arm on single frames now and then after the forearm went behind
+    # the back (tuning seed 17 hold 32, whose track the memory then still holds)
+    mem, t = ArmMemory(), 10.0
+    for rel in (0.06, 0.08, 0.10, 0.12, 0.14):
+        mem = update_arm_memory(mem, "left", rel, t)
+        t += 1 / 30
+    for t in (10.43, 10.68, 10.93):
+        mem = update_arm_memory(mem, "left", 0.028, t)
+    assert went_behind(mem.left, 11.5)

@@ -143,6 +143,11 @@ class ClassificationConfig:
     # length (StaticPoseConfig.max_glitch_s: a change that reverts within 0.2 s is noise, arm
     # movements between postures last 0.5-1 s, Flash & Hogan 1985). 0 = off.
     sighting_blip_s: float = 0.2
+    # Ours: also after a shorter gap, when the blip lasted less than the gap, lies in front of
+    # the trunk's surface and the track before it ended behind it -- if the gap is longer than
+    # sighting_blip_gap_s (three frames at 30 fps: one or two missing frames are a dropout of
+    # the arm's own track).
+    sighting_blip_gap_s: float = 0.1
 
 
 def read_toml_config(path: str | Path, what: str) -> dict[str, Any]:

@@ -261,13 +261,19 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
     # two (tuning seed 5 hold 29: the left forearm 0.06 -> 0.15 m behind the trunk's surface,
     # gone for 0.3 s, then 2 frames of the rising right forearm's piece labelled left at
     # -0.05 m). The arm's own track is the one before the gap.
-    blip = config.sighting_blip_s
-    if blip > 0:
-        for k in range(len(sightings) - 1, 0, -1):
-            if sightings[k].t_s - sightings[k - 1].t_s > blip:
-                if sightings[-1].t_s - sightings[k].t_s < blip and _going_behind(sightings[:k], config, min_rise_m):
-                    return True
-                break
+    # A shorter gap than that also makes a blip when the blip is shorter than the gap and lies
+    # in front of the trunk's surface while the track before it ended behind it: the hand did
+    # not pass round the body unseen (tuning seeds 12 hold 20 and 17 hold 26, hand on head and
+    # the other behind: the left forearm 0.09 -> 0.16 m and 0.02 -> 0.13 m behind, unseen 0.13 /
+    # 0.17 s, then 1-2 frames at -0.04 / -0.08 m and never again in the 4 s hold).
+    # Blips are stripped from the end one by one: a hand behind the back whose label another
+    # region takes for a frame now and then (tuning seed 17 hold 32, hands behind the back
+    # leaning forward: the head labelled a lower arm on single frames 0.2-0.6 s apart).
+    end = len(sightings)
+    while config.sighting_blip_s > 0 and (k := _blip_start(sightings[:end], t_now, config)) is not None:
+        if _going_behind(sightings[:k], config, min_rise_m):
+            return True
+        end = k
     # The label taken over by another region as the arm vanished (tuning seed 11 hold 10: the
     # left forearm going behind the back, its true depth 0.10 -> 0.27 m behind the trunk's
     # surface while shrinking to a few pixels; then 4 frames of 750-1340 px at -0.02 m, the other
@@ -279,6 +285,22 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
             before = sightings[:k]
             return len(before) > len(sightings) - k and _going_behind(before, config, min_rise_m)
     return False
+
+
+def _blip_start(sightings: tuple[ArmSighting, ...], t_now: float, config: ClassificationConfig) -> int | None:
+    """Index of the first sighting of a trailing blip (went_behind), None when the track ends in none."""
+    blip = config.sighting_blip_s
+    for k in range(len(sightings) - 1, 0, -1):
+        run_s = sightings[-1].t_s - sightings[k].t_s
+        if run_s >= blip:
+            return None
+        gap_s = sightings[k].t_s - sightings[k - 1].t_s
+        if gap_s > blip:
+            return k
+        if (gap_s > max(run_s, config.sighting_blip_gap_s) and t_now - sightings[-1].t_s > run_s
+                and all(s.rel_depth_m < config.behind_depth_m for s in sightings[k:])):
+            return k
+    return None
 
 
 def _going_behind(sightings: tuple[ArmSighting, ...], config: ClassificationConfig, min_rise_m: float) -> bool:
