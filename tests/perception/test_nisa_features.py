@@ -370,6 +370,49 @@ def test_a_hand_seen_behind_the_back_is_A_despite_a_few_mixed_pixels():
     assert nisa_features(model, up_cam=UP, arm_memory=side, t_s=8.0, hold_start_t_s=5.0).arm_right.value == "N"
 
 
+@pytest.mark.parametrize("gap_s, behind", [(0.2, True), (0.0, False)])
+def test_an_arm_behind_the_back_stays_A_while_another_region_flickers_into_its_label(gap_s, behind):
+    # tuning seed 17 hold 32 (hands behind the back, leaning forward, 1.7 m): the forearm going
+    # behind the back and gone at 232.1 s; from 233.8 s the head labelled that lower arm on
+    # single frames 0.2-0.6 s apart, 3 cm behind the trunk's median depth
+    mem, t = ArmMemory(), 231.5
+    for rel in (0.06, 0.07, 0.08, 0.09, 0.10, 0.11, 0.12, 0.13, 0.14, 0.14):
+        mem = update_arm_memory(mem, "left", rel, t, gap_s=gap_s)
+        t += 1 / 30
+    for t in (233.83, 234.07, 234.40, 234.60, 235.60, 236.17):
+        mem = update_arm_memory(mem, "left", 0.028, t, gap_s=gap_s)
+        assert went_behind(mem.left, t + 0.4) == behind
+    if gap_s:  # the memory keeps the track's last second of visibility, and nothing older than max_age_s
+        assert len(mem.left) == 16
+        late = update_arm_memory(mem, "left", 0.028, 243.0, gap_s=gap_s, max_age_s=10.0)
+        assert [s.t_s for s in late.left][0] > 233.0
+    # a continuously seen arm keeps the last second either way
+    cont = ArmMemory()
+    for i in range(60):
+        cont = update_arm_memory(cont, "right", 0.1, 10.0 + i / 30, gap_s=gap_s)
+    assert len(cont.right) == 31
+
+
+def test_a_region_that_takes_the_label_in_pieces_is_not_the_arm():
+    # tuning seed 11 hold 8 (hand on head, the other behind the back, 1.5 m): the right forearm
+    # 0.17 -> 0.26 m behind the trunk's surface, then the raised left forearm labelled right in
+    # 5 runs of 0-0.17 s, the first 0.28 m in front of it 0.07 s later
+    mem = ArmMemory()
+    for i, rel in enumerate((0.172, 0.184, 0.198, 0.217, 0.223, 0.242, 0.242, 0.256)):
+        mem = update_arm_memory(mem, "right", rel, 57.97 + i / 30, gap_s=0.2)
+    pieces = ((58.27, -0.027), (58.30, -0.195), (58.33, -0.150), (58.50, -0.130), (58.53, -0.05), (58.57, -0.046),
+              (58.63, -0.130), (58.67, -0.051), (58.80, -0.057), (58.97, -0.126), (59.63, -0.052))
+    took = mem
+    for t, rel in pieces:
+        took = update_arm_memory(took, "right", rel, t, gap_s=0.2)
+    assert went_behind(took.right, 59.83)
+    # one run of the same sightings, seen without a break: a track of its own (the arm came forward)
+    one = mem
+    for i, (_, rel) in enumerate(pieces):
+        one = update_arm_memory(one, "right", rel, 58.27 + i / 30, gap_s=0.2)
+    assert not went_behind(one.right, 59.83)
+
+
 def test_blips_are_stripped_one_by_one():
     # the head labelled a lower arm on single frames now and then after the forearm went behind
     # the back (tuning seed 17 hold 32, whose track the memory then still holds)

@@ -119,6 +119,14 @@ class ClassificationConfig:
     # depth ~ 0.25 m) plus 2.5 cm; an arm hanging at the side measures ~ 0.08-0.12 m.
     behind_body_m: float = 0.15
     last_seen_max_s: float = 10.0
+    # Ours: the arm memory keeps the last second of each lower arm's *visibility*: intervals
+    # between sightings longer than this (the static pose's glitch length, as sighting_blip_s)
+    # do not count, so a blip after a long absence does not push the arm's own track out
+    # (tuning seed 17 hold 32: the forearms gone behind the back at 232.1 s, the head labelled
+    # a lower arm on single frames from 233.8 s on -- the memory then held only those, and the
+    # hands read N, N). Nothing older than last_seen_max_s is kept. 0 = the last second of
+    # source time.
+    arm_memory_gap_s: float = 0.2
     # Ours: a lower arm not visible on a fit's frame (hidden behind the other arm, cut off by the
     # segmentation) and not gone behind the body is measured where it was last seen in the same
     # static pose (nisa_features.sighted_arm_class; the pose is held, paper II-E), from a sighting

@@ -230,17 +230,34 @@ class ArmMemory:
 
 
 def update_arm_memory(memory: ArmMemory, side: str, rel_depth_m: float | None, t_s: float,
-                      window_s: float = 1.0, points_cam_m: np.ndarray | None = None) -> ArmMemory:
+                      window_s: float = 1.0, points_cam_m: np.ndarray | None = None,
+                      gap_s: float = 0.0, max_age_s: float = 10.0) -> ArmMemory:
     """Add a sighting (rel_depth_m None = not visible this frame: the memory is kept as it was).
 
     points_cam_m: (N, 3) a sample of that lower arm's visible points, kept with the sighting.
+    window_s: how much of the past is kept -- of visibility when gap_s > 0 (intervals between
+    sightings longer than gap_s do not count, and nothing older than max_age_s is kept: a blip
+    after the arm was long unseen leaves its last second of visibility in the memory), else of
+    source time.
     """
     if rel_depth_m is None:
         return memory
     old = getattr(memory, side)
     pts = _NO_POINTS if points_cam_m is None else np.array(points_cam_m, float).reshape(-1, 3)
     pts.flags.writeable = False
-    kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (ArmSighting(t_s, float(rel_depth_m), pts),)
+    new = ArmSighting(t_s, float(rel_depth_m), pts)
+    if gap_s <= 0:
+        kept = tuple(s for s in old if t_s - s.t_s <= window_s) + (new,)
+    else:
+        seen, i, later = 0.0, len(old), t_s
+        while i > 0 and t_s - old[i - 1].t_s <= max_age_s:
+            dt = later - old[i - 1].t_s
+            seen += dt if dt <= gap_s else 0.0
+            if seen > window_s:
+                break
+            i -= 1
+            later = old[i].t_s
+        kept = old[i:] + (new,)
     return ArmMemory(**{**{"left": memory.left, "right": memory.right}, side: kept})
 
 
@@ -279,12 +296,32 @@ def went_behind(sightings: tuple[ArmSighting, ...], t_now: float,
     # surface while shrinking to a few pixels; then 4 frames of 750-1340 px at -0.02 m, the other
     # arm rising to the head): a jump between consecutive sightings faster than a hand moves is
     # not the arm. Its own track is the one before the last such jump, if that was longer.
+    # A region that took the label in pieces (two or more runs, none lasting sighting_blip_s) is
+    # not the arm either, however many sightings it has: the jumps before it are looked at in
+    # turn (tuning seed 11 hold 8, hand on head and the other behind, 1.5 m: the right forearm
+    # 0.17 -> 0.26 m behind, then the raised left forearm labelled right in 5 runs of 0-0.17 s
+    # over 1.4 s, the first 0.28 m in front of it 0.07 s later).
     for k in range(len(sightings) - 1, 0, -1):
         a, b = sightings[k - 1], sightings[k]
         if abs(b.rel_depth_m - a.rel_depth_m) > config.hand_max_speed_mps * (b.t_s - a.t_s) + config.sighting_depth_noise_m:
-            before = sightings[:k]
-            return len(before) > len(sightings) - k and _going_behind(before, config, min_rise_m)
+            before, after = sightings[:k], sightings[k:]
+            pieces = _runs_s(after, config)
+            in_pieces = len(pieces) > 1 and max(pieces) < config.sighting_blip_s
+            if (len(before) > len(after) or in_pieces) and _going_behind(before, config, min_rise_m):
+                return True
+            if not in_pieces:
+                return False
     return False
+
+
+def _runs_s(sightings: tuple[ArmSighting, ...], config: ClassificationConfig) -> list[float]:
+    """How long each run of sightings lasted (runs split where a gap exceeds sighting_blip_gap_s)."""
+    runs, start = [], sightings[0].t_s
+    for a, b in zip(sightings, sightings[1:]):
+        if b.t_s - a.t_s > config.sighting_blip_gap_s:
+            runs.append(a.t_s - start)
+            start = b.t_s
+    return runs + [sightings[-1].t_s - start]
 
 
 def _blip_start(sightings: tuple[ArmSighting, ...], t_now: float, config: ClassificationConfig) -> int | None:

@@ -332,16 +332,18 @@ class Pipeline:
         if trunk.size < 20:
             return
         trunk_z = float(np_median(trunk))  # (numpy's median without its overhead: partial_sort)
+        cc = self.config.classification
         for side, label in (("left", PartLabel.LEFT_LOWER_ARM), ("right", PartLabel.RIGHT_LOWER_ARM)):
             z, vus = _part_pixels(labels, depth, parts.boxes, f"{side}_lower_arm", label)
             if z.size < 5:
                 continue  # not visible: the memory keeps what it had
             rel = float(np_median(z)) - trunk_z
             # (a sample of its points, where it was: nisa_features.sighted_arm_class)
-            k = slice(None, None, -(-z.size // self.config.classification.sighting_points))
+            k = slice(None, None, -(-z.size // cc.sighting_points))
             vs, us = vus(k)
             pts = frame.intrinsics.backproject(us * 2, vs * 2, z[k])
-            self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts)
+            self._arm_memory = update_arm_memory(self._arm_memory, side, rel, frame.t_s, points_cam_m=pts,
+                                                 gap_s=cc.arm_memory_gap_s, max_age_s=cc.last_seen_max_s)
 
     def _sample_hold(self, frame: RGBDFrame, parts: BodyParts | None, init: Initialisation | None,
                      upd: sp.StaticUpdate, timings: dict[str, float]) -> None:
