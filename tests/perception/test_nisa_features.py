@@ -423,3 +423,18 @@ def test_blips_are_stripped_one_by_one():
     for t in (10.43, 10.68, 10.93):
         mem = update_arm_memory(mem, "left", 0.028, t)
     assert went_behind(mem.left, 11.5)
+
+
+def test_a_hand_beside_the_hip_is_not_behind_the_back():
+    # a hands-on-hips forearm with the elbow back (GT labels, tuning seed 13 hold 4 at 2.7 m): its
+    # hand 6 mm behind the back surface's plane but 2.0 half breadths from the centre line
+    front, back, half_breadth = 0.12, 0.12, 0.17
+    forearm = np.column_stack([np.linspace(0.30, 0.345, 9), np.full(9, -0.25), np.linspace(-0.05, -0.15, 9)])
+    hand = forearm[-3:]
+    assert arm_class(forearm, front, back, hand_points_in_trunk_frame=hand).value == "A"
+    f = arm_class(forearm, front, back, hand_points_in_trunk_frame=hand, half_breadth_m=half_breadth)
+    assert f.value == "N" and f.margin > 0
+    # behind the back within the trunk's breadth: A
+    behind = forearm.copy()
+    behind[:, 0] -= 0.2
+    assert arm_class(behind, front, back, hand_points_in_trunk_frame=behind[-3:], half_breadth_m=half_breadth).value == "A"

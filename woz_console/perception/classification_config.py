@@ -99,6 +99,12 @@ class ClassificationConfig:
     # surface "by more than a couple of centimetres"; A when the wrist/hand is behind the back.
     arm_front_margin_m: float = 0.02
     arm_back_margin_m: float = 0.0
+    # Ours: "behind the back" spans the trunk's breadth: A also needs a hand point within the upper
+    # trunk's half breadth plus this of its centre line -- a hand's breadth (ANSUR II hand breadth
+    # ~ 0.08-0.09 m), for a hand hugging the flank behind it. Measured (GT labels, cached held frames
+    # of --poses 30 tuning seeds 1-6, 8-14, visible lower arms): true-A hands lie at 0.01-1.27 x the
+    # half breadth from the centre line, the one hands-on-hips arm read A at 2.03 x. < 0 = off.
+    arm_back_lateral_m: float = 0.085
     # Ours: the distal share of the lower arm's axis taken as wrist + hand (forearm ~ 0.25 m and
     # hand ~ 0.19 m long, Drillis & Contini 1966 segment lengths 0.146 H / 0.108 H).
     hand_fraction: float = 0.35

@@ -156,7 +156,7 @@ def trunk_frame(upper_trunk: Ellipsoid, up_cam: np.ndarray, trunk_axis_cam: np.n
 
 
 def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: float, *,
-              hand_points_in_trunk_frame: np.ndarray | None = None,
+              hand_points_in_trunk_frame: np.ndarray | None = None, half_breadth_m: float | None = None,
               config: ClassificationConfig = ClassificationConfig()) -> Feature:
     """One arm's class from points along its lower arm and hand, in the upper trunk frame (column 2 = forward).
 
@@ -165,6 +165,9 @@ def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: f
     arm_front_margin_m in front of the chest's front surface; A: all hand points behind the back
     surface; N otherwise. measure_m = signed distance of the most forward point in front of the
     front surface (of the hand behind the back for A); margin = metres to the nearer threshold.
+    half_breadth_m: the upper trunk's half breadth; with it, A also needs a hand point within
+    half_breadth_m + arm_back_lateral_m of the trunk's centre line (column 0): the back surface
+    spans the trunk's breadth, and a hand beside the hip (on the hips, elbow back) is not behind it.
     """
     pts = np.asarray(points_in_trunk_frame, float).reshape(-1, 3)
     if len(pts) == 0:
@@ -174,11 +177,14 @@ def arm_class(points_in_trunk_frame: np.ndarray, chest_front_m: float, back_m: f
     hand_behind = -float(hand[:, 2].max()) - back_m  # + = the whole hand behind the back surface
     t_excess = front - config.arm_front_margin_m
     a_excess = hand_behind - config.arm_back_margin_m
+    beside = -1.0  # + = metres the hand lies beside the back surface's span
+    if half_breadth_m is not None:
+        beside = float(np.abs(hand[:, 0]).min()) - (half_breadth_m + config.arm_back_lateral_m)
     if t_excess > 0:
         return Feature(str(Orientation.T), measure_m=front, margin=t_excess)
-    if a_excess > 0:
-        return Feature(str(Orientation.A), measure_m=-hand_behind, margin=a_excess)
-    return Feature(str(Orientation.N), measure_m=front, margin=min(-t_excess, -a_excess))
+    if a_excess > 0 and beside <= 0:
+        return Feature(str(Orientation.A), measure_m=-hand_behind, margin=min(a_excess, -beside))
+    return Feature(str(Orientation.N), measure_m=front, margin=min(-t_excess, max(-a_excess, beside)))
 
 
 def forearm_axis_points(lower_arm: Ellipsoid, shoulder_cam: np.ndarray, *, n: int = 9,
@@ -361,7 +367,8 @@ def last_sighting_in_hold(sightings: tuple[ArmSighting, ...], hold_start_t_s: fl
 
 
 def sighted_arm_class(sighting: ArmSighting, frame: "TrunkFrame", chest_front_m: float,
-                      config: ClassificationConfig = ClassificationConfig()) -> Feature:
+                      config: ClassificationConfig = ClassificationConfig(),
+                      half_breadth_m: float | None = None) -> Feature:
     """An arm not visible on this frame, measured where it was seen earlier in the same hold.
 
     A static pose is held (paper II-E): a lower arm seen on an earlier frame of the hold is
@@ -382,7 +389,8 @@ def sighted_arm_class(sighting: ArmSighting, frame: "TrunkFrame", chest_front_m:
     fwd = pts[:, 2]
     behind = pts[fwd <= np.percentile(fwd, config.arm_surface_percentile)].copy()
     behind[:, 2] -= anth.FOREARM_RADIUS_M
-    f = arm_class(axis, chest_front_m, frame.back_m, hand_points_in_trunk_frame=behind, config=config)
+    f = arm_class(axis, chest_front_m, frame.back_m, hand_points_in_trunk_frame=behind,
+                  half_breadth_m=half_breadth_m, config=config)
     return dataclasses.replace(f, reason=f"not visible on this frame; measured where last seen in this hold "
                                          f"(t={sighting.t_s:.2f} s)")
 
@@ -452,9 +460,11 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
             axis = _unit(a)
     frame = trunk_frame(ut, up, axis) if ut is not None and not ut.estimated else None
     chest_front = frame.chest_front_m if frame is not None else 0.0
-    if frame is not None and upper_trunk_points_cam is not None and len(upper_trunk_points_cam):
+    half_breadth = None
+    if frame is not None:
         _, r_vert, k_up = vertical_axis(ut, up)
         half_breadth = float(max(r for k, r in enumerate(ut.radii_m) if k != k_up))
+    if frame is not None and upper_trunk_points_cam is not None and len(upper_trunk_points_cam):
         measured = chest_front_from_points(frame.to_trunk(upper_trunk_points_cam), half_breadth, r_vert)
         if measured is not None:
             chest_front = measured
@@ -473,14 +483,16 @@ def nisa_features(model: EllipsoidModel, *, up_cam: np.ndarray,
                                                config.arm_surface_percentile)
                 if extra is not None:
                     along = np.vstack([along, extra])
-            arms[side] = arm_class(along, chest_front, frame.back_m,
-                                   hand_points_in_trunk_frame=frame.to_trunk(hand), config=config)
+            arms[side] = arm_class(along, chest_front, frame.back_m, hand_points_in_trunk_frame=frame.to_trunk(hand),
+                                   half_breadth_m=half_breadth if config.arm_back_lateral_m >= 0 else None,
+                                   config=config)
         elif went_behind(getattr(arm_memory, side), t_s, config):
             last = getattr(arm_memory, side)[-1]
             arms[side] = Feature(str(Orientation.A), reason=f"not visible; last seen going behind the body "
                                                              f"at t={last.t_s:.2f} s")
         elif (seen := last_sighting_in_hold(getattr(arm_memory, side), hold_start_t_s, config)) is not None:
-            arms[side] = sighted_arm_class(seen, frame, chest_front, config)
+            arms[side] = sighted_arm_class(seen, frame, chest_front, config,
+                                           half_breadth if config.arm_back_lateral_m >= 0 else None)
         else:
             arms[side] = Feature(UNKNOWN, reason=f"{side} lower arm not visible")
     left, right = arms["left"], arms["right"]
