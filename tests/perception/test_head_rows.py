@@ -87,3 +87,20 @@ def test_head_rows_off_keeps_the_delaunay_cuts():
     off = dataclasses.replace(CFG, separation=dataclasses.replace(CFG.separation, head_rows=False))
     sep = _separate(m, off)
     assert not any("head traced by rows" in n for n in sep.notes)
+
+
+def test_a_hand_joining_the_face_at_the_chin_stays_out_of_it():
+    """The chin narrows the face below a forearm's breadth again; a hand at the chin joining it
+    there is still a forearm laid beside it (edge jumps count past the crown: tuning seed 11
+    hold 2, hand to chin at 2.8 m, the face took the hand on a third of the frames and its box
+    and the forearm's jumped by 2-9 %)."""
+    face = np.zeros((480, 640), np.uint8)
+    cv2.ellipse(face, (300, 150), (20, 36), 0, 0, 360, 1, -1)
+    raised = np.zeros_like(face)
+    raised[170:260, 309:327] = 1  # against the face's side from the cheek down past the chin
+    m = (face | raised) > 0
+    traced = trace_face(m, PPM, CFG.separation, expected_head_y_px=160.0)
+    assert traced is not None
+    arm = (raised > 0) & ~(face > 0)
+    assert (traced & arm).sum() < 0.05 * arm.sum()
+    assert _box(traced)[2] <= _box(face > 0)[2] + 1

@@ -86,9 +86,11 @@ def trace_face(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig,
         a, b = hit[0]
         if left is not None:
             # A forearm joined on a side: that side keeps the face's edge from the row above.
-            # (Edge jumps count once the face is broader than any forearm: the crown's outline
-            # runs nearly level, its edges move out fast from row to row.)
-            below_crown = right - left >= min_w
+            # (Edge jumps count once the face has been broader than any forearm: the crown's
+            # outline runs nearly level, its edges move out fast from row to row. Past the
+            # crown they count on: the chin narrows the face below a forearm's breadth again,
+            # and a hand at the chin joins it there.)
+            below_crown = widest >= min_w
             if (below_crown and left - a > jump) or (b - a > max_w and a < left):
                 a = left
             if (below_crown and b - right > jump) or (b - a > max_w and b > right):
