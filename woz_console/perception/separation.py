@@ -252,9 +252,13 @@ class _Separation:
         for r in regs:
             if r.case != "noise":  # (noise regions are not looked at)
                 _remember_region_rect(r.mask, r.box, r.n_pixels, rects)
-        if expected_head_px is not None and not any(r.case == "head" for r in regs):
-            # No region looks like a head on its own, but one reaches where the head is: a hand
-            # at the face (Fig. 4a/b) made face + lower arm one elongated region. Separate it.
+        if expected_head_px is not None and not any(r.case == "head" and self.headness(r.mask) <= 2.0 for r in regs):
+            # No region near the head position looks like a head on its own, but one reaches
+            # where the head is: a hand at the face (Fig. 4a/b) made face + lower arm one
+            # elongated region. Separate it. (A Case 1 region away from the head -- the other
+            # forearm across the chest, compact at 3.4 m -- is not the head: pick_head takes it
+            # as a lower arm; tuning seed 12 --poses 30 hold 23, hand to chin, had no head on
+            # 125 of its 180 frames and a face + forearm box as the lower arm.)
             for i, r in enumerate(regs):
                 if r.case == "lower_arm" and _reaches_head(r.mask, expected_head_px, rects) \
                         and _contains(r.mask, expected_head_px, px_per_m):
@@ -381,8 +385,11 @@ class _Separation:
                 self.notes.append("no skin region near the head position")
             for extra in self.heads[1:]:
                 # A second head-like region is not the head: two lower arms touching (hands
-                # clasped) or one lower arm.
-                pieces = [extra] if id(extra) in self.split_once else self.split_3b(extra, 1)
+                # clasped) or one lower arm -- one when a lower arm is found elsewhere (the
+                # person has two: its Delaunay neck, the wrist on some frames and none on
+                # others, made its boxes jump; tuning seed 12 --poses 30 hold 23).
+                whole = id(extra) in self.split_once or len(self.arms) >= 1
+                pieces = [extra] if whole else self.split_3b(extra, 1)
                 self.arms += [(p, False) for p in pieces]
                 self.doubtful.update(id(p) for p in pieces)
                 self.notes.append(f"head-like region away from the head taken as {len(pieces)} lower arm(s)")
