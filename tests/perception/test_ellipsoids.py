@@ -204,7 +204,9 @@ def test_arm_across_one_side_of_the_chest_does_not_turn_the_trunk():
     up = np.array([0.0, -1.0, 0.0])
     yaws = []
     for sym in (True, False):
-        fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(symmetric_trunks=sym), up_cam=up)
+        # (the shoulders' band off: this is the symmetric clip's test)
+        fits, _ = fit_parts(depth, lab, INTR, config=EllipsoidConfig(symmetric_trunks=sym, shoulder_band_parts=()),
+                            up_cam=up)
         e = fits["upper_trunk"]
         n, _ = facing_normal(e, up)
         yaws.append(trunk_yaw_deg(n, e.center_m, up))

@@ -146,6 +146,42 @@ class EllipsoidConfig:
     # evaluate.py (main e2e526c, paper row): --poses 30 --seed 17 94.1/88.2/0.911/94.4 % and
     # --quick --seed 3 91.7/91.7/0.818/100 % either way (reports identical but for timing).
     profile_midline_parts: tuple[str, ...] = ()
+    # --- upper trunk with arms across the chest (upper_yaw, session 12) ---
+    # Trunks whose yaw, when arms hide the chest's contour (fewer than shoulder_band_below_share
+    # of the trunk's slices give its own front profile: forearms across the chest, grasping the
+    # other elbow, a hand to the chin; also arms hanging beside the chest at its own depth: 143 of
+    # 234 at_sides frames below, none changed class on ground-truth labels), comes from the
+    # shoulders' band: the trunk's top shoulder_band_share of slices, above the forearms, its
+    # slices that an upper arm bounds bisected at the trunk's image midline (trunk_facing,
+    # top_share and midline_px).
+    # docs/nisa_definitions.md measures the yaw by the frontal plane "or the shoulder line": the
+    # band is the shoulders' line of the front profile. It is mixed with the moments at
+    # shoulder_band_weight; moments past FacingConfig.max_yaw_deg with the chest hidden are the
+    # arms' pixels the segmentation gave the trunk (a few of them turn the moments by 20-40 deg:
+    # tuning seed 5 hold 10, grasp at 1.8 m, moments -21.7, truth -11.2, the band -10.7), so the
+    # band alone. Ours, chosen offline on the estimators of the frames below (ground-truth /
+    # pipeline labels, upper-trunk class right of 936 / 96): the top 0.3 of the slices, shoulders
+    # to above mid-chest where crossed forearms and a grasped elbow lie lower (0.3: 920 / 91,
+    # 0.4: 916 / 89, 0.5: 912 / 85, 0.6: 909 / 81: deeper bands reach the forearms); below 0.3
+    # of the slices in the trunk's own profile (0.2: 919 / 91, 0.4: 921 / 91); weight 0.75 (0.5:
+    # 911 / 91, 1.0: 912 / 89 -- the band alone scatters too; its errors and the moments' are
+    # largely independent).
+    # Measured (frame harness: fit + classify of cached held frames, 2 per hold, off -> on):
+    # ground-truth labels and vertical, evaluate --poses 30 sets of tuning seeds 1-6, 8-14 (936
+    # frames): upper-trunk class right 885 -> 918 (37 gained: grasp_other_elbow 58 -> 75 of 78,
+    # hand_to_chin 65 -> 71, crossed_front 71 -> 76, reach 68 -> 74; 4 lost: hand_to_chin at
+    # 1.9-2.4 m, T read 3.5-3.6 for 0.3 / -1.0, hands clasped at 3.3 m 15.3 for 8.2), level
+    # 900 -> 908 (12 gained, 4 lost); the pipeline's labels and vertical, --quick sets of seeds
+    # 3, 5, 11, 12 (96 frames): upper trunk 81 -> 90 (crossed_front 4 -> 8 of 8, grasp 4 -> 6,
+    # one lost: at_sides leaning left at 3.1 m, -15.3 for -10.1), level 83 -> 89; --poses 30 sets
+    # of seeds 12 and 17 (142 frames; 17 not used to choose): upper 124 -> 129 (7 gained, 2 lost:
+    # hand to chin at 2.8 m 1.0 for -7.5, reach at 2.7 m 16.8 for 10.9), level 123 -> 125.
+    # On the frames it serves (|truth| 4-20 deg), band yaw / true yaw 1.03 (moments 1.08), median
+    # |error| 0.6 deg (moments 1.4; the pipeline's labels 0.8 and 1.7). () = off.
+    shoulder_band_parts: tuple[str, ...] = ("upper_trunk",)
+    shoulder_band_below_share: float = 0.3
+    shoulder_band_share: float = 0.3
+    shoulder_band_weight: float = 0.75
     facing: FacingConfig = field(default_factory=FacingConfig)
     # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
     # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a

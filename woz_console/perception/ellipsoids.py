@@ -31,7 +31,9 @@ widest measured rows, and its centre lies behind each visible point by that sect
 surface there (EllipsoidConfig.hidden_flank_share; section_geometry).
 The trunks' yaw about the vertical is the mean of their thin axis and their front-surface
 profile (trunk_facing; EllipsoidConfig.facing_profile_weight): the moments alone turn a
-trunk by degrees wherever its surface is not an ellipsoid's.
+trunk by degrees wherever its surface is not an ellipsoid's. Where arms hide the upper trunk's
+contour on most of its slices, the profile is the shoulders' band above them, bisected at the
+trunk's midline (EllipsoidConfig.shoulder_band_parts).
 The options and anthropometric constants are ellipsoid_config.py, the reverse-tree model
 reverse_tree.py; both are re-exported here.
 """
@@ -328,10 +330,10 @@ def fit_parts(depth_m: np.ndarray, labels: np.ndarray, intrinsics: CameraIntrins
         axis = _trunk_axis_px(fits, up, intrinsics)
         for name in config.vertical_parts:
             if isinstance(fits.get(name), Ellipsoid):
-                fits[name], profile = _with_profile_yaw(fits[name], depth_m, labels, int(PART_LABELS[name]),
-                                                         intrinsics, up, name, config, axis,
-                                                         midline if midline is not None or not config.profile_midline_parts
-                                                         else _trunk_midline_px(labels))
+                fits[name], profile = _with_profile_yaw(
+                    fits[name], depth_m, labels, int(PART_LABELS[name]), intrinsics, up, name, config, axis,
+                    midline if midline is not None or not (config.profile_midline_parts or config.shoulder_band_parts)
+                    else _trunk_midline_px(labels))
                 if name not in config.pelvis_yaw_parts:
                     continue
                 if hidden_share.get(name, 0.0) >= config.pelvis_yaw_min_share:
@@ -397,15 +399,34 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
 
     Only within the profile's small-yaw range (FacingConfig.max_yaw_deg); beyond it, or without
     a profile estimate (too few rows bounded by the trunk's own contour), the moments alone.
-    midline_px: the trunk's image midline, for EllipsoidConfig.profile_midline_parts.
+    For EllipsoidConfig.shoulder_band_parts whose own profile has fewer than
+    shoulder_band_below_share of the slices, the shoulders' band's profile takes its place
+    (weight shoulder_band_weight; alone when the moments are past the small-yaw range).
+    midline_px: the trunk's image midline, for EllipsoidConfig.profile_midline_parts and
+    shoulder_band_parts.
     Returns (the ellipsoid, the profile's estimate when it took part, else None).
     """
     n, _ = facing_normal(e, up_cam)
     moment_yaw = trunk_yaw_deg(n, e.center_m, up_cam)
-    if abs(moment_yaw) > config.facing.max_yaw_deg:
+    band_part = name in config.shoulder_band_parts and midline_px is not None
+    if abs(moment_yaw) > config.facing.max_yaw_deg and not band_part:
         return e, None
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
+    if band_part and est.n_rows < config.shoulder_band_below_share * est.n_slices:
+        # arms hide the chest's contour on most of its slices: the shoulders' band above them
+        band = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
+                                 depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px,
+                                 midline_px=midline_px, top_share=config.shoulder_band_share, config=config.facing)
+        if band:
+            # moments past the profile's range with the chest hidden are the arms' pixels, not a turn
+            w = 1.0 if abs(moment_yaw) > config.facing.max_yaw_deg else config.shoulder_band_weight
+            turned = rotate_about_vertical(e, up_cam, w * (band.yaw_deg - moment_yaw))
+            return NotedEllipsoid(turned.center_m, turned.radii_m, turned.R, turned.estimated,
+                                  note=f"yaw with the shoulders' band ({band.n_rows} of {band.n_slices} slices, "
+                                       f"{band.yaw_deg:.1f} deg): arms hide the chest's contour"), band
+    if abs(moment_yaw) > config.facing.max_yaw_deg:
+        return e, None
     if not est and name in config.profile_midline_parts and midline_px is not None:
         # too few slices bounded by the trunk's own contour: those an arm bounds, bisected at the midline
         est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),

@@ -83,6 +83,7 @@ class FacingEstimate:
     n_rows: int
     shape_factor: float
     slope_deg: float = 0.0  # the front surface's slope at the bisecting rays (phi)
+    n_slices: int = 0  # the part's slices (used or not)
 
 
 @dataclass(frozen=True)
@@ -90,6 +91,8 @@ class FacingFailure:
     """No front-profile estimate (falsy); reason says why."""
 
     reason: str
+    n_slices: int = 0  # the part's slices (0: none were cut)
+    n_rows: int = 0  # the slices a fit used (0: it failed before or without any)
 
     def __bool__(self) -> bool:
         return False
@@ -239,6 +242,13 @@ def _slices(labels: np.ndarray, label: int, occluders: tuple[int, ...],
     return _Slices(us, vs, b, clean, mid, width)
 
 
+def _top_slices(sl: _Slices, share: float) -> _Slices:
+    """The slices' top share (at least one): their pixels and per-slice arrays."""
+    nb = max(1, int(np.ceil(share * len(sl.clean))))
+    keep = sl.bin < nb
+    return _Slices(sl.us[keep], sl.vs[keep], sl.bin[keep], sl.clean[:nb], sl.mid_uv[:nb], sl.width_px[:nb])
+
+
 def clean_rows(labels: np.ndarray, label: int, occluders: tuple[int, ...]) -> np.ndarray:
     """(H,) bool: image rows where the part is bounded on both sides by its own silhouette."""
     sl = _slices(labels, label, occluders)
@@ -253,6 +263,7 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
                       up_cam: np.ndarray, *, occluders: tuple[int, ...], depth_ratio: float,
                       axis_px: tuple[float, float] | None = None,
                       midline_px: tuple[tuple[float, float], tuple[float, float]] | None = None,
+                      top_share: float | None = None,
                       config: FacingConfig = FacingConfig()) -> FacingEstimate | FacingFailure:
     """The yaw of one trunk part from its slices' front-surface slopes (see the module docstring).
 
@@ -267,6 +278,8 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
             image rows would cross its end caps asymmetrically). Default: the image rows.
         midline_px: the trunk's midline in the image ((u, v), (u, v)): slices whose contour an
             arm hides are bisected where they cross it instead of dropped (see _slices).
+        top_share: only the part's top share of slices (its first ceil(top_share x slices)
+            along its axis): for an upper trunk, the shoulders' band above the forearms.
     """
     up = _unit(np.asarray(up_cam, float))
     sl = _slices(labels, label, occluders, axis_px if axis_px is not None else (0.0, -1.0),
@@ -274,11 +287,13 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
                  behind_m=config.occluder_behind_m, midline_px=midline_px)
     if sl is None:
         return FacingFailure("part not in the image")
+    if top_share is not None:
+        sl = _top_slices(sl, top_share)
     n_rows = len(sl.clean)
     z_all = depth_m[sl.vs, sl.us].astype(np.float64)
     has_z = z_all > 0
     if not has_z.any():
-        return FacingFailure("no depth on the part")
+        return FacingFailure("no depth on the part", n_rows)
     z, rows_idx = z_all[has_z], sl.bin[has_z]
     P = intrinsics.backproject(sl.us[has_z], sl.vs[has_z], z)
     centre = P.mean(axis=0)
@@ -299,7 +314,7 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     inside = np.abs(x) <= config.window * half_breadth[rows_idx]
     sel = inside & ok[rows_idx]
     if not sel.any():
-        return FacingFailure("no trunk row bounded by its own silhouette on both sides")
+        return FacingFailure("no trunk row bounded by its own silhouette on both sides", n_rows)
     ri, xs, ws = rows_idx[sel], x[sel], w[sel]
     # Per-row profile w = a + b x + c x^2 + e x^4 from its normal equations (sums by bincount).
     # The quartic term keeps b and c the values at the bisector: a section's curvature grows
@@ -315,7 +330,7 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     good = (S[0] >= config.min_row_px) & ok
     idx = np.nonzero(good)[0]
     if len(idx) < config.min_rows:
-        return FacingFailure(f"{len(idx)} trunk rows bounded by their own silhouette (< {config.min_rows})")
+        return FacingFailure(f"{len(idx)} trunk rows bounded by their own silhouette (< {config.min_rows})", n_rows)
     M = np.stack([np.stack([S[i + j] for j in powers], -1) for i in powers], -2)[idx]
     rhs = np.stack(T, -1)[idx]
     # scale-free conditioning test (x is in metres: x^8 sums are tiny)
@@ -324,14 +339,14 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     fine = np.linalg.cond(Mn) < 1e8
     idx, M, rhs = idx[fine], M[fine], rhs[fine]
     if len(idx) < config.min_rows:
-        return FacingFailure("trunk rows too narrow for a profile fit")
+        return FacingFailure("trunk rows too narrow for a profile fit", n_rows)
     coef = np.linalg.solve(M, rhs[..., None])[..., 0]
     slope, curv = coef[:, 1], coef[:, 2]
     med = float(np.median(slope))
     mad = 1.4826 * float(np.median(np.abs(slope - med))) + 1e-6
     keep = np.abs(slope - med) <= config.outlier_mad * mad
     if keep.sum() < config.min_rows:
-        return FacingFailure("trunk rows' slopes disagree")
+        return FacingFailure("trunk rows' slopes disagree", n_rows)
     idx, slope, curv = idx[keep], slope[keep], curv[keep]
     # Rows weigh by their slope's precision (points x lateral spread^2).
     wt = S[2][idx] - S[1][idx] ** 2 / S[0][idx]
@@ -347,6 +362,6 @@ def front_profile_yaw(depth_m: np.ndarray, labels: np.ndarray, label: int, intri
     normal = np.cos(theta_r) * t_mean + np.sin(theta_r) * l_mean
     yaw = trunk_yaw_deg(normal, centre, up)
     if abs(yaw) > config.max_yaw_deg:
-        return FacingFailure(f"yaw {yaw:.1f} deg beyond the small-yaw profile model")
+        return FacingFailure(f"yaw {yaw:.1f} deg beyond the small-yaw profile model", n_rows, len(idx))
     return FacingEstimate(yaw_deg=yaw, normal_cam=normal, n_rows=len(idx), shape_factor=factor,
-                          slope_deg=float(np.degrees(phi)))
+                          slope_deg=float(np.degrees(phi)), n_slices=n_rows)
