@@ -54,3 +54,23 @@ def test_seeded_synthetic_round_trip_upper_trunk_class(seed, frame, truth, off, 
     gt, classes = trunk_classes(seed, frame, "upper_trunk", (OFF, EllipsoidConfig()))
     assert gt.upper_trunk == truth
     assert classes == [off, on], classes
+
+
+def test_mix_share_takes_the_band_for_a_half_visible_chest():
+    # EllipsoidConfig.shoulder_band_mix_share: tuning seed 1 hold 22 (both hands behind the back,
+    # 2.5 m), ground-truth labels: the trunk's own profile has between 0.3 and 0.6 of its slices,
+    # so without the option the moments and that profile give its yaw; with it (the default) the
+    # shoulders' band takes part (the fit carries its note, the yaw moves).
+    from kinect_io.synthetic import evaluation_scenarios
+    from woz_console.perception.ellipsoids import fit_parts
+
+    frame = evaluation_scenarios(seed=1, n_poses=30, per_person=5).open(realtime=False).read_frame(4875)
+    up = np.asarray(frame.ground_truth.extra["up_cam"], float)
+    yaws, notes = [], []
+    for config in (EllipsoidConfig(shoulder_band_mix_share=None), EllipsoidConfig()):
+        fits, _ = fit_parts(frame.depth_m, frame.ground_truth.labels, frame.intrinsics, config=config, up_cam=up)
+        e = fits["upper_trunk"]
+        yaws.append(trunk_yaw_deg(facing_normal(e, up)[0], e.center_m, up))
+        notes.append(getattr(e, "note", ""))
+    assert "shoulders' band" not in notes[0] and "shoulders' band" in notes[1], notes
+    assert abs(yaws[1] - yaws[0]) > 3.0, yaws

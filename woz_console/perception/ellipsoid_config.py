@@ -182,6 +182,20 @@ class EllipsoidConfig:
     shoulder_band_below_share: float = 0.3
     shoulder_band_share: float = 0.3
     shoulder_band_weight: float = 0.75
+    # The band also (mixed at shoulder_band_weight, never alone) for an upper trunk whose own
+    # profile has fewer than this share of its slices, with moments within the small-yaw range:
+    # the pipeline's labels give the upper arms hanging beside the shoulders to the trunk, so its
+    # shoulder rows look bounded by its own contour (tuning seed 17 hold 28, grasp at 3.0 m: 32
+    # of 57 slices "clean", own profile -7.6, moments -12.0, truth -0.3; ground-truth labels 0 of
+    # 56; the band 0.4). Measured (frame harness as above, shoulder_band_mix_share None -> 0.6 /
+    # 0.7): the pipeline's labels, --poses 30 seeds 12 + 17: upper 129 -> 133 / 134 of 142, level
+    # 125 -> 127 / 127 (none lost); --quick 3, 5, 11, 12: unchanged (90 / 96); ground-truth labels
+    # (936): upper 918 -> 916 / 915 (lost: at_sides at 3.1 m and both_behind_back at 2.5 m read
+    # -15.0..-15.7 for -8.9..-10.6; against main without the band 885 -> 915), level 908 -> 908 /
+    # 907. evaluate.py paper row with 0.7 (level/finer/kappa/found): --poses 30 --seed 17
+    # 94.1/88.2/.911/94.4 -> 97.1/91.2/.954/94.4 (upper-trunk agreement 94 -> 100 %); --poses 30
+    # --seed 12 and --quick 3, 5, 7, 11, 12, 23 unchanged, 0 phantoms. None = off.
+    shoulder_band_mix_share: float | None = 0.7
     facing: FacingConfig = field(default_factory=FacingConfig)
     # Parts whose points beyond max_points_per_part are the means of image-anchored s x s pixel
     # blocks (each weighted by its pixel count; block_points) instead of every s-th pixel: a

@@ -413,7 +413,10 @@ def _with_profile_yaw(e: Ellipsoid, depth_m: np.ndarray, labels: np.ndarray, lab
         return e, None
     est = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                             depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px, config=config.facing)
-    if band_part and est.n_rows < config.shoulder_band_below_share * est.n_slices:
+    mixed_only = (band_part and config.shoulder_band_mix_share is not None
+                  and est.n_rows < config.shoulder_band_mix_share * est.n_slices
+                  and abs(moment_yaw) <= config.facing.max_yaw_deg)
+    if band_part and (est.n_rows < config.shoulder_band_below_share * est.n_slices or mixed_only):
         # arms hide the chest's contour on most of its slices: the shoulders' band above them
         band = front_profile_yaw(depth_m, labels, label, intrinsics, up_cam, occluders=OCCLUDERS.get(name, ()),
                                  depth_ratio=config.depth_ratio.get(name, 1.0), axis_px=axis_px,
