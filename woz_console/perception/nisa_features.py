@@ -11,7 +11,10 @@ lean is the hip centre -> shoulder centre axis):
 - yaw of each trunk: the thin horizontal axis of its fitted ellipsoid (paper II-F, ellipsoids.py),
   which the fit has turned about the vertical to the mean of the moments' own yaw and the
   trunk's front-profile yaw (trunk_facing.py, slices bounded by the trunk's own contour; within
-  20 deg only). The lower trunk's depth extent is anthropometric (its section's depth/breadth
+  20 deg only). Where arms hide the upper trunk's contour, the profile is its shoulders' band
+  above them, bisected at the trunk's midline (EllipsoidConfig.shoulder_band_parts); the lower
+  trunk may take its pelvis band's yaw, the hips' row band below it (lower_trunk_yaw.py,
+  EllipsoidConfig.pelvis_*). The lower trunk's depth extent is anthropometric (its section's depth/breadth
   ratio, turned as its measured depth slope says); the pixels of arms in front of a trunk are
   filled or clipped symmetric (part_points.py) before the moments, and every pixel counts (beyond
   max_points_per_part as the means of pixel blocks, ellipsoids.block_points). A lower trunk whose
