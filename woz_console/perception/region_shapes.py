@@ -56,6 +56,12 @@ def _two_strips(mask: np.ndarray, px_per_m: float, cfg: SeparationConfig, rects:
     return float(np_percentile(t, 99) - np_percentile(t, 1)) >= cfg.case_4_second_strip_min_m * px_per_m
 
 
+# _headness at or below which a piece counts as near the head position: its shape terms stay
+# under 1 (eccentricity < 1 less a log-size bonus), so a piece scoring over 2 lies over ~0.25 m
+# from where the head should be (separation: away_from_head, a traced face, a Case 1 head).
+NEAR_HEAD_HEADNESS = 2.0
+
+
 def _headness(mask: np.ndarray, expected_head_px: tuple[float, float] | None, px_per_m: float,
               rects: RectCache | None = None) -> float:
     """Lower is more head-like: round (low eccentricity), large, and near where the head should be.

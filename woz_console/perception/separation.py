@@ -18,8 +18,8 @@ from woz_console.perception.kinect_noise import kinect_edge_threshold_m
 from woz_console.perception.lower_arm_sides import side_lower_arms
 from woz_console.perception.mask_views import as_u8
 from woz_console.perception.partial_sort import np_percentile
-from woz_console.perception.region_shapes import (_contains, _headness, _lies_across, _reaches_head, _three_parts,
-                                                  _too_big_for_a_head)
+from woz_console.perception.region_shapes import (NEAR_HEAD_HEADNESS, _contains, _headness, _lies_across,
+                                                  _reaches_head, _three_parts, _too_big_for_a_head)
 from woz_console.perception.segmentation_config import DEFAULT_SEGMENTATION_CONFIG, SegmentationConfig
 from woz_console.perception.types import SkinRegions
 
@@ -199,7 +199,7 @@ class _Separation:
         start = expected_head_px[0] if from_midline and expected_head_px is not None else None
         face = trace_face(mask, px_per_m, cfg, None if expected_head_px is None else expected_head_px[1],
                           start_x_px=start)
-        if face is None or self.headness(face) > 2.0:
+        if face is None or self.headness(face) > NEAR_HEAD_HEADNESS:
             return None
         if n_arms == 1:
             arm = _largest_piece(mask & ~face)
@@ -235,14 +235,15 @@ class _Separation:
         return pieces
 
     def away_from_head(self, masks: list[np.ndarray]) -> bool:
-        """No piece is near where the head should be (headness > 2: over ~0.25 m off the
-        expected head), or a Case 1 head region elsewhere is more head-like than every piece by
+        """No piece is near where the head should be (headness > NEAR_HEAD_HEADNESS: over ~0.25 m
+        off the expected head), or a Case 1 head region elsewhere is more head-like than every piece by
         SeparationConfig.away_head_margin (ours: hands clasped at the chest sat at headness
         1.99-2.01 on alternate frames, a threshold on the distance alone flipped)."""
         if self.expected_head_px is None:
             return False
         worst = min(self.headness(p) for p in masks)
-        return worst > 2.0 or (self.best_head is not None and worst > self.best_head + self.cfg.away_head_margin)
+        return worst > NEAR_HEAD_HEADNESS or (self.best_head is not None
+                                              and worst > self.best_head + self.cfg.away_head_margin)
 
     def reclassify(self, regs: list) -> dict[int, bool]:
         """Table I's cases revised where the head position shows them wrong (regs edited in
@@ -252,7 +253,8 @@ class _Separation:
         for r in regs:
             if r.case != "noise":  # (noise regions are not looked at)
                 _remember_region_rect(r.mask, r.box, r.n_pixels, rects)
-        if expected_head_px is not None and not any(r.case == "head" and self.headness(r.mask) <= 2.0 for r in regs):
+        if expected_head_px is not None and not any(r.case == "head" and self.headness(r.mask) <= NEAR_HEAD_HEADNESS
+                                                    for r in regs):
             # No region near the head position looks like a head on its own, but one reaches
             # where the head is: a hand at the face (Fig. 4a/b) made face + lower arm one
             # elongated region. Separate it. (A Case 1 region away from the head -- the other
