@@ -5,9 +5,9 @@ import pytest
 
 from kinect_io.body import Ellipsoid
 from woz_console.perception.classification_config import ClassificationConfig
-from woz_console.perception.nisa_features import (ArmMemory, arm_class, lean_from_centres, nisa_features,
-                                                  orientation_from_yaw, trunk_orientation, trunk_yaw_deg,
-                                                  update_arm_memory, went_behind)
+from woz_console.perception.arm_memory import ArmMemory, update_arm_memory, went_behind
+from woz_console.perception.nisa_features import (arm_class, lean_from_centres, nisa_features,
+                                                  orientation_from_yaw, trunk_orientation, trunk_yaw_deg)
 from woz_console.perception.types import UNKNOWN, EllipsoidModel
 
 UP = np.array([0.0, -1.0, 0.0])  # camera level: up is -y

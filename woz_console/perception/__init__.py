@@ -61,7 +61,7 @@ from woz_console.perception.trunk_facing import FacingConfig as FacingConfig
 from woz_console.perception.trunk_facing import FacingEstimate as FacingEstimate
 from woz_console.perception.trunk_facing import FacingFailure as FacingFailure
 from woz_console.perception.trunk_facing import front_profile_yaw as front_profile_yaw
-from woz_console.perception.nisa_features import ArmMemory as ArmMemory
+from woz_console.perception.arm_memory import ArmMemory as ArmMemory
 from woz_console.perception.nisa_features import arm_class as arm_class
 from woz_console.perception.nisa_features import lean_from_centres as lean_from_centres
 from woz_console.perception.nisa_features import nisa_features as nisa_features

@@ -33,7 +33,8 @@ from woz_console.perception.init_tracker import InitialisationTracker
 from woz_console.perception.initialisation import estimate_vertical
 from woz_console.perception.segmentation import segment_body_parts
 from woz_console.perception.segmentation_config import SegmentationConfig
-from woz_console.perception.nisa_features import ArmMemory, combine_fits, nisa_features, update_arm_memory
+from woz_console.perception.arm_memory import ArmMemory, update_arm_memory
+from woz_console.perception.nisa_features import combine_fits, nisa_features
 from woz_console.perception.partial_sort import np_median
 from woz_console.perception.types import (BodyParts, Box, EllipsoidModel, Foreground, FrameResult,
                                           Initialisation, NisaFeatures, StaticPose)
