@@ -149,11 +149,11 @@ class ClassificationConfig:
     # moves in that time (hand_max_speed_mps: peak hand speeds of fast reaching are 1.5-3 m/s,
     # e.g. Flash & Hogan 1985's point-to-point movements ~1 m/s) plus sighting_depth_noise_m (the
     # Kinect v1 disparity step at 3 m, ~2.5 cm: kinect_noise, and a median of a few pixels) are
-    # not the same arm: another region took its label (nisa_features.went_behind).
+    # not the same arm: another region took its label (arm_memory.went_behind).
     hand_max_speed_mps: float = 3.0
     sighting_depth_noise_m: float = 0.03
     # Ours: sightings after the arm was unseen for more than sighting_blip_s that last less than
-    # sighting_blip_s are not the arm (nisa_features.went_behind): the static pose's glitch
+    # sighting_blip_s are not the arm (arm_memory.went_behind): the static pose's glitch
     # length (StaticPoseConfig.max_glitch_s: a change that reverts within 0.2 s is noise, arm
     # movements between postures last 0.5-1 s, Flash & Hogan 1985). 0 = off.
     sighting_blip_s: float = 0.2
