@@ -1,6 +1,8 @@
 """A seeded synthetic person for trunk tests: the start pose at 1.9 m, then arms crossed in front at 1.6 m."""
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from kinect_io.body import PartLabel
@@ -32,3 +34,15 @@ def arm_in_upper_trunk(frame, init, config: SegmentationConfig) -> tuple[int, fl
     arms = np.isin(gt, [PartLabel.LEFT_UPPER_ARM, PartLabel.RIGHT_UPPER_ARM])
     iou = ((labels == ut) & (gt == ut)).sum() / max(1, ((labels == ut) | (gt == ut)).sum())
     return int((labels[arms] == ut).sum()), float(iou)
+
+
+def trunk_option_effect(**trunks_change):
+    """A TrunkConfig option's effect on the crossed-arms person, off -> on (the option(s) given as
+    TrunkConfig fields): ((upper-arm pixels labelled upper trunk, upper-trunk IoU) on the crossed
+    frame off and on, the start pose's upper-trunk IoU off and on)."""
+    off = SegmentationConfig()
+    on = replace(off, trunks=replace(off.trunks, **trunks_change))
+    init, start, crossed = crossed_arms_person(off)
+    crossed_off, crossed_on = arm_in_upper_trunk(crossed, init, off), arm_in_upper_trunk(crossed, init, on)
+    start_off, start_on = arm_in_upper_trunk(start, init, off)[1], arm_in_upper_trunk(start, init, on)[1]
+    return crossed_off, crossed_on, start_off, start_on

@@ -88,18 +88,8 @@ def test_segment_trunks_with_the_strip_gives_the_crossed_arms_back_and_keeps_the
     # A seeded synthetic person (test_trunks' synthetic_person): arms crossed in front at 1.6 m.
     # With TrunkConfig.arm_strip_breadth_ratio on, fewer GT upper-arm pixels are labelled upper
     # trunk; the start pose (arms hanging beside the chest) keeps its upper trunk.
-    from dataclasses import replace
+    from seeded_crossed_person import trunk_option_effect
 
-    from seeded_crossed_person import arm_in_upper_trunk, crossed_arms_person
-    from woz_console.perception.segmentation_config import SegmentationConfig
-
-    off = SegmentationConfig()
-    on = replace(off, trunks=replace(off.trunks, arm_strip_breadth_ratio=0.054))
-    init, start, crossed = crossed_arms_person(off)
-
-    n_off, iou_off = arm_in_upper_trunk(crossed, init, off)
-    n_on, iou_on = arm_in_upper_trunk(crossed, init, on)
+    (n_off, iou_off), (n_on, iou_on), start_off, start_on = trunk_option_effect(arm_strip_breadth_ratio=0.054)
     assert n_on < n_off and iou_on > iou_off, (n_on, n_off, iou_on, iou_off)  # (992 -> 107, .794 -> .863)
-    _, start_off = arm_in_upper_trunk(start, init, off)
-    _, start_on = arm_in_upper_trunk(start, init, on)
     assert start_on > start_off - 0.01

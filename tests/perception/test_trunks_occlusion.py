@@ -143,18 +143,8 @@ def test_segment_trunks_with_the_edge_test_on_gives_the_crossed_arms_back():
     # A seeded synthetic person (as test_trunks' synthetic_person): arms crossed in front at
     # 1.6 m. With TrunkConfig.occluding_step_min_m on, fewer GT upper-arm pixels are labelled
     # upper trunk; the start pose (arms at the sides) keeps its upper trunk.
-    from dataclasses import replace
+    from seeded_crossed_person import trunk_option_effect
 
-    from seeded_crossed_person import arm_in_upper_trunk, crossed_arms_person
-    from woz_console.perception.segmentation_config import SegmentationConfig
-
-    off = SegmentationConfig()
-    on = replace(off, trunks=replace(off.trunks, occluding_step_min_m=0.01))
-    init, start, crossed = crossed_arms_person(off)
-
-    n_off, _ = arm_in_upper_trunk(crossed, init, off)
-    n_on, _ = arm_in_upper_trunk(crossed, init, on)
+    (n_off, _), (n_on, _), start_off, start_on = trunk_option_effect(occluding_step_min_m=0.01)
     assert n_on < n_off
-    _, start_off = arm_in_upper_trunk(start, init, off)
-    _, start_on = arm_in_upper_trunk(start, init, on)
     assert start_on > start_off - 0.01
